@@ -1,0 +1,10 @@
+//! # hybrid-robot
+//!
+//! Model, verify and simulate hybrid automata for robots.
+//!
+//! (Crate documentation is completed as the modules land; see README.md.)
+
+#![deny(missing_docs)]
+
+pub mod arm;
+pub mod solver;
