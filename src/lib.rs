@@ -7,4 +7,8 @@
 #![deny(missing_docs)]
 
 pub mod arm;
+pub mod automaton;
+pub mod bend;
 pub mod solver;
+pub mod strategies;
+pub mod verify;
