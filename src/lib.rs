@@ -9,6 +9,7 @@
 pub mod arm;
 pub mod automaton;
 pub mod bend;
+pub mod controller;
 pub mod solver;
 pub mod strategies;
 pub mod verify;

@@ -1,0 +1,131 @@
+//! What a run of the kinematic-free controller leaves behind: the summary,
+//! the per-period trace and the bends, as plain serde data (the command
+//! writes them as `summary.json`, `trace.json`, `trace.csv` and the figures).
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Why a bending operation was triggered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BendCause {
+    /// The target looked unreachable (eq. 6).
+    Q1,
+    /// A joint reached its limit (eq. 7).
+    Q2,
+}
+
+/// One bending operation (mode q3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BendRecord {
+    /// The target being tracked, 1-based.
+    pub target: usize,
+    /// What triggered the bend.
+    pub cause: BendCause,
+    /// Effective length of link 1 before, mm.
+    pub l1_before_mm: f64,
+    /// Effective length of link 1 after, mm.
+    pub l1_after_mm: f64,
+    /// The control period at which it happened.
+    pub period: u64,
+    /// End-effector position just before (`x_k^-`), world mm.
+    pub end_effector_before: [f64; 3],
+    /// End-effector position just after (`x_k^+`), world mm.
+    pub end_effector_after: [f64; 3],
+    /// How the optimiser ended (`converged`, `iteration_bound`, `infeasible: ...`).
+    pub outcome: String,
+}
+
+/// The state of the run after one step of any mode (one row of `trace.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PeriodRecord {
+    /// Control periods elapsed (hybrid time t).
+    pub period: u64,
+    /// Jumps taken so far (hybrid time j).
+    pub jump: u64,
+    /// The mode this step ran in (`q1` … `q6`).
+    pub mode: String,
+    /// The target being tracked, 1-based (0 once the path is done).
+    pub target: usize,
+    /// Joint values, rad.
+    pub joints: [f64; 4],
+    /// End-effector position as the camera saw it, world mm.
+    pub end_effector: [f64; 3],
+    /// Position of the current target, world mm.
+    pub target_position: [f64; 3],
+    /// `|x_tar - x_cur|`, mm.
+    pub error_mm: f64,
+}
+
+/// One discrete transition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JumpRecord {
+    /// Control periods elapsed at the jump.
+    pub period: u64,
+    /// Index of this jump (1-based).
+    pub jump: u64,
+    /// Edge label (e.g. `q2->q4`).
+    pub edge: String,
+    /// Source mode.
+    pub from: String,
+    /// Target mode.
+    pub to: String,
+    /// State before the reset.
+    pub before: PeriodRecord,
+    /// State after the reset.
+    pub after: PeriodRecord,
+}
+
+/// The hybrid execution: every step and every jump.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TraceRecord {
+    /// One record per step of a mode's flow (DSM periods, JEM, BOM, q4).
+    pub steps: Vec<PeriodRecord>,
+    /// Every jump in order.
+    pub jumps: Vec<JumpRecord>,
+}
+
+/// The run's summary (`summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// `paper` or `default`.
+    pub controller_mode: String,
+    /// Final mode (`q5`, `q6`, …).
+    pub final_mode: String,
+    /// Termination cause, in words.
+    pub termination: String,
+    /// Number of targets in the path.
+    pub targets_total: usize,
+    /// Targets reached within `r_th`.
+    pub targets_reached: usize,
+    /// The target declared infeasible (1-based), if the run ended in q6.
+    pub infeasible_target: Option<usize>,
+    /// Why the path was declared infeasible.
+    pub infeasible_reason: Option<String>,
+    /// Control periods (DSM steps).
+    pub control_periods: u64,
+    /// Probe moves made by JEM.
+    pub probe_moves: u64,
+    /// Jacobian estimations (visits of q1).
+    pub jacobian_estimations: u64,
+    /// Every bending operation.
+    pub bends: Vec<BendRecord>,
+    /// Edge label to the number of times it was taken.
+    pub edges: BTreeMap<String, u64>,
+    /// Largest `|x_tar - x|` at the moment a target counted as reached, mm.
+    pub max_error_at_reach_mm: f64,
+    /// Wall time of the run, ms.
+    pub wall_time_ms: f64,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunReport {
+    /// The summary.
+    pub summary: Summary,
+    /// The path tracked, world mm.
+    pub path: Vec<[f64; 3]>,
+    /// The hybrid execution (empty when tracing was off).
+    pub trace: TraceRecord,
+}
