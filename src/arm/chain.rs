@@ -5,6 +5,8 @@
 //! from `C_i` to `C_(i-1)` is `[R_i, r_i; 0, 1]`. Frame `C_0` is the joint
 //! the link hangs from; the link's far end is the origin of `C_N`.
 
+use std::f64::consts::{PI, TAU};
+
 use nalgebra::{Isometry3, Matrix3xX, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +44,71 @@ impl SphereAngles {
     pub fn from_array(a: [f64; 3]) -> Self {
         SphereAngles::new(a[0], a[1], a[2])
     }
+
+    /// `true` when all three angles are finite.
+    pub fn is_finite(&self) -> bool {
+        self.alpha.is_finite() && self.beta.is_finite() && self.gamma.is_finite()
+    }
+
+    /// The z-y-z Euler angles of `rotation` (the inverse of
+    /// [`SphereAngles::rotation`]) that lie closest to `near`.
+    ///
+    /// Every rotation has two z-y-z forms, `(alpha, beta, gamma)` and
+    /// `(alpha + pi, -beta, gamma + pi)`, each up to whole turns of `alpha`
+    /// and `gamma`; at `beta = 0` (or `pi`) only `alpha + gamma` (or
+    /// `alpha - gamma`) is defined. This picks, among all of them, the one
+    /// with the least `|d alpha| + |d beta| + |d gamma|` from `near`, so that
+    /// a rotation that changes continuously gets angles that change
+    /// continuously (the friction model turns spheres this way).
+    pub fn from_rotation_near(rotation: &Rotation3<f64>, near: &SphereAngles) -> Self {
+        let m = rotation.matrix();
+        let sin_beta = m[(0, 2)].hypot(m[(1, 2)]);
+        let beta = sin_beta.atan2(m[(2, 2)]);
+        let candidates: [SphereAngles; 2] = if sin_beta > 1e-9 {
+            let alpha = m[(1, 2)].atan2(m[(0, 2)]);
+            let gamma = m[(2, 1)].atan2(-m[(2, 0)]);
+            [
+                SphereAngles::new(alpha, beta, gamma),
+                SphereAngles::new(alpha + PI, -beta, gamma + PI),
+            ]
+        } else if m[(2, 2)] > 0.0 {
+            // beta = 0: R = rotz(alpha + gamma); split the sum like `near`.
+            let sum = m[(1, 0)].atan2(m[(0, 0)]);
+            let delta = wrap_near(sum, near.alpha + near.gamma) - near.alpha - near.gamma;
+            let a = SphereAngles::new(near.alpha + delta / 2.0, 0.0, near.gamma + delta / 2.0);
+            [a, a]
+        } else {
+            // beta = +-pi: R = rotz(alpha - gamma) roty(pi).
+            let diff = (-m[(1, 0)]).atan2(-m[(0, 0)]);
+            let delta = wrap_near(diff, near.alpha - near.gamma) - near.alpha + near.gamma;
+            let b = if near.beta < 0.0 { -PI } else { PI };
+            let a = SphereAngles::new(near.alpha + delta / 2.0, b, near.gamma - delta / 2.0);
+            [a, a]
+        };
+        let mut best = candidates[0];
+        let mut best_dist = f64::INFINITY;
+        for c in candidates {
+            let c = SphereAngles::new(
+                wrap_near(c.alpha, near.alpha),
+                c.beta,
+                wrap_near(c.gamma, near.gamma),
+            );
+            let dist = (c.alpha - near.alpha).abs()
+                + (c.beta - near.beta).abs()
+                + (c.gamma - near.gamma).abs();
+            if dist < best_dist {
+                best = c;
+                best_dist = dist;
+            }
+        }
+        best
+    }
+}
+
+/// `angle` shifted by whole turns to lie within half a turn of `reference`.
+fn wrap_near(angle: f64, reference: f64) -> f64 {
+    let turns = ((reference - angle) / TAU).round();
+    angle + turns * TAU
 }
 
 /// Symmetric per-sphere angle limits: `|alpha| <= alpha_max` and so on.
