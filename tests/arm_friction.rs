@@ -167,19 +167,19 @@ fn a_2kg_payload_makes_link1_sag_with_no_joint_moving() {
 
 #[test]
 fn a_payload_sag_is_reported_by_the_command_that_causes_it() {
-    let mut a = arm();
-    a.set_payload(2.0).unwrap();
-    // Pointing straight down no sphere carries a torque; moving back to the
-    // initial pose makes link 1 slip, and the command says so.
+    // Pointing straight down no sphere carries a torque, so a 2 kg payload
+    // is held; moving back to the initial pose makes link 1 slip, and that
+    // command says so.
+    let initial = Vector4::from(ArmConfig::default().theta_initial);
     let down = Vector4::new(0.0, std::f64::consts::FRAC_PI_2, 0.0, 0.0);
-    let mut b = DeformableArm::new(ArmConfig::default()).unwrap();
-    b.command(down);
-    b.set_payload(2.0).unwrap();
-    let l1 = b.l1();
-    assert_relative_eq!(l1, 500.0, epsilon = 1e-9);
-    let act = b.command(a.joints());
+    let mut a = arm();
+    a.command(down);
+    a.set_payload(2.0).unwrap();
+    assert_relative_eq!(a.l1(), 500.0, epsilon = 1e-9);
+    let act = a.command(initial);
     assert!(act.sagged);
-    assert!(b.l1() < l1);
+    assert_eq!(act.applied, initial);
+    assert!(a.l1() < 500.0);
 }
 
 #[test]

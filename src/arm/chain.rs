@@ -293,6 +293,48 @@ mod tests {
     }
 
     #[test]
+    fn euler_angles_round_trip_near_a_reference() {
+        use proptest::prelude::*;
+        let angle = -3.0..3.0f64;
+        proptest!(ProptestConfig::with_cases(512), |(
+            a in angle.clone(), b in -3.0..3.0f64, g in angle.clone(),
+            da in -0.3..0.3f64, db in -0.3..0.3f64, dg in -0.3..0.3f64,
+        )| {
+            let s = SphereAngles::new(a, b, g);
+            let r = s.rotation();
+            // Near a perturbed reference, the decomposition is the same
+            // rotation, and it is `s` itself unless beta is near 0 or pi
+            // (where only a sum or difference of alpha and gamma is defined).
+            let near = SphereAngles::new(a + da, b + db, g + dg);
+            let back = SphereAngles::from_rotation_near(&r, &near);
+            prop_assert!((back.rotation().matrix() - r.matrix()).norm() < 1e-12);
+            if b.abs() > 0.35 && (PI - b.abs()) > 0.35 {
+                prop_assert!((back.alpha - a).abs() < 1e-9, "{back:?} vs {s:?}");
+                prop_assert!((back.beta - b).abs() < 1e-9, "{back:?} vs {s:?}");
+                prop_assert!((back.gamma - g).abs() < 1e-9, "{back:?} vs {s:?}");
+            }
+        });
+    }
+
+    #[test]
+    fn euler_angles_at_beta_zero_split_like_the_reference() {
+        let r = SphereAngles::new(0.3, 0.0, 0.2).rotation();
+        let back = SphereAngles::from_rotation_near(&r, &SphereAngles::new(0.1, 0.0, 0.1));
+        assert_relative_eq!(back.alpha, 0.25, epsilon = 1e-12);
+        assert_relative_eq!(back.gamma, 0.25, epsilon = 1e-12);
+        assert_eq!(back.beta, 0.0);
+        // A small tilt about an axis in the x-y plane far from y picks the
+        // beta < 0 form so alpha stays small.
+        let tilt = Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_normalize(Vector3::new(0.2, -1.0, 0.0)),
+            0.1,
+        );
+        let back = SphereAngles::from_rotation_near(&tilt, &SphereAngles::default());
+        assert!(back.beta < 0.0 && back.alpha.abs() < 0.3, "{back:?}");
+        assert!((back.rotation().matrix() - tilt.matrix()).norm() < 1e-12);
+    }
+
+    #[test]
     fn chord_jacobian_matches_finite_differences() {
         let angles = (0..6)
             .map(|i| SphereAngles::new(0.1 * i as f64, 0.2 - 0.05 * i as f64, -0.07 * i as f64))

@@ -38,8 +38,20 @@
 //!
 //! # Friction lock (Assumptions 1-2, Properties 1-2)
 //!
-//! See [`friction`](self::DeformableArm::gravity_torques_at) and the rule in
-//! [`DeformableArm::command`].
+//! Quasi-static, with torques in SI (N m) from the mm geometry: the gravity
+//! torque of everything distal to a sphere (later spheres, link 2, the
+//! payload at the end effector) about the sphere's centre is compared with
+//! `tau_s,max = f_s,max r`; a sphere above it turns purely about the torque
+//! direction, against `tau_d = f_d r`, until its torque falls to `tau_d` or
+//! an angle limit stops it. The exact rule is on [`DeformableArm::command`].
+//! The default arm holds its shape under its own weight in every pose (its
+//! worst-case torque is 5.15 N m against 12.5 N m); a 2 kg payload makes
+//! link 1 sag at the initial pose.
+//!
+//! # Camera (Assumptions 3-4)
+//!
+//! [`Camera`] reports r0, r3, r4 and the end effector, exactly or with
+//! seeded Gaussian noise.
 
 pub mod camera;
 pub mod chain;
