@@ -304,6 +304,19 @@ mod tests {
     }
 
     #[test]
+    fn integers_are_accepted_for_reals() {
+        let s = DEFAULT_ARM_TOML.replace("sphere_radius_mm = 25.0", "sphere_radius_mm = 20");
+        assert_eq!(ArmConfig::from_toml_str(&s).unwrap().sphere_radius_mm, 20.0);
+    }
+
+    #[test]
+    fn a_config_survives_a_toml_round_trip() {
+        let c = ArmConfig::default();
+        let text = toml::to_string(&c).unwrap();
+        assert_eq!(ArmConfig::from_toml_str(&text).unwrap(), c);
+    }
+
+    #[test]
     fn unknown_keys_are_rejected() {
         let s = format!("{DEFAULT_ARM_TOML}\nspeed = 3\n");
         assert!(matches!(

@@ -779,6 +779,13 @@ mod tests {
     }
 
     #[test]
+    fn the_arm_is_clone_debug_send() {
+        fn check<T: Clone + std::fmt::Debug + Send + Sync>() {}
+        check::<DeformableArm>();
+        check::<crate::arm::Camera>();
+    }
+
+    #[test]
     fn the_default_arm_never_needs_the_friction_check() {
         let a = arm();
         assert!(!a.may_sag(), "bound {} N m", a.gravity_torque_bound_nm());
