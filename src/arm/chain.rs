@@ -5,6 +5,8 @@
 //! from `C_i` to `C_(i-1)` is `[R_i, r_i; 0, 1]`. Frame `C_0` is the joint
 //! the link hangs from; the link's far end is the origin of `C_N`.
 
+use std::f64::consts::{PI, TAU};
+
 use nalgebra::{Isometry3, Matrix3xX, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +44,71 @@ impl SphereAngles {
     pub fn from_array(a: [f64; 3]) -> Self {
         SphereAngles::new(a[0], a[1], a[2])
     }
+
+    /// `true` when all three angles are finite.
+    pub fn is_finite(&self) -> bool {
+        self.alpha.is_finite() && self.beta.is_finite() && self.gamma.is_finite()
+    }
+
+    /// The z-y-z Euler angles of `rotation` (the inverse of
+    /// [`SphereAngles::rotation`]) that lie closest to `near`.
+    ///
+    /// Every rotation has two z-y-z forms, `(alpha, beta, gamma)` and
+    /// `(alpha + pi, -beta, gamma + pi)`, each up to whole turns of `alpha`
+    /// and `gamma`; at `beta = 0` (or `pi`) only `alpha + gamma` (or
+    /// `alpha - gamma`) is defined. This picks, among all of them, the one
+    /// with the least `|d alpha| + |d beta| + |d gamma|` from `near`, so that
+    /// a rotation that changes continuously gets angles that change
+    /// continuously (the friction model turns spheres this way).
+    pub fn from_rotation_near(rotation: &Rotation3<f64>, near: &SphereAngles) -> Self {
+        let m = rotation.matrix();
+        let sin_beta = m[(0, 2)].hypot(m[(1, 2)]);
+        let beta = sin_beta.atan2(m[(2, 2)]);
+        let candidates: [SphereAngles; 2] = if sin_beta > 1e-9 {
+            let alpha = m[(1, 2)].atan2(m[(0, 2)]);
+            let gamma = m[(2, 1)].atan2(-m[(2, 0)]);
+            [
+                SphereAngles::new(alpha, beta, gamma),
+                SphereAngles::new(alpha + PI, -beta, gamma + PI),
+            ]
+        } else if m[(2, 2)] > 0.0 {
+            // beta = 0: R = rotz(alpha + gamma); split the sum like `near`.
+            let sum = m[(1, 0)].atan2(m[(0, 0)]);
+            let delta = wrap_near(sum, near.alpha + near.gamma) - near.alpha - near.gamma;
+            let a = SphereAngles::new(near.alpha + delta / 2.0, 0.0, near.gamma + delta / 2.0);
+            [a, a]
+        } else {
+            // beta = +-pi: R = rotz(alpha - gamma) roty(pi).
+            let diff = (-m[(1, 0)]).atan2(-m[(0, 0)]);
+            let delta = wrap_near(diff, near.alpha - near.gamma) - near.alpha + near.gamma;
+            let b = if near.beta < 0.0 { -PI } else { PI };
+            let a = SphereAngles::new(near.alpha + delta / 2.0, b, near.gamma - delta / 2.0);
+            [a, a]
+        };
+        let mut best = candidates[0];
+        let mut best_dist = f64::INFINITY;
+        for c in candidates {
+            let c = SphereAngles::new(
+                wrap_near(c.alpha, near.alpha),
+                c.beta,
+                wrap_near(c.gamma, near.gamma),
+            );
+            let dist = (c.alpha - near.alpha).abs()
+                + (c.beta - near.beta).abs()
+                + (c.gamma - near.gamma).abs();
+            if dist < best_dist {
+                best = c;
+                best_dist = dist;
+            }
+        }
+        best
+    }
+}
+
+/// `angle` shifted by whole turns to lie within half a turn of `reference`.
+fn wrap_near(angle: f64, reference: f64) -> f64 {
+    let turns = ((reference - angle) / TAU).round();
+    angle + turns * TAU
 }
 
 /// Symmetric per-sphere angle limits: `|alpha| <= alpha_max` and so on.
@@ -223,6 +290,48 @@ mod tests {
         angles[0].beta = std::f64::consts::FRAC_PI_2;
         let c = SphereChain::new(1.0, angles);
         assert_relative_eq!(c.chord(), Vector3::new(2.0, 0.0, 2.0), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn euler_angles_round_trip_near_a_reference() {
+        use proptest::prelude::*;
+        let angle = -3.0..3.0f64;
+        proptest!(ProptestConfig::with_cases(512), |(
+            a in angle.clone(), b in -3.0..3.0f64, g in angle.clone(),
+            da in -0.3..0.3f64, db in -0.3..0.3f64, dg in -0.3..0.3f64,
+        )| {
+            let s = SphereAngles::new(a, b, g);
+            let r = s.rotation();
+            // Near a perturbed reference, the decomposition is the same
+            // rotation, and it is `s` itself unless beta is near 0 or pi
+            // (where only a sum or difference of alpha and gamma is defined).
+            let near = SphereAngles::new(a + da, b + db, g + dg);
+            let back = SphereAngles::from_rotation_near(&r, &near);
+            prop_assert!((back.rotation().matrix() - r.matrix()).norm() < 1e-12);
+            if b.abs() > 0.35 && (PI - b.abs()) > 0.35 {
+                prop_assert!((back.alpha - a).abs() < 1e-9, "{back:?} vs {s:?}");
+                prop_assert!((back.beta - b).abs() < 1e-9, "{back:?} vs {s:?}");
+                prop_assert!((back.gamma - g).abs() < 1e-9, "{back:?} vs {s:?}");
+            }
+        });
+    }
+
+    #[test]
+    fn euler_angles_at_beta_zero_split_like_the_reference() {
+        let r = SphereAngles::new(0.3, 0.0, 0.2).rotation();
+        let back = SphereAngles::from_rotation_near(&r, &SphereAngles::new(0.1, 0.0, 0.1));
+        assert_relative_eq!(back.alpha, 0.25, epsilon = 1e-12);
+        assert_relative_eq!(back.gamma, 0.25, epsilon = 1e-12);
+        assert_eq!(back.beta, 0.0);
+        // A small tilt about an axis in the x-y plane far from y picks the
+        // beta < 0 form so alpha stays small.
+        let tilt = Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_normalize(Vector3::new(0.2, -1.0, 0.0)),
+            0.1,
+        );
+        let back = SphereAngles::from_rotation_near(&tilt, &SphereAngles::default());
+        assert!(back.beta < 0.0 && back.alpha.abs() < 0.3, "{back:?}");
+        assert!((back.rotation().matrix() - tilt.matrix()).norm() < 1e-12);
     }
 
     #[test]
