@@ -12,4 +12,5 @@ pub mod bend;
 pub mod controller;
 pub mod solver;
 pub mod strategies;
+pub mod urdf;
 pub mod verify;
