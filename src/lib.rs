@@ -6,10 +6,14 @@
 
 #![deny(missing_docs)]
 
+pub mod app;
 pub mod arm;
 pub mod automaton;
 pub mod bend;
 pub mod controller;
+pub mod figures;
+pub mod output;
+pub mod scenario;
 pub mod solver;
 pub mod strategies;
 pub mod verify;

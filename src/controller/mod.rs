@@ -3,4 +3,6 @@
 
 pub mod report;
 
-pub use report::{BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord};
+pub use report::{
+    BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord,
+};
