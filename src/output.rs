@@ -120,6 +120,16 @@ fn csv_cell(s: &str) -> String {
     }
 }
 
+/// `summary.json` as written (pretty JSON and a final newline); `run --json`
+/// prints exactly these bytes.
+pub fn summary_json(summary: &Summary) -> Result<Vec<u8>, OutputError> {
+    use erased::Json;
+    summary.pretty().map_err(|source| OutputError::Serialise {
+        what: SUMMARY_JSON,
+        source,
+    })
+}
+
 /// Every file of a run, rendered in memory: `(file name, contents)`.
 pub fn render_run(report: &RunReport) -> Result<Vec<(&'static str, Vec<u8>)>, OutputError> {
     let json = |what: &'static str, v: &dyn erased::Json| {
@@ -127,7 +137,7 @@ pub fn render_run(report: &RunReport) -> Result<Vec<(&'static str, Vec<u8>)>, Ou
             .map_err(|source| OutputError::Serialise { what, source })
     };
     let mut files = vec![
-        (SUMMARY_JSON, json(SUMMARY_JSON, &report.summary)?),
+        (SUMMARY_JSON, summary_json(&report.summary)?),
         (TRACE_JSON, json(TRACE_JSON, &report.trace)?),
         (TRACE_CSV, trace_csv(&report.trace).into_bytes()),
     ];

@@ -358,7 +358,7 @@ impl Source {
                 .trim()
                 .trim_start_matches("expected one of ")
                 .trim_start_matches("expected ")
-                .to_string();
+                .replace("` or `", "`, `");
             return ScenarioError::UnknownKey {
                 at,
                 field: field_here,

@@ -1,0 +1,178 @@
+//! Bad input exits with 2 and one clear message naming the file, the field
+//! and the line; no panic, no backtrace, no files left behind.
+
+use assert_cmd::Command;
+use std::fs;
+use std::path::Path;
+
+struct Ran {
+    code: Option<i32>,
+    stderr: String,
+    stdout: String,
+}
+
+fn hybrid_robot(dir: &Path, args: &[&str]) -> Ran {
+    let out = Command::cargo_bin("hybrid-robot")
+        .unwrap()
+        .current_dir(dir)
+        .env("RUST_BACKTRACE", "1")
+        .args(args)
+        .output()
+        .unwrap();
+    Ran {
+        code: out.status.code(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+    }
+}
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Runs `run bad.toml` on `text`; expects exit 2 and `expected` as the
+/// whole message after `error: `.
+fn rejects(text: &str, expected: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    fs::write(tmp.path().join("bad.toml"), text).unwrap();
+    let r = hybrid_robot(tmp.path(), &["run", "bad.toml"]);
+    assert_eq!(r.code, Some(2), "stderr: {}", r.stderr);
+    assert_eq!(r.stderr, format!("error: {expected}\n"));
+    assert!(r.stdout.is_empty());
+    assert!(!r.stderr.contains("panicked") && !r.stderr.contains("backtrace"));
+    assert_eq!(listing(tmp.path()), vec!["bad.toml"], "nothing written");
+}
+
+const SQUARE: &str =
+    "[[path.generator]]\nshape = \"square\"\ncentre = [0, 0, 0]\nnormal = [1, 0, 0]\n";
+
+#[test]
+fn a_missing_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = hybrid_robot(tmp.path(), &["run", "nope.toml"]);
+    assert_eq!(r.code, Some(2));
+    assert!(
+        r.stderr
+            .starts_with("error: nope.toml: cannot read the scenario file"),
+        "{}",
+        r.stderr
+    );
+    assert!(listing(tmp.path()).is_empty());
+}
+
+#[test]
+fn malformed_toml() {
+    rejects(
+        "[path]\ntargets = [[1, 2, 3]\n",
+        "bad.toml:2: malformed TOML: unclosed array, expected `]`",
+    );
+}
+
+#[test]
+fn a_wrong_type() {
+    rejects(
+        &format!("{SQUARE}size = \"big\"\npoints = 8\n"),
+        "bad.toml:5: path.generator[1].size: invalid type: string \"big\", expected f64",
+    );
+}
+
+#[test]
+fn an_unknown_key() {
+    rejects(
+        "[path]\ntargets = [[1, 2, 3]]\n[camera]\nsigma = 0.1\n",
+        "bad.toml:4: camera.sigma: unknown key (expected one of: `noise_sigma_mm`, `seed`)",
+    );
+}
+
+#[test]
+fn non_finite_numbers() {
+    rejects(
+        "[path]\ntargets = [[1, nan, 3]]\n",
+        "bad.toml:2: path.targets[1][2]: must be a finite number, got nan",
+    );
+    rejects(
+        "[path]\ntargets = [[1, 2, 3]]\n[controller]\nr_th = -inf\n",
+        "bad.toml:4: controller.r_th: must be a finite number, got -inf",
+    );
+}
+
+#[test]
+fn an_empty_path() {
+    rejects(
+        "[path]\ntargets = []\n",
+        "bad.toml:2: path.targets: the path is empty",
+    );
+    rejects(
+        "name = \"x\"\n[path]\n",
+        "bad.toml:2: path: the path is empty: give `targets` or `[[path.generator]]` tables",
+    );
+}
+
+#[test]
+fn non_positive_sizes_and_counts() {
+    rejects(
+        &format!("{SQUARE}size = -3\npoints = 8\n"),
+        "bad.toml:5: path.generator[1].size: must be positive, got -3",
+    );
+    rejects(
+        &format!("{SQUARE}size = 3\npoints = 0\n"),
+        "bad.toml:6: path.generator[1].points: must be positive, got 0",
+    );
+}
+
+#[test]
+fn bad_flag_values_exit_2_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    for args in [
+        &["fk", "--joints=1,2,3"][..],
+        &["fk", "--joints=1,2,x,4"],
+        &["fk", "--joints=1,2,nan,4"],
+        &["campaign", "--shard", "0/4"],
+        &["campaign", "--shard", "5/4"],
+        &["campaign", "--paths", "-3"],
+        &["export", "--format", "svg"],
+        &["campaign", "merge"],
+        &["run"],
+        &["nonsense"],
+    ] {
+        let r = hybrid_robot(tmp.path(), args);
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(r.stderr.starts_with("error: "), "{args:?}: {}", r.stderr);
+        assert!(!r.stderr.contains("panicked"), "{args:?}");
+    }
+    assert!(listing(tmp.path()).is_empty());
+}
+
+/// A valid scenario either runs (and then writes exactly the six files) or
+/// fails with 2 (and then writes nothing): never a partial output.
+#[test]
+fn a_valid_scenario_leaves_all_files_or_none() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("spec/scenarios/type2-long-line.toml");
+    let r = hybrid_robot(
+        tmp.path(),
+        &["run", scenario.to_str().unwrap(), "--out", "o"],
+    );
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    match r.code {
+        Some(2) => assert!(listing(tmp.path()).is_empty(), "{:?}", listing(tmp.path())),
+        Some(0 | 3 | 4) => assert_eq!(
+            listing(&tmp.path().join("o")),
+            vec![
+                "fig-error.svg",
+                "fig-joints.svg",
+                "fig-path.svg",
+                "summary.json",
+                "trace.csv",
+                "trace.json"
+            ]
+        ),
+        other => panic!("unexpected exit {other:?}: {}", r.stderr),
+    }
+}
