@@ -12,7 +12,7 @@
 //! are removed again, so the directory is left as it was before the call.
 //! (A failure while undoing is reported with the error.)
 //!
-//! `trace.csv` has one row per [`PeriodRecord`] of the trace, with the
+//! `trace.csv` has one row per [`PeriodRecord`](crate::controller::report::PeriodRecord) of the trace, with the
 //! header [`CSV_HEADER`]: `period` and `jump` are the hybrid time `(t, j)`,
 //! `mode` is `q1` ... `q6`, `target` the 1-based target being tracked (0
 //! once the path is done), `theta1_rad` ... `theta4_rad` the joint values,

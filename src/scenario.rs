@@ -229,6 +229,12 @@ impl Source {
     /// Parses `text` (as the contents of `file`), indexes every key, and
     /// rejects non-finite floats anywhere in it.
     fn parse(file: &Path, text: &str) -> Result<Source, ScenarioError> {
+        Source::parse_checked(file, text, true)
+    }
+
+    /// [`Source::parse`], optionally accepting non-finite floats (in text
+    /// generated from a default, which may hold e.g. an infinite bound).
+    fn parse_checked(file: &Path, text: &str, finite_only: bool) -> Result<Source, ScenarioError> {
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
         let mut source = Source {
@@ -243,7 +249,7 @@ impl Source {
         })?;
         let mut non_finite = None;
         index_table(doc.get_ref(), "", &mut source.entries, &mut non_finite);
-        if let Some((field, span, value)) = non_finite {
+        if let Some((field, span, value)) = non_finite.filter(|_| finite_only) {
             return Err(ScenarioError::NonFinite {
                 at: source.at_span(Some(span)),
                 field,
@@ -1011,7 +1017,7 @@ pub fn apply_overrides<T: Serialize + DeserializeOwned>(
             format!("the overridden values cannot be written as TOML: {e}"),
         )
     })?;
-    let generated = Source::parse(Path::new(section), &text)?;
+    let generated = Source::parse_checked(Path::new(section), &text, false)?;
     toml::from_str(&text).map_err(|e| generated.serde_error(&e, section, source))
 }
 
@@ -1109,6 +1115,13 @@ fn coerce(
             V::Array(items)
         }
         (V::Float(_), V::Integer(i)) => V::Float(*i as f64),
+        (V::Float(_), V::Float(f)) if !f.is_finite() => {
+            return Err(ScenarioError::NonFinite {
+                at: source.locate(field),
+                field: field.to_string(),
+                value: f.to_string(),
+            });
+        }
         (V::Float(_), V::Float(_))
         | (V::Integer(_), V::Integer(_))
         | (V::String(_), V::String(_))

@@ -192,3 +192,31 @@ proptest! {
         prop_assert_eq!(p, want);
     }
 }
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Limits {
+    max_step_mm: f64,
+    bound: f64,
+}
+
+#[test]
+fn an_infinite_default_is_kept_and_a_non_finite_override_from_code_is_refused() {
+    let default = Limits {
+        max_step_mm: 3.0,
+        bound: f64::INFINITY,
+    };
+    let mut t = toml::Table::new();
+    t.insert("max_step_mm".into(), toml::Value::Float(2.0));
+    let got = apply_overrides(&default, &t, "controller", &Source::inline("<code>")).unwrap();
+    assert_eq!(
+        got,
+        Limits {
+            max_step_mm: 2.0,
+            bound: f64::INFINITY
+        }
+    );
+    t.insert("max_step_mm".into(), toml::Value::Float(f64::NAN));
+    let e = apply_overrides(&default, &t, "controller", &Source::inline("<code>")).unwrap_err();
+    assert!(matches!(e, ScenarioError::NonFinite { .. }), "{e}");
+    assert_eq!(e.field(), Some("controller.max_step_mm"));
+}
