@@ -96,8 +96,8 @@ fn non_finite_numbers() {
         "bad.toml:2: path.targets[1][2]: must be a finite number, got nan",
     );
     rejects(
-        "[path]\ntargets = [[1, 2, 3]]\n[controller]\nr_th = -inf\n",
-        "bad.toml:4: controller.r_th: must be a finite number, got -inf",
+        "[path]\ntargets = [[1, 2, 3]]\n[controller]\nr_th_mm = -inf\n",
+        "bad.toml:4: controller.r_th_mm: must be a finite number, got -inf",
     );
 }
 

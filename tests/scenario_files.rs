@@ -55,19 +55,19 @@ fn type2_is_twenty_evenly_spaced_targets_from_the_papers_ends() {
 fn type1_is_a_closed_square_then_a_closed_figure8_in_the_yz_plane() {
     let s = Scenario::load(&repo("spec/scenarios/type1-square-figure8.toml")).unwrap();
     assert_eq!(
-        s.controller.get("r_th").and_then(|v| v.as_float()),
+        s.controller.get("r_th_mm").and_then(|v| v.as_float()),
         Some(1.5)
     );
     assert_eq!(s.targets.len(), 41 + 41);
-    let c = [-450.0, 200.0, 250.0];
+    let c = [-540.0, 200.0, 400.0];
     assert_eq!(
         s.targets[0],
-        [-450.0, 100.0, 150.0],
+        [-540.0, 100.0, 300.0],
         "square starts at the -u -v corner"
     );
     assert_eq!(s.targets[40], s.targets[0], "closed: start repeated");
     for p in &s.targets[..41] {
-        assert!((p[0] - c[0]).abs() < 1e-9, "in the plane x = -450");
+        assert!((p[0] - c[0]).abs() < 1e-9, "in the plane x = -540");
         let (a, b) = (p[1] - c[1], p[2] - c[2]);
         assert!((a.abs().max(b.abs()) - 100.0).abs() < 1e-9, "on the square");
     }
@@ -310,9 +310,9 @@ fn non_finite_numbers_anywhere_are_rejected() {
         "finite",
     );
     assert_err(
-        "[path]\ntargets = [[1, 2, 3]]\n[controller]\nr_th = inf\n",
+        "[path]\ntargets = [[1, 2, 3]]\n[controller]\nr_th_mm = inf\n",
         Some(4),
-        "controller.r_th",
+        "controller.r_th_mm",
         "got inf",
     );
     assert_err(
