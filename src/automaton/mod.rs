@@ -1,1 +1,53 @@
-//! (to be written)
+//! A generic hybrid automaton `H = (Q, X, f, I, E, G, R)` (section III-A of
+//! the paper), which knows nothing about robots.
+//!
+//! | paper | here |
+//! |---|---|
+//! | `Q`, the discrete states (modes) | a user type `Q: `[`Mode`] (usually an enum) |
+//! | `X`, the continuous state | any user type `X` ([`RealVector`] where linear atoms or ODEs are used) |
+//! | `f(q, x)`, the flow | per mode, a discrete-time [`Flow`] (one control period per step) or an [`Ode`] integrated by RK4 |
+//! | `I ⊆ Q × X`, the initial states | the initial modes ([`Builder::initial`]) × all of `X` |
+//! | `E ⊆ Q × Q`, the edges | one record per edge in a `petgraph` graph ([`EdgeView`]) |
+//! | `G = {g(q_i, q_j)}`, the guards | a [`Guard`] per edge: `|`, `&`, `!`, `\` over named atoms |
+//! | `R = {r(q_i, q_j, x)}`, the resets | a named [`Reset`] per edge, identity by default |
+//!
+//! Beyond the tuple, a model may declare terminal (absorbing) modes, each
+//! mode's stay condition (when it may keep flowing), edge priorities,
+//! relations between atoms (facts such as `!REACHED | !FAR`), and variants
+//! and budgets that bound cycles. The builder checks all names;
+//! [`crate::verify`] checks the rest.
+//!
+//! The [`Executor`] runs a model and records a [`Trace`] in hybrid time
+//! `(t, j)`; every run ends with a [`Termination`] cause.
+//!
+//! ```
+//! use hybrid_robot::automaton::*;
+//!
+//! let h: HybridAutomaton<&str, f64> = HybridAutomaton::builder("count to 3")
+//!     .mode("counting", |x: &mut f64| { *x += 1.0; Step::Advanced { dt: 1.0 } })
+//!     .terminal("done")
+//!     .initial("counting")
+//!     .atom("THREE", None, "x has reached 3", |x: &f64| *x >= 3.0)
+//!     .edge("finish", "counting", "done", Guard::parse("THREE").unwrap(), Reset::identity(), None)
+//!     .build()
+//!     .unwrap();
+//! let run = Executor::new(&h).run("counting", 0.0, |x| *x);
+//! assert_eq!(run.termination, Termination::Terminal("done"));
+//! assert_eq!(run.steps, 3);
+//! ```
+
+mod atom;
+mod exec;
+mod export;
+mod flow;
+mod guard;
+mod model;
+
+pub use atom::{AtomId, AtomKind, AtomView, Cmp, EQ_TOLERANCE, LinearConstraint, RealVector};
+pub use exec::{Budget, Executor, Jump, Run, Sample, Termination, Trace, TraceLevel};
+pub use flow::{Flow, Ode, Reset, Step, VectorField};
+pub use guard::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
+pub use model::{BuildError, Builder, EdgeId, EdgeView, FlowKind, HybridAutomaton, Mode};
+
+pub(crate) use exec::Evaluator;
+pub(crate) use model::{AtomSem, Expr};

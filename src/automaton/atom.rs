@@ -1,0 +1,232 @@
+//! Atoms: the named conditions guards are made of (`Q_1` of eq. 6, `Q_2` of
+//! eq. 7, "target too far" of eq. 2, …).
+//!
+//! An atom is either an opaque predicate on the state `X`, which only a
+//! concrete search can reason about, or a linear constraint `a·x (op) b` on a
+//! state that exposes a vector of reals ([`RealVector`]), which the verifier
+//! decides exactly by linear programming.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Index of an atom in its automaton, in declaration order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct AtomId(pub(crate) u32);
+
+impl AtomId {
+    /// Position of the atom in declaration order.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl fmt::Display for AtomId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "a{}", self.0)
+    }
+}
+
+/// Comparison of a linear atom `a·x (op) b`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cmp {
+    /// `a·x <= b`.
+    Le,
+    /// `a·x < b`.
+    Lt,
+    /// `a·x >= b`.
+    Ge,
+    /// `a·x > b`.
+    Gt,
+    /// `a·x == b`, within [`EQ_TOLERANCE`].
+    Eq,
+}
+
+impl fmt::Display for Cmp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Cmp::Le => "<=",
+            Cmp::Lt => "<",
+            Cmp::Ge => ">=",
+            Cmp::Gt => ">",
+            Cmp::Eq => "==",
+        })
+    }
+}
+
+/// Relative tolerance of [`Cmp::Eq`]: `a·x == b` holds when
+/// `|a·x - b| <= EQ_TOLERANCE · (1 + |b|)`. Exact floating-point equality
+/// would almost never hold on a computed state.
+pub const EQ_TOLERANCE: f64 = 1e-9;
+
+/// A state that exposes a vector of reals: needed for linear atoms and ODE
+/// flows only.
+pub trait RealVector {
+    /// The reals, always of the same length for one automaton.
+    fn reals(&self) -> Vec<f64>;
+    /// Overwrites the reals (the rest of the state is left alone).
+    fn set_reals(&mut self, v: &[f64]);
+    /// Writes the reals into `out` (cleared first). The default calls
+    /// [`reals`](RealVector::reals); override it to avoid allocating on every
+    /// guard evaluation.
+    fn reals_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.reals());
+    }
+}
+
+impl RealVector for Vec<f64> {
+    fn reals(&self) -> Vec<f64> {
+        self.clone()
+    }
+    fn set_reals(&mut self, v: &[f64]) {
+        self.clear();
+        self.extend_from_slice(v);
+    }
+    fn reals_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(self);
+    }
+}
+
+impl<const N: usize> RealVector for [f64; N] {
+    fn reals(&self) -> Vec<f64> {
+        self.to_vec()
+    }
+    fn set_reals(&mut self, v: &[f64]) {
+        for (x, y) in self.iter_mut().zip(v) {
+            *x = *y;
+        }
+    }
+    fn reals_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend_from_slice(self);
+    }
+}
+
+/// The constraint `a·x (op) b` of a linear atom.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearConstraint {
+    /// Coefficients, one per real of the state.
+    pub a: Vec<f64>,
+    /// The comparison.
+    pub cmp: Cmp,
+    /// Right-hand side.
+    pub b: f64,
+}
+
+impl LinearConstraint {
+    /// `a·x`, over the common length of `a` and `x`.
+    pub fn lhs(&self, x: &[f64]) -> f64 {
+        self.a.iter().zip(x).map(|(a, x)| a * x).sum()
+    }
+
+    /// Whether `x` satisfies the constraint (`x` must have `a.len()` reals;
+    /// a point of another length satisfies nothing).
+    pub fn holds(&self, x: &[f64]) -> bool {
+        if x.len() != self.a.len() {
+            return false;
+        }
+        let l = self.lhs(x);
+        match self.cmp {
+            Cmp::Le => l <= self.b,
+            Cmp::Lt => l < self.b,
+            Cmp::Ge => l >= self.b,
+            Cmp::Gt => l > self.b,
+            Cmp::Eq => (l - self.b).abs() <= EQ_TOLERANCE * (1.0 + self.b.abs()),
+        }
+    }
+}
+
+impl fmt::Display for LinearConstraint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut first = true;
+        for (i, &a) in self.a.iter().enumerate() {
+            if a == 0.0 {
+                continue;
+            }
+            let mag = a.abs();
+            let sign = if a < 0.0 { "-" } else { "+" };
+            if first {
+                if a < 0.0 {
+                    f.write_str("-")?;
+                }
+            } else {
+                write!(f, " {sign} ")?;
+            }
+            if mag != 1.0 {
+                write!(f, "{mag} ")?;
+            }
+            write!(f, "x{i}")?;
+            first = false;
+        }
+        if first {
+            f.write_str("0")?;
+        }
+        write!(f, " {} {}", self.cmp, self.b)
+    }
+}
+
+/// What an atom means.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AtomKind<'a> {
+    /// An opaque predicate on the state.
+    Opaque,
+    /// A linear constraint on the state's reals.
+    Linear(&'a LinearConstraint),
+}
+
+/// A read-only view of one atom of an automaton.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtomView<'a> {
+    /// Its index.
+    pub id: AtomId,
+    /// Its name, as used in guards.
+    pub name: &'a str,
+    /// The paper equation it comes from, if given (`"eq. 6"`).
+    pub equation: Option<&'a str>,
+    /// A sentence saying what it means (for linear atoms, the constraint).
+    pub meaning: &'a str,
+    /// Its semantics.
+    pub kind: AtomKind<'a>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_constraint_semantics() {
+        let c = |cmp| LinearConstraint {
+            a: vec![1.0, -2.0],
+            cmp,
+            b: 1.0,
+        };
+        let x = [3.0, 1.0]; // a·x = 1
+        assert!(c(Cmp::Le).holds(&x));
+        assert!(!c(Cmp::Lt).holds(&x));
+        assert!(c(Cmp::Ge).holds(&x));
+        assert!(!c(Cmp::Gt).holds(&x));
+        assert!(c(Cmp::Eq).holds(&x));
+        assert!(c(Cmp::Eq).holds(&[3.0 + 1e-12, 1.0]));
+        assert!(!c(Cmp::Eq).holds(&[3.1, 1.0]));
+        assert!(!c(Cmp::Le).holds(&[3.0]), "wrong length satisfies nothing");
+    }
+
+    #[test]
+    fn linear_constraint_prints_readably() {
+        let c = LinearConstraint {
+            a: vec![1.0, 0.0, -2.5],
+            cmp: Cmp::Lt,
+            b: 4.0,
+        };
+        assert_eq!(c.to_string(), "x0 - 2.5 x2 < 4");
+        let c = LinearConstraint {
+            a: vec![-1.0],
+            cmp: Cmp::Ge,
+            b: 0.0,
+        };
+        assert_eq!(c.to_string(), "-x0 >= 0");
+    }
+}

@@ -1,0 +1,546 @@
+//! Guards: boolean expressions over named atoms (the sets `g(q_i, q_j)` of
+//! section III-A, written as in eqs. 8–10 with `|` for ∪, `&` for ∩, `!` for
+//! the complement and `\` for the relative complement).
+//!
+//! # Grammar
+//!
+//! ```text
+//! or    := diff ( '|' diff )*
+//! diff  := and  ( '\' and )*          (left-associative: a \ b \ c = (a \ b) \ c)
+//! and   := not  ( '&' not )*
+//! not   := '!' not | atom
+//! atom  := 'true' | 'false' | IDENT | '(' or ')'
+//! IDENT := [A-Za-z_][A-Za-z0-9_]*     (except `true` and `false`)
+//! ```
+//!
+//! Precedence, tightest first: `!`, `&`, `\`, `|`. So `A | B \ C & D` reads
+//! `A | (B \ (C & D))`. Whitespace is ignored. Binary operators associate to
+//! the left, and [`Display`](std::fmt::Display) prints the fewest parentheses
+//! that parse back to the same tree: `parse(g.to_string()) == g`.
+
+use std::collections::BTreeSet;
+use std::fmt;
+
+/// Deepest nesting [`Guard::parse`] accepts (and the builder accepts in
+/// guards built in code), so that evaluating a guard never exhausts the stack.
+pub const MAX_GUARD_DEPTH: usize = 200;
+
+/// Errors in the text of a guard.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GuardParseError {
+    /// A character that is no part of the grammar.
+    #[error("unexpected character `{ch}` at byte {pos}")]
+    UnexpectedChar {
+        /// Byte offset in the text.
+        pos: usize,
+        /// The character.
+        ch: char,
+    },
+    /// A token where another was expected.
+    #[error("expected {expected} at byte {pos}, found `{found}`")]
+    Unexpected {
+        /// Byte offset in the text.
+        pos: usize,
+        /// What the grammar wanted there.
+        expected: &'static str,
+        /// The token found.
+        found: String,
+    },
+    /// The text ended too early.
+    #[error("expected {expected} at the end of the guard")]
+    UnexpectedEnd {
+        /// What the grammar wanted there.
+        expected: &'static str,
+    },
+    /// Nesting deeper than [`MAX_GUARD_DEPTH`].
+    #[error("guard nested deeper than {max} levels")]
+    TooDeep {
+        /// The limit.
+        max: usize,
+    },
+}
+
+/// A guard: a boolean expression over named atoms.
+///
+/// `Diff(a, b)` is the relative complement `a \ b`, i.e. `a & !b`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Guard {
+    /// Always holds.
+    True,
+    /// Never holds.
+    False,
+    /// A named atom (declared on the builder).
+    Atom(String),
+    /// Complement.
+    Not(Box<Guard>),
+    /// Intersection.
+    And(Box<Guard>, Box<Guard>),
+    /// Union.
+    Or(Box<Guard>, Box<Guard>),
+    /// Relative complement `a \ b` = `a & !b` (eqs. 8–10).
+    Diff(Box<Guard>, Box<Guard>),
+}
+
+impl Default for Guard {
+    fn default() -> Self {
+        Guard::True
+    }
+}
+
+impl Guard {
+    /// Parses the grammar of the [module docs](self).
+    pub fn parse(text: &str) -> Result<Guard, GuardParseError> {
+        let tokens = lex(text)?;
+        let mut p = Parser {
+            tokens: &tokens,
+            at: 0,
+        };
+        let (g, _) = p.or(0)?;
+        match p.peek() {
+            None => Ok(g),
+            Some((pos, tok)) => Err(GuardParseError::Unexpected {
+                pos: *pos,
+                expected: "an operator or the end",
+                found: tok.to_string(),
+            }),
+        }
+    }
+
+    /// The atom `name`.
+    pub fn atom(name: &str) -> Guard {
+        Guard::Atom(name.to_string())
+    }
+
+    /// `self & o`.
+    pub fn and(self, o: Guard) -> Guard {
+        Guard::And(Box::new(self), Box::new(o))
+    }
+
+    /// `self | o`.
+    pub fn or(self, o: Guard) -> Guard {
+        Guard::Or(Box::new(self), Box::new(o))
+    }
+
+    /// `!self`.
+    #[allow(clippy::should_implement_trait)] // the name the API contract uses
+    pub fn not(self) -> Guard {
+        Guard::Not(Box::new(self))
+    }
+
+    /// `self \ o`, the relative complement (eqs. 8–10).
+    pub fn minus(self, o: Guard) -> Guard {
+        Guard::Diff(Box::new(self), Box::new(o))
+    }
+
+    /// The names of the atoms the guard mentions.
+    pub fn atoms(&self) -> BTreeSet<String> {
+        let mut out = BTreeSet::new();
+        self.collect_atoms(&mut out);
+        out
+    }
+
+    fn collect_atoms(&self, out: &mut BTreeSet<String>) {
+        match self {
+            Guard::True | Guard::False => {}
+            Guard::Atom(a) => {
+                out.insert(a.clone());
+            }
+            Guard::Not(g) => g.collect_atoms(out),
+            Guard::And(a, b) | Guard::Or(a, b) | Guard::Diff(a, b) => {
+                a.collect_atoms(out);
+                b.collect_atoms(out);
+            }
+        }
+    }
+
+    /// Nesting depth (an atom has depth 1).
+    pub fn depth(&self) -> usize {
+        match self {
+            Guard::True | Guard::False | Guard::Atom(_) => 1,
+            Guard::Not(g) => 1 + g.depth(),
+            Guard::And(a, b) | Guard::Or(a, b) | Guard::Diff(a, b) => 1 + a.depth().max(b.depth()),
+        }
+    }
+
+    /// The reference semantics: evaluates the guard with `value_of` giving
+    /// each atom's truth value. Short-circuits left to right.
+    pub fn eval(&self, value_of: &mut dyn FnMut(&str) -> bool) -> bool {
+        match self {
+            Guard::True => true,
+            Guard::False => false,
+            Guard::Atom(a) => value_of(a),
+            Guard::Not(g) => !g.eval(value_of),
+            Guard::And(a, b) => a.eval(value_of) && b.eval(value_of),
+            Guard::Or(a, b) => a.eval(value_of) || b.eval(value_of),
+            Guard::Diff(a, b) => a.eval(value_of) && !b.eval(value_of),
+        }
+    }
+
+    /// Binding strength for printing: larger binds tighter.
+    fn precedence(&self) -> u8 {
+        match self {
+            Guard::Or(..) => 1,
+            Guard::Diff(..) => 2,
+            Guard::And(..) => 3,
+            Guard::Not(_) => 4,
+            Guard::True | Guard::False | Guard::Atom(_) => 5,
+        }
+    }
+
+    fn fmt_at(&self, f: &mut fmt::Formatter<'_>, min: u8) -> fmt::Result {
+        let own = self.precedence();
+        if own < min {
+            f.write_str("(")?;
+            self.fmt_at(f, 0)?;
+            return f.write_str(")");
+        }
+        match self {
+            Guard::True => f.write_str("true"),
+            Guard::False => f.write_str("false"),
+            Guard::Atom(a) => f.write_str(a),
+            Guard::Not(g) => {
+                f.write_str("!")?;
+                g.fmt_at(f, own)
+            }
+            Guard::And(a, b) | Guard::Or(a, b) | Guard::Diff(a, b) => {
+                let op = match self {
+                    Guard::And(..) => " & ",
+                    Guard::Or(..) => " | ",
+                    _ => " \\ ",
+                };
+                // Left-associative: the left operand may have the same
+                // precedence, the right one must bind tighter.
+                a.fmt_at(f, own)?;
+                f.write_str(op)?;
+                b.fmt_at(f, own + 1)
+            }
+        }
+    }
+}
+
+impl fmt::Display for Guard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.fmt_at(f, 0)
+    }
+}
+
+impl std::str::FromStr for Guard {
+    type Err = GuardParseError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Guard::parse(s)
+    }
+}
+
+impl serde::Serialize for Guard {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Guard {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        Guard::parse(&text).map_err(serde::de::Error::custom)
+    }
+}
+
+/// `true` when `name` is a valid atom identifier of the grammar.
+pub fn is_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    match chars.next() {
+        Some(c) if c.is_ascii_alphabetic() || c == '_' => {}
+        _ => return false,
+    }
+    chars.all(|c| c.is_ascii_alphanumeric() || c == '_') && name != "true" && name != "false"
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Token {
+    Or,
+    And,
+    Not,
+    Diff,
+    Open,
+    Close,
+    True,
+    False,
+    Ident(String),
+}
+
+impl fmt::Display for Token {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Token::Or => f.write_str("|"),
+            Token::And => f.write_str("&"),
+            Token::Not => f.write_str("!"),
+            Token::Diff => f.write_str("\\"),
+            Token::Open => f.write_str("("),
+            Token::Close => f.write_str(")"),
+            Token::True => f.write_str("true"),
+            Token::False => f.write_str("false"),
+            Token::Ident(s) => f.write_str(s),
+        }
+    }
+}
+
+fn lex(text: &str) -> Result<Vec<(usize, Token)>, GuardParseError> {
+    let mut out = Vec::new();
+    let mut chars = text.char_indices().peekable();
+    while let Some((pos, ch)) = chars.next() {
+        let tok = match ch {
+            c if c.is_whitespace() => continue,
+            '|' => Token::Or,
+            '&' => Token::And,
+            '!' => Token::Not,
+            '\\' => Token::Diff,
+            '(' => Token::Open,
+            ')' => Token::Close,
+            c if c.is_ascii_alphabetic() || c == '_' => {
+                let mut end = pos + c.len_utf8();
+                while let Some(&(p, c)) = chars.peek() {
+                    if c.is_ascii_alphanumeric() || c == '_' {
+                        end = p + c.len_utf8();
+                        chars.next();
+                    } else {
+                        break;
+                    }
+                }
+                match &text[pos..end] {
+                    "true" => Token::True,
+                    "false" => Token::False,
+                    word => Token::Ident(word.to_string()),
+                }
+            }
+            ch => return Err(GuardParseError::UnexpectedChar { pos, ch }),
+        };
+        out.push((pos, tok));
+    }
+    Ok(out)
+}
+
+struct Parser<'t> {
+    tokens: &'t [(usize, Token)],
+    at: usize,
+}
+
+/// A parsed sub-expression and its depth, tracked while parsing so that no
+/// tree deeper than [`MAX_GUARD_DEPTH`] is ever built.
+type Parsed = (Guard, usize);
+
+fn too_deep(depth: usize) -> Result<usize, GuardParseError> {
+    if depth > MAX_GUARD_DEPTH {
+        Err(GuardParseError::TooDeep {
+            max: MAX_GUARD_DEPTH,
+        })
+    } else {
+        Ok(depth)
+    }
+}
+
+impl Parser<'_> {
+    fn peek(&self) -> Option<&(usize, Token)> {
+        self.tokens.get(self.at)
+    }
+
+    fn eat(&mut self, t: &Token) -> bool {
+        if self.peek().map(|(_, k)| k) == Some(t) {
+            self.at += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// One left-associative binary level: `next (op next)*`.
+    fn binary(
+        &mut self,
+        op: Token,
+        next: fn(&mut Self, usize) -> Result<Parsed, GuardParseError>,
+        make: fn(Box<Guard>, Box<Guard>) -> Guard,
+        nesting: usize,
+    ) -> Result<Parsed, GuardParseError> {
+        let (mut left, mut depth) = next(self, nesting)?;
+        while self.eat(&op) {
+            let (right, d) = next(self, nesting)?;
+            depth = too_deep(1 + depth.max(d))?;
+            left = make(Box::new(left), Box::new(right));
+        }
+        Ok((left, depth))
+    }
+
+    fn or(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
+        self.binary(Token::Or, Self::diff, Guard::Or, nesting)
+    }
+
+    fn diff(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
+        self.binary(Token::Diff, Self::and, Guard::Diff, nesting)
+    }
+
+    fn and(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
+        self.binary(Token::And, Self::not, Guard::And, nesting)
+    }
+
+    /// `nesting` counts the `!` and `(` around the current position, which
+    /// bounds the parser's own recursion.
+    fn not(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
+        if self.eat(&Token::Not) {
+            too_deep(nesting + 1)?;
+            let (inner, d) = self.not(nesting + 1)?;
+            Ok((Guard::Not(Box::new(inner)), too_deep(d + 1)?))
+        } else {
+            self.primary(nesting)
+        }
+    }
+
+    fn primary(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
+        let Some((pos, tok)) = self.peek().cloned() else {
+            return Err(GuardParseError::UnexpectedEnd {
+                expected: "an atom, `true`, `false`, `!` or `(`",
+            });
+        };
+        self.at += 1;
+        match tok {
+            Token::True => Ok((Guard::True, 1)),
+            Token::False => Ok((Guard::False, 1)),
+            Token::Ident(name) => Ok((Guard::Atom(name), 1)),
+            Token::Open => {
+                too_deep(nesting + 1)?;
+                let inner = self.or(nesting + 1)?;
+                match self.peek() {
+                    Some((_, Token::Close)) => {
+                        self.at += 1;
+                        Ok(inner)
+                    }
+                    Some((pos, tok)) => Err(GuardParseError::Unexpected {
+                        pos: *pos,
+                        expected: "`)`",
+                        found: tok.to_string(),
+                    }),
+                    None => Err(GuardParseError::UnexpectedEnd { expected: "`)`" }),
+                }
+            }
+            other => Err(GuardParseError::Unexpected {
+                pos,
+                expected: "an atom, `true`, `false`, `!` or `(`",
+                found: other.to_string(),
+            }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s: &str) -> Guard {
+        Guard::parse(s).unwrap()
+    }
+
+    #[test]
+    fn precedence_is_not_and_diff_or() {
+        let a = || Guard::atom("A");
+        let b = || Guard::atom("B");
+        let c = || Guard::atom("C");
+        let d = || Guard::atom("D");
+        assert_eq!(p("A | B \\ C & D"), a().or(b().minus(c().and(d()))));
+        assert_eq!(p("!A & B"), a().not().and(b()));
+        assert_eq!(p("A \\ B \\ C"), a().minus(b()).minus(c()));
+        assert_eq!(p("(A | B) & !C"), a().or(b()).and(c().not()));
+    }
+
+    #[test]
+    fn display_uses_minimal_parentheses() {
+        let g = Guard::atom("Q1")
+            .or(Guard::atom("Q2"))
+            .and(Guard::atom("FAR").not());
+        assert_eq!(g.to_string(), "(Q1 | Q2) & !FAR");
+        assert_eq!(p("A & (B & C)").to_string(), "A & (B & C)");
+        assert_eq!(p("(A & B) & C").to_string(), "A & B & C");
+        assert_eq!(p("!(A | B)").to_string(), "!(A | B)");
+        assert_eq!(p("(A \\ B) | C").to_string(), "A \\ B | C");
+        assert_eq!(p("A \\ (B | C)").to_string(), "A \\ (B | C)");
+    }
+
+    #[test]
+    fn round_trip_is_structural() {
+        for s in [
+            "true",
+            "!false",
+            "A | B | C",
+            "A | (B | C)",
+            "!!A",
+            "(Q1 | Q2) \\ FAR",
+            "A & !(B \\ C) | D",
+            "A \\ (B \\ C)",
+        ] {
+            let g = p(s);
+            assert_eq!(p(&g.to_string()), g, "{s}");
+        }
+    }
+
+    #[test]
+    fn errors_state_where() {
+        assert!(matches!(
+            Guard::parse("A + B"),
+            Err(GuardParseError::UnexpectedChar { pos: 2, ch: '+' })
+        ));
+        assert!(matches!(
+            Guard::parse("A &"),
+            Err(GuardParseError::UnexpectedEnd { .. })
+        ));
+        assert!(matches!(
+            Guard::parse("(A"),
+            Err(GuardParseError::UnexpectedEnd { .. })
+        ));
+        assert!(matches!(
+            Guard::parse("A B"),
+            Err(GuardParseError::Unexpected { pos: 2, .. })
+        ));
+        assert!(matches!(
+            Guard::parse(""),
+            Err(GuardParseError::UnexpectedEnd { .. })
+        ));
+        let deep = format!("{}A{}", "(".repeat(500), ")".repeat(500));
+        assert!(matches!(
+            Guard::parse(&deep),
+            Err(GuardParseError::TooDeep { .. })
+        ));
+        let nots = format!("{}A", "!".repeat(500));
+        assert!(matches!(
+            Guard::parse(&nots),
+            Err(GuardParseError::TooDeep { .. })
+        ));
+        let chain = vec!["A"; 1000].join(" & ");
+        assert!(matches!(
+            Guard::parse(&chain),
+            Err(GuardParseError::TooDeep { .. })
+        ));
+        assert!(Guard::parse(&vec!["A"; 100].join(" & ")).is_ok());
+        assert!(Guard::parse("é").is_err());
+    }
+
+    #[test]
+    fn eval_follows_set_semantics() {
+        let g = p("(A | B) \\ C");
+        let mut val = |a: bool, b: bool, c: bool| {
+            g.eval(&mut |n| match n {
+                "A" => a,
+                "B" => b,
+                _ => c,
+            })
+        };
+        assert!(val(true, false, false));
+        assert!(!val(true, false, true));
+        assert!(!val(false, false, false));
+    }
+
+    #[test]
+    fn identifiers() {
+        assert!(is_identifier("FAR"));
+        assert!(is_identifier("_q1"));
+        assert!(!is_identifier("1q"));
+        assert!(!is_identifier("true"));
+        assert!(!is_identifier(""));
+        assert!(!is_identifier("a-b"));
+    }
+}
