@@ -154,10 +154,12 @@ impl Rk4Scratch {
     }
 }
 
+type ResetMap<X> = Arc<dyn Fn(&mut X) + Send + Sync>;
+
 /// A named reset map `x -> x'` applied when an edge is taken.
 pub struct Reset<X> {
     name: String,
-    map: Option<Arc<dyn Fn(&mut X) + Send + Sync>>,
+    map: Option<ResetMap<X>>,
 }
 
 impl<X> Reset<X> {

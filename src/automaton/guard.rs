@@ -63,9 +63,10 @@ pub enum GuardParseError {
 /// A guard: a boolean expression over named atoms.
 ///
 /// `Diff(a, b)` is the relative complement `a \ b`, i.e. `a & !b`.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Default)]
 pub enum Guard {
-    /// Always holds.
+    /// Always holds (the default).
+    #[default]
     True,
     /// Never holds.
     False,
@@ -79,12 +80,6 @@ pub enum Guard {
     Or(Box<Guard>, Box<Guard>),
     /// Relative complement `a \ b` = `a & !b` (eqs. 8–10).
     Diff(Box<Guard>, Box<Guard>),
-}
-
-impl Default for Guard {
-    fn default() -> Self {
-        Guard::True
-    }
 }
 
 impl Guard {
@@ -522,7 +517,7 @@ mod tests {
     #[test]
     fn eval_follows_set_semantics() {
         let g = p("(A | B) \\ C");
-        let mut val = |a: bool, b: bool, c: bool| {
+        let val = |a: bool, b: bool, c: bool| {
             g.eval(&mut |n| match n {
                 "A" => a,
                 "B" => b,

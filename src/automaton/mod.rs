@@ -49,5 +49,4 @@ pub use flow::{Flow, Ode, Reset, Step, VectorField};
 pub use guard::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
 pub use model::{BuildError, Builder, EdgeId, EdgeView, FlowKind, HybridAutomaton, Mode};
 
-pub(crate) use exec::Evaluator;
 pub(crate) use model::{AtomSem, Expr};

@@ -310,10 +310,12 @@ pub(crate) struct RelationRec {
     pub(crate) expr: Expr,
 }
 
+type Measure<X> = Arc<dyn Fn(&X) -> f64 + Send + Sync>;
+
 pub(crate) struct VariantRec<X> {
     pub(crate) name: String,
     pub(crate) edges: Vec<u32>,
-    pub(crate) measure: Arc<dyn Fn(&X) -> f64 + Send + Sync>,
+    pub(crate) measure: Measure<X>,
 }
 
 pub(crate) struct BudgetRec {
@@ -681,7 +683,7 @@ pub struct Builder<Q, X> {
     atoms: Vec<AtomRec<X>>,
     edges: Vec<EdgeDecl<Q, X>>,
     relations: Vec<(String, Guard)>,
-    variants: Vec<(String, Vec<String>, Arc<dyn Fn(&X) -> f64 + Send + Sync>)>,
+    variants: Vec<(String, Vec<String>, Measure<X>)>,
     budgets: Vec<(String, Vec<String>, u64)>,
     reals: Option<RealAccess<X>>,
 }
