@@ -24,6 +24,9 @@ pub(crate) struct Context<'a, Q, X> {
     drawn: Vec<Drawn<X>>,
     cases: u32,
     lp_cache: RefCell<HashMap<Vec<(u32, bool)>, LpResult>>,
+    /// Whether the relations can all hold together (`None`: a group of
+    /// linked relations has too many atoms to tell).
+    satisfiable: Option<bool>,
 }
 
 /// A condition on atom values (given by a valuation function).
@@ -51,13 +54,63 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                 }
             }
         }
-        Context {
+        let mut ctx = Context {
             aut,
             opts,
             drawn,
             cases,
             lp_cache: RefCell::new(HashMap::new()),
+            satisfiable: Some(true),
+        };
+        ctx.satisfiable = ctx.relations_satisfiable();
+        ctx
+    }
+
+    /// Decides whether some assignment satisfies every relation, one group
+    /// of relations linked by shared atoms at a time (groups share no atom,
+    /// so they are independent, up to linear atoms of different groups
+    /// constraining the same reals, which this does not see).
+    fn relations_satisfiable(&self) -> Option<bool> {
+        let rels = &self.aut.relations;
+        let atoms_of = |r: usize| {
+            let mut s = BTreeSet::new();
+            rels[r].expr.atoms(&mut s);
+            s
+        };
+        let mut done = vec![false; rels.len()];
+        let mut undecided = false;
+        for start in 0..rels.len() {
+            if done[start] {
+                continue;
+            }
+            let mut atoms = atoms_of(start);
+            done[start] = true;
+            loop {
+                let mut grew = false;
+                for (r, d) in done.iter_mut().enumerate() {
+                    let ra = atoms_of(r);
+                    if !*d && !ra.is_disjoint(&atoms) {
+                        atoms.extend(ra);
+                        *d = true;
+                        grew = true;
+                    }
+                }
+                if !grew {
+                    break;
+                }
+            }
+            let Some(space) = self.space(&atoms, true) else {
+                undecided = true;
+                continue;
+            };
+            let sat = space.masks().any(|m| {
+                self.consistent(&space, m) && !matches!(self.lp(&space, m), LpResult::Infeasible)
+            });
+            if !sat {
+                return Some(false);
+            }
         }
+        if undecided { None } else { Some(true) }
     }
 
     fn searched(&self) -> bool {
@@ -273,7 +326,7 @@ impl<Q: Mode, X: 'static> Context<'_, Q, X> {
             rel_atoms
                 .iter()
                 .enumerate()
-                .filter(|(_, ra)| !ra.is_empty() && ra.is_subset(&set))
+                .filter(|(_, ra)| ra.is_subset(&set))
                 .map(|(i, _)| i)
                 .collect()
         } else {
@@ -289,11 +342,12 @@ impl<Q: Mode, X: 'static> Context<'_, Q, X> {
     }
 
     fn consistent(&self, space: &Space, mask: u64) -> bool {
-        space.relations.iter().all(|&r| {
-            self.aut.relations[r]
-                .expr
-                .eval(&mut |a| space.value(mask, a))
-        })
+        self.satisfiable != Some(false)
+            && space.relations.iter().all(|&r| {
+                self.aut.relations[r]
+                    .expr
+                    .eval(&mut |a| space.value(mask, a))
+            })
     }
 }
 
@@ -602,6 +656,26 @@ pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<
             summary,
             vec![Witness::Counterexample { at }],
         ));
+    }
+    if !ctx.aut.relations.is_empty() {
+        let (verdict, summary) = match ctx.satisfiable {
+            Some(true) => (
+                Verdict::Pass,
+                "some assignment satisfies all relations together",
+            ),
+            Some(false) => (
+                Verdict::Fail,
+                "no assignment satisfies all relations together: every guard check is vacuous",
+            ),
+            None => (Verdict::Unverified, "too many linked atoms to decide"),
+        };
+        out.push(Check {
+            kind: CheckKind::Relation,
+            subject: "all relations together".to_string(),
+            verdict,
+            summary: summary.to_string(),
+            witnesses: Vec::new(),
+        });
     }
     out
 }
