@@ -40,6 +40,7 @@ fn desc() -> impl Strategy<Value = Desc> {
     })
 }
 
+#[allow(clippy::ptr_arg)] // the flow of a `Vec<f64>` state
 fn flow(x: &mut Vec<f64>) -> Step {
     x[0] += 1.0;
     Step::Advanced { dt: 1.0 }

@@ -98,8 +98,8 @@ fn the_overlap_is_reported_with_a_concrete_witness() {
     };
     assert_eq!(edges, &["refill", "shutdown"]);
     assert!(!resolved_by_priority);
-    assert_eq!(at.assignment["LOW"], true);
-    assert_eq!(at.assignment["EMPTY"], true);
+    assert!(at.assignment["LOW"]);
+    assert!(at.assignment["EMPTY"]);
     // The witness is a real state in both guards.
     let Concrete::Found { state } = &at.concrete else {
         panic!("{c}");
