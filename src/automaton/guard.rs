@@ -1,22 +1,5 @@
 //! Guards: boolean expressions over named atoms (the sets `g(q_i, q_j)` of
-//! section III-A, written as in eqs. 8–10 with `|` for ∪, `&` for ∩, `!` for
-//! the complement and `\` for the relative complement).
-//!
-//! # Grammar
-//!
-//! ```text
-//! or    := diff ( '|' diff )*
-//! diff  := and  ( '\' and )*          (left-associative: a \ b \ c = (a \ b) \ c)
-//! and   := not  ( '&' not )*
-//! not   := '!' not | atom
-//! atom  := 'true' | 'false' | IDENT | '(' or ')'
-//! IDENT := [A-Za-z_][A-Za-z0-9_]*     (except `true` and `false`)
-//! ```
-//!
-//! Precedence, tightest first: `!`, `&`, `\`, `|`. So `A | B \ C & D` reads
-//! `A | (B \ (C & D))`. Whitespace is ignored. Binary operators associate to
-//! the left, and [`Display`](std::fmt::Display) prints the fewest parentheses
-//! that parse back to the same tree: `parse(g.to_string()) == g`.
+//! section III-A, written as in eqs. 8–10). The grammar is on [`Guard`].
 
 use std::collections::BTreeSet;
 use std::fmt;
@@ -60,9 +43,26 @@ pub enum GuardParseError {
     },
 }
 
-/// A guard: a boolean expression over named atoms.
+/// A guard: a boolean expression over named atoms, with `|` for ∪, `&` for
+/// ∩, `!` for the complement and `\` for the relative complement of eqs.
+/// 8–10 (`Diff(a, b)` is `a \ b`, i.e. `a & !b`).
 ///
-/// `Diff(a, b)` is the relative complement `a \ b`, i.e. `a & !b`.
+/// # Grammar
+///
+/// ```text
+/// or    := diff ( '|' diff )*
+/// diff  := and  ( '\' and )*          (left-associative: a \ b \ c = (a \ b) \ c)
+/// and   := not  ( '&' not )*
+/// not   := '!' not | atom
+/// atom  := 'true' | 'false' | IDENT | '(' or ')'
+/// IDENT := [A-Za-z_][A-Za-z0-9_]*     (except `true` and `false`)
+/// ```
+///
+/// Precedence, tightest first: `!`, `&`, `\`, `|`. So `A | B \ C & D` reads
+/// `A | (B \ (C & D))`. Whitespace is ignored. Binary operators associate to
+/// the left, and [`Display`](std::fmt::Display) prints the fewest
+/// parentheses that parse back to the same tree:
+/// `Guard::parse(&g.to_string()) == Ok(g)`, e.g. `(Q1 | Q2) & !FAR`.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Default)]
 pub enum Guard {
     /// Always holds (the default).
@@ -83,7 +83,8 @@ pub enum Guard {
 }
 
 impl Guard {
-    /// Parses the grammar of the [module docs](self).
+    /// Parses the grammar above; nesting deeper than [`MAX_GUARD_DEPTH`] is
+    /// an error.
     pub fn parse(text: &str) -> Result<Guard, GuardParseError> {
         let tokens = lex(text)?;
         let mut p = Parser {
