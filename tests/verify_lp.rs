@@ -79,6 +79,11 @@ proptest! {
                     prop_assert!(false, "{c}");
                     unreachable!()
                 };
+                if at.assignment.is_empty() {
+                    // Constant guards: every point is in both.
+                    prop_assert!(both(&vec![0.0; DIM]));
+                    return Ok(());
+                }
                 let p = at.point.clone().unwrap_or_default();
                 prop_assert_eq!(p.len(), DIM, "{}", c);
                 match at.concrete {
@@ -122,6 +127,10 @@ proptest! {
             prop_assert_eq!(c.verdict, Verdict::Fail);
             for w in &c.witnesses {
                 let Witness::Gap { at } = w else { unreachable!() };
+                if at.assignment.is_empty() {
+                    prop_assert!(neither(&vec![0.0; DIM]));
+                    continue;
+                }
                 let p = at.point.clone().unwrap();
                 match at.concrete {
                     Concrete::Point => prop_assert!(neither(&p), "{c}"),
@@ -131,4 +140,29 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn constant_guards_overlap_everywhere() {
+    let atoms = vec![
+        LinearConstraint {
+            a: vec![1.0, 0.0],
+            cmp: Cmp::Le,
+            b: 0.0,
+        };
+        ATOMS
+    ];
+    let h = model(&atoms, &Guard::True, &Guard::parse("!false").unwrap());
+    let c = disjointness(&h, 0, &VerifyOptions::new());
+    assert_eq!(c.verdict, Verdict::Fail);
+    let Witness::Overlap { at, .. } = &c.witnesses[0] else {
+        panic!("{c}")
+    };
+    assert_eq!(at.concrete, Concrete::Point);
+    assert!(at.assignment.is_empty() && at.point.is_none());
+    // And a mode with stay `false` and guards `false` has a gap everywhere.
+    let h = model(&atoms, &Guard::False, &Guard::False);
+    let c = exhaustiveness(&h, 0, &VerifyOptions::new());
+    assert_eq!(c.verdict, Verdict::Fail);
+    assert_eq!(c.witnesses.len(), 1);
 }

@@ -366,9 +366,12 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         self
     }
 
-    /// Runs from mode `q0` (normally an initial mode; any mode may be used to
-    /// exercise a fragment) and state `x0`. `observe` maps the state to what
-    /// the trace records; it is not called with [`TraceLevel::Off`].
+    /// Runs from mode `q0` (normally an initial mode; any mode of the
+    /// automaton may be used to exercise a fragment, an unknown one ends the
+    /// run at once with [`Termination::Blocked`]) and state `x0`. `observe`
+    /// maps the state to what the trace records; it is not called with
+    /// [`TraceLevel::Off`]. Never panics on its own account (a user's flow,
+    /// atom or reset may).
     pub fn run<S: Serialize + Clone>(
         &self,
         q0: Q,

@@ -43,7 +43,11 @@ pub type VectorField = dyn Fn(&[f64], &mut [f64]) + Send + Sync;
 /// An autonomous ODE `dx/dt = F(x)` on the state's reals, integrated by
 /// fixed-step RK4 with step `step`. A jump is located inside the step in
 /// which an outgoing guard becomes true (or the stay guard false) by
-/// bisection on the step length, to `event_tolerance` in time. Put time in
+/// bisection on the step length, to `event_tolerance` in time: the state
+/// after the step is the first one found (within the tolerance) at which
+/// the flow must stop, so the guard holds there. Guards are read at the end
+/// of each step only: a guard that becomes true and false again inside one
+/// step is missed, so choose `step` below the shortest event. Put time in
 /// the state if `F` depends on it.
 #[derive(Clone)]
 pub struct Ode {

@@ -198,7 +198,9 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                 continue;
             };
             let point = (!p.is_empty()).then(|| p.clone());
-            if all_linear && !p.is_empty() {
+            // With no atom involved the predicate is a constant, realised
+            // by any point.
+            if all_linear && (!p.is_empty() || relevant.is_empty()) {
                 let at_point = |a: u32| self.linear(a).is_some_and(|c| c.holds(&p));
                 if pred(&mut |a| at_point(a)) {
                     return Realisation {

@@ -90,7 +90,8 @@ pub(crate) fn decide(
             Err(branches) => splits.push(branches),
         }
     }
-    // At most 2^k branches for k negated equalities.
+    // 2^k branches for k negated equalities; beyond 16 the rest are
+    // dropped, which can only make the answer more permissive.
     let k = splits.len().min(16);
     let mut undecided = None;
     for pick in 0u32..(1u32 << k) {

@@ -33,6 +33,39 @@
 //!
 //! Overlaps between edges of different priorities are
 //! [`Verdict::ResolvedByPriority`]: the executor takes the higher one.
+//!
+//! Relations prune a mode's enumeration when they share atoms with its
+//! guards (directly or through other relations). Linear atoms of unrelated
+//! relations still constrain the same reals, which the pruning does not
+//! see: that can only add witnesses, never hide one. The cost is
+//! exponential in the atoms of one mode (capped by
+//! [`VerifyConfig::max_atoms`]), with one small LP per distinct set of
+//! linear literals.
+//!
+//! ```
+//! use hybrid_robot::automaton::*;
+//! use hybrid_robot::verify::{self, CheckKind, Concrete, Verdict, VerifyOptions, Witness};
+//!
+//! // Two guards out of `idle` that both hold for x in [1, 2].
+//! let h: HybridAutomaton<&str, [f64; 1]> = HybridAutomaton::builder("overlap")
+//!     .mode("idle", |_: &mut [f64; 1]| Step::Advanced { dt: 1.0 })
+//!     .terminal("a")
+//!     .terminal("b")
+//!     .initial("idle")
+//!     .linear_atom("BELOW_2", None, vec![1.0], Cmp::Le, 2.0)
+//!     .linear_atom("ABOVE_1", None, vec![1.0], Cmp::Ge, 1.0)
+//!     .edge("to_a", "idle", "a", Guard::atom("BELOW_2"), Reset::identity(), None)
+//!     .edge("to_b", "idle", "b", Guard::atom("ABOVE_1"), Reset::identity(), None)
+//!     .build()
+//!     .unwrap();
+//! let report = verify::verify(&h, &VerifyOptions::new());
+//! let check = report.find(CheckKind::Disjointness, "mode `idle`").unwrap();
+//! assert_eq!(check.verdict, Verdict::Fail);
+//! let Witness::Overlap { at, .. } = &check.witnesses[0] else { unreachable!() };
+//! assert_eq!(at.concrete, Concrete::Point);
+//! let x = at.point.as_ref().unwrap()[0];
+//! assert!((1.0..=2.0).contains(&x));
+//! ```
 
 mod graph;
 mod guards;
