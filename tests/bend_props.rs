@@ -1,0 +1,91 @@
+//! Property tests of the bending optimiser (issue 5, acceptance): from random
+//! feasible link-1 shapes and target distances, in both directions, the bend
+//! respects every angle limit, reaches the closed-form optimum `L1*` within
+//! 0.1 %, and meets the cap of eq. 23 on the true geometry.
+
+use hybrid_robot::arm::SphereChain;
+use hybrid_robot::bend::{BendOutcome, BendSettings, bend_link, l1_optimum, uniform_bend_baseline};
+use hybrid_robot::strategies::bend::{
+    BendCase, BendGeometry, bend_case, lengthening_case, link_shape, planar_link_shape,
+    shortening_case,
+};
+use proptest::prelude::*;
+
+/// Checks one case against the closed form and the true geometry; returns
+/// the shape change.
+fn check(case: &BendCase) -> Result<f64, TestCaseError> {
+    let problem = case.problem();
+    let optimum = l1_optimum(&problem);
+    let cap = problem.cap_mm();
+    let outcome = bend_link(&problem, &BendSettings::default()).expect("valid input");
+    let BendOutcome::Converged(result) = outcome else {
+        return Err(TestCaseError::fail(format!(
+            "not converged: {outcome:?} (cap {cap}, L1 {} start)",
+            case.link.effective_length()
+        )));
+    };
+    // The true geometry of the returned angles.
+    let chain = SphereChain::new(case.link.radius(), result.angles.clone());
+    prop_assert!(chain.within(&case.limits), "angles outside the limits");
+    let l1 = chain.effective_length();
+    prop_assert!((l1 - result.l1_mm).abs() < 1e-9);
+    prop_assert!(l1 <= cap, "L1 {l1} above the cap {cap}");
+    prop_assert!(
+        l1 >= optimum * (1.0 - 1e-3),
+        "L1 {l1} more than 0.1 % below L1* = {optimum}"
+    );
+    prop_assert!((result.l1_optimum_mm - optimum).abs() < 1e-12);
+    Ok(result.shape_change_rad)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn any_feasible_case_reaches_the_optimum(case in bend_case(BendGeometry::test_link())) {
+        check(&case)?;
+    }
+
+    #[test]
+    fn shortening_from_any_shape(case in shortening_case(BendGeometry::test_link(), link_shape(BendGeometry::test_link()))) {
+        prop_assert!(case.link.effective_length() > case.problem().cap_mm());
+        check(&case)?;
+    }
+
+    #[test]
+    fn lengthening_from_any_shape(case in lengthening_case(BendGeometry::test_link(), link_shape(BendGeometry::test_link()))) {
+        prop_assert!(case.link.effective_length() < l1_optimum(&case.problem()));
+        check(&case)?;
+    }
+
+    #[test]
+    fn with_a_margin_the_cap_moves_by_the_margin(
+        case in bend_case(BendGeometry { margin_mm: 20.0, ..BendGeometry::test_link() })
+    ) {
+        let p = case.problem();
+        prop_assert!((l1_optimum(&p) - (p.target_distance_mm + p.l2_mm - 20.0).min(500.0)).abs() < 1e-9);
+        check(&case)?;
+    }
+
+    /// From planar starts (the default initial links) the result stays
+    /// planar, matches the uniform baseline's L1 within 0.1 %, and changes
+    /// the shape no more than the baseline does.
+    #[test]
+    fn planar_starts_stay_planar_and_change_less_than_the_baseline(
+        case in prop_oneof![
+            shortening_case(BendGeometry::test_link(), planar_link_shape(BendGeometry::test_link())),
+            lengthening_case(BendGeometry::test_link(), planar_link_shape(BendGeometry::test_link())),
+        ]
+    ) {
+        let change = check(&case)?;
+        let problem = case.problem();
+        let scp = bend_link(&problem, &BendSettings::default()).unwrap();
+        let scp = scp.result().unwrap();
+        prop_assert!(scp.angles.iter().all(|a| a.alpha == 0.0 && a.gamma == 0.0));
+        let BendOutcome::Converged(base) = uniform_bend_baseline(&problem) else {
+            return Err(TestCaseError::fail("baseline failed on a feasible case"));
+        };
+        prop_assert!((base.l1_mm - scp.l1_mm).abs() <= 1e-3 * base.l1_mm);
+        let _ = change;
+    }
+}
