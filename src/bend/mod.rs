@@ -444,3 +444,202 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
         .sum::<f64>()
         .sqrt()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::SolveStatus;
+
+    fn test_limits() -> AngleLimits {
+        AngleLimits {
+            alpha_max: PI / 2.0,
+            beta_max: PI / 12.0,
+            gamma_max: PI / 2.0,
+        }
+    }
+
+    fn problem(link: &SphereChain, d: f64) -> BendProblem<'_> {
+        BendProblem {
+            link,
+            limits: test_limits(),
+            target_distance_mm: d,
+            l2_mm: 250.0,
+            margin_mm: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_arc_formula_is_the_chord_of_the_uniform_planar_bend() {
+        for beta in [0.0, 0.05, PI / 12.0, 0.5] {
+            let chain = SphereChain::new(25.0, vec![SphereAngles::new(0.0, beta, 0.0); 10]);
+            let closed = arc_chord(10, 25.0, beta);
+            assert!(
+                (closed - chain.effective_length()).abs() < 1e-9,
+                "beta {beta}"
+            );
+        }
+    }
+
+    #[test]
+    fn shortest_chord_of_the_test_link_is_the_beta_max_arc() {
+        let link = SphereChain::straight(10, 25.0);
+        let shortest = shortest_chord_mm(&link, &test_limits());
+        // 2r sin(N b / 2) / sin(b / 2) with b = pi/12: 370.0 mm.
+        let expected = 50.0 * (10.0 * PI / 24.0).sin() / (PI / 24.0).sin();
+        assert!((shortest - expected).abs() < 1e-9);
+        assert!((shortest - 370.01).abs() < 0.01, "{shortest}");
+        // Closing limits: N beta_max >= 2 pi closes the polygon.
+        let wide = AngleLimits {
+            beta_max: 1.0,
+            ..test_limits()
+        };
+        assert!(shortest_chord_mm(&link, &wide) < 1e-9);
+    }
+
+    #[test]
+    fn l1_optimum_is_the_cap_clamped_to_the_reachable_lengths() {
+        let link = SphereChain::straight(10, 25.0);
+        assert!((l1_optimum(&problem(&link, 141.4)) - 391.4).abs() < 1e-9);
+        assert!((l1_optimum(&problem(&link, 242.0)) - 492.0).abs() < 1e-9);
+        assert_eq!(l1_optimum(&problem(&link, 322.0)), 500.0);
+        let shortest = shortest_chord_mm(&link, &test_limits());
+        assert_eq!(l1_optimum(&problem(&link, 0.0)), shortest);
+        let with_margin = BendProblem {
+            margin_mm: 10.0,
+            ..problem(&link, 141.4)
+        };
+        assert!((l1_optimum(&with_margin) - 381.4).abs() < 1e-9);
+    }
+
+    #[test]
+    fn settings_reject_bad_values() {
+        let ok = BendSettings::default();
+        assert_eq!(ok.validate(), Ok(()));
+        let cases = [
+            BendSettings {
+                tolerance_mm: 0.0,
+                ..ok
+            },
+            BendSettings {
+                tolerance_mm: f64::NAN,
+                ..ok
+            },
+            BendSettings {
+                max_iterations: 0,
+                ..ok
+            },
+            BendSettings {
+                trust_region_rad: -1.0,
+                ..ok
+            },
+            BendSettings {
+                min_trust_region_rad: 1.0,
+                ..ok
+            },
+            BendSettings {
+                shape_change_weight: f64::INFINITY,
+                ..ok
+            },
+            BendSettings {
+                shape_change_weight: -1.0,
+                ..ok
+            },
+        ];
+        for s in cases {
+            assert!(
+                matches!(s.validate(), Err(BendError::BadSetting { .. })),
+                "{s:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn settings_load_from_toml_with_defaults_and_reject_unknown_fields() {
+        let s: BendSettings = toml::from_str("tolerance_mm = 0.05").unwrap();
+        assert_eq!(
+            s,
+            BendSettings {
+                tolerance_mm: 0.05,
+                ..BendSettings::default()
+            }
+        );
+        assert!(toml::from_str::<BendSettings>("tolerence_mm = 0.05").is_err());
+        let round: BendSettings =
+            toml::from_str(&toml::to_string(&BendSettings::default()).unwrap()).unwrap();
+        assert_eq!(round, BendSettings::default());
+    }
+
+    #[test]
+    fn problem_validation_names_the_bad_number() {
+        let link = SphereChain::straight(10, 25.0);
+        let bad = BendProblem {
+            target_distance_mm: f64::NAN,
+            ..problem(&link, 0.0)
+        };
+        assert_eq!(
+            bad.validate(),
+            Err(BendError::NonFinite {
+                what: "target_distance_mm"
+            })
+        );
+        let bad = BendProblem {
+            margin_mm: -1.0,
+            ..problem(&link, 100.0)
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(BendError::Negative {
+                what: "margin_mm",
+                ..
+            })
+        ));
+        let empty = SphereChain::straight(0, 25.0);
+        assert_eq!(problem(&empty, 100.0).validate(), Err(BendError::EmptyLink));
+        let mut angles = vec![SphereAngles::default(); 3];
+        angles[1].gamma = f64::INFINITY;
+        let broken = SphereChain::new(25.0, angles);
+        assert_eq!(
+            problem(&broken, 100.0).validate(),
+            Err(BendError::NonFiniteAngle { sphere: 2 })
+        );
+        let flat = SphereChain::straight(3, 0.0);
+        assert_eq!(
+            problem(&flat, 100.0).validate(),
+            Err(BendError::NonPositiveRadius(0.0))
+        );
+    }
+
+    #[test]
+    fn a_failed_convex_solve_is_reported_not_panicked() {
+        // One interior-point iteration cannot solve the subproblem: the
+        // solver stops on its iteration limit.
+        let link = SphereChain::straight(10, 25.0);
+        let outcome =
+            scp::bend_link_with(&problem(&link, 141.4), &BendSettings::default(), 1).unwrap();
+        let BendOutcome::Infeasible { reason } = outcome else {
+            panic!("expected a reported failure, got {outcome:?}");
+        };
+        assert!(
+            reason.contains(&format!("{:?}", SolveStatus::Limit)),
+            "{reason}"
+        );
+        assert!(reason.contains("iteration 1"), "{reason}");
+    }
+
+    #[test]
+    fn a_one_sphere_link_has_nothing_to_bend() {
+        let link = SphereChain::straight(1, 25.0);
+        let ok = scp::bend_link(&problem(&link, 0.0), &BendSettings::default()).unwrap();
+        let r = ok.result().expect("L1 = 50 <= L2 = 250");
+        assert_eq!(r.l1_mm, 50.0);
+        assert_eq!(r.shape_change_rad, 0.0);
+        let far = BendProblem {
+            l2_mm: 10.0,
+            ..problem(&link, 0.0)
+        };
+        assert!(matches!(
+            scp::bend_link(&far, &BendSettings::default()).unwrap(),
+            BendOutcome::Infeasible { .. }
+        ));
+    }
+}

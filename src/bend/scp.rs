@@ -33,6 +33,8 @@ pub(super) const SUBPROBLEM_ITERATIONS: u32 = 200;
 /// A start shape whose every `alpha` and `gamma` is within this of zero
 /// (rad) is planar, and the bend keeps it so.
 const PLANAR_RAD: f64 = 1e-12;
+/// Rounds of the second-order correction of one step.
+const CORRECTION_ROUNDS: u32 = 4;
 /// Halvings tried on a curvature step before giving up.
 const CURVATURE_HALVINGS: u32 = 20;
 
@@ -216,8 +218,22 @@ impl Scp {
         if self.cap.is_none() {
             return plain;
         }
-        let error = plain.1.1.effective_length() - step.linear_l1;
-        let corrected = evaluate(self.corrected(d, &plain.1.0, error));
+        // The correction is linear in the gradient at θ_k, which is off by
+        // about |d²L1 δ| / |g| (a percent): a few rounds take L1 to the
+        // linearised target to rounding.
+        let mut angles = plain.1.0.clone();
+        let mut l1 = plain.1.1.effective_length();
+        let mut c = chain.clone();
+        for _ in 0..CORRECTION_ROUNDS {
+            let error = l1 - step.linear_l1;
+            if error.abs() <= 1e-9 * step.linear_l1.abs().max(1.0) {
+                break;
+            }
+            angles = self.corrected(d, &angles, error);
+            c.set_flat_angles(&angles);
+            l1 = c.effective_length();
+        }
+        let corrected = evaluate(angles);
         if corrected.0 > plain.0 {
             corrected
         } else {
@@ -225,10 +241,11 @@ impl Scp {
         }
     }
 
-    /// The second-order correction of a step that the merit rejected (the
+    /// One round of the second-order correction of a step (against the
     /// Maratos effect: along the curved cap the linearised `L1` is met but
-    /// the true one overshoots at second order): the least change of the
-    /// free angles, along the gradient at `θ_k`, that takes back the step's
+    /// the true one misses it at second order, and the exact penalty would
+    /// reject good steps): the least change of the free angles, along the
+    /// gradient at `θ_k`, that takes back the step's
     /// linearisation error `L1(θ_k + δ) - (L1 + gᵀδ)`.
     fn corrected(&self, d: &Derivatives, trial: &[f64], error: f64) -> Vec<f64> {
         // Angles the correction would push across a limit stay where they
@@ -381,6 +398,11 @@ pub(super) fn bend_link_with(
         ),
     };
 
+    if scp.vars.is_empty() {
+        // One sphere: its angles turn only the elbow's frame, and the
+        // closed form has already found the cap met (L1 = 2r).
+        return Ok(BendOutcome::Converged(result(&chain, iterations)));
+    }
     loop {
         if iterations >= settings.max_iterations {
             return Ok(if scp.meets_cap(d.l1) {
