@@ -10,6 +10,7 @@ pub mod app;
 pub mod arm;
 pub mod automaton;
 pub mod bend;
+pub mod campaign;
 pub mod controller;
 pub mod figures;
 pub mod output;

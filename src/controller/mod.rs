@@ -1,9 +1,476 @@
 //! The kinematic-free controller of section III as an instance of the
-//! generic automaton (being written).
+//! generic [`HybridAutomaton`]: six modes, ten edges (Fig. 3), its guards
+//! and resets read from `spec/kinematic-free.toml`, its atoms, flows and
+//! resets bound to the Rust functions of [`KfState`] by name.
+//!
+//! The controller sees the arm only through the camera (r0, r3, r4 and the
+//! end effector, Assumptions 3-4) and the joint encoders, and acts on it
+//! through joint commands; the one exception is the bending operation, which
+//! needs the model of the link it bends (its spheres and their angle limits,
+//! eq. 23), as in the paper.
 
 pub mod law;
+pub mod params;
 pub mod report;
+pub mod spec;
+pub mod state;
 
-pub use report::{
-    BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord,
+pub use params::{ControllerMode, ControllerParams};
+pub use report::{BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord};
+pub use spec::{ModelSpec, SpecError};
+pub use state::{Counters, KfState, PayloadPlan, Plant};
+
+use crate::arm::{ArmConfig, Camera, DeformableArm};
+use crate::automaton::{
+    Budget, BuildError, Executor, HybridAutomaton, Reset, Step, Termination, TraceLevel,
 };
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
+
+/// The six modes of Fig. 3.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KfMode {
+    /// JEM: Jacobian estimation mode.
+    Q1,
+    /// DSM: differential system mode.
+    Q2,
+    /// BOM: bending operation mode.
+    Q3,
+    /// A target is reached.
+    Q4,
+    /// The task is accomplished.
+    Q5,
+    /// The path is infeasible.
+    Q6,
+}
+
+impl KfMode {
+    /// All modes in order.
+    pub const ALL: [KfMode; 6] =
+        [KfMode::Q1, KfMode::Q2, KfMode::Q3, KfMode::Q4, KfMode::Q5, KfMode::Q6];
+
+    /// The mode of a spec id (`q1` … `q6`).
+    pub fn from_id(id: &str) -> Option<KfMode> {
+        KfMode::ALL.into_iter().find(|q| q.id() == id)
+    }
+
+    /// `q1` … `q6`.
+    pub fn id(self) -> &'static str {
+        match self {
+            KfMode::Q1 => "q1",
+            KfMode::Q2 => "q2",
+            KfMode::Q3 => "q3",
+            KfMode::Q4 => "q4",
+            KfMode::Q5 => "q5",
+            KfMode::Q6 => "q6",
+        }
+    }
+}
+
+impl std::fmt::Display for KfMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.id())
+    }
+}
+
+/// Errors in building or running the controller.
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerError {
+    /// The model specification is wrong.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// The spec and the Rust bindings disagree.
+    #[error("spec/kinematic-free.toml: {0}")]
+    Binding(String),
+    /// The automaton did not build.
+    #[error("the automaton did not build: {0}")]
+    Build(#[from] BuildError),
+    /// A parameter is out of its range.
+    #[error("controller.{field}: {message}")]
+    Param {
+        /// The parameter.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The arm or camera configuration is wrong.
+    #[error(transparent)]
+    Arm(#[from] crate::arm::ArmError),
+    /// The path is empty or has a non-finite point.
+    #[error("path: {0}")]
+    Path(String),
+}
+
+type AtomFn = fn(&KfState) -> bool;
+type FlowFn = fn(&mut KfState) -> Step;
+type ResetFn = fn(&mut KfState);
+type MeasureFn = fn(&KfState) -> f64;
+
+/// The Rust side of the atoms named in the spec.
+const ATOMS: &[(&str, AtomFn)] = &[
+    ("FAR", KfState::far),
+    ("Q1", KfState::q1),
+    ("Q2", KfState::q2),
+    ("REACHED", KfState::reached),
+    ("JACOBIAN_BAD", KfState::jacobian_bad),
+    ("TARGETS_LEFT", KfState::targets_left),
+    ("NO_BEND_LEFT", KfState::no_bend_left),
+];
+
+/// The Rust side of the flows named in the spec.
+const FLOWS: &[(&str, FlowFn)] = &[
+    ("jacobian_estimate", KfState::jacobian_estimate),
+    ("differential_motion", KfState::differential_motion),
+    ("bending_operation", KfState::bending_operation),
+    ("target_reached", KfState::target_reached),
+];
+
+/// The Rust side of the resets named in the spec.
+const RESETS: &[(&str, ResetFn)] = &[("centre_blocked_joints", KfState::centre_blocked_joints)];
+
+/// The Rust side of the variants named in the spec.
+const VARIANTS: &[(&str, MeasureFn)] = &[
+    ("targets_left", KfState::targets_left_measure),
+    ("bends_left_for_target", KfState::bends_left_measure),
+];
+
+/// The budgets named in the spec: their size for a path of `m` targets.
+const BUDGETS: &[&str] = &["jacobian_estimations"];
+
+fn check_bindings<'a>(
+    kind: &str,
+    declared: impl IntoIterator<Item = &'a str>,
+    bound: impl IntoIterator<Item = &'a str>,
+) -> Result<(), ControllerError> {
+    let declared: BTreeSet<&str> = declared.into_iter().collect();
+    let bound: BTreeSet<&str> = bound.into_iter().collect();
+    if let Some(missing) = declared.difference(&bound).next() {
+        return Err(ControllerError::Binding(format!(
+            "{kind} `{missing}` has no Rust binding"
+        )));
+    }
+    if let Some(unused) = bound.difference(&declared).next() {
+        return Err(ControllerError::Binding(format!(
+            "Rust {kind} `{unused}` is never used by the spec"
+        )));
+    }
+    Ok(())
+}
+
+fn lookup<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
+}
+
+/// Builds the kinematic-free automaton from a specification, for paths of
+/// `targets` targets (the size of the re-estimation budget).
+pub fn build_automaton(
+    spec: &ModelSpec,
+    params: &ControllerParams,
+    targets: usize,
+) -> Result<HybridAutomaton<KfMode, KfState>, ControllerError> {
+    let file = "spec/kinematic-free.toml";
+    check_bindings("atom", spec.atoms.iter().map(|a| a.name.as_str()), ATOMS.iter().map(|a| a.0))?;
+    check_bindings(
+        "flow",
+        spec.modes.iter().filter_map(|m| m.flow.as_deref()),
+        FLOWS.iter().map(|f| f.0),
+    )?;
+    check_bindings(
+        "reset",
+        spec.resets.iter().map(|r| r.name.as_str()),
+        RESETS.iter().map(|r| r.0),
+    )?;
+    check_bindings(
+        "variant",
+        spec.variants.iter().map(|v| v.name.as_str()),
+        VARIANTS.iter().map(|v| v.0),
+    )?;
+    check_bindings(
+        "budget",
+        spec.budgets.iter().map(|b| b.name.as_str()),
+        BUDGETS.iter().copied(),
+    )?;
+
+    let mut b = HybridAutomaton::<KfMode, KfState>::builder(&spec.name);
+    for a in &spec.atoms {
+        let f = lookup(ATOMS, &a.name)
+            .ok_or_else(|| ControllerError::Binding(format!("atom `{}`", a.name)))?;
+        b = b.atom(&a.name, a.equation.as_deref(), &a.meaning, f);
+    }
+    let mode_of = |id: &str| {
+        KfMode::from_id(id).ok_or_else(|| ControllerError::Binding(format!("unknown mode `{id}`")))
+    };
+    for m in &spec.modes {
+        let q = mode_of(&m.id)?;
+        match &m.flow {
+            Some(flow) => {
+                let f = lookup(FLOWS, flow)
+                    .ok_or_else(|| ControllerError::Binding(format!("flow `{flow}`")))?;
+                b = b.mode(q, f).stay(q, spec.stay_guard(m, file)?);
+            }
+            None => b = b.terminal(q),
+        }
+    }
+    for q in &spec.initial {
+        b = b.initial(mode_of(q)?);
+    }
+    let guards = spec.guards(file)?;
+    for e in &spec.edges {
+        let label = e.label();
+        let guard = guards
+            .get(&label)
+            .cloned()
+            .ok_or_else(|| ControllerError::Binding(format!("guard of `{label}`")))?;
+        let reset = match &e.reset {
+            None => Reset::identity(),
+            Some(name) => {
+                let f = lookup(RESETS, name)
+                    .ok_or_else(|| ControllerError::Binding(format!("reset `{name}`")))?;
+                Reset::new(name, f)
+            }
+        };
+        b = b.edge(&label, mode_of(&e.source)?, mode_of(&e.target)?, guard, reset, e.priority);
+    }
+    for v in &spec.variants {
+        let f = lookup(VARIANTS, &v.name)
+            .ok_or_else(|| ControllerError::Binding(format!("variant `{}`", v.name)))?;
+        let edges: Vec<&str> = v.edges.iter().map(String::as_str).collect();
+        b = b.variant(&v.name, &edges, f);
+    }
+    for bd in &spec.budgets {
+        let edges: Vec<&str> = bd.edges.iter().map(String::as_str).collect();
+        let size = params.max_estimations_per_target as u64 * targets.max(1) as u64;
+        b = b.budget(&bd.name, &edges, size);
+    }
+    Ok(b.build()?)
+}
+
+/// Everything one run needs.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Name of the run (the scenario's).
+    pub name: String,
+    /// The arm.
+    pub arm: ArmConfig,
+    /// The controller.
+    pub params: ControllerParams,
+    /// The path, world mm.
+    pub path: Vec<Vector3<f64>>,
+    /// Camera noise sigma, mm (0 = exact).
+    pub camera_noise_mm: f64,
+    /// Seed of the camera noise.
+    pub camera_seed: u64,
+    /// An optional payload.
+    pub payload: Option<PayloadPlan>,
+    /// Step and jump budgets; `None` picks one proportional to the path.
+    pub budget: Option<Budget>,
+    /// How much of the execution to record.
+    pub trace: TraceLevel,
+}
+
+impl RunConfig {
+    /// A run of `path` with the default arm and controller.
+    pub fn new(name: &str, path: Vec<Vector3<f64>>) -> RunConfig {
+        RunConfig {
+            name: name.to_string(),
+            arm: ArmConfig::default(),
+            params: ControllerParams::default(),
+            path,
+            camera_noise_mm: 0.0,
+            camera_seed: 0,
+            payload: None,
+            budget: None,
+            trace: TraceLevel::Full,
+        }
+    }
+
+    /// The budget used when none is given: generous, but proportional to the
+    /// path (each target may cost its distance in 0.5 mm steps, plus bends).
+    pub fn default_budget(&self) -> Budget {
+        let mut length = 0.0;
+        let mut prev: Option<Vector3<f64>> = None;
+        for p in &self.path {
+            if let Some(q) = prev {
+                length += (p - q).norm();
+            }
+            prev = Some(*p);
+        }
+        let m = self.path.len() as u64;
+        let steps = 5_000 + 200 * m + (length / 0.5) as u64 * 4;
+        Budget { max_steps: steps, max_jumps: 2_000 + 200 * m }
+    }
+}
+
+/// The outcome of a run in the automaton's terms, plus the report.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The final mode.
+    pub final_mode: KfMode,
+    /// Why the run stopped.
+    pub termination: Termination<KfMode>,
+    /// The report (summary, path, trace).
+    pub report: RunReport,
+    /// The final state.
+    pub state: KfState,
+}
+
+/// Runs a path with a prebuilt automaton (campaigns reuse one per path length).
+pub fn run_with(
+    aut: &HybridAutomaton<KfMode, KfState>,
+    cfg: &RunConfig,
+) -> Result<Outcome, ControllerError> {
+    validate_path(&cfg.path)?;
+    cfg.params.validate()?;
+    let started = std::time::Instant::now();
+    let arm = DeformableArm::new(cfg.arm.clone())?;
+    let camera = if cfg.camera_noise_mm > 0.0 {
+        Camera::noisy(cfg.camera_noise_mm, cfg.camera_seed)?
+    } else {
+        Camera::exact()
+    };
+    let params = Arc::new(cfg.params.clone());
+    let path = Arc::new(cfg.path.clone());
+    let state = KfState::new(Plant { arm, camera }, params, path, cfg.payload);
+    let budget = cfg.budget.unwrap_or_else(|| cfg.default_budget());
+    let run = Executor::new(aut)
+        .budget(budget)
+        .trace(cfg.trace)
+        .run(KfMode::Q1, state, snapshot);
+    let wall_time_ms = started.elapsed().as_secs_f64() * 1e3;
+    let st = &run.state;
+    let c = st.counters();
+    let infeasible = (run.final_mode == KfMode::Q6).then(|| st.current_target() + 1);
+    let infeasible_reason = infeasible.map(|_| infeasible_reason(st));
+    let edges: BTreeMap<String, u64> = run.edge_counts.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    let summary = Summary {
+        scenario: cfg.name.clone(),
+        controller_mode: cfg.params.mode.name().to_string(),
+        final_mode: run.final_mode.id().to_string(),
+        termination: describe_termination(&run.termination),
+        targets_total: cfg.path.len(),
+        targets_reached: c.targets_reached,
+        infeasible_target: infeasible,
+        infeasible_reason,
+        control_periods: c.control_periods,
+        probe_moves: c.probe_moves,
+        jacobian_estimations: c.jacobian_estimations,
+        bends: c.bends.clone(),
+        edges,
+        max_error_at_reach_mm: c.max_error_at_reach_mm,
+        wall_time_ms,
+    };
+    let trace = TraceRecord {
+        steps: run
+            .trace
+            .samples
+            .iter()
+            .map(|s| s.state.with_mode(s.mode, s.t, s.j))
+            .collect(),
+        jumps: run
+            .trace
+            .jumps
+            .iter()
+            .enumerate()
+            .map(|(i, jmp)| JumpRecord {
+                period: jmp.t as u64,
+                jump: i as u64 + 1,
+                edge: jmp.edge.clone(),
+                from: jmp.from.id().to_string(),
+                to: jmp.to.id().to_string(),
+                before: jmp.before.with_mode(jmp.from, jmp.t, jmp.j),
+                after: jmp.after.with_mode(jmp.to, jmp.t, jmp.j),
+            })
+            .collect(),
+    };
+    let report = RunReport {
+        summary,
+        path: cfg.path.iter().map(|p| [p.x, p.y, p.z]).collect(),
+        trace,
+    };
+    Ok(Outcome { final_mode: run.final_mode, termination: run.termination, report, state: run.state })
+}
+
+/// Builds the automaton from the shipped spec and runs one path.
+pub fn run(cfg: &RunConfig) -> Result<Outcome, ControllerError> {
+    let spec = ModelSpec::kinematic_free()?;
+    let aut = build_automaton(&spec, &cfg.params, cfg.path.len())?;
+    run_with(&aut, cfg)
+}
+
+fn validate_path(path: &[Vector3<f64>]) -> Result<(), ControllerError> {
+    if path.is_empty() {
+        return Err(ControllerError::Path("the path has no target".into()));
+    }
+    if let Some(i) = path.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(ControllerError::Path(format!("target {} is not finite", i + 1)));
+    }
+    Ok(())
+}
+
+fn infeasible_reason(st: &KfState) -> String {
+    let k = st.current_target() + 1;
+    match st.target() {
+        Some(t) if st.far() => format!(
+            "target {k} at {:.1} mm from r0 is beyond L_max1 + L_max2 = {:.1} mm (eq. 2)",
+            (t - st.seen().r0).norm(),
+            st.l_max_sum
+        ),
+        Some(_) if st.bend_failed => {
+            format!("target {k} looks unreachable and the bending optimiser found no shape for it")
+        }
+        Some(_) => format!(
+            "target {k} looks unreachable after {} bending operations (max_bends_per_target)",
+            st.bends_this_target
+        ),
+        None => "the path ended".to_string(),
+    }
+}
+
+/// A short human description of a termination cause.
+pub fn describe_termination(t: &Termination<KfMode>) -> String {
+    match t {
+        Termination::Terminal(q) => format!("terminal mode {q} reached"),
+        other => format!("{other:?}"),
+    }
+}
+
+/// What the executor records of the state at each step.
+#[derive(Debug, Clone, Serialize)]
+pub struct Snapshot {
+    target: usize,
+    joints: [f64; 4],
+    end_effector: [f64; 3],
+    target_position: [f64; 3],
+    error_mm: f64,
+    period: u64,
+}
+
+impl Snapshot {
+    fn with_mode(&self, mode: KfMode, _t: f64, j: u64) -> PeriodRecord {
+        PeriodRecord {
+            period: self.period,
+            jump: j,
+            mode: mode.id().to_string(),
+            target: self.target,
+            joints: self.joints,
+            end_effector: self.end_effector,
+            target_position: self.target_position,
+            error_mm: self.error_mm,
+        }
+    }
+}
+
+fn snapshot(x: &KfState) -> Snapshot {
+    let target = x.target();
+    Snapshot {
+        target: if target.is_some() { x.current_target() + 1 } else { 0 },
+        joints: x.joints().into(),
+        end_effector: x.seen().end_effector.into(),
+        target_position: target.or_else(|| x.path().last().copied()).map_or([0.0; 3], Into::into),
+        error_mm: x.error_mm(),
+        period: x.counters().control_periods,
+    }
+}

@@ -1,0 +1,159 @@
+//! The controller's parameters: the paper's values by default (section IV),
+//! with every hole the paper leaves decided in `spec/kinematic-free.toml`.
+
+use crate::bend::BendSettings;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Which controller runs inside the (unchanged) automaton.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerMode {
+    /// Eqs. 3-21 as printed, holes decided as in the spec.
+    Paper,
+    /// Our improved controller: Broyden updates of J-hat, a step aimed at the
+    /// target, a damped pseudo-inverse, and an unreachability test (Q1) that
+    /// also asks that progress has stalled.
+    #[default]
+    Default,
+}
+
+impl ControllerMode {
+    /// `paper` or `default`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerMode::Paper => "paper",
+            ControllerMode::Default => "default",
+        }
+    }
+}
+
+/// Every parameter of the kinematic-free controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerParams {
+    /// `paper` or `default`.
+    pub mode: ControllerMode,
+    /// Radius of the ball around a target that counts as reached, mm (eq. 18; 3.0 in Type 2, 1.5 in Type 1).
+    pub r_th_mm: f64,
+    /// Tolerable inaccuracy of J-hat, mm per mm of step (eq. 19).
+    pub epsilon_max: f64,
+    /// Largest tolerated angle between a Jacobian column and the error (eq. 6), rad.
+    pub phi_max_rad: f64,
+    /// Weights of the joint-centring task (eq. 15).
+    pub weights: [f64; 4],
+    /// Gain of the joint-centring task, lambda of eq. 15 (the paper's undefined "beta = 2").
+    pub lambda: f64,
+    /// Probe increment of JEM, rad (eq. 3).
+    pub probe_rad: f64,
+    /// Step length of eq. 13 far from the target (`|dx| > 10`), mm.
+    pub step_far_mm: f64,
+    /// Step length of eq. 13 for `5 < |dx| <= 10`, mm.
+    pub step_mid_mm: f64,
+    /// Step length of eq. 13 for `|dx| <= 5`, mm.
+    pub step_near_mm: f64,
+    /// Largest step of the default controller's aimed step, mm.
+    pub max_step_mm: f64,
+    /// Safety margin of the bending constraint `L1 - L2 <= d - m`, mm (0 is eq. 23 exactly).
+    pub bend_margin_mm: f64,
+    /// Bending operations allowed per target before the path is declared infeasible.
+    pub max_bends_per_target: u32,
+    /// Jacobian estimations allowed per target (a budget on the q1 -> q2 -> q1 cycle).
+    pub max_estimations_per_target: u32,
+    /// Default Q1 only: the periods over which progress is measured.
+    pub stall_periods: u32,
+    /// Default Q1 only: progress below this over `stall_periods` counts as stalled, mm.
+    pub stall_progress_mm: f64,
+    /// The largest joint motion the joint-centring task of eqs. 14-15 may add in one period, rad.
+    pub centring_max_rad: f64,
+    /// Default only: the smallest joint motion that feeds a Broyden update, rad.
+    pub broyden_min_motion_rad: f64,
+    /// Default only: damping of the pseudo-inverse near a singular J-hat, mm/rad.
+    pub damping: f64,
+    /// Default only: the conditioning of J-hat (`det / (trace/3)^3` of `J J^T`) below which damping starts.
+    pub damping_threshold: f64,
+    /// Settings of the bending optimiser (eq. 23).
+    pub bend: BendSettings,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams {
+            mode: ControllerMode::Default,
+            r_th_mm: 3.0,
+            epsilon_max: 1.5,
+            phi_max_rad: 5.0 * PI / 12.0,
+            weights: [1.0, 1.0, 2.0, 1.0],
+            lambda: 2.0,
+            probe_rad: 0.005,
+            step_far_mm: 3.0,
+            step_mid_mm: 1.0,
+            step_near_mm: 0.5,
+            max_step_mm: 3.0,
+            bend_margin_mm: 10.0,
+            max_bends_per_target: 3,
+            max_estimations_per_target: 25,
+            stall_periods: 5,
+            stall_progress_mm: 0.5,
+            centring_max_rad: 0.002,
+            broyden_min_motion_rad: 1e-4,
+            damping: 5.0,
+            damping_threshold: 1e-3,
+            bend: BendSettings::default(),
+        }
+    }
+}
+
+impl ControllerParams {
+    /// Checks every parameter's range; the error names the field.
+    pub fn validate(&self) -> Result<(), super::ControllerError> {
+        let err = |field: &'static str, message: String| super::ControllerError::Param { field, message };
+        let positive: [(&'static str, f64); 11] = [
+            ("r_th_mm", self.r_th_mm),
+            ("epsilon_max", self.epsilon_max),
+            ("probe_rad", self.probe_rad),
+            ("step_far_mm", self.step_far_mm),
+            ("step_mid_mm", self.step_mid_mm),
+            ("step_near_mm", self.step_near_mm),
+            ("max_step_mm", self.max_step_mm),
+            ("stall_progress_mm", self.stall_progress_mm),
+            ("centring_max_rad", self.centring_max_rad),
+            ("broyden_min_motion_rad", self.broyden_min_motion_rad),
+            ("damping_threshold", self.damping_threshold),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(field, format!("must be a positive number, got {v}")));
+            }
+        }
+        let non_negative: [(&'static str, f64); 3] = [
+            ("lambda", self.lambda),
+            ("bend_margin_mm", self.bend_margin_mm),
+            ("damping", self.damping),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(err(field, format!("must be a non-negative number, got {v}")));
+            }
+        }
+        if !(self.phi_max_rad.is_finite() && self.phi_max_rad > 0.0 && self.phi_max_rad < PI / 2.0) {
+            return Err(err("phi_max_rad", format!("must lie in (0, pi/2), got {}", self.phi_max_rad)));
+        }
+        if self.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+            return Err(err("weights", format!("must be non-negative numbers, got {:?}", self.weights)));
+        }
+        if self.probe_rad > 0.5 {
+            return Err(err("probe_rad", format!("must be at most 0.5 rad, got {}", self.probe_rad)));
+        }
+        if self.stall_periods == 0 || self.stall_periods > 60 {
+            return Err(err("stall_periods", format!("must lie in 1..=60, got {}", self.stall_periods)));
+        }
+        if self.max_estimations_per_target == 0 {
+            return Err(err("max_estimations_per_target", "must be at least 1".into()));
+        }
+        self.bend
+            .validate()
+            .map_err(|e| err("bend", e.to_string()))?;
+        Ok(())
+    }
+}

@@ -1,0 +1,317 @@
+//! The controller's model as data: `spec/kinematic-free.toml` parsed and
+//! checked. [`ModelSpec`] is what the file says; `build` (in the parent
+//! module) binds its names to Rust functions.
+
+use crate::automaton::Guard;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The text of the shipped model, `spec/kinematic-free.toml`.
+pub const KINEMATIC_FREE_TOML: &str = include_str!("../../spec/kinematic-free.toml");
+
+/// Errors in a model specification.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SpecError {
+    /// The TOML does not parse or does not have the expected shape.
+    #[error("{file}: {message}")]
+    Toml {
+        /// The file.
+        file: String,
+        /// What the TOML reader said.
+        message: String,
+    },
+    /// A guard expression does not parse.
+    #[error("{file}: guard of edge `{edge}`: {message}")]
+    Guard {
+        /// The file.
+        file: String,
+        /// The edge label.
+        edge: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A name is used but not declared, declared twice, or has no Rust binding.
+    #[error("{file}: {message}")]
+    Name {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// One mode of the specification.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeSpec {
+    /// `q1` … `q6`.
+    pub id: String,
+    /// Short name (JEM, DSM, …).
+    pub name: String,
+    /// What the mode does.
+    pub meaning: String,
+    /// Name of the Rust flow; absent for terminal modes.
+    #[serde(default)]
+    pub flow: Option<String>,
+    /// When the mode may keep flowing (a guard expression).
+    #[serde(default)]
+    pub stay: Option<String>,
+}
+
+/// One atom of the specification.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtomSpec {
+    /// The name used in guards.
+    pub name: String,
+    /// The paper's equation, if any.
+    #[serde(default)]
+    pub equation: Option<String>,
+    /// What it means.
+    pub meaning: String,
+}
+
+/// One edge of the specification.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EdgeSpec {
+    /// Source mode id.
+    pub source: String,
+    /// Target mode id.
+    pub target: String,
+    /// The paper's equation for the guard.
+    #[serde(default)]
+    pub equation: Option<String>,
+    /// The guard, possibly referring to other edges' guards as `g(qi,qj)`.
+    pub guard: String,
+    /// Name of the reset (identity when absent).
+    #[serde(default)]
+    pub reset: Option<String>,
+    /// Priority among simultaneously enabled edges (larger wins).
+    #[serde(default)]
+    pub priority: Option<i32>,
+}
+
+impl EdgeSpec {
+    /// The edge's label, `source->target`.
+    pub fn label(&self) -> String {
+        format!("{}->{}", self.source, self.target)
+    }
+}
+
+/// A named reset map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResetSpec {
+    /// Its name.
+    pub name: String,
+    /// The paper's equation.
+    #[serde(default)]
+    pub equation: Option<String>,
+    /// What it does.
+    pub meaning: String,
+}
+
+/// A declared decrease or budget that bounds the cycles through some edges.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundSpec {
+    /// Its name (bound to a Rust measure or budget size).
+    pub name: String,
+    /// The edges it covers.
+    pub edges: Vec<String>,
+    /// Why it holds.
+    pub meaning: String,
+}
+
+/// A hole in the paper and how it was filled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecisionSpec {
+    /// What the paper leaves open.
+    pub hole: String,
+    /// What we chose.
+    pub choice: String,
+    /// Why, in one line.
+    pub reason: String,
+}
+
+/// The whole specification file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// The automaton's name.
+    pub name: String,
+    /// Initial mode ids.
+    pub initial: Vec<String>,
+    /// Terminal mode ids.
+    pub terminal: Vec<String>,
+    /// The modes.
+    #[serde(rename = "mode")]
+    pub modes: Vec<ModeSpec>,
+    /// The atoms.
+    #[serde(rename = "atom")]
+    pub atoms: Vec<AtomSpec>,
+    /// The edges.
+    #[serde(rename = "edge")]
+    pub edges: Vec<EdgeSpec>,
+    /// The named resets.
+    #[serde(rename = "reset", default)]
+    pub resets: Vec<ResetSpec>,
+    /// Declared variants.
+    #[serde(rename = "variant", default)]
+    pub variants: Vec<BoundSpec>,
+    /// Declared budgets.
+    #[serde(rename = "budget", default)]
+    pub budgets: Vec<BoundSpec>,
+    /// The holes the paper leaves, decided.
+    #[serde(rename = "decision", default)]
+    pub decisions: Vec<DecisionSpec>,
+}
+
+impl ModelSpec {
+    /// The shipped model.
+    pub fn kinematic_free() -> Result<ModelSpec, SpecError> {
+        ModelSpec::from_toml_str(KINEMATIC_FREE_TOML, "spec/kinematic-free.toml")
+    }
+
+    /// Parses and checks a specification; `file` names it in errors.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<ModelSpec, SpecError> {
+        let spec: ModelSpec = toml::from_str(text).map_err(|e| SpecError::Toml {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        spec.check(file)?;
+        Ok(spec)
+    }
+
+    fn check(&self, file: &str) -> Result<(), SpecError> {
+        let name_err = |message: String| SpecError::Name { file: file.to_string(), message };
+        let mut modes = BTreeSet::new();
+        for m in &self.modes {
+            if !modes.insert(m.id.as_str()) {
+                return Err(name_err(format!("mode `{}` declared twice", m.id)));
+            }
+        }
+        for q in self.initial.iter().chain(&self.terminal) {
+            if !modes.contains(q.as_str()) {
+                return Err(name_err(format!("unknown mode `{q}` in initial/terminal")));
+            }
+        }
+        let mut atoms = BTreeSet::new();
+        for a in &self.atoms {
+            if !atoms.insert(a.name.as_str()) {
+                return Err(name_err(format!("atom `{}` declared twice", a.name)));
+            }
+        }
+        let resets: BTreeSet<&str> = self.resets.iter().map(|r| r.name.as_str()).collect();
+        let mut labels = BTreeSet::new();
+        for e in &self.edges {
+            for q in [&e.source, &e.target] {
+                if !modes.contains(q.as_str()) {
+                    return Err(name_err(format!("edge `{}`: unknown mode `{q}`", e.label())));
+                }
+            }
+            if !labels.insert(e.label()) {
+                return Err(name_err(format!("edge `{}` declared twice", e.label())));
+            }
+            if let Some(r) = e.reset.as_ref().filter(|r| !resets.contains(r.as_str())) {
+                return Err(name_err(format!("edge `{}`: unknown reset `{r}`", e.label())));
+            }
+        }
+        for b in self.variants.iter().chain(&self.budgets) {
+            for l in &b.edges {
+                if !labels.contains(l) {
+                    return Err(name_err(format!("`{}` names unknown edge `{l}`", b.name)));
+                }
+            }
+        }
+        // Every guard parses and names declared atoms only.
+        for (label, guard) in self.guards(file)? {
+            for a in guard.atoms() {
+                if !atoms.contains(a.as_str()) {
+                    return Err(SpecError::Guard {
+                        file: file.to_string(),
+                        edge: label.clone(),
+                        message: format!("unknown atom `{a}`"),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Every edge's guard with the `g(qi,qj)` references expanded, parsed.
+    pub fn guards(&self, file: &str) -> Result<BTreeMap<String, Guard>, SpecError> {
+        let raw: BTreeMap<String, &str> =
+            self.edges.iter().map(|e| (e.label(), e.guard.as_str())).collect();
+        let mut out = BTreeMap::new();
+        for label in raw.keys() {
+            let text = expand(label, &raw, &mut Vec::new()).map_err(|message| SpecError::Guard {
+                file: file.to_string(),
+                edge: label.clone(),
+                message,
+            })?;
+            let guard = Guard::parse(&text).map_err(|e| SpecError::Guard {
+                file: file.to_string(),
+                edge: label.clone(),
+                message: e.to_string(),
+            })?;
+            out.insert(label.clone(), guard);
+        }
+        Ok(out)
+    }
+
+    /// A mode's `stay` guard, parsed (`true` when absent).
+    pub fn stay_guard(&self, mode: &ModeSpec, file: &str) -> Result<Guard, SpecError> {
+        match &mode.stay {
+            None => Ok(Guard::True),
+            Some(text) => Guard::parse(text).map_err(|e| SpecError::Guard {
+                file: file.to_string(),
+                edge: format!("stay of {}", mode.id),
+                message: e.to_string(),
+            }),
+        }
+    }
+}
+
+/// Expands `g(qi,qj)` in the guard of `label` by the referenced guard in
+/// parentheses, recursively; a reference cycle is an error.
+fn expand(
+    label: &str,
+    raw: &BTreeMap<String, &str>,
+    stack: &mut Vec<String>,
+) -> Result<String, String> {
+    if stack.iter().any(|l| l == label) {
+        return Err(format!("guards refer to each other in a cycle through `{label}`"));
+    }
+    let text = raw.get(label).ok_or_else(|| format!("unknown edge `{label}` in g(..)"))?;
+    stack.push(label.to_string());
+    let mut out = String::new();
+    let mut rest: &str = text;
+    while let Some(pos) = rest.find("g(") {
+        // Only a `g(` that starts an identifier counts.
+        let starts_word = rest[..pos]
+            .chars()
+            .last()
+            .is_none_or(|c| !(c.is_ascii_alphanumeric() || c == '_'));
+        if !starts_word {
+            out.push_str(&rest[..pos + 2]);
+            rest = &rest[pos + 2..];
+            continue;
+        }
+        out.push_str(&rest[..pos]);
+        let after = &rest[pos + 2..];
+        let close = after.find(')').ok_or("unclosed g(")?;
+        let inner: String = after[..close].chars().filter(|c| !c.is_whitespace()).collect();
+        let (s, t) = inner.split_once(',').ok_or(format!("g({inner}) needs two modes"))?;
+        let referenced = format!("{s}->{t}");
+        out.push('(');
+        out.push_str(&expand(&referenced, raw, stack)?);
+        out.push(')');
+        rest = &after[close + 1..];
+    }
+    out.push_str(rest);
+    stack.pop();
+    Ok(out)
+}

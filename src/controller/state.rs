@@ -1,0 +1,439 @@
+//! The continuous state X of the controller's automaton: the plant (arm and
+//! camera, which the controller reaches only through `observe` and `command`)
+//! and the controller's memory (J-hat, the target queue, counters).
+
+use super::law;
+use super::params::{ControllerMode, ControllerParams};
+use super::report::{BendCause, BendRecord};
+use crate::arm::{ArmPoints, Camera, DeformableArm, LinkId};
+use crate::automaton::Step;
+use crate::bend::{BendOutcome, BendProblem, bend_link};
+use nalgebra::{Matrix3x4, Vector3, Vector4};
+use std::sync::Arc;
+
+/// The plant: what the controller drives. It sees it through the camera and
+/// the joint encoders, and acts on it through joint commands and bends.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The simulated arm.
+    pub arm: DeformableArm,
+    /// The camera that measures r0, r3, r4 and the end effector.
+    pub camera: Camera,
+}
+
+/// A payload put on the end effector when the run reaches a given target.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PayloadPlan {
+    /// Mass, kg.
+    pub kg: f64,
+    /// Applied when tracking of this target (1-based) begins.
+    pub from_target: usize,
+}
+
+/// What the last DSM period left for eq. 19.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodMemory {
+    /// Step length `a` (eq. 13).
+    pub step_length: f64,
+    /// `epsilon` of eq. 17.
+    pub epsilon: f64,
+}
+
+/// Counters kept on every run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Counters {
+    /// DSM periods.
+    pub control_periods: u64,
+    /// JEM probe moves.
+    pub probe_moves: u64,
+    /// Visits of JEM.
+    pub jacobian_estimations: u64,
+    /// Every bend.
+    pub bends: Vec<BendRecord>,
+    /// Targets reached.
+    pub targets_reached: usize,
+    /// Largest error at the moment a target counted as reached, mm.
+    pub max_error_at_reach_mm: f64,
+}
+
+const STALL_WINDOW: usize = 64;
+
+/// The state X of the kinematic-free automaton.
+#[derive(Debug, Clone)]
+pub struct KfState {
+    pub(crate) plant: Plant,
+    pub(crate) params: Arc<ControllerParams>,
+    pub(crate) theta_min: Vector4<f64>,
+    pub(crate) theta_max: Vector4<f64>,
+    /// `L_max1 + L_max2` (Assumption 3).
+    pub(crate) l_max_sum: f64,
+    pub(crate) path: Arc<Vec<Vector3<f64>>>,
+    pub(crate) current: usize,
+    /// Joint values as the encoders read them.
+    pub(crate) theta: Vector4<f64>,
+    /// The last camera measurement.
+    pub(crate) seen: ArmPoints,
+    pub(crate) jacobian: Matrix3x4<f64>,
+    pub(crate) last: Option<PeriodMemory>,
+    pub(crate) commanded_past_limit: [bool; 4],
+    pub(crate) last_bend_cause: Option<BendCause>,
+    distances: [f64; STALL_WINDOW],
+    distance_count: usize,
+    pub(crate) bends_this_target: u32,
+    pub(crate) bend_failed: bool,
+    pub(crate) payload: Option<PayloadPlan>,
+    pub(crate) counters: Counters,
+}
+
+impl KfState {
+    /// A fresh state: the arm at its initial joints, the first target current.
+    pub fn new(
+        plant: Plant,
+        params: Arc<ControllerParams>,
+        path: Arc<Vec<Vector3<f64>>>,
+        payload: Option<PayloadPlan>,
+    ) -> KfState {
+        let mut plant = plant;
+        let cfg = plant.arm.config();
+        let theta_min = Vector4::from(cfg.theta_min);
+        let theta_max = Vector4::from(cfg.theta_max);
+        let l_max_sum = plant.arm.l_max1() + plant.arm.l_max2();
+        let theta = plant.arm.joints();
+        let seen = plant.camera.observe(&plant.arm);
+        let mut state = KfState {
+            plant,
+            params,
+            theta_min,
+            theta_max,
+            l_max_sum,
+            path,
+            current: 0,
+            theta,
+            seen,
+            jacobian: Matrix3x4::zeros(),
+            last: None,
+            commanded_past_limit: [false; 4],
+            last_bend_cause: None,
+            distances: [0.0; STALL_WINDOW],
+            distance_count: 0,
+            bends_this_target: 0,
+            bend_failed: false,
+            payload,
+            counters: Counters::default(),
+        };
+        state.apply_payload_plan();
+        state
+    }
+
+    /// The counters so far.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The plant (for inspection after a run).
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// J-hat as last estimated or updated.
+    pub fn jacobian(&self) -> &Matrix3x4<f64> {
+        &self.jacobian
+    }
+
+    /// Joint values as the encoders read them.
+    pub fn joints(&self) -> Vector4<f64> {
+        self.theta
+    }
+
+    /// The last camera measurement.
+    pub fn seen(&self) -> &ArmPoints {
+        &self.seen
+    }
+
+    /// Index (0-based) of the current target; equals the path length when done.
+    pub fn current_target(&self) -> usize {
+        self.current
+    }
+
+    /// The path.
+    pub fn path(&self) -> &[Vector3<f64>] {
+        &self.path
+    }
+
+    /// The current target, if any is left.
+    pub fn target(&self) -> Option<Vector3<f64>> {
+        self.path.get(self.current).copied()
+    }
+
+    /// `|x_tar - x_cur|`, 0 when the path is done.
+    pub fn error_mm(&self) -> f64 {
+        self.target().map_or(0.0, |t| (t - self.seen.end_effector).norm())
+    }
+
+    fn apply_payload_plan(&mut self) {
+        if let Some(p) = self.payload.filter(|p| p.from_target == self.current + 1) {
+            // A validated plan never fails here; a failure leaves the arm as it was.
+            let _ = self.plant.arm.set_payload(p.kg);
+        }
+    }
+
+    fn command(&mut self, theta: Vector4<f64>) -> crate::arm::Actuation {
+        let act = self.plant.arm.command(theta);
+        self.theta = act.applied;
+        self.seen = self.plant.camera.observe(&self.plant.arm);
+        act
+    }
+
+    fn push_distance(&mut self, d: f64) {
+        self.distances[self.distance_count % STALL_WINDOW] = d;
+        self.distance_count += 1;
+    }
+
+    fn clear_progress(&mut self) {
+        self.distance_count = 0;
+    }
+
+    /// Default Q1's extra condition: over the last `stall_periods` DSM periods
+    /// the distance to the target fell by less than `stall_progress_mm`.
+    pub fn stalled(&self) -> bool {
+        let k = (self.params.stall_periods as usize).clamp(1, STALL_WINDOW - 1);
+        if self.distance_count <= k {
+            return false;
+        }
+        let newest = self.distances[(self.distance_count - 1) % STALL_WINDOW];
+        let oldest = self.distances[(self.distance_count - 1 - k) % STALL_WINDOW];
+        oldest - newest < self.params.stall_progress_mm
+    }
+
+    // ------------------------------------------------------------ flows (f)
+
+    /// q1, JEM (eqs. 3-4): probe each actuator once by `probe_rad`, away from
+    /// its nearer limit, and build J-hat column by column.
+    pub fn jacobian_estimate(&mut self) -> Step {
+        self.counters.jacobian_estimations += 1;
+        let probe = self.params.probe_rad;
+        for i in 0..4 {
+            let before_x = self.seen.end_effector;
+            let before_theta = self.theta[i];
+            let towards_max = self.theta_max[i] - self.theta[i] >= self.theta[i] - self.theta_min[i];
+            let mut cmd = self.theta;
+            cmd[i] += if towards_max { probe } else { -probe };
+            self.command(cmd);
+            self.counters.probe_moves += 1;
+            let column = law::jacobian_column(
+                &(self.seen.end_effector - before_x),
+                self.theta[i] - before_theta,
+            );
+            self.jacobian.set_column(i, &column);
+        }
+        self.commanded_past_limit = [false; 4];
+        self.last = None;
+        Step::Advanced { dt: 0.0 }
+    }
+
+    /// q2, DSM: one control period of eqs. 13-17.
+    pub fn differential_motion(&mut self) -> Step {
+        let Some(target) = self.target() else {
+            return Step::Blocked { reason: "no target left in DSM".into() };
+        };
+        let p = Arc::clone(&self.params);
+        let x_cur = self.seen.end_effector;
+        let dx = target - x_cur;
+        let distance = dx.norm();
+        let a = match p.mode {
+            ControllerMode::Paper => law::step_length_paper(
+                distance,
+                p.step_far_mm,
+                p.step_mid_mm,
+                p.step_near_mm,
+            ),
+            ControllerMode::Default => law::step_length_aimed(distance, p.max_step_mm),
+        };
+        let dx_desired = law::desired_displacement(&dx, a);
+        let pinv = match p.mode {
+            ControllerMode::Paper => law::pseudo_inverse(&self.jacobian)
+                .or_else(|| self.jacobian.pseudo_inverse(1e-9).ok()),
+            ControllerMode::Default => {
+                law::damped_pseudo_inverse(&self.jacobian, p.damping, p.damping_threshold)
+            }
+        };
+        let Some(pinv) = pinv.filter(|m| m.iter().all(|v| v.is_finite())) else {
+            // No usable J-hat: do not move, and let eq. 19 send us back to JEM.
+            self.last = Some(PeriodMemory { step_length: a, epsilon: f64::INFINITY });
+            return Step::Advanced { dt: 0.0 };
+        };
+        let nu = law::centring_task(&self.theta, &self.theta_min, &self.theta_max, &p.weights, p.lambda);
+        let task = pinv * dx_desired;
+        let mut centring = law::control_signal(&self.jacobian, &pinv, &nalgebra::Vector3::zeros(), &nu);
+        let biggest = centring.amax();
+        if biggest > p.centring_max_rad && biggest > 0.0 {
+            centring *= p.centring_max_rad / biggest;
+        }
+        let cmd = self.theta + task + centring;
+        let mut past = [false; 4];
+        for (i, flag) in past.iter_mut().enumerate() {
+            *flag = cmd[i] > self.theta_max[i] || cmd[i] < self.theta_min[i];
+        }
+        let theta_before = self.theta;
+        self.command(cmd);
+        let dx_actual = self.seen.end_effector - x_cur;
+        let epsilon = law::jacobian_deviation(&dx_actual, &dx_desired);
+        if p.mode == ControllerMode::Default {
+            let dtheta = self.theta - theta_before;
+            if dtheta.norm() > p.broyden_min_motion_rad {
+                self.jacobian = law::broyden_update(&self.jacobian, &dtheta, &dx_actual);
+            }
+        }
+        self.last = Some(PeriodMemory { step_length: a, epsilon });
+        self.commanded_past_limit = past;
+        self.counters.control_periods += 1;
+        let d = (target - self.seen.end_effector).norm();
+        self.push_distance(d);
+        Step::Advanced { dt: 1.0 }
+    }
+
+    /// q3, BOM: bend link 1 to the solution of eq. 23 for the current target.
+    pub fn bending_operation(&mut self) -> Step {
+        let Some(target) = self.target() else {
+            return Step::Blocked { reason: "no target left in BOM".into() };
+        };
+        let cause = if self.commanded_past_limit.iter().any(|&b| b) {
+            BendCause::Q2
+        } else {
+            BendCause::Q1
+        };
+        let seen = self.seen;
+        let d = (target - seen.r0).norm();
+        let l2 = (seen.r4 - seen.r3).norm();
+        let l1_before = (seen.r3 - seen.r0).norm();
+        let limits = self.plant.arm.config().link1.limits;
+        let problem = BendProblem {
+            link: self.plant.arm.link(LinkId::Link1),
+            limits,
+            target_distance_mm: d,
+            l2_mm: l2,
+            margin_mm: self.params.bend_margin_mm,
+        };
+        let outcome = bend_link(&problem, &self.params.bend);
+        let (result, outcome_text) = match outcome {
+            Ok(BendOutcome::Converged(r)) => (Some(r), "converged".to_string()),
+            Ok(BendOutcome::IterationBound(r)) => (Some(r), "iteration_bound".to_string()),
+            Ok(BendOutcome::Infeasible { reason }) => (None, format!("infeasible: {reason}")),
+            Err(e) => (None, format!("error: {e}")),
+        };
+        let mut outcome_text = outcome_text;
+        match result {
+            Some(r) => {
+                if let Err(e) = self.plant.arm.bend_link(LinkId::Link1, r.angles) {
+                    self.bend_failed = true;
+                    outcome_text = format!("error: {e}");
+                }
+            }
+            None => self.bend_failed = true,
+        }
+        self.seen = self.plant.camera.observe(&self.plant.arm);
+        self.counters.bends.push(BendRecord {
+            target: self.current + 1,
+            cause,
+            l1_before_mm: l1_before,
+            l1_after_mm: (self.seen.r3 - self.seen.r0).norm(),
+            period: self.counters.control_periods,
+            end_effector_before: seen.end_effector.into(),
+            end_effector_after: self.seen.end_effector.into(),
+            outcome: outcome_text,
+        });
+        self.bends_this_target += 1;
+        self.last_bend_cause = Some(cause);
+        self.last = None;
+        self.clear_progress();
+        Step::Advanced { dt: 0.0 }
+    }
+
+    /// q4: the target is reached; pop it from the queue.
+    pub fn target_reached(&mut self) -> Step {
+        let err = self.error_mm();
+        self.counters.max_error_at_reach_mm = self.counters.max_error_at_reach_mm.max(err);
+        self.counters.targets_reached += 1;
+        self.current += 1;
+        self.bends_this_target = 0;
+        self.bend_failed = false;
+        self.last = None;
+        self.clear_progress();
+        self.apply_payload_plan();
+        Step::Advanced { dt: 0.0 }
+    }
+
+    // ------------------------------------------------------------ resets (R)
+
+    /// eq. 11: after a bend caused by Q2, the joints commanded past a limit
+    /// go to their middle value; otherwise x' is only measured.
+    pub fn centre_blocked_joints(&mut self) {
+        if self.last_bend_cause == Some(BendCause::Q2) {
+            let mut cmd = self.theta;
+            for i in 0..4 {
+                if self.commanded_past_limit[i] {
+                    cmd[i] = 0.5 * (self.theta_min[i] + self.theta_max[i]);
+                }
+            }
+            self.command(cmd);
+        }
+        self.commanded_past_limit = [false; 4];
+    }
+
+    // ------------------------------------------------------------ atoms
+
+    /// eq. 2.
+    pub fn far(&self) -> bool {
+        self.target().is_some_and(|t| (t - self.seen.r0).norm() > self.l_max_sum)
+    }
+
+    /// eq. 6 (and, under the default semantics, a stall).
+    pub fn q1(&self) -> bool {
+        let Some(t) = self.target() else { return false };
+        let dx = t - self.seen.end_effector;
+        law::eq6_holds(&self.jacobian, &dx, self.params.phi_max_rad)
+            && (self.params.mode == ControllerMode::Paper || self.stalled())
+    }
+
+    /// eq. 7, read on the last command.
+    pub fn q2(&self) -> bool {
+        self.commanded_past_limit.iter().any(|&b| b)
+    }
+
+    /// eq. 18.
+    pub fn reached(&self) -> bool {
+        self.target().is_some_and(|t| (t - self.seen.end_effector).norm() < self.params.r_th_mm)
+    }
+
+    /// eq. 19.
+    pub fn jacobian_bad(&self) -> bool {
+        self.last
+            .is_some_and(|m| m.epsilon > m.step_length * self.params.epsilon_max)
+    }
+
+    /// eqs. 20-21: `|P'_tar| > 0`.
+    pub fn targets_left(&self) -> bool {
+        self.current < self.path.len()
+    }
+
+    /// Our bound on bends per target (spec decision).
+    pub fn no_bend_left(&self) -> bool {
+        self.bend_failed || self.bends_this_target >= self.params.max_bends_per_target
+    }
+
+    // ------------------------------------------------------------ measures
+
+    /// Targets left in the queue (the `targets_left` variant).
+    pub fn targets_left_measure(&self) -> f64 {
+        (self.path.len() - self.current.min(self.path.len())) as f64
+    }
+
+    /// Lexicographic (targets left, bends left for this target) as one number
+    /// (the `bends_left_for_target` variant).
+    pub fn bends_left_measure(&self) -> f64 {
+        let b = self.params.max_bends_per_target as f64 + 1.0;
+        let bends_left =
+            (self.params.max_bends_per_target as f64 - self.bends_this_target as f64).max(0.0);
+        self.targets_left_measure() * b + bends_left
+    }
+}
