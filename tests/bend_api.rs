@@ -55,6 +55,20 @@ fn assert_good(p: &BendProblem<'_>, r: &BendResult) {
     assert_eq!(r.l1_optimum_mm, optimum);
 }
 
+/// The baseline's shape change without its last sphere, whose bend cannot
+/// move the chord (the SCP never changes that sphere): the fair comparison.
+fn fair_change(base: &BendResult, start: &SphereChain) -> f64 {
+    base.angles[..SPHERES - 1]
+        .iter()
+        .zip(start.angles())
+        .map(|(a, s)| {
+            let (a, s) = (a.to_array(), s.to_array());
+            (0..3).map(|k| (a[k] - s[k]).powi(2)).sum::<f64>()
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// Distances from the shoulder of the Type 2 targets 1, 6, 9, 18 and 20
 /// (where the paper bends, and the last), on the segment from
 /// `[-100, 200, 300]` to `[-500, 600, 400]` with `r0 = [0, 200, 400]` (eq. 22).
@@ -91,13 +105,14 @@ fn the_type2_distances_are_those_of_the_task() {
 
 /// Type 2 from the straight link: the first bend shortens L1, the next ones
 /// lengthen it; each reaches L1*, and each changes the shape less than the
-/// uniform baseline, which reaches the same L1.
+/// uniform baseline (even leaving out the baseline's last sphere), which
+/// reaches the same L1.
 #[test]
 fn type2_bends_shorten_then_lengthen_and_change_less_than_the_baseline() {
     let mut link = SphereChain::straight(SPHERES, RADIUS);
     println!(
-        "{:>7} {:>9} {:>9} {:>9} {:>9} {:>5} {:>10} {:>10}  less change",
-        "d mm", "dir", "L1 before", "L1 after", "L1*", "iter", "SCP rad", "base rad"
+        "{:>7} {:>9} {:>9} {:>9} {:>9} {:>5} {:>8} {:>8} {:>8}  less change",
+        "d mm", "dir", "L1 before", "L1 after", "L1*", "iter", "SCP rad", "base", "base-9"
     );
     let mut directions = Vec::new();
     for d in type2_distances() {
@@ -114,25 +129,26 @@ fn type2_bends_shorten_then_lengthen_and_change_less_than_the_baseline() {
         } else {
             "keep"
         };
+        let fair = fair_change(&base, &link);
         println!(
-            "{d:7.1} {direction:>9} {:9.3} {:9.3} {:9.3} {:5} {:10.4} {:10.4}  {}",
+            "{d:7.1} {direction:>9} {:9.3} {:9.3} {:9.3} {:5} {:8.4} {:8.4} {:8.4}  {}",
             r.l1_before_mm,
             r.l1_mm,
             r.l1_optimum_mm,
             r.iterations,
             r.shape_change_rad,
             base.shape_change_rad,
-            if r.shape_change_rad <= base.shape_change_rad {
+            fair,
+            if r.shape_change_rad <= fair {
                 "SCP"
             } else {
                 "baseline"
             }
         );
         assert!(
-            r.shape_change_rad <= base.shape_change_rad,
-            "at d = {d}: SCP {} rad, baseline {} rad",
+            r.shape_change_rad <= fair,
+            "at d = {d}: SCP {} rad, baseline (9 spheres) {fair} rad",
             r.shape_change_rad,
-            base.shape_change_rad
         );
         // The default links are planar, and so is every bend of them.
         assert!(r.angles.iter().all(|a| a.alpha == 0.0 && a.gamma == 0.0));
@@ -158,11 +174,13 @@ fn every_later_type2_target_lengthens_the_shortened_link() {
         assert_good(&p, &r);
         assert!(r.l1_mm > r.l1_before_mm + 100.0, "d = {d}: {r:?}");
         let base = converged(uniform_bend_baseline(&p));
+        let fair = fair_change(&base, &short);
         println!(
-            "from {:.3} to d = {d:.1}: L1 {:.3} in {} iterations, SCP {:.4} rad, baseline {:.4} rad",
+            "from {:.3} to d = {d:.1}: L1 {:.3} in {} iterations, SCP {:.4} rad, \
+             baseline {:.4} rad ({fair:.4} without its last sphere)",
             r.l1_before_mm, r.l1_mm, r.iterations, r.shape_change_rad, base.shape_change_rad
         );
-        assert!(r.shape_change_rad <= base.shape_change_rad);
+        assert!(r.shape_change_rad <= fair);
     }
 }
 
@@ -177,6 +195,32 @@ fn a_straight_link_that_must_shorten_bends_by_its_curvature() {
     let betas: Vec<f64> = r.angles.iter().map(|a| a.beta).collect();
     assert!(betas[4] > betas[0] && betas[4] > betas[8], "{betas:?}");
     assert_eq!(betas[9], 0.0, "the last sphere cannot move the chord");
+}
+
+#[test]
+fn a_planar_s_bend_that_cannot_shorten_locally_restarts_from_the_uniform_bend() {
+    // Five spheres at +beta_max, four at -beta_max: L1 = 462.4 mm is a local
+    // minimum for beta alone (shortening the S needs lengthening first), far
+    // above the cap of 380 mm; the answer is a C-bend.
+    let b = PI / 12.0;
+    let betas = [b, b, b, b, b, -b, -b, -b, -b, 0.0];
+    let link = SphereChain::new(
+        RADIUS,
+        betas
+            .iter()
+            .map(|&x| SphereAngles::new(0.0, x, 0.0))
+            .collect(),
+    );
+    assert!((link.effective_length() - 462.4).abs() < 0.01);
+    let p = problem(&link, 380.0 - L2);
+    let r = converged(bend_link(&p, &BendSettings::default()).unwrap());
+    assert_good(&p, &r);
+    assert!(r.angles[..9].iter().all(|a| a.beta > 0.0), "{:?}", r.angles);
+    assert_eq!(
+        r.angles[9],
+        SphereAngles::default(),
+        "the last sphere keeps its angles"
+    );
 }
 
 #[test]

@@ -68,16 +68,17 @@ proptest! {
     }
 
     /// From planar starts (the default initial links) the result stays
-    /// planar, matches the uniform baseline's L1 within 0.1 %, and changes
-    /// the shape no more than the baseline does.
+    /// planar and matches the uniform baseline's L1 within 0.1 % (which one
+    /// changes the shape less is measured in `bend_baseline.rs`: the SCP is
+    /// a local method and loses in a few cases in a thousand).
     #[test]
-    fn planar_starts_stay_planar_and_change_less_than_the_baseline(
+    fn planar_starts_stay_planar_and_match_the_baseline(
         case in prop_oneof![
             shortening_case(BendGeometry::test_link(), planar_link_shape(BendGeometry::test_link())),
             lengthening_case(BendGeometry::test_link(), planar_link_shape(BendGeometry::test_link())),
         ]
     ) {
-        let change = check(&case)?;
+        check(&case)?;
         let problem = case.problem();
         let scp = bend_link(&problem, &BendSettings::default()).unwrap();
         let scp = scp.result().unwrap();
@@ -86,6 +87,5 @@ proptest! {
             return Err(TestCaseError::fail("baseline failed on a feasible case"));
         };
         prop_assert!((base.l1_mm - scp.l1_mm).abs() <= 1e-3 * base.l1_mm);
-        let _ = change;
     }
 }

@@ -10,7 +10,10 @@ use crate::arm::SphereAngles;
 /// (`alpha = gamma = 0`, the sign of `beta` that of the start shape's mean
 /// `beta`), found by bisection on the true chord so that `L1` is the largest
 /// value not above the cap, `min(L_max1, d + L2 - m)`. It ignores the start
-/// shape otherwise.
+/// shape otherwise, and bends the last sphere too, although that sphere
+/// turns only the elbow's frame and not the chord (the tests compare shape
+/// changes with and without it). `Infeasible` when no uniform bend within
+/// `beta_max` is short enough, or for bad input (with the error's text).
 pub fn uniform_bend_baseline(problem: &BendProblem<'_>) -> BendOutcome {
     let clock = Instant::now();
     if let Err(e) = problem.validate() {

@@ -62,14 +62,36 @@
 //!            the angle limits and the trust region |δ_i| <= Δ     (bounds)
 //! ```
 //!
+//! The variables are the angles of every sphere but the last (whose angles
+//! turn only the frame at the elbow, never the chord), or only their `beta`
+//! when the start shape is planar (every `alpha` and `gamma` zero, as the
+//! default initial links are): the planar shape is a saddle of `-L1` in the
+//! twist directions, and with all three angles free, rounding noise grows
+//! into a twist that lengthens the link by turning its bending planes apart,
+//! at a much larger change of shape (0.345 rad where the planar bend needs
+//! 0.224, in a test from the shortened Type 2 link to `d = 200`). A planar
+//! link can reach every length between its shortest chord and `L_max1`, so
+//! nothing is lost.
+//!
 //! `B` is the positive-semidefinite part (negative eigenvalues set to zero)
 //! of the Hessian of the Lagrangian, `(λ - 1) d²L1 + w I`, with the exact
 //! second derivatives of the chord and the cap's multiplier `λ` estimated by
-//! least squares from the first-order conditions (0 while the cap is not
-//! active). A step is judged on the true, non-linear geometry: it is accepted
-//! when `φ` falls by at least a tenth of what the model predicted; the trust
-//! region doubles after a good step that reached it, halves after a poor
-//! one, and drops to a quarter of a rejected step.
+//! least squares from the first-order conditions in the angles not at a
+//! limit (0 while the cap is not active).
+//!
+//! A step is judged on the true, non-linear geometry: it is accepted when
+//! `φ` falls by at least a tenth of what the model predicted; the trust
+//! region doubles after a good step (three quarters of the prediction) that
+//! reached it, halves after a poor one (below a quarter), and drops to a
+//! quarter of a rejected step. Along a curved cap the linearised `L1` is met
+//! while the true one misses it at second order, and the exact penalty then
+//! rejects good steps (the Maratos effect); so each step is also tried with
+//! its *second-order correction*, the least change of the free angles along
+//! `g` that takes `L1` back to its linearised value (repeated up to 4 times,
+//! as one round leaves about a percent of the error), and the better of the
+//! two is judged. Without the correction planar shortenings ran into the
+//! bound of 100 subproblems; with one round the slowest took 71; with the
+//! repeated rounds, 11.
 //!
 //! **Why not the issue's cone.** Issue 5 proposes the cap as a second-order
 //! cone `|r3_k + J δ| <= R` on the linearised `r3`. It was tried first (it is
@@ -80,9 +102,10 @@
 //! to its old line: from the straight link to `d = 141.4` it bent the first
 //! sphere backwards to swing the chord back, changed the shape by 0.763 rad
 //! where the uniform baseline needs 0.751 and the least change is 0.677, and
-//! lengthening to the straight link ran into the iteration bound. The
-//! linearised `L1` with the curvature in `B` has none of this (and is a
-//! Newton step near the straight link, where `L1` has zero gradient).
+//! took 27 subproblems to straighten the link where this method takes 3 (100,
+//! the bound, with `w = 0`). The linearised `L1` with the curvature in `B`
+//! has none of this (near the straight link, where `L1` has zero gradient,
+//! its step is a Newton step).
 //!
 //! It stops (**converged**) when the model predicts a gain below a tenth of
 //! [`BendSettings::tolerance_mm`] from a shape that meets the cap, or when
@@ -101,20 +124,37 @@
 //!   linear model can shorten it. When the model predicts no gain while the
 //!   cap is violated, the step goes along the direction of most negative
 //!   curvature of `L1` (the bend that shortens the chord fastest for its
-//!   size: with beta only, most in the middle of the link), as long as it
-//!   takes to remove the excess to second order; the iteration goes on from
-//!   there. The sign is chosen to bend towards positive beta.
+//!   size: with beta only, most in the middle of the link), as far as it
+//!   takes to remove the excess to second order (within the trust region and
+//!   the limits); the iteration goes on from there. The sign is chosen to
+//!   bend towards positive beta.
+//! - A *local minimum of `L1` above the cap*: with beta alone a planar
+//!   S-bend cannot shorten without first lengthening. When the model is
+//!   stuck above a cap that the closed form says can be met, the iteration
+//!   starts once more from the uniform bend of [`uniform_bend_baseline`],
+//!   which meets it, and refines the shape change from there.
 //! - A target *at the base* (`d = 0`) asks for `L1 <= L2 - m`; it is just a
 //!   small cap, infeasible when below the shortest chord.
 //! - A convex solve that fails is reported as [`BendOutcome::Infeasible`] with
 //!   the solver's status in the reason.
+//! - A link of one sphere has nothing to bend: its chord is `2r` whatever
+//!   its angles.
 //!
 //! A start shape outside the limits (a sag can push a sphere past them) is
 //! first clamped into them; the shape change is still measured from the shape
-//! as given. A planar start (every `alpha`, `gamma` zero, the default initial
-//! links) stays planar: the problem is symmetric under the reflection through
-//! that plane and each subproblem is strictly convex for `w > 0`, so its one
-//! solution is planar too.
+//! as given.
+//!
+//! # Quality (measured with `tests/bend_baseline.rs`)
+//!
+//! Over 4,200 seeded random cases (that test's sample enlarged to 1,500
+//! planar and 600 twisted starts in each direction) every bend converged
+//! with `L1` within 0.1 % of `L1*`; the median was 3 to 6 subproblems and the
+//! maximum 48 (for caps within 8 mm of the shortest chord, from twisted
+//! starts). The SCP changed the shape less than the uniform baseline, even
+//! with the baseline's last sphere left out (its bend cannot move the chord,
+//! and the SCP never changes it), in all but 17 of them: planar shortenings
+//! from wiggly starts, where the SCP found a local least change at most 14 %
+//! above the baseline's. It is a local method.
 
 mod baseline;
 mod geometry;
@@ -181,32 +221,39 @@ pub enum BendError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BendSettings {
-    /// Stop when the convex model predicts a gain below a tenth of this, with
-    /// the cap met; mm. Default 0.01 mm: 1/300 of the paper's reach
-    /// threshold `r_th = 3 mm`, and 1/37 of the 0.1 % quality bound on the
-    /// shortest link-1 chord of the test geometry (0.37 mm), while still far
-    /// above the solver's own accuracy (about 1e-6 mm on a 500 mm chord).
+    /// Stop when the convex model predicts a merit gain below a tenth of
+    /// this from a shape that meets the cap; also the cap's back-off (the
+    /// model aims half of it below `d + L2 - m`, so the result meets the cap
+    /// exactly); mm. Default 0.01 mm: 1/300 of the paper's reach threshold
+    /// `r_th = 3 mm`, and 1/37 of the 0.1 % quality bound on the shortest
+    /// link-1 chord of the test geometry (0.37 mm). A thousand times tighter
+    /// costs at most one more subproblem on the Type 2 bends, gains 0.005 mm
+    /// of `L1` and moves no shape by more than 0.0012 rad.
     pub tolerance_mm: f64,
     /// At most this many convex subproblems per bend. Default 100: the Type 2
-    /// bends take 5 to 30 (see the bench), so the bound only stops a solve
-    /// that has gone wrong, and at well under 1 ms per subproblem it costs at
-    /// most tens of ms.
+    /// bends take 1 to 6, the median over 4,200 random cases is 3 to 6 and
+    /// the slowest took 48 (module docs), so the bound only stops a solve
+    /// that has gone wrong, at about 60 µs per subproblem.
     pub max_iterations: u32,
-    /// Initial bound on each angle's change in one step, rad. Default 0.1 rad
-    /// (5.7 degrees, 40 % of the test link's `beta_max`): over such a step the
-    /// linearised chord of a 500 mm link errs by a few mm, so most first steps
-    /// are accepted; the trust region then adapts.
+    /// Initial bound on each angle's change in one step, rad; it then doubles
+    /// after good steps and shrinks after poor ones. Default 0.1 rad (5.7
+    /// degrees, 40 % of the test link's `beta_max`, so that the first step
+    /// of a straight link cannot slam every sphere into its limit). The
+    /// Type 2 bends come out the same from 0.05 to 0.26 rad, in 4 to 6
+    /// subproblems.
     pub trust_region_rad: f64,
-    /// The trust region is not shrunk below this, rad: a smaller step moves
-    /// the elbow of a 500 mm link by less than 500 * 1e-7 = 5e-5 mm, which no
-    /// tolerance can see. Default 1e-7 rad.
+    /// A trust region shrunk below this ends the bend, rad: a smaller step
+    /// moves the elbow of a 500 mm link by less than 500 * 1e-7 = 5e-5 mm,
+    /// which no tolerance can see. Default 1e-7 rad.
     pub min_trust_region_rad: f64,
     /// Weight `w` of the term `w/2 |θ - θ_start|²` (mm per rad²) that prefers
     /// the least change of shape among the many shapes with the optimal `L1`.
     /// Default 1 mm/rad²: `L1` changes by 10 to 500 mm per radian of a sphere
-    /// angle, so the term decides only among steps that are equal for `L1`
-    /// and costs `L1` nothing measurable at the optimum (the residual is
-    /// below 1e-3 mm).
+    /// angle, so the term only decides among steps that are equal for `L1`.
+    /// On the Type 2 bends, 1 and 10 reach the same least change (0.677 rad
+    /// from the straight link to `d = 141.4`), 0.1 and 0 leave it to chance
+    /// (0.683, 0.718 rad); 10 costs 5e-3 mm of `L1` when the answer is the
+    /// straight link, 1 costs 1e-4 mm.
     pub shape_change_weight: f64,
 }
 

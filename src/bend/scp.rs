@@ -472,7 +472,10 @@ pub(super) fn bend_link_with(
             match (restarted, uniform_start(problem)) {
                 (false, Some(flat)) => {
                     restarted = true;
-                    theta = flat;
+                    // The last sphere is no variable (it cannot move the
+                    // chord): it keeps its start angles.
+                    let keep = 3 * n.saturating_sub(1);
+                    theta = flat[..keep].iter().chain(&start[keep..]).copied().collect();
                     clamp_into(&mut theta, &scp.lo, &scp.hi);
                     chain.set_flat_angles(&theta);
                     d = derivatives(&chain);
