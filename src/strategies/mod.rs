@@ -4,3 +4,4 @@
 pub mod arm;
 pub mod automaton;
 pub mod bend;
+pub mod controller;
