@@ -1,0 +1,200 @@
+//! The controller's model as specified in `spec/kinematic-free.toml`: the
+//! ten edges of Fig. 3 and nothing else, and the spec and the Rust bindings
+//! agree (a name either side does not know is an error).
+
+use hybrid_robot::automaton::Guard;
+use hybrid_robot::controller::{
+    ControllerError, ControllerParams, KfMode, ModelSpec, build_automaton,
+};
+use hybrid_robot::verify::{CheckKind, Verdict, VerifyOptions, verify};
+use std::collections::BTreeSet;
+
+fn shipped() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/spec/kinematic-free.toml"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn the_automaton_has_the_ten_edges_of_fig3_and_nothing_else() {
+    let spec = ModelSpec::kinematic_free().unwrap();
+    let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
+    let edges: BTreeSet<(KfMode, KfMode)> = aut.edges().map(|e| (e.source, e.target)).collect();
+    use KfMode::*;
+    let fig3: BTreeSet<(KfMode, KfMode)> = [
+        (Q1, Q2),
+        (Q1, Q3),
+        (Q1, Q6), // eqs. 10, 8, 2
+        (Q2, Q1),
+        (Q2, Q3),
+        (Q2, Q4),
+        (Q2, Q6), // eqs. 19, 9, 18, 2
+        (Q3, Q1), // eq. 12
+        (Q4, Q2),
+        (Q4, Q5), // eqs. 20, 21
+    ]
+    .into_iter()
+    .collect();
+    assert_eq!(edges, fig3);
+    assert_eq!(aut.edges().count(), 10);
+    let modes: Vec<KfMode> = aut.modes().collect();
+    assert_eq!(modes.len(), 6);
+    assert_eq!(aut.initial_modes().collect::<Vec<_>>(), vec![Q1]);
+    assert_eq!(
+        aut.terminal_modes().collect::<BTreeSet<_>>(),
+        [Q5, Q6].into_iter().collect()
+    );
+    // Only eq. 11's edge resets the state.
+    for e in aut.edges() {
+        let expect = if (e.source, e.target) == (Q3, Q1) {
+            "centre_blocked_joints"
+        } else {
+            "id"
+        };
+        assert_eq!(e.reset, expect, "reset of {}", e.label);
+    }
+}
+
+#[test]
+fn guards_read_as_the_paper_prints_them() {
+    let spec = ModelSpec::kinematic_free().unwrap();
+    let g = spec.guards("spec").unwrap();
+    let atoms = |l: &str| g[l].atoms().into_iter().collect::<Vec<_>>();
+    assert_eq!(atoms("q2->q1"), vec!["JACOBIAN_BAD"]); // eq. 19
+    assert_eq!(atoms("q4->q2"), vec!["TARGETS_LEFT"]); // eq. 20
+    assert_eq!(g["q3->q1"], Guard::True); // eq. 12
+    // eq. 10 is the complement of eqs. 8 and 2 in q1: check by brute force.
+    let names = ["FAR", "Q1", "Q2", "NO_BEND_LEFT"];
+    for bits in 0..16u32 {
+        let mut val = |n: &str| {
+            names
+                .iter()
+                .position(|m| *m == n)
+                .is_some_and(|i| bits >> i & 1 == 1)
+        };
+        let held: Vec<bool> = ["q1->q2", "q1->q3", "q1->q6"]
+            .iter()
+            .map(|l| g[*l].eval(&mut val))
+            .collect();
+        assert_eq!(
+            held.iter().filter(|b| **b).count(),
+            1,
+            "exactly one q1 edge at {bits:04b}"
+        );
+    }
+}
+
+#[test]
+fn an_unknown_atom_in_the_spec_is_an_error() {
+    let text = shipped().replace("guard = \"JACOBIAN_BAD\"", "guard = \"JACOBIAN_WORSE\"");
+    let err = ModelSpec::from_toml_str(&text, "k.toml").unwrap_err();
+    assert!(
+        err.to_string().contains("unknown atom `JACOBIAN_WORSE`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_spec_atom_without_a_rust_binding_is_an_error() {
+    let text = shipped()
+        .replace("name = \"NO_BEND_LEFT\"", "name = \"NO_BEND_LEFT_EITHER\"")
+        .replace("& NO_BEND_LEFT)", "& NO_BEND_LEFT_EITHER)")
+        .replace("| NO_BEND_LEFT)", "| NO_BEND_LEFT_EITHER)");
+    let spec = ModelSpec::from_toml_str(&text, "k.toml").unwrap();
+    let err = build_automaton(&spec, &ControllerParams::default(), 5)
+        .err()
+        .unwrap();
+    assert!(matches!(err, ControllerError::Binding(_)), "{err}");
+    assert!(err.to_string().contains("NO_BEND_LEFT_EITHER"), "{err}");
+}
+
+#[test]
+fn a_rust_atom_the_spec_never_uses_is_an_error() {
+    // Drop the declaration of NO_BEND_LEFT and every use of it.
+    let text = shipped();
+    let start = text.find("[[atom]]\nname = \"NO_BEND_LEFT\"").unwrap();
+    let end = start + text[start..].find("\n\n").unwrap();
+    let text = format!("{}{}", &text[..start], &text[end..])
+        .replace("FAR | ((Q1 | Q2) & NO_BEND_LEFT)", "FAR");
+    let spec = ModelSpec::from_toml_str(&text, "k.toml").unwrap();
+    let err = build_automaton(&spec, &ControllerParams::default(), 5)
+        .err()
+        .unwrap();
+    assert_eq!(
+        err.to_string(),
+        "spec/kinematic-free.toml: Rust atom `NO_BEND_LEFT` is never used by the spec"
+    );
+}
+
+#[test]
+fn guard_references_in_a_cycle_are_an_error() {
+    let text = shipped().replace("guard = \"JACOBIAN_BAD\"", "guard = \"g(q2,q1)\"");
+    let err = ModelSpec::from_toml_str(&text, "k.toml").unwrap_err();
+    assert!(err.to_string().contains("cycle"), "{err}");
+}
+
+#[test]
+fn every_hole_of_the_paper_is_decided_with_a_reason() {
+    let spec = ModelSpec::kinematic_free().unwrap();
+    let holes: Vec<&str> = spec.decisions.iter().map(|d| d.hole.as_str()).collect();
+    for needle in [
+        "|dx| = 10",
+        "beta = 2",
+        "REACHED and JACOBIAN_BAD",
+        "zero Jacobian column",
+        "probe size",
+        "bends per target",
+    ] {
+        assert!(
+            holes.iter().any(|h| h.contains(needle)),
+            "no decision on {needle}"
+        );
+    }
+    assert!(
+        spec.decisions
+            .iter()
+            .all(|d| !d.choice.is_empty() && !d.reason.is_empty())
+    );
+}
+
+#[test]
+fn verify_passes_on_the_shipped_model_and_finds_the_q2_overlaps_the_paper_calls_disjoint() {
+    let spec = ModelSpec::kinematic_free().unwrap();
+    let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
+    let opts = VerifyOptions::new().search(hybrid_robot::strategies::controller::kf_state(), 400);
+    let report = verify(&aut, &opts);
+    assert!(report.passed(), "{report}");
+    let q2 = report
+        .find(CheckKind::Disjointness, "mode `q2`")
+        .expect("q2 disjointness checked");
+    assert_eq!(q2.verdict, Verdict::ResolvedByPriority, "{report}");
+    assert_eq!(
+        q2.witnesses.len(),
+        3,
+        "eq. 19 overlaps eqs. 2, 9 and 18: {report}"
+    );
+    let cycles: Vec<_> = report.of_kind(CheckKind::Livelock).collect();
+    assert!(
+        !cycles.is_empty() && cycles.iter().all(|c| c.verdict.ok()),
+        "{report}"
+    );
+}
+
+#[test]
+fn without_its_priorities_the_printed_model_fails_disjointness_in_q2() {
+    // The paper: "Obviously, g(q_i, .) is disjoint for all i". As printed it is not.
+    let text: String = shipped()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("priority"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let spec = ModelSpec::from_toml_str(&text, "as-printed.toml").unwrap();
+    let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
+    let opts = VerifyOptions::new().search(hybrid_robot::strategies::controller::kf_state(), 400);
+    let report = verify(&aut, &opts);
+    let q2 = report.find(CheckKind::Disjointness, "mode `q2`").unwrap();
+    assert_eq!(q2.verdict, Verdict::Fail, "{report}");
+    assert!(!report.passed());
+}
