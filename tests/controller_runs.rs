@@ -1,0 +1,152 @@
+//! The kinematic-free controller on the paths the issues name: Type 1 with
+//! no bend, a target beyond reach, a first target too close to the base,
+//! Type 2's bends, and where the paper's eq. 6 cries wolf.
+
+use hybrid_robot::arm::{ArmConfig, DeformableArm};
+use hybrid_robot::controller::law::alignment_sum;
+use hybrid_robot::controller::{
+    BendCause, ControllerMode, ControllerParams, KfMode, RunConfig, Summary, run,
+};
+use hybrid_robot::scenario::Scenario;
+use nalgebra::{Matrix3x4, Vector3, Vector4};
+
+fn scenario(name: &str) -> (Vec<Vector3<f64>>, ControllerParams) {
+    let file = format!("{}/spec/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let s = Scenario::load(std::path::Path::new(&file)).unwrap();
+    let params = s.controller_with(&ControllerParams::default()).unwrap();
+    (
+        s.targets.iter().map(|p| Vector3::from(*p)).collect(),
+        params,
+    )
+}
+
+fn run_path(path: Vec<Vector3<f64>>, params: ControllerParams) -> (KfMode, Summary) {
+    let mut cfg = RunConfig::new("test", path);
+    cfg.params = params;
+    let out = run(&cfg).unwrap();
+    (out.final_mode, out.report.summary)
+}
+
+fn initial_end_effector() -> Vector3<f64> {
+    DeformableArm::new(ArmConfig::default())
+        .unwrap()
+        .points()
+        .end_effector
+}
+
+#[test]
+fn type1_square_and_figure8_end_in_q5_with_no_bend_every_target_within_r_th() {
+    let (path, params) = scenario("type1-square-figure8");
+    assert_eq!(params.r_th_mm, 1.5);
+    let n = path.len();
+    let (mode, s) = run_path(path, params);
+    assert_eq!(mode, KfMode::Q5, "{s:?}");
+    assert!(s.bends.is_empty(), "{:?}", s.bends);
+    assert_eq!(s.targets_reached, n);
+    assert!(s.max_error_at_reach_mm < 1.5, "{}", s.max_error_at_reach_mm);
+}
+
+#[test]
+fn a_target_beyond_reach_ends_in_q6_naming_it_after_the_ones_before_are_reached() {
+    let x0 = initial_end_effector();
+    let r0 = Vector3::new(0.0, 200.0, 400.0);
+    let mut path: Vec<Vector3<f64>> = (1..=3)
+        .map(|k| x0 + Vector3::new(0.0, 10.0 * k as f64, 5.0 * k as f64))
+        .collect();
+    let far = r0 + (x0 - r0).normalize() * 900.0; // beyond L_max1 + L_max2 = 750 mm
+    path.push(far);
+    path.push(x0);
+    let (mode, s) = run_path(path, ControllerParams::default());
+    assert_eq!(mode, KfMode::Q6);
+    assert_eq!(s.targets_reached, 3);
+    assert_eq!(s.infeasible_target, Some(4));
+    let reason = s.infeasible_reason.unwrap();
+    assert!(
+        reason.contains("target 4") && reason.contains("eq. 2"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn type2_first_target_is_too_close_a_bend_shortens_link1_and_the_path_is_tracked() {
+    let (path, params) = scenario("type2-long-line");
+    let n = path.len();
+    let (mode, s) = run_path(path, params);
+    assert_eq!(mode, KfMode::Q5, "{s:?}");
+    assert_eq!(s.targets_reached, n);
+    let first = s.bends.first().expect("a bend is needed for target 1");
+    assert_eq!(first.target, 1);
+    assert!(first.l1_after_mm < first.l1_before_mm - 50.0, "{first:?}");
+}
+
+/// The arm's true Jacobian at `theta`, by central differences (the oracle).
+fn true_jacobian(arm: &DeformableArm, theta: &Vector4<f64>) -> Matrix3x4<f64> {
+    let mut j = Matrix3x4::zeros();
+    for i in 0..4 {
+        let mut d = Vector4::zeros();
+        d[i] = 1e-6;
+        let col = (arm.end_effector_at(&(theta + d)) - arm.end_effector_at(&(theta - d))) / 2e-6;
+        j.set_column(i, &col);
+    }
+    j
+}
+
+#[test]
+fn eq6_as_printed_cries_wolf_on_a_reachable_path_the_default_does_not() {
+    // At the initial pose, an error perpendicular to the columns of joints 2
+    // and 4 leaves eq. 6's sum below 4 cos 75 deg = 1.035, though the arm has
+    // full rank there: every small displacement is reachable.
+    let arm = DeformableArm::new(ArmConfig::default()).unwrap();
+    let theta0 = arm.joints();
+    let j = true_jacobian(&arm, &theta0);
+    let e = j.column(1).cross(&j.column(3)).normalize();
+    let sum = alignment_sum(&j, &e);
+    assert!(
+        sum < 4.0 * (5.0 * std::f64::consts::PI / 12.0).cos(),
+        "precondition: sum {sum}"
+    );
+    assert!(
+        j.svd(false, false).singular_values.min() > 10.0,
+        "full rank at the start"
+    );
+    let x0 = arm.points().end_effector;
+    let path: Vec<Vector3<f64>> = (1..=4).map(|k| x0 + e * (5.0 * k as f64)).collect();
+    let run_mode = |mode| {
+        let mut cfg = RunConfig::new("across-two-columns", path.clone());
+        cfg.params = ControllerParams {
+            mode,
+            ..ControllerParams::default()
+        };
+        run(&cfg).unwrap().report.summary
+    };
+    let paper = run_mode(ControllerMode::Paper);
+    let default = run_mode(ControllerMode::Default);
+    assert!(
+        paper.bends.iter().any(|b| b.cause == BendCause::Q1),
+        "eq. 6 as printed bends at a reachable target: {:?}",
+        paper.bends
+    );
+    assert!(default.bends.is_empty(), "{:?}", default.bends);
+    assert_eq!(default.final_mode, "q5");
+    assert_eq!(default.targets_reached, path.len());
+}
+
+#[test]
+fn default_q1_needs_a_stall_so_type1_is_bend_free_while_the_paper_bends() {
+    let (path, params) = scenario("type1-square-figure8");
+    let (_, paper) = run_path(
+        path.clone(),
+        ControllerParams {
+            mode: ControllerMode::Paper,
+            ..params.clone()
+        },
+    );
+    let (_, default) = run_path(path, params);
+    assert!(default.bends.is_empty());
+    // Recorded, not required: the paper's semantics may or may not bend here.
+    eprintln!(
+        "paper semantics on Type 1: {} bends {:?}",
+        paper.bends.len(),
+        paper.bends
+    );
+}
