@@ -196,6 +196,11 @@ impl KfState {
         self.path.get(self.current).copied()
     }
 
+    /// What the last DSM period left for eq. 19 (`None` after JEM, BOM or q4).
+    pub fn last_period(&self) -> Option<PeriodMemory> {
+        self.last
+    }
+
     /// `|x_tar - x_cur|`, 0 when the path is done.
     pub fn error_mm(&self) -> f64 {
         self.target()
