@@ -48,7 +48,7 @@
 //! | module | what it is |
 //! |---|---|
 //! | [`automaton`] | the generic `HybridAutomaton<Q, X>`: builder, guards over atoms, resets, flows, executor, traces, exports |
-//! | [`verify`](mod@verify) | graph checks (reachability, livelocks, coverage) and per-mode guard disjointness and exhaustiveness, symbolic, by LP and by concrete search |
+//! | [`verify`] | graph checks (reachability, livelocks, coverage) and per-mode guard disjointness and exhaustiveness, symbolic, by LP and by concrete search |
 //! | [`solver`] | the one door to the convex solver (Clarabel): LPs and SOCPs in the crate's own types |
 //! | [`arm`] | the deformable manipulator: sphere chains (eq. 1), the 4-DOF arm of section IV, friction lock, camera |
 //! | [`bend`] | the bending operation (eq. 23) as a sequence of convex problems |
@@ -59,7 +59,7 @@
 //! | [`app`] | what the `hybrid-robot` command does, subcommand by subcommand |
 //! | [`strategies`] | reusable `proptest` strategies |
 //!
-//! The generic core ([`automaton`], [`verify`](mod@verify)) knows nothing of robots;
+//! The generic core ([`automaton`], [`verify`]) knows nothing of robots;
 //! [`arm`] and [`controller`] instantiate it. To model another hybrid
 //! robot, start from `examples/bouncing_ball.rs` and `examples/thermostat.rs`.
 
@@ -81,4 +81,4 @@ pub mod verify;
 
 pub use automaton::{Executor, Guard, HybridAutomaton, Reset, Step, Termination, Trace};
 pub use controller::{ControllerMode, ControllerParams, KfMode, ModelSpec, RunConfig, run};
-pub use verify::{Report, Verdict, VerifyOptions, verify};
+pub use verify::{Report, Verdict, VerifyOptions};

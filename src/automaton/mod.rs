@@ -15,7 +15,7 @@
 //! mode's stay condition (when it may keep flowing), edge priorities,
 //! relations between atoms (facts such as `!REACHED | !FAR`), and variants
 //! and budgets that bound cycles. The builder checks all names;
-//! [`crate::verify`] checks the rest.
+//! [`crate::verify`](mod@crate::verify) checks the rest.
 //!
 //! The [`Executor`] runs a model and records a [`Trace`] in hybrid time
 //! `(t, j)`; every run ends with a [`Termination`] cause.
