@@ -111,6 +111,13 @@ pub struct Summary {
     pub jacobian_estimations: u64,
     /// Every bending operation.
     pub bends: Vec<BendRecord>,
+    /// Times the friction lock gave way under load (link shape changed with no bend).
+    pub sags: u64,
+    /// The fewest control periods any 3 mm-step controller could have used
+    /// for the targets this run reached (see `Counters::lower_bound_control_periods`).
+    pub lower_bound_control_periods: u64,
+    /// The fewest probe moves: 4 per kinematic change (start, bends, sags).
+    pub lower_bound_probe_moves: u64,
     /// Edge label to the number of times it was taken.
     pub edges: BTreeMap<String, u64>,
     /// Largest `|x_tar - x|` at the moment a target counted as reached, mm.

@@ -54,7 +54,26 @@ pub struct Counters {
     pub targets_reached: usize,
     /// Largest error at the moment a target counted as reached, mm.
     pub max_error_at_reach_mm: f64,
+    /// Times the friction lock gave way (a kinematic change no bend caused).
+    pub sags: u64,
+    /// The fewest DSM periods any controller with a 3 mm step could have
+    /// used for the targets reached: for each, the distance from where its
+    /// tracking began (the previous target's reach point, or the end
+    /// effector after a bend) to the edge of its `r_th` ball, over 3 mm,
+    /// rounded up.
+    pub lower_bound_control_periods: u64,
 }
+
+impl Counters {
+    /// The fewest probe moves: `n` per estimation, one estimation per
+    /// kinematic change (the start, each bend, each sag).
+    pub fn lower_bound_probe_moves(&self) -> u64 {
+        4 * (1 + self.bends.len() as u64 + self.sags)
+    }
+}
+
+/// The step of the lower bound on control periods, mm (the paper's largest).
+pub const LOWER_BOUND_STEP_MM: f64 = 3.0;
 
 pub(crate) const STALL_WINDOW: usize = 64;
 
@@ -86,6 +105,8 @@ pub struct KfState {
     pub(crate) bend_failed: bool,
     pub(crate) payload: Option<PayloadPlan>,
     pub(crate) counters: Counters,
+    /// Where tracking of the current target began (for the lower bound).
+    pub(crate) tracking_from: Vector3<f64>,
 }
 
 impl std::fmt::Debug for KfState {
@@ -151,6 +172,7 @@ impl KfState {
             bend_failed: false,
             payload,
             counters: Counters::default(),
+            tracking_from: seen.end_effector,
         };
         state.apply_payload_plan();
         state
@@ -209,13 +231,18 @@ impl KfState {
 
     fn apply_payload_plan(&mut self) {
         if let Some(p) = self.payload.filter(|p| p.from_target == self.current + 1) {
+            let before = (self.plant.arm.l1(), self.plant.arm.l2());
             // A validated plan never fails here; a failure leaves the arm as it was.
             let _ = self.plant.arm.set_payload(p.kg);
+            if (self.plant.arm.l1(), self.plant.arm.l2()) != before {
+                self.counters.sags += 1;
+            }
         }
     }
 
     fn command(&mut self, theta: Vector4<f64>) -> crate::arm::Actuation {
         let act = self.plant.arm.command(theta);
+        self.counters.sags += act.sagged as u64;
         self.theta = act.applied;
         self.seen = self.plant.camera.observe(&self.plant.arm);
         act
@@ -395,6 +422,7 @@ impl KfState {
             outcome: outcome_text,
         });
         self.bends_this_target += 1;
+        self.tracking_from = self.seen.end_effector;
         self.last_bend_cause = Some(cause);
         self.last = None;
         self.clear_progress();
@@ -405,6 +433,11 @@ impl KfState {
     pub fn target_reached(&mut self) -> Step {
         let err = self.error_mm();
         self.counters.max_error_at_reach_mm = self.counters.max_error_at_reach_mm.max(err);
+        if let Some(t) = self.target() {
+            let left = ((t - self.tracking_from).norm() - self.params.r_th_mm).max(0.0);
+            self.counters.lower_bound_control_periods += (left / LOWER_BOUND_STEP_MM).ceil() as u64;
+        }
+        self.tracking_from = self.seen.end_effector;
         self.counters.targets_reached += 1;
         self.current += 1;
         self.bends_this_target = 0;
