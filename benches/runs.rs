@@ -1,0 +1,115 @@
+//! Whole runs of the paper's two scenarios, for both controllers, through
+//! `controller::run` with `TraceLevel::Off` (what the command line and the
+//! campaigns do; `run` also builds the automaton from the shipped spec,
+//! which is measured on its own for scale):
+//!
+//! - Type 1 (`spec/scenarios/type1-square-figure8.toml`): 82 targets, no bend;
+//! - Type 2 (`spec/scenarios/type2-long-line.toml`): 20 targets, bends included.
+//!
+//! Each run's outcome (final mode, periods, probe moves, bends) is printed
+//! before the measurements, with a note when it does not end in q5.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hybrid_robot::arm::ArmConfig;
+use hybrid_robot::automaton::{Budget, TraceLevel};
+use hybrid_robot::controller::{
+    self, ControllerMode, ControllerParams, KfMode, ModelSpec, Outcome, PayloadPlan, RunConfig,
+    build_automaton,
+};
+use hybrid_robot::scenario::Scenario;
+use nalgebra::Vector3;
+
+/// The run a scenario file describes (as `hybrid-robot run` would set it up),
+/// with `mode` as the controller and no trace.
+fn config(file: &str, mode: ControllerMode) -> RunConfig {
+    let s = Scenario::load(Path::new(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let path: Vec<Vector3<f64>> = s.targets.iter().map(|p| Vector3::from(*p)).collect();
+    let mut cfg = RunConfig::new(&s.name, path);
+    cfg.params = s
+        .controller_with(&ControllerParams::default())
+        .unwrap_or_else(|e| panic!("{file}: {e}"));
+    cfg.params.mode = mode;
+    cfg.arm = s
+        .arm_with(&ArmConfig::default())
+        .unwrap_or_else(|e| panic!("{file}: {e}"));
+    cfg.camera_noise_mm = s.camera.noise_sigma_mm;
+    cfg.camera_seed = s.camera.seed;
+    cfg.payload = s.payload.as_ref().map(|p| PayloadPlan {
+        kg: p.kg,
+        from_target: p.from_target,
+    });
+    let default_budget = cfg.default_budget();
+    cfg.budget = Some(Budget {
+        max_steps: s.budget.max_steps.unwrap_or(default_budget.max_steps),
+        max_jumps: s.budget.max_jumps.unwrap_or(default_budget.max_jumps),
+    });
+    cfg.trace = TraceLevel::Off;
+    cfg
+}
+
+fn run(cfg: &RunConfig) -> Outcome {
+    controller::run(cfg).expect("the scenario runs")
+}
+
+fn runs(c: &mut Criterion) {
+    let cases = [
+        ("type1", "spec/scenarios/type1-square-figure8.toml"),
+        ("type2", "spec/scenarios/type2-long-line.toml"),
+    ];
+    let mut configs = Vec::new();
+    for (name, file) in cases {
+        for mode in [ControllerMode::Paper, ControllerMode::Default] {
+            let cfg = config(file, mode);
+            let out = run(&cfg);
+            let s = &out.report.summary;
+            println!(
+                "{name} ({}): {} ({}), {}/{} targets, {} control periods, {} probe moves, \
+                 {} bends, {:.2} ms",
+                mode.name(),
+                s.final_mode,
+                s.termination,
+                s.targets_reached,
+                s.targets_total,
+                s.control_periods,
+                s.probe_moves,
+                s.bends.len(),
+                s.wall_time_ms
+            );
+            if out.final_mode != KfMode::Q5 {
+                println!(
+                    "  NOTE: {name} ({}) does not track its path ({}); its run is measured as it is",
+                    mode.name(),
+                    s.infeasible_reason.as_deref().unwrap_or("no reason given")
+                );
+            }
+            configs.push((name, mode, cfg));
+        }
+    }
+
+    let spec = ModelSpec::kinematic_free().expect("spec/kinematic-free.toml loads");
+    let mut group = c.benchmark_group("runs");
+    group
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4))
+        .sample_size(30);
+    group.bench_function("build_automaton (spec parse + build)", |b| {
+        b.iter(|| {
+            let spec = ModelSpec::kinematic_free().expect("spec loads");
+            build_automaton(&spec, &ControllerParams::default(), black_box(20)).expect("builds")
+        })
+    });
+    drop(spec);
+    for (name, mode, cfg) in &configs {
+        group.bench_function(format!("{name} whole run ({})", mode.name()), |b| {
+            b.iter(|| run(black_box(cfg)).report.summary.control_periods)
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, runs);
+criterion_main!(benches);
