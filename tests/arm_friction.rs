@@ -186,15 +186,19 @@ fn a_payload_sag_is_reported_by_the_command_that_causes_it() {
 fn a_slipping_sphere_stops_where_its_torque_falls_to_tau_d() {
     // One sphere per link, no sphere mass, wide limits: a payload makes the
     // elbow sphere (the only sphere of link 1) slip; it must stop exactly at
-    // |tau| = tau_d, short of its limits.
+    // |tau| = tau_d, short of its limits. The default tool puts the payload
+    // 40 mm above the horizontal arm, so the torque first rises as the
+    // sphere turns down through the horizontal, then falls to tau_d after
+    // about 1.6 rad: beta_max = 2 leaves room for that.
     let mut config = ArmConfig::default();
     let wide = AngleLimits {
         alpha_max: std::f64::consts::PI,
-        beta_max: 1.5,
+        beta_max: 2.0,
         gamma_max: std::f64::consts::PI,
     };
     config.link1.spheres = 1;
     config.link2.spheres = 1;
+    config.link2.initial = Vec::new(); // straight: the default bent shape has 5 spheres
     config.link1.limits = wide;
     config.link2.limits = wide;
     config.friction.sphere_mass_kg = 0.0;
@@ -202,7 +206,8 @@ fn a_slipping_sphere_stops_where_its_torque_falls_to_tau_d() {
     config.friction.dynamic_friction_n = 200.0; // tau_d = 5 N m
     config.theta_initial = [0.0, 0.0, 0.0, 0.0];
     let mut a = DeformableArm::new(config).unwrap();
-    // Horizontal: the payload is 100 mm + |tool| from the elbow sphere.
+    // Straight and horizontal: the payload is |50 mm along the arm + tool|
+    // = 89.4 mm from the elbow sphere.
     let lever = (a.points().end_effector - a.points().r3).norm() * 1e-3;
     let kg = 12.0 / (9.81 * lever) * 1.02;
     a.set_payload(kg).unwrap();
@@ -210,5 +215,5 @@ fn a_slipping_sphere_stops_where_its_torque_falls_to_tau_d() {
     assert_relative_eq!(t.link1[0].norm(), a.dynamic_torque_nm(), epsilon = 1e-6);
     assert!(t.link2[0].norm() <= a.static_torque_limit_nm());
     let s = a.link(LinkId::Link1).angles()[0];
-    assert!(s.beta.abs() > 0.1 && s.beta.abs() < 1.5, "{s:?}");
+    assert!(s.beta.abs() > 0.1 && s.beta.abs() < 2.0 - 1e-6, "{s:?}");
 }

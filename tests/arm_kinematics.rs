@@ -12,6 +12,15 @@ fn arm() -> DeformableArm {
     DeformableArm::new(ArmConfig::default()).unwrap()
 }
 
+/// The default arm with link 2 straight as well (the default bends it): the
+/// joint axes and the tool are the default's, and the poses below can be
+/// computed by hand.
+fn straight_arm() -> DeformableArm {
+    let mut c = ArmConfig::default();
+    c.link2.initial = Vec::new();
+    DeformableArm::new(c).unwrap()
+}
+
 fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
     Vector3::new(x, y, z)
 }
@@ -29,72 +38,114 @@ fn a_straight_link_has_length_2rn() {
         let c = SphereChain::straight(n, r);
         assert_relative_eq!(c.effective_length(), 2.0 * r * n as f64, epsilon = 1e-9);
     }
-    let a = arm();
+    let a = straight_arm();
     assert_relative_eq!(a.l1(), 500.0, epsilon = 1e-9);
     assert_relative_eq!(a.l2(), 250.0, epsilon = 1e-9);
     assert_eq!((a.l_max1(), a.l_max2()), (500.0, 250.0));
+    // The default arm: link 1 straight, link 2 bent (see below).
+    assert_relative_eq!(arm().l1(), 500.0, epsilon = 1e-9);
+    assert_eq!((arm().l_max1(), arm().l_max2()), (500.0, 250.0));
 }
 
-// Hand-computed: base x = world -z, base y = world -y, base z = world -x, so a
-// vector (x, y, z) in the base frame is (-z, -y, -x) in the world; the tool
-// point is (40, 0, 30) after joint 4.
+#[test]
+fn the_default_link2_is_a_uniform_planar_arc() {
+    // Every sphere of link 2 bent by beta = pi/8 about its y: the k-th 50 mm
+    // segment (k = 0..4) leaves at k beta from link 2's base z towards its
+    // base x, and the roll axis ends at 5 beta. At all joints zero the base
+    // frame of link 2 is the world frame turned as T0 says: base x = world
+    // -z, base z = world -x.
+    let a = arm();
+    let beta = std::f64::consts::PI / 8.0;
+    for s in a.link(LinkId::Link2).angles() {
+        assert_eq!(*s, SphereAngles::new(0.0, beta, 0.0));
+    }
+    let (mut cx, mut cz) = (0.0, 0.0);
+    for k in 0..5 {
+        let t = k as f64 * beta;
+        cx += 50.0 * t.sin();
+        cz += 50.0 * t.cos();
+    }
+    // The chord: 2r sin(5 beta / 2) / sin(beta / 2), at 2 beta.
+    let chord = 50.0 * (2.5 * beta).sin() / (0.5 * beta).sin();
+    assert_relative_eq!(cx.hypot(cz), chord, epsilon = 1e-9);
+    assert_relative_eq!(cx.atan2(cz), 2.0 * beta, epsilon = 1e-12);
+    assert_relative_eq!(a.l2(), chord, epsilon = 1e-9);
+    assert!((a.l2() - 213.1).abs() < 0.05, "{}", a.l2());
+    // Tool (-40, 0, 30) in the wrist frame roty(5 beta).
+    let e = 5.0 * beta;
+    let (tx, tz) = (
+        -40.0 * e.cos() + 30.0 * e.sin(),
+        40.0 * e.sin() + 30.0 * e.cos(),
+    );
+    let p = a.points_at(&Vector4::zeros());
+    assert_points(
+        p,
+        v(-500.0, 200.0, 400.0),
+        v(-500.0 - cz, 200.0, 400.0 - cx),
+        v(-500.0 - cz - tz, 200.0, 400.0 - cx - tx),
+    );
+}
+
+// Hand-computed with straight links: base x = world -z, base y = world -y,
+// base z = world -x, so a vector (x, y, z) in the base frame is (-z, -y, -x)
+// in the world; the tool point is (-40, 0, 30) after joint 4.
 
 #[test]
 fn all_joints_zero_points_along_world_minus_x() {
-    let p = arm().points_at(&Vector4::zeros());
-    // tool (40, 0, 30) -> world (-30, 0, -40)
+    let p = straight_arm().points_at(&Vector4::zeros());
+    // tool (-40, 0, 30) -> world (-30, 0, 40)
     assert_points(
         p,
         v(-500.0, 200.0, 400.0),
         v(-750.0, 200.0, 400.0),
-        v(-780.0, 200.0, 360.0),
+        v(-780.0, 200.0, 440.0),
     );
 }
 
 #[test]
 fn joint1_at_half_pi_yaws_the_arm_to_world_plus_y() {
-    let p = arm().points_at(&Vector4::new(FRAC_PI_2, 0.0, 0.0, 0.0));
-    // rotx(pi/2) turns base z to base -y = world +y; tool -> (40, -30, 0) base.
+    let p = straight_arm().points_at(&Vector4::new(FRAC_PI_2, 0.0, 0.0, 0.0));
+    // rotx(pi/2) turns base z to base -y = world +y; tool -> (-40, -30, 0) base.
     assert_points(
         p,
         v(0.0, 700.0, 400.0),
         v(0.0, 950.0, 400.0),
-        v(0.0, 980.0, 360.0),
+        v(0.0, 980.0, 440.0),
     );
 }
 
 #[test]
 fn joint2_at_half_pi_points_the_arm_down() {
-    let p = arm().points_at(&Vector4::new(0.0, FRAC_PI_2, 0.0, 0.0));
-    // roty(pi/2) turns base z to base x = world -z; tool -> (30, 0, -40) base.
+    let p = straight_arm().points_at(&Vector4::new(0.0, FRAC_PI_2, 0.0, 0.0));
+    // roty(pi/2) turns base z to base x = world -z; tool -> (30, 0, 40) base.
     assert_points(
         p,
         v(0.0, 200.0, -100.0),
         v(0.0, 200.0, -350.0),
-        v(40.0, 200.0, -380.0),
+        v(-40.0, 200.0, -380.0),
     );
 }
 
 #[test]
 fn joint3_at_half_pi_drops_link2() {
-    let p = arm().points_at(&Vector4::new(0.0, 0.0, FRAC_PI_2, 0.0));
+    let p = straight_arm().points_at(&Vector4::new(0.0, 0.0, FRAC_PI_2, 0.0));
     assert_points(
         p,
         v(-500.0, 200.0, 400.0),
         v(-500.0, 200.0, 150.0),
-        v(-460.0, 200.0, 120.0),
+        v(-540.0, 200.0, 120.0),
     );
 }
 
 #[test]
 fn joint4_at_half_pi_swings_the_tool_point() {
-    let p = arm().points_at(&Vector4::new(0.0, 0.0, 0.0, FRAC_PI_2));
-    // rotz(pi/2) (40, 0, 30) = (0, 40, 30) base -> (-30, -40, 0) world.
+    let p = straight_arm().points_at(&Vector4::new(0.0, 0.0, 0.0, FRAC_PI_2));
+    // rotz(pi/2) (-40, 0, 30) = (0, -40, 30) base -> (-30, 40, 0) world.
     assert_points(
         p,
         v(-500.0, 200.0, 400.0),
         v(-750.0, 200.0, 400.0),
-        v(-780.0, 160.0, 400.0),
+        v(-780.0, 240.0, 400.0),
     );
 }
 
@@ -132,7 +183,7 @@ fn describe_reports_the_default_geometry() {
     assert_eq!(d.l_max1_mm, 500.0);
     assert_eq!(d.l_max2_mm, 250.0);
     assert_eq!(d.sphere_radius_mm, 25.0);
-    assert_eq!(d.tool_offset_mm, [40.0, 0.0, 30.0]);
+    assert_eq!(d.tool_offset_mm, [-40.0, 0.0, 30.0]);
     assert_eq!(d.theta_initial, a.config().theta_initial);
     assert_relative_eq!(d.end_effector, a.points().end_effector);
     let json = serde_json::to_value(&d).unwrap();

@@ -25,16 +25,23 @@
 //! * joint 3 turns about the local `y` at the elbow (elbow pitch, the same
 //!   axis as a `beta` bend, so a `beta > 0` bend of link 1 adds to a
 //!   `theta3 > 0` fold);
-//! * link 2: 5 spheres along `z` (`L_max2 = 250 mm`); its far end is the
-//!   wrist `r4`;
+//! * link 2: 5 spheres (`L_max2 = 250 mm`), by default each bent by
+//!   `beta = pi/8` in the sense of a `theta3 > 0` fold, so that its chord
+//!   (`L2 = 213.1 mm`) leaves the elbow 45 degrees off its base tangent; its
+//!   far end is the wrist `r4`;
 //! * joint 4 turns about link 2's end `z` axis (wrist roll);
-//! * the end effector is the tool point `[40, 0, 30]` mm in the frame after
-//!   joint 4: 40 mm off the roll axis, so joint 4 moves it (point (d)).
+//! * the end effector is the tool point `[-40, 0, 30]` mm in the frame after
+//!   joint 4: 40 mm off the roll axis, so joint 4 moves it (point (d)), on
+//!   the outside of link 2's curve at `theta4 = 0`.
 //!
 //! With all joints zero and straight links the arm points along base `z`,
-//! which is world `-x`. The default initial joints `[0, -pi/6, pi/2, 0]`
-//! raise link 1 by 30 degrees and bend the elbow by 90 degrees (far from the
-//! elbow singularity at 0 and its limit at `6 pi / 7`).
+//! which is world `-x`. The default initial joints `[0, -pi/6, pi/4, 0]`
+//! raise link 1 by 30 degrees and bend the elbow by 45 degrees, which puts
+//! link 2's chord at right angles to link 1 (far from the stretched elbow
+//! singularity at `theta3 = -0.833` and the folded one at `2.309`, which
+//! the bend of link 2 puts 0.38 rad inside the elbow limit `6 pi / 7`, so
+//! that the inner boundary of the workspace is met at an interior elbow
+//! angle). `spec/arm.toml` gives the reasons and the measurements.
 //!
 //! # Friction lock (Assumptions 1-2, Properties 1-2)
 //!
