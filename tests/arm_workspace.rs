@@ -1,8 +1,10 @@
 //! The geometry choices of `spec/arm.toml` against the paper's experiments:
 //! (a) the far end of the Type 2 line is within reach, (b) its first target
-//! is not reachable with the initial shapes, (c) the Type 1 square and
+//! is not reachable with the initial shapes, and the closest point to it is
+//! at an interior elbow angle where Theorem 1 holds (so the approach stalls
+//! with Q1, eq. 6, before any joint limit), (c) the Type 1 square and
 //! figure-8 fit in the initial workspace. Checked with a numeric inverse
-//! kinematics written here, independent of the arm's code.
+//! kinematics and closed forms written here, independent of the arm's code.
 
 use hybrid_robot::arm::{ArmConfig, DeformableArm, LinkId, SphereAngles, SphereChain};
 use nalgebra::{Matrix3, Matrix3x4, Vector3, Vector4};
@@ -24,6 +26,20 @@ fn v(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
 }
 
+/// The position Jacobian by central differences.
+fn jacobian(arm: &DeformableArm, theta: &Vector4<f64>) -> Matrix3x4<f64> {
+    let h = 1e-6;
+    let mut j = Matrix3x4::zeros();
+    for k in 0..4 {
+        let mut d = Vector4::zeros();
+        d[k] = h;
+        let col =
+            (arm.end_effector_at(&(theta + d)) - arm.end_effector_at(&(theta - d))) / (2.0 * h);
+        j.set_column(k, &col);
+    }
+    j
+}
+
 struct Ik {
     theta: Vector4<f64>,
     residual_mm: f64,
@@ -36,20 +52,12 @@ fn ik(arm: &DeformableArm, target: &Vector3<f64>, start: Vector4<f64>) -> Ik {
     let lo = Vector4::from(c.theta_min);
     let hi = Vector4::from(c.theta_max);
     let mut theta = start;
-    let h = 1e-6;
     for _ in 0..300 {
         let e = target - arm.end_effector_at(&theta);
         if e.norm() < 1e-4 {
             break;
         }
-        let mut j = Matrix3x4::zeros();
-        for k in 0..4 {
-            let mut d = Vector4::zeros();
-            d[k] = h;
-            let col =
-                (arm.end_effector_at(&(theta + d)) - arm.end_effector_at(&(theta - d))) / (2.0 * h);
-            j.set_column(k, &col);
-        }
+        let j = jacobian(arm, &theta);
         let damping = 25.0;
         let jjt = j * j.transpose() + Matrix3::identity() * damping;
         let Some(inv) = jjt.try_inverse() else { break };
@@ -150,6 +158,161 @@ fn b_first_target_of_the_type2_line_needs_a_bend() {
     assert!(best > 50.0, "an IK start got within {best} mm");
 }
 
+/// The joints (within their limits) that bring the end effector closest to
+/// `target`, from `start`: damped Gauss-Newton steps on |error|^2 / 2, each
+/// accepted only if it lowers the error (the damping grows otherwise), until
+/// no step helps. Unlike [`ik`] it is meant for unreachable targets.
+fn closest_pose(arm: &DeformableArm, target: &Vector3<f64>, start: Vector4<f64>) -> Ik {
+    let c = arm.config();
+    let lo = Vector4::from(c.theta_min);
+    let hi = Vector4::from(c.theta_max);
+    let cost = |t: &Vector4<f64>| (target - arm.end_effector_at(t)).norm();
+    let mut theta = start;
+    let mut damping = 1.0;
+    for _ in 0..2000 {
+        let e = target - arm.end_effector_at(&theta);
+        let j = jacobian(arm, &theta);
+        let jtj = j.transpose() * j + nalgebra::Matrix4::identity() * damping;
+        let Some(inv) = jtj.try_inverse() else { break };
+        let next =
+            (theta + inv * (j.transpose() * e)).zip_zip_map(&lo, &hi, |t, l, u| t.clamp(l, u));
+        if cost(&next) < cost(&theta) {
+            theta = next;
+            damping = (damping * 0.5).max(1e-3);
+        } else {
+            damping *= 4.0;
+            if damping > 1e12 {
+                break;
+            }
+        }
+    }
+    Ik {
+        residual_mm: cost(&theta),
+        theta,
+    }
+}
+
+/// The pose of joints 3 and 4 (on a grid over the elbow's range and a full
+/// turn of the wrist) that brings the end effector closest to r0:
+/// `(distance, theta3, theta4)`.
+fn closest_to_base(arm: &DeformableArm, n: usize) -> (f64, f64, f64) {
+    let c = arm.config();
+    let r0 = arm.points().r0;
+    let (lo, hi) = (c.theta_min[2], c.theta_max[2]);
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    for i in 0..=n {
+        for k in 0..=n {
+            let t3 = lo + (hi - lo) * i as f64 / n as f64;
+            let t4 = -PI + TAU * k as f64 / n as f64;
+            let d = (arm.end_effector_at(&Vector4::new(0.0, 0.0, t3, t4)) - r0).norm();
+            if d < best.0 {
+                best = (d, t3, t4);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn b_the_inner_boundary_is_met_at_an_interior_elbow_angle() {
+    let a = arm();
+    let c = a.config();
+    // Closed form. Link 2 is a uniform planar arc: sphere k (0-based) turns
+    // the chain by beta, so its k-th 2r segment leaves at k beta from link
+    // 2's base z towards its base x, and the wrist frame is roty(N beta).
+    let shape = a.link(LinkId::Link2).angles();
+    let beta = shape[0].beta;
+    assert!(beta > 0.0);
+    for s in shape {
+        assert_eq!(
+            *s,
+            SphereAngles::new(0.0, beta, 0.0),
+            "link 2 is not a uniform planar arc"
+        );
+    }
+    let step = 2.0 * c.sphere_radius_mm;
+    let n2 = shape.len();
+    let (mut wx, mut wz) = (0.0, 0.0);
+    for k in 0..n2 {
+        wx += step * (k as f64 * beta).sin();
+        wz += step * (k as f64 * beta).cos();
+    }
+    // Plus the tool at theta4 = 0, in the bending plane.
+    let [tx, ty, tz] = c.tool_offset_mm;
+    assert_eq!(ty, 0.0);
+    let e = n2 as f64 * beta;
+    wx += tx * e.cos() + tz * e.sin();
+    wz += -tx * e.sin() + tz * e.cos();
+    let w = wx.hypot(wz);
+    // The elbow-to-tool vector points straight back along link 1 (straight,
+    // so its chord is the elbow frame's z) when theta3 + angle(w) = pi.
+    let elbow_at_min = PI - wx.atan2(wz);
+    let inner = a.l1() - w;
+    eprintln!(
+        "closed form: |w| = {w:.1} mm at {:.3} rad, inner radius {inner:.1} mm at theta3 = \
+         {elbow_at_min:.3} ({:.3} rad inside the limit)",
+        wx.atan2(wz),
+        c.theta_max[2] - elbow_at_min
+    );
+    assert!(c.theta_max[2] - elbow_at_min > 0.3, "{elbow_at_min} rad");
+    // The arm's own kinematics agree: the grid minimum is there, at theta4 = 0.
+    let n = 720;
+    let (d, t3, t4) = closest_to_base(&a, n);
+    let h3 = (c.theta_max[2] - c.theta_min[2]) / n as f64;
+    assert!(
+        (d - inner).abs() < 0.5,
+        "grid minimum {d} mm, closed form {inner} mm"
+    );
+    assert!(
+        (t3.abs() - elbow_at_min).abs() <= h3,
+        "grid minimum at theta3 = {t3}"
+    );
+    assert!(t4.abs() < 1e-9, "grid minimum at theta4 = {t4}");
+    // At the elbow limit the end effector is clearly farther out.
+    let at_limit =
+        (a.end_effector_at(&Vector4::new(0.0, 0.0, c.theta_max[2], 0.0)) - a.points().r0).norm();
+    assert!(at_limit > inner + 10.0, "{at_limit} mm at the limit");
+
+    // Theorem 1 at the closest point to the first Type 2 target: an IK run
+    // into the unreachable target stops there, at the interior elbow angle,
+    // and every Jacobian column is perpendicular to the error, so eq. 6
+    // holds with room to spare.
+    let target = v(FIRST_TARGET);
+    let dist = (target - a.points().r0).norm();
+    let sol = closest_pose(&a, &target, a.joints());
+    assert!(
+        (sol.residual_mm - (inner - dist)).abs() < 0.05,
+        "IK stopped {} mm from the target, the closest point is {} mm away",
+        sol.residual_mm,
+        inner - dist
+    );
+    assert!(
+        (sol.theta[2].abs() - elbow_at_min).abs() < 1e-3,
+        "{:?}",
+        sol.theta
+    );
+    let j = jacobian(&a, &sol.theta);
+    let err = target - a.end_effector_at(&sol.theta);
+    let mut eq6_sum = 0.0;
+    for k in 0..4 {
+        let col = j.column(k);
+        let cos = col.dot(&err) / (col.norm() * err.norm());
+        assert!(cos.abs() < 1e-3, "column {k}: cos = {cos}");
+        eq6_sum += cos.abs();
+    }
+    assert!(eq6_sum < 4.0 * (5.0 * PI / 12.0).cos());
+
+    // Why link 2 is bent: with it straight the minimum is at the elbow limit.
+    let mut straight = c.clone();
+    straight.link2.initial = Vec::new();
+    let s = DeformableArm::new(straight).unwrap();
+    let (_, t3, _) = closest_to_base(&s, n);
+    assert!(
+        (t3.abs() - c.theta_max[2]).abs() < 1e-9,
+        "straight link 2: minimum at {t3}"
+    );
+}
+
 #[test]
 fn b_after_shortening_link1_the_first_target_is_reachable() {
     // The bending optimiser's eq. 23 asks L1 - L2 <= d: with a margin of
@@ -220,7 +383,7 @@ fn c_type1_square_and_figure8_fit_in_the_initial_workspace() {
     let (inner, outer, _) = shell(&a, 300);
     let mut theta = a.joints();
     let mut margin = f64::INFINITY;
-    let mut elbow_min = f64::INFINITY;
+    let mut sigma_min = f64::INFINITY;
     let mut shell_margin = f64::INFINITY;
     for p in &pts {
         let d = (p - r0).norm();
@@ -237,19 +400,20 @@ fn c_type1_square_and_figure8_fit_in_the_initial_workspace() {
                 .min(theta[k] - cfg.theta_min[k])
                 .min(cfg.theta_max[k] - theta[k]);
         }
-        elbow_min = elbow_min.min(theta[2].abs());
+        let sv = jacobian(&a, &theta).singular_values();
+        sigma_min = sigma_min.min(sv.min());
     }
     eprintln!(
-        "type 1: joint-limit margin {margin:.2} rad, |theta3| >= {elbow_min:.2} rad, \
-         shell margin {shell_margin:.0} mm"
+        "type 1: joint-limit margin {margin:.2} rad, smallest singular value of J \
+         {sigma_min:.1} mm/rad, shell margin {shell_margin:.0} mm"
     );
     assert!(
-        margin > 0.5,
+        margin > 1.0,
         "a joint comes within {margin} rad of its limit"
     );
     assert!(
-        elbow_min > 0.5,
-        "the elbow nearly straightens: {elbow_min} rad"
+        sigma_min > 100.0,
+        "the arm nearly reaches a singularity: J's smallest singular value is {sigma_min} mm/rad"
     );
     assert!(
         shell_margin > 100.0,

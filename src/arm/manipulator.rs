@@ -759,7 +759,9 @@ mod tests {
         let ee = a.points().end_effector;
         let shape = vec![SphereAngles::new(0.0, 0.2, 0.0); 10];
         let rep = a.bend_link(LinkId::Link1, shape).unwrap();
-        assert_relative_eq!(rep.end_effector_before, ee);
+        // Two evaluations of one point (points() and end_effector_at()) that
+        // differ in the last bits.
+        assert_relative_eq!(rep.end_effector_before, ee, epsilon = 1e-9);
         assert_relative_eq!(
             rep.end_effector_after,
             a.points().end_effector,
