@@ -126,7 +126,7 @@ fn a_far_end_of_the_type2_line_is_within_reach() {
     assert!(d <= a.l_max1() + a.l_max2() + tool, "{d} mm");
     // Eq. 2 must not call it infeasible: within L_max1 + L_max2 alone.
     assert!(d <= a.l_max1() + a.l_max2());
-    // And the straight links actually reach it.
+    // And the initial shapes actually reach it.
     let sol = ik(&a, &target, a.joints());
     assert!(sol.residual_mm < 1e-3, "residual {} mm", sol.residual_mm);
 }
