@@ -76,7 +76,16 @@ fn type2_first_target_is_too_close_a_bend_shortens_link1_and_the_path_is_tracked
     assert_eq!(s.targets_reached, n);
     let first = s.bends.first().expect("a bend is needed for target 1");
     assert_eq!(first.target, 1);
+    // The closest point lies at an interior elbow angle (spec/arm.toml): the
+    // approach stalls there and eq. 6 holds, before any joint limit.
+    assert_eq!(first.cause, BendCause::Q1, "{first:?}");
     assert!(first.l1_after_mm < first.l1_before_mm - 50.0, "{first:?}");
+    // eq. 23 both ways: a later bend lengthens link 1 again.
+    assert!(
+        s.bends.iter().skip(1).any(|b| b.l1_after_mm > b.l1_before_mm + 50.0),
+        "{:?}",
+        s.bends
+    );
 }
 
 /// The arm's true Jacobian at `theta`, by central differences (the oracle).
