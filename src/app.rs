@@ -2,22 +2,25 @@
 //! (which only parses the command line and turns a [`Status`] or an error
 //! into an exit code).
 //!
-//! # Seam
-//!
-//! The functions marked **SEAM** need the controller, the arm or the
-//! verifier, which are written elsewhere; until they are wired in, each
-//! returns [`AppError::NotYetImplemented`] naming what is missing. Everything
-//! around them (argument checks, scenario loading, writing the run's files,
-//! printing, exit status) is done here already.
+//! Every function here returns what to print and how the command ended
+//! ([`Outcome`]), or an [`AppError`] for bad input (exit 2); nothing here
+//! exits the process, so the commands can be driven from tests.
 
+use crate::arm::{ArmConfig, ArmError, DeformableArm};
+use crate::campaign::{self, CampaignError, CampaignReport, CampaignSettings, PathKind};
 use crate::controller::report::{RunReport, Summary};
+use crate::controller::{
+    self, ControllerError, ControllerMode, ControllerParams, ModelSpec, PayloadPlan, RunConfig,
+};
 use crate::output::{self, OutputError};
 use crate::scenario::{Scenario, ScenarioError};
-use std::fmt;
-use std::ops::Range;
+use crate::verify::{self, VerifyOptions};
+use nalgebra::{Vector3, Vector4};
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 use thiserror::Error;
+
+pub use crate::campaign::Shard;
 
 /// Why a command failed (the binary exits with 2 for all of them).
 #[derive(Debug, Error)]
@@ -28,12 +31,18 @@ pub enum AppError {
     /// The output files could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
-    /// A command-line value is wrong.
+    /// A command-line value is wrong, or an input file other than a scenario.
     #[error("{0}")]
     BadInput(String),
-    /// A part the command needs is not wired in yet.
-    #[error("not yet implemented: {0}")]
-    NotYetImplemented(&'static str),
+    /// The controller refused its input or could not be built.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// A campaign's settings or the reports to merge are wrong.
+    #[error(transparent)]
+    Campaign(#[from] CampaignError),
+    /// The arm refused its configuration.
+    #[error("arm: {0}")]
+    Arm(#[from] ArmError),
 }
 
 /// How a command ended when it did not fail.
@@ -70,6 +79,8 @@ impl Outcome {
         }
     }
 }
+
+// ------------------------------------------------------------------ run
 
 /// The arguments of `run`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -118,13 +129,24 @@ pub fn run_with(
         .clone()
         .unwrap_or_else(|| default_out_dir(&scenario));
     let written = output::write_run(&dir, &report)?;
-    let status = run_status(&report.summary);
-    let (stdout, stderr) = if args.json {
-        let json = output::summary_json(&report.summary)?;
-        let reason = (status == Status::Infeasible).then(|| infeasible_line(&report.summary));
+    Ok(run_outcome(&report.summary, Some(&written), args.json)?)
+}
+
+/// What `run` prints for a finished run, and its status: the human summary
+/// (which names the infeasible target and why), or `summary.json` with the
+/// infeasibility reason on standard error.
+fn run_outcome(
+    summary: &Summary,
+    written: Option<&output::Written>,
+    json: bool,
+) -> Result<Outcome, OutputError> {
+    let status = run_status(summary);
+    let (stdout, stderr) = if json {
+        let json = output::summary_json(summary)?;
+        let reason = (status == Status::Infeasible).then(|| infeasible_line(summary));
         (String::from_utf8_lossy(&json).into_owned(), reason)
     } else {
-        (output::human_summary(&report.summary, Some(&written)), None)
+        (output::human_summary(summary, written), None)
     };
     Ok(Outcome {
         stdout,
@@ -142,81 +164,233 @@ fn infeasible_line(s: &Summary) -> String {
     format!("path infeasible at {target}: {reason}\n")
 }
 
-/// **SEAM** — runs the kinematic-free controller on a scenario.
-///
-/// To wire in: `let params = scenario.controller_with(&ControllerParams::default())?;`
-/// then its `validate()` (wrap a message with
-/// `scenario.source.invalid("controller.<field>", msg)`); the same with
-/// `scenario.arm_with(&ArmConfig::default())`; the camera
-/// (`scenario.camera`), payload, budget and `scenario.targets`; run and
-/// return the controller's [`RunReport`].
-pub fn run_scenario(scenario: &Scenario) -> Result<RunReport, AppError> {
-    let _ = scenario;
-    Err(AppError::NotYetImplemented(
-        "`run` needs the kinematic-free controller (issue 4)",
-    ))
-}
-
-/// **SEAM** — `verify`: the verifier's report on the kinematic-free
-/// automaton; [`Status::VerifyFailed`] when a check fails.
-pub fn verify(json: bool) -> Result<Outcome, AppError> {
-    let _ = json;
-    Err(AppError::NotYetImplemented(
-        "`verify` needs the kinematic-free automaton and the verifier (issues 2 and 4)",
-    ))
-}
-
-/// One slice of a campaign: the `index`-th (1-based) of `count` disjoint
-/// slices of the same seeded path set (written `K/N` on the command line).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Shard {
-    /// Which slice, `1..=count`.
-    pub index: u64,
-    /// How many slices.
-    pub count: u64,
-}
-
-impl Default for Shard {
-    fn default() -> Self {
-        Shard { index: 1, count: 1 }
+/// The run a scenario asks for: the default controller and arm with the
+/// scenario's `[controller]` and `[arm]` overrides, both validated (an error
+/// names the file, the field and the line of its key), the camera, the
+/// payload and the budget (a budget key left out keeps the controller's
+/// default for the path, [`RunConfig::default_budget`]).
+pub fn run_config(scenario: &Scenario) -> Result<RunConfig, AppError> {
+    let params: ControllerParams = scenario.controller_with(&ControllerParams::default())?;
+    params.validate().map_err(|e| match e {
+        ControllerError::Param { field, message } => scenario
+            .source
+            .invalid(&format!("controller.{field}"), message)
+            .into(),
+        other => AppError::Controller(other),
+    })?;
+    let arm: ArmConfig = scenario.arm_with(&ArmConfig::default())?;
+    arm.validate().map_err(|e| {
+        let (field, message) = arm_error_field(&e, &scenario.arm);
+        scenario.source.invalid(&field, message)
+    })?;
+    let path: Vec<Vector3<f64>> = scenario.targets.iter().map(|p| Vector3::from(*p)).collect();
+    let mut cfg = RunConfig::new(&scenario.name, path);
+    cfg.arm = arm;
+    cfg.params = params;
+    cfg.camera_noise_mm = scenario.camera.noise_sigma_mm;
+    cfg.camera_seed = scenario.camera.seed;
+    cfg.payload = scenario.payload.as_ref().map(|p| PayloadPlan {
+        kg: p.kg,
+        from_target: p.from_target,
+    });
+    let b = &scenario.budget;
+    if b.max_steps.is_some() || b.max_jumps.is_some() {
+        let default = cfg.default_budget();
+        cfg.budget = Some(crate::automaton::Budget {
+            max_steps: b.max_steps.unwrap_or(default.max_steps),
+            max_jumps: b.max_jumps.unwrap_or(default.max_jumps),
+        });
     }
+    Ok(cfg)
 }
 
-impl fmt::Display for Shard {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
-    }
-}
-
-impl FromStr for Shard {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Shard, String> {
-        let bad = || format!("`{s}` is not a shard: write K/N with 1 <= K <= N, e.g. 2/8");
-        let (k, n) = s.split_once('/').ok_or_else(bad)?;
-        let index: u64 = k.trim().parse().map_err(|_| bad())?;
-        let count: u64 = n.trim().parse().map_err(|_| bad())?;
-        if count == 0 || index == 0 || index > count {
-            return Err(bad());
+/// The scenario field (`arm.…`, indices 1-based as in scenario messages)
+/// and the message for an error of [`ArmConfig::validate`]; `overrides` is
+/// the scenario's `[arm]` table, used to point at the key the file wrote
+/// when two keys contradict each other.
+pub fn arm_error_field(e: &ArmError, overrides: &toml::Table) -> (String, String) {
+    let written = |a: &str, b: &str| {
+        if overrides.contains_key(a) || !overrides.contains_key(b) {
+            a.to_string()
+        } else {
+            b.to_string()
         }
-        Ok(Shard { index, count })
+    };
+    match e {
+        ArmError::NonFinite { field, value } => (
+            format!("arm.{}", one_based(field)),
+            format!("must be a finite number, got {value}"),
+        ),
+        ArmError::NotPositive { field, value } => (
+            format!("arm.{}", one_based(field)),
+            format!("must be positive, got {value}"),
+        ),
+        ArmError::Negative { field, value } => (
+            format!("arm.{}", one_based(field)),
+            format!("must not be negative, got {value}"),
+        ),
+        ArmError::NoSpheres { link } => (
+            format!("arm.{link}.spheres"),
+            "must be positive, got 0".into(),
+        ),
+        ArmError::ShapeCount {
+            link,
+            expected,
+            got,
+        } => (
+            format!("arm.{link}.initial"),
+            format!("link `{link}` has {expected} spheres but {got} angle triples were given"),
+        ),
+        ArmError::AngleOutsideLimits {
+            link,
+            sphere,
+            angles,
+            limits,
+        } => (
+            format!("arm.{link}.initial[{}]", sphere + 1),
+            format!(
+                "angles {angles:?} are outside the limits {limits:?} (alpha_max, beta_max, gamma_max)"
+            ),
+        ),
+        ArmError::JointRange { joint, min, max } => {
+            let k = joint + 1;
+            let key = written("theta_min", "theta_max");
+            (
+                format!("arm.{key}[{k}]"),
+                format!("theta_min[{k}] = {min} is not below theta_max[{k}] = {max}"),
+            )
+        }
+        ArmError::InitialJointOutside {
+            joint,
+            value,
+            min,
+            max,
+        } => {
+            let k = joint + 1;
+            let key = if overrides.contains_key("theta_initial") {
+                "theta_initial".to_string()
+            } else {
+                written("theta_min", "theta_max")
+            };
+            (
+                format!("arm.{key}[{k}]"),
+                format!("theta_initial[{k}] = {value} is outside [{min}, {max}]"),
+            )
+        }
+        ArmError::FrictionOrder { dynamic, stat } => {
+            let f = overrides.get("friction").and_then(|v| v.as_table());
+            let key = match f {
+                Some(t)
+                    if t.contains_key("static_friction_n")
+                        && !t.contains_key("dynamic_friction_n") =>
+                {
+                    "static_friction_n"
+                }
+                _ => "dynamic_friction_n",
+            };
+            (
+                format!("arm.friction.{key}"),
+                format!(
+                    "dynamic_friction_n = {dynamic} is not below static_friction_n = {stat} (Assumption 1)"
+                ),
+            )
+        }
+        ArmError::NotRigid { reason } => (
+            "arm.base".into(),
+            format!("the base transform T0 is not rigid: {reason}"),
+        ),
+        other => ("arm".into(), other.to_string()),
     }
 }
 
-impl Shard {
-    /// The path indices (0-based, of `0..paths`) in this slice: contiguous,
-    /// disjoint across the `count` slices, together covering every path, and
-    /// differing in size by at most one.
-    pub fn range(&self, paths: u64) -> Range<u64> {
-        let slice =
-            |k: u64| -> u64 { ((paths as u128 * k as u128) / self.count.max(1) as u128) as u64 };
-        slice(self.index - 1)..slice(self.index.min(self.count))
+/// `theta_min[0]` → `theta_min[1]`, `base[1][2]` → `base[2][3]`: the arm's
+/// 0-based indices as the 1-based ones of scenario messages.
+fn one_based(field: &str) -> String {
+    let mut out = String::with_capacity(field.len() + 2);
+    let mut rest = field;
+    while let Some(open) = rest.find('[') {
+        out.push_str(&rest[..=open]);
+        rest = &rest[open + 1..];
+        let close = rest.find(']').unwrap_or(rest.len());
+        match rest[..close].parse::<usize>() {
+            Ok(i) => out.push_str(&(i + 1).to_string()),
+            Err(_) => out.push_str(&rest[..close]),
+        }
+        rest = &rest[close..];
     }
+    out.push_str(rest);
+    out
 }
+
+/// Runs the kinematic-free controller on a scenario ([`run_config`], then
+/// [`controller::run`]) and returns its report with the full trace.
+pub fn run_scenario(scenario: &Scenario) -> Result<RunReport, AppError> {
+    let cfg = run_config(scenario)?;
+    Ok(controller::run(&cfg)?.report)
+}
+
+// ------------------------------------------------------------------ verify
+
+/// The kinematic-free automaton, from the shipped spec or from `spec_file`,
+/// with the default parameters (for paths of 20 targets: that only sizes
+/// the re-estimation budget).
+fn automaton(
+    spec_file: Option<&Path>,
+) -> Result<crate::automaton::HybridAutomaton<controller::KfMode, controller::KfState>, AppError> {
+    let spec = match spec_file {
+        None => ModelSpec::kinematic_free().map_err(ControllerError::from)?,
+        Some(file) => {
+            let text = std::fs::read_to_string(file).map_err(|e| {
+                AppError::BadInput(format!(
+                    "{}: cannot read the spec file: {e}",
+                    file.display()
+                ))
+            })?;
+            ModelSpec::from_toml_str(&text, &file.display().to_string())
+                .map_err(ControllerError::from)?
+        }
+    };
+    Ok(controller::build_automaton(
+        &spec,
+        &ControllerParams::default(),
+        20,
+    )?)
+}
+
+/// `verify`: the verifier's report on the kinematic-free automaton (or on
+/// the automaton of another spec file with the same names, `spec_file`);
+/// [`Status::VerifyFailed`] when a check fails.
+pub fn verify(json: bool, spec_file: Option<&Path>) -> Result<Outcome, AppError> {
+    let aut = automaton(spec_file)?;
+    // TODO: pass `hybrid_robot::strategies::controller::kf_state()` to
+    // `VerifyOptions::search` once the lead provides it, so that the
+    // symbolic witnesses over opaque atoms are searched for concrete states.
+    let report = verify::verify(&aut, &VerifyOptions::new());
+    let stdout = if json {
+        let mut s = serde_json::to_string_pretty(&report.to_json())
+            .map_err(|e| AppError::BadInput(format!("cannot print the report: {e}")))?;
+        s.push('\n');
+        s
+    } else {
+        report.to_string()
+    };
+    Ok(Outcome {
+        stdout,
+        stderr: None,
+        status: if report.passed() {
+            Status::Ok
+        } else {
+            Status::VerifyFailed
+        },
+    })
+}
+
+// ------------------------------------------------------------------ campaign
 
 /// The arguments of `campaign`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CampaignArgs {
-    /// Number of random paths (the whole set, before sharding).
+    /// Number of random paths (of the selected kinds, before sharding).
     pub paths: u64,
     /// Targets per path.
     pub targets: usize,
@@ -226,13 +400,52 @@ pub struct CampaignArgs {
     pub jobs: Option<usize>,
     /// Which slice of the path set to run.
     pub shard: Shard,
+    /// The controllers to run on every path (empty: the default one).
+    pub compare: Vec<ControllerMode>,
+    /// The kinds of path (empty: the default mix of all three).
+    pub kinds: Vec<PathKind>,
     /// Print the JSON report instead of the text one.
     pub json: bool,
     /// Show a progress bar (on a terminal).
     pub progress: bool,
 }
 
-/// **SEAM** — `campaign`: random paths run in parallel, with their report.
+/// Parses a controller name (`paper` or `default`).
+pub fn parse_controller(s: &str) -> Result<ControllerMode, String> {
+    match s.trim() {
+        "paper" => Ok(ControllerMode::Paper),
+        "default" => Ok(ControllerMode::Default),
+        other => Err(format!(
+            "`{other}` is not a controller: write paper or default"
+        )),
+    }
+}
+
+/// Parses a path kind (`inside`, `needs_bend`, `beyond`).
+pub fn parse_kind(s: &str) -> Result<PathKind, String> {
+    s.parse()
+}
+
+fn campaign_settings(
+    paths: u64,
+    targets: usize,
+    seed: u64,
+    compare: &[ControllerMode],
+) -> CampaignSettings {
+    CampaignSettings {
+        paths,
+        targets,
+        seed,
+        controllers: if compare.is_empty() {
+            vec![ControllerMode::Default]
+        } else {
+            compare.to_vec()
+        },
+        ..CampaignSettings::default()
+    }
+}
+
+/// `campaign`: random paths run in parallel, with their report.
 pub fn campaign(args: &CampaignArgs) -> Result<Outcome, AppError> {
     if args.paths == 0 {
         return Err(AppError::BadInput("--paths must be at least 1".into()));
@@ -243,24 +456,165 @@ pub fn campaign(args: &CampaignArgs) -> Result<Outcome, AppError> {
     if args.jobs == Some(0) {
         return Err(AppError::BadInput("--jobs must be at least 1".into()));
     }
-    Err(AppError::NotYetImplemented(
-        "`campaign` needs the kinematic-free controller (issue 4)",
-    ))
+    let mut settings = campaign_settings(args.paths, args.targets, args.seed, &args.compare);
+    settings.jobs = args.jobs;
+    settings.shard = args.shard;
+    if !args.kinds.is_empty() {
+        settings.kinds = args.kinds.clone();
+    }
+    settings.validate()?;
+    let bar = args.progress.then(|| {
+        let n = settings.shard.range(settings.paths);
+        let bar = indicatif::ProgressBar::new(n.end - n.start);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} paths, {per_sec}, eta {eta}",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    });
+    let tick = || {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    };
+    let report = campaign::run_campaign(&settings, &tick);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    campaign_outcome(&report?, args.json)
 }
 
-/// **SEAM** — `campaign merge`: combines sharded JSON reports into the one
-/// an unsharded run would give.
+fn campaign_outcome(report: &CampaignReport, json: bool) -> Result<Outcome, AppError> {
+    let stdout = if json {
+        let mut s = serde_json::to_string_pretty(report)
+            .map_err(|e| AppError::BadInput(format!("cannot print the report: {e}")))?;
+        s.push('\n');
+        s
+    } else {
+        report.to_string()
+    };
+    Ok(Outcome::ok(stdout))
+}
+
+/// `campaign merge`: combines the JSON reports of every shard of one
+/// campaign into the one an unsharded run gives.
 pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError> {
-    let _ = json;
     if files.is_empty() {
         return Err(AppError::BadInput(
             "campaign merge needs at least one report".into(),
         ));
     }
-    Err(AppError::NotYetImplemented(
-        "`campaign merge` needs the campaign report format",
-    ))
+    let mut reports = Vec::with_capacity(files.len());
+    for f in files {
+        let text = std::fs::read_to_string(f).map_err(|e| {
+            AppError::BadInput(format!("{}: cannot read the report: {e}", f.display()))
+        })?;
+        let r: CampaignReport = serde_json::from_str(&text).map_err(|e| {
+            AppError::BadInput(format!(
+                "{}: not a campaign report (from `campaign --json`): {e}",
+                f.display()
+            ))
+        })?;
+        reports.push(r);
+    }
+    campaign_outcome(&CampaignReport::merge(&reports)?, json)
 }
+
+/// The arguments of `campaign --replay`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReplayArgs {
+    /// The path's own seed (as a campaign report lists it).
+    pub seed: u64,
+    /// The path's kind.
+    pub kind: PathKind,
+    /// Targets per path of the campaign.
+    pub targets: usize,
+    /// The controller.
+    pub controller: ControllerMode,
+    /// Where to write the run's files and a `scenario.toml` that `run` can
+    /// load (nothing is written without it).
+    pub out: Option<PathBuf>,
+    /// Print `summary.json` instead of the human summary.
+    pub json: bool,
+}
+
+/// `campaign --replay SEED --kind KIND`: one campaign path run again with
+/// its full trace; the exit status is that of `run`. With `--out DIR` the
+/// run's files are written as by `run`, plus `scenario.toml`: the same path
+/// and controller as a scenario, so `hybrid-robot run DIR/scenario.toml`
+/// repeats the run.
+pub fn campaign_replay(args: &ReplayArgs) -> Result<Outcome, AppError> {
+    let settings = campaign_settings(1, args.targets, 0, &[args.controller]);
+    let replay = campaign::replay(&settings, args.kind, args.seed, args.controller)?;
+    let report = &replay.outcome.report;
+    let written = match &args.out {
+        None => None,
+        Some(dir) => {
+            let mut files = output::render_run(report)?;
+            files.push(("scenario.toml", replay_scenario(&replay).into_bytes()));
+            let borrowed: Vec<(&str, &[u8])> =
+                files.iter().map(|(n, c)| (*n, c.as_slice())).collect();
+            Some(output::write_files(dir, &borrowed)?)
+        }
+    };
+    let mut out = run_outcome(&report.summary, written.as_ref(), args.json)?;
+    if !args.json {
+        let r = &replay.result;
+        let expected = match r.expected_infeasible_target {
+            Some(t) => format!("{} at target {t}", r.expected_mode),
+            None => r.expected_mode.clone(),
+        };
+        let verdict = if r.as_predicted {
+            "as predicted"
+        } else {
+            "NOT as predicted"
+        };
+        let _ = writeln!(
+            out.stdout,
+            "replay      {} path, seed {}, controller {}: expected {expected}, {verdict}",
+            r.kind,
+            r.seed,
+            r.controller.name()
+        );
+        let _ = writeln!(
+            out.stdout,
+            "bounds      {} control periods, {} probe moves at least",
+            r.lower_bound_control_periods, r.lower_bound_probe_moves
+        );
+    }
+    Ok(out)
+}
+
+/// A scenario file for a replayed path (targets written in Rust's
+/// round-trip form, so `run` tracks exactly the same points).
+fn replay_scenario(r: &campaign::Replay) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Campaign path replayed: `hybrid-robot campaign --replay {} --kind {} --targets {} --controller {}`.",
+        r.path.seed,
+        r.path.kind,
+        r.path.targets.len(),
+        r.result.controller.name()
+    );
+    let expected = match r.path.expected_infeasible_target {
+        Some(t) => format!("{} at target {t}", r.path.expected_mode),
+        None => r.path.expected_mode.clone(),
+    };
+    let _ = writeln!(s, "# Its kind predicts {expected}.");
+    let _ = writeln!(s, "name = \"replay-{}-{}\"\n", r.path.seed, r.path.kind);
+    let _ = writeln!(s, "[controller]");
+    let _ = writeln!(s, "mode = \"{}\"\n", r.result.controller.name());
+    let _ = writeln!(s, "[path]\ntargets = [");
+    for p in &r.path.targets {
+        let _ = writeln!(s, "  [{:?}, {:?}, {:?}],", p[0], p[1], p[2]);
+    }
+    s.push_str("]\n");
+    s
+}
+
+// ------------------------------------------------------------------ export, info, fk, urdf
 
 /// The formats of `export`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -274,20 +628,104 @@ pub enum ExportFormat {
     Json,
 }
 
-/// **SEAM** — `export`: the kinematic-free automaton in `format`.
+/// `export`: the kinematic-free automaton in `format`.
 pub fn export(format: ExportFormat) -> Result<Outcome, AppError> {
-    let _ = format;
-    Err(AppError::NotYetImplemented(
-        "`export` needs the kinematic-free automaton (issue 4)",
-    ))
+    let aut = automaton(None)?;
+    let mut text = match format {
+        ExportFormat::Dot => aut.to_dot(),
+        ExportFormat::Mermaid => aut.to_mermaid(),
+        ExportFormat::Json => serde_json::to_string_pretty(&aut.to_json())
+            .map_err(|e| AppError::BadInput(format!("cannot print the automaton: {e}")))?,
+    };
+    if !text.ends_with('\n') {
+        text.push('\n');
+    }
+    Ok(Outcome::ok(text))
 }
 
-/// **SEAM** — `info`: the default arm and controller.
+fn default_arm() -> Result<DeformableArm, AppError> {
+    Ok(DeformableArm::new(ArmConfig::default())?)
+}
+
+fn xyz(v: &Vector3<f64>) -> serde_json::Value {
+    serde_json::json!([v.x, v.y, v.z])
+}
+
+/// What `info --json` prints: the default arm (`r0`, `end_effector`,
+/// `l1_mm`, `l2_mm`, `l_max1_mm`, `l_max2_mm`, `tool_offset_mm`,
+/// `sphere_radius_mm`, `spheres`, `theta_min`, `theta_max`,
+/// `theta_initial`, `joint_axes`, `payload_kg`; mm, rad, world frame) and
+/// `controller`, every parameter of the default controller.
+pub fn info_json() -> Result<serde_json::Value, AppError> {
+    let d = default_arm()?.describe();
+    let controller = serde_json::to_value(ControllerParams::default())
+        .map_err(|e| AppError::BadInput(format!("cannot print the controller: {e}")))?;
+    Ok(serde_json::json!({
+        "r0": xyz(&d.r0),
+        "end_effector": xyz(&d.end_effector),
+        "l1_mm": d.l1_mm,
+        "l2_mm": d.l2_mm,
+        "l_max1_mm": d.l_max1_mm,
+        "l_max2_mm": d.l_max2_mm,
+        "tool_offset_mm": d.tool_offset_mm,
+        "sphere_radius_mm": d.sphere_radius_mm,
+        "spheres": d.spheres,
+        "theta_min": d.theta_min,
+        "theta_max": d.theta_max,
+        "theta_initial": d.theta_initial,
+        "joint_axes": d.joint_axes,
+        "payload_kg": d.payload_kg,
+        "controller": controller,
+    }))
+}
+
+/// `info`: the default arm and controller.
 pub fn info(json: bool) -> Result<Outcome, AppError> {
-    let _ = json;
-    Err(AppError::NotYetImplemented(
-        "`info` needs the default arm and controller (issues 3 and 4)",
-    ))
+    let v = info_json()?;
+    if json {
+        let mut s = serde_json::to_string_pretty(&v)
+            .map_err(|e| AppError::BadInput(format!("cannot print: {e}")))?;
+        s.push('\n');
+        return Ok(Outcome::ok(s));
+    }
+    let d = default_arm()?.describe();
+    let v3 = |v: &Vector3<f64>| format!("[{:.1}, {:.1}, {:.1}]", v.x, v.y, v.z);
+    let v4 = |v: &[f64; 4]| {
+        let s: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+        format!("[{}]", s.join(", "))
+    };
+    let mut s = String::new();
+    let _ = writeln!(s, "arm (spec/arm.toml; mm, rad, world frame)");
+    let _ = writeln!(s, "  r0                {}", v3(&d.r0));
+    let _ = writeln!(s, "  end_effector      {}", v3(&d.end_effector));
+    let _ = writeln!(s, "  L1, L2            {:.1}, {:.1} mm", d.l1_mm, d.l2_mm);
+    let _ = writeln!(
+        s,
+        "  L_max1, L_max2    {:.1}, {:.1} mm",
+        d.l_max1_mm, d.l_max2_mm
+    );
+    let _ = writeln!(
+        s,
+        "  spheres           {} + {} of radius {} mm",
+        d.spheres[0], d.spheres[1], d.sphere_radius_mm
+    );
+    let _ = writeln!(s, "  tool_offset_mm    {:?}", d.tool_offset_mm);
+    let _ = writeln!(s, "  theta_min         {}", v4(&d.theta_min));
+    let _ = writeln!(s, "  theta_max         {}", v4(&d.theta_max));
+    let _ = writeln!(s, "  theta_initial     {}", v4(&d.theta_initial));
+    for (i, a) in d.joint_axes.iter().enumerate() {
+        let _ = writeln!(s, "  joint{}            {a}", i + 1);
+    }
+    let _ = writeln!(
+        s,
+        "controller (every parameter; override in a scenario's [controller])"
+    );
+    if let Some(obj) = v.get("controller").and_then(|c| c.as_object()) {
+        for (k, val) in obj {
+            let _ = writeln!(s, "  {k:<26} {val}");
+        }
+    }
+    Ok(Outcome::ok(s))
 }
 
 /// Parses `T1,T2,T3,T4` (radians) for `fk --joints`.
@@ -312,20 +750,52 @@ pub fn parse_joints(s: &str) -> Result<[f64; 4], String> {
     Ok(out)
 }
 
-/// **SEAM** — `fk`: r0, r3, r4 and the end effector of the default arm at
-/// `joints` (rad), world mm.
-pub fn fk(joints: [f64; 4], json: bool) -> Result<Outcome, AppError> {
-    let _ = (joints, json);
-    Err(AppError::NotYetImplemented(
-        "`fk` needs the default arm (issue 3)",
-    ))
+/// The positions `fk` prints: r0, r3, r4 and the end effector of the
+/// default arm at `joints` (rad), world mm. Joint values outside the arm's
+/// limits are bad input (the arm would clamp them).
+pub fn fk_points(joints: [f64; 4]) -> Result<crate::arm::ArmPoints, AppError> {
+    let arm = default_arm()?;
+    let cfg = arm.config();
+    for (k, v) in joints.iter().enumerate() {
+        let (lo, hi) = (cfg.theta_min[k], cfg.theta_max[k]);
+        if !(lo..=hi).contains(v) {
+            return Err(AppError::BadInput(format!(
+                "--joints: joint {} = {v} rad is outside its limits [{lo}, {hi}]",
+                k + 1
+            )));
+        }
+    }
+    Ok(arm.points_at(&Vector4::from(joints)))
 }
 
-/// **SEAM** — the default arm as a URDF document.
+/// `fk`: r0, r3, r4 and the end effector of the default arm at `joints`
+/// (rad), world mm; JSON `{"r0": [x, y, z], "r3": ..., "r4": ..., "end_effector": ...}`.
+pub fn fk(joints: [f64; 4], json: bool) -> Result<Outcome, AppError> {
+    let p = fk_points(joints)?;
+    if json {
+        let v = serde_json::json!({
+            "r0": xyz(&p.r0),
+            "r3": xyz(&p.r3),
+            "r4": xyz(&p.r4),
+            "end_effector": xyz(&p.end_effector),
+        });
+        return Ok(Outcome::ok(format!("{v}\n")));
+    }
+    let mut s = String::new();
+    for (name, v) in [
+        ("r0", p.r0),
+        ("r3", p.r3),
+        ("r4", p.r4),
+        ("end_effector", p.end_effector),
+    ] {
+        let _ = writeln!(s, "{name:<13} [{:.3}, {:.3}, {:.3}] mm", v.x, v.y, v.z);
+    }
+    Ok(Outcome::ok(s))
+}
+
+/// The default arm as a URDF document (links in their initial shapes).
 pub fn urdf_document() -> Result<String, AppError> {
-    Err(AppError::NotYetImplemented(
-        "`urdf` needs the default arm (issue 3)",
-    ))
+    Ok(crate::urdf::to_urdf(&default_arm()?))
 }
 
 /// `urdf`: prints the document, or writes it to `out` (all or nothing).
@@ -350,32 +820,7 @@ pub fn urdf(out: Option<&Path>) -> Result<Outcome, AppError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn shards_partition_the_path_set() {
-        for paths in [0u64, 1, 7, 100, 1001] {
-            for count in 1..=9u64 {
-                let mut next = 0;
-                for index in 1..=count {
-                    let r = Shard { index, count }.range(paths);
-                    assert_eq!(r.start, next, "contiguous and disjoint");
-                    let len = r.end - r.start;
-                    assert!(len == paths / count || len == paths / count + 1);
-                    next = r.end;
-                }
-                assert_eq!(next, paths, "covers every path");
-            }
-        }
-    }
-
-    #[test]
-    fn shard_syntax() {
-        assert_eq!("2/8".parse::<Shard>(), Ok(Shard { index: 2, count: 8 }));
-        assert_eq!(Shard { index: 3, count: 4 }.to_string(), "3/4");
-        for bad in ["0/4", "5/4", "1/0", "1", "a/b", "-1/4", ""] {
-            assert!(bad.parse::<Shard>().is_err(), "{bad}");
-        }
-    }
+    use crate::arm::LinkId;
 
     #[test]
     fn joints_syntax() {
@@ -384,5 +829,61 @@ mod tests {
         assert!(parse_joints("1,2,x,4").unwrap_err().contains("joint 3"));
         assert!(parse_joints("1,2,nan,4").unwrap_err().contains("finite"));
         assert!(parse_joints("1,2,3,inf").is_err());
+    }
+
+    #[test]
+    fn arm_fields_become_one_based_scenario_fields() {
+        assert_eq!(one_based("theta_min[0]"), "theta_min[1]");
+        assert_eq!(one_based("base[1][2]"), "base[2][3]");
+        assert_eq!(
+            one_based("link1.initial[3].alpha"),
+            "link1.initial[4].alpha"
+        );
+        assert_eq!(one_based("sphere_radius_mm"), "sphere_radius_mm");
+        assert_eq!(one_based("odd[x]"), "odd[x]");
+    }
+
+    #[test]
+    fn every_arm_error_names_an_arm_field() {
+        let none = toml::Table::new();
+        let errors = [
+            ArmError::NotPositive {
+                field: "sphere_radius_mm".into(),
+                value: 0.0,
+            },
+            ArmError::JointRange {
+                joint: 2,
+                min: 3.0,
+                max: 1.0,
+            },
+            ArmError::FrictionOrder {
+                dynamic: 5.0,
+                stat: 4.0,
+            },
+            ArmError::NoSpheres {
+                link: LinkId::Link2,
+            },
+        ];
+        let fields: Vec<String> = errors.iter().map(|e| arm_error_field(e, &none).0).collect();
+        assert_eq!(
+            fields,
+            [
+                "arm.sphere_radius_mm",
+                "arm.theta_min[3]",
+                "arm.friction.dynamic_friction_n",
+                "arm.link2.spheres"
+            ]
+        );
+        // The key the file wrote is the one named.
+        let mut only_max = toml::Table::new();
+        only_max.insert("theta_max".into(), toml::Value::Array(vec![]));
+        assert_eq!(arm_error_field(&errors[1], &only_max).0, "arm.theta_max[3]");
+    }
+
+    #[test]
+    fn controller_names() {
+        assert_eq!(parse_controller("paper"), Ok(ControllerMode::Paper));
+        assert_eq!(parse_controller("default"), Ok(ControllerMode::Default));
+        assert!(parse_controller("best").is_err());
     }
 }

@@ -3,8 +3,10 @@
 
 use clap::{Args, Parser, Subcommand};
 use hybrid_robot::app::{
-    self, AppError, CampaignArgs, ExportFormat, Outcome, RunArgs, Shard, Status,
+    self, AppError, CampaignArgs, ExportFormat, Outcome, ReplayArgs, RunArgs, Shard, Status,
 };
+use hybrid_robot::campaign::PathKind;
+use hybrid_robot::controller::ControllerMode;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -15,7 +17,8 @@ Exit codes:
   1  verify: a check fails
   2  bad input (missing or wrong scenario file, bad flag value) or any other error
   3  run: the path is infeasible (q6); the reason is printed
-  4  run: stopped before a terminal mode (a step or jump budget)";
+  4  run: stopped before a terminal mode (a step or jump budget)
+(campaign --replay exits as run does)";
 
 /// Kinematic-free control of a deformable manipulator, as a hybrid
 /// automaton (Li et al.): run scenarios, verify the model, run campaigns.
@@ -52,12 +55,31 @@ enum Command {
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
+        /// Verify the automaton of another spec file (same atoms, flows and
+        /// resets as spec/kinematic-free.toml) instead of the shipped one.
+        #[arg(long, value_name = "FILE", hide = true)]
+        spec: Option<PathBuf>,
     },
     /// Run many random paths in parallel and report success rates.
     ///
-    /// A seeded, reproducible mix of paths inside the workspace, paths
-    /// needing bends and paths beyond reach. `campaign merge FILE...`
-    /// combines the JSON reports of shards.
+    /// A seeded, reproducible mix of paths inside the workspace (half),
+    /// paths needing bends and paths beyond reach (a quarter each). The
+    /// report gives per kind and controller the success rate (over feasible
+    /// paths), control periods, probe moves, bends and wall time against
+    /// lower bounds, the ratio default/paper with --compare paper,default,
+    /// outcome counts per final mode and termination, edge coverage, paths
+    /// per second, and every run that ended other than as its kind predicts
+    /// with the command that replays it.
+    ///
+    /// Lower bounds, per path: control periods = the sum over the targets
+    /// the run must track (all of a feasible path; those before the first
+    /// infeasible one of a beyond path) of ceil(max(0, |x_j - x_{j-1}| -
+    /// r_th) / 3 mm), x_0 the initial end effector, 0 for a target where a
+    /// bend happened; probe moves = 4 x (1 + bends).
+    ///
+    /// `campaign merge FILE...` combines the JSON reports of all N shards
+    /// into the unsharded report (equal but for wall times).
+    #[command(after_help = EXIT_CODES)]
     Campaign(CampaignCommand),
     /// Print the automaton as a graph.
     Export {
@@ -129,9 +151,29 @@ struct CampaignFlags {
     /// Run only the K-th (1-based) of N disjoint slices of the path set.
     #[arg(long, value_name = "K/N", default_value_t = Shard::default())]
     shard: Shard,
+    /// Run these controllers on every path and compare them, e.g. paper,default.
+    #[arg(long, value_name = "C1,C2", value_delimiter = ',', value_parser = app::parse_controller)]
+    compare: Vec<ControllerMode>,
+    /// Run only paths of these kinds (inside, needs_bend, beyond) [default: all].
+    #[arg(long, value_name = "K1,K2", value_delimiter = ',', value_parser = app::parse_kind)]
+    kinds: Vec<PathKind>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
+    /// Replay one path from its seed (as the report lists it), with its full
+    /// trace; exits as `run` does. Needs --kind; --targets as in the campaign.
+    #[arg(long, value_name = "SEED", requires = "kind", conflicts_with_all = ["compare", "kinds", "shard", "jobs", "paths"])]
+    replay: Option<u64>,
+    /// The kind of the replayed path (inside, needs_bend, beyond).
+    #[arg(long, value_name = "KIND", value_parser = app::parse_kind, requires = "replay")]
+    kind: Option<PathKind>,
+    /// The controller of the replay (paper or default).
+    #[arg(long, value_name = "C", value_parser = app::parse_controller, default_value = "default", requires = "replay")]
+    controller: ControllerMode,
+    /// With --replay: write the run's files and a scenario.toml that `run`
+    /// loads to DIR.
+    #[arg(long, value_name = "DIR", requires = "replay")]
+    out: Option<PathBuf>,
 }
 
 fn dispatch(command: Command) -> Result<Outcome, AppError> {
@@ -145,15 +187,25 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             out,
             json,
         }),
-        Command::Verify { json } => app::verify(json),
-        Command::Campaign(c) => match c.merge {
-            Some(CampaignSub::Merge { files, json }) => app::campaign_merge(&files, json),
-            None => app::campaign(&CampaignArgs {
+        Command::Verify { json, spec } => app::verify(json, spec.as_deref()),
+        Command::Campaign(c) => match (c.merge, c.flags.replay, c.flags.kind) {
+            (Some(CampaignSub::Merge { files, json }), _, _) => app::campaign_merge(&files, json),
+            (None, Some(seed), Some(kind)) => app::campaign_replay(&ReplayArgs {
+                seed,
+                kind,
+                targets: c.flags.targets,
+                controller: c.flags.controller,
+                out: c.flags.out,
+                json: c.flags.json,
+            }),
+            (None, _, _) => app::campaign(&CampaignArgs {
                 paths: c.flags.paths,
                 targets: c.flags.targets,
                 seed: c.flags.seed,
                 jobs: c.flags.jobs,
                 shard: c.flags.shard,
+                compare: c.flags.compare,
+                kinds: c.flags.kinds,
                 json: c.flags.json,
                 progress: std::io::stderr().is_terminal(),
             }),
