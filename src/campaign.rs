@@ -825,10 +825,11 @@ pub struct ControllerTotals {
     pub control_periods_over_strict_lower_bound: Option<f64>,
     /// `probe_moves / lower_bound_probe_moves`.
     pub probe_moves_over_lower_bound: Option<f64>,
-    /// Runs that used fewer periods than their lower bound (see the module docs).
+    /// Runs ended as predicted that used fewer periods than their lower
+    /// bound (see the module docs; a run that gave up early is not counted).
     pub below_lower_bound: u64,
-    /// Runs that used fewer periods than their strict lower bound (they
-    /// moved more than the step bound in some period).
+    /// Runs ended as predicted that used fewer periods than their strict
+    /// lower bound (they moved more than the step bound in some period).
     pub below_strict_lower_bound: u64,
     /// Mean probe moves per path.
     pub probe_moves_per_path: Option<f64>,
@@ -869,9 +870,10 @@ impl ControllerTotals {
         self.lower_bound_control_periods += r.lower_bound_control_periods;
         self.lower_bound_probe_moves += r.lower_bound_probe_moves;
         self.strict_lower_bound_control_periods += r.strict_lower_bound_control_periods;
-        self.below_lower_bound += (r.control_periods < r.lower_bound_control_periods) as u64;
+        self.below_lower_bound +=
+            (r.as_predicted && r.control_periods < r.lower_bound_control_periods) as u64;
         self.below_strict_lower_bound +=
-            (r.control_periods < r.strict_lower_bound_control_periods) as u64;
+            (r.as_predicted && r.control_periods < r.strict_lower_bound_control_periods) as u64;
         *self.final_modes.entry(r.final_mode.clone()).or_default() += 1;
         *self.terminations.entry(r.termination.clone()).or_default() += 1;
         for (e, c) in &r.edges {
@@ -1052,6 +1054,10 @@ pub struct CampaignReport {
     pub controllers: BTreeMap<String, ControllerTotals>,
     /// `default / paper` over every path, when both ran.
     pub ratio: BTreeMap<String, f64>,
+    /// The same over the paths on which every controller ended as the
+    /// path's kind predicts (a like-for-like comparison: a run that gives
+    /// up early costs little).
+    pub common: Comparison,
     /// The same per kind of path (`inside`, `needs_bend`, `beyond`).
     pub by_kind: BTreeMap<String, Comparison>,
     /// Edges of Fig. 3 never taken by any run.
@@ -1068,10 +1074,20 @@ impl CampaignReport {
     /// Aggregates a set of per-path results.
     pub fn from_results(header: CampaignHeader, results: &[PathResult], wall_time_s: f64) -> Self {
         let mut all = Comparison::default();
+        let mut common = Comparison::default();
         let mut by_kind: BTreeMap<String, Comparison> = BTreeMap::new();
+        // Paths (by index and seed) on which every controller ran as predicted.
+        let mut all_predicted: BTreeMap<(Option<u64>, u64), bool> = BTreeMap::new();
+        for r in results {
+            let ok = all_predicted.entry((r.index, r.seed)).or_insert(true);
+            *ok &= r.as_predicted;
+        }
         for r in results {
             let c = r.controller.name().to_string();
             all.controllers.entry(c.clone()).or_default().add(r);
+            if all_predicted.get(&(r.index, r.seed)) == Some(&true) {
+                common.controllers.entry(c.clone()).or_default().add(r);
+            }
             by_kind
                 .entry(r.kind.name().to_string())
                 .or_default()
@@ -1086,17 +1102,19 @@ impl CampaignReport {
             .map(Unexpected::from)
             .collect();
         unexpected.sort_by(|a, b| (a.index, &a.controller).cmp(&(b.index, &b.controller)));
-        CampaignReport::assemble(header, all, by_kind, unexpected, wall_time_s)
+        CampaignReport::assemble(header, all, common, by_kind, unexpected, wall_time_s)
     }
 
     fn assemble(
         header: CampaignHeader,
         mut all: Comparison,
+        mut common: Comparison,
         mut by_kind: BTreeMap<String, Comparison>,
         unexpected: Vec<Unexpected>,
         wall_time_s: f64,
     ) -> Self {
         all.finish();
+        common.finish();
         for c in by_kind.values_mut() {
             c.finish();
         }
@@ -1118,6 +1136,7 @@ impl CampaignReport {
             header,
             controllers: all.controllers,
             ratio: all.ratio,
+            common,
             by_kind,
             edges_never_taken,
             unexpected,
@@ -1142,6 +1161,7 @@ impl CampaignReport {
         let count = first.header.shard.unwrap_or_default().count;
         let mut seen = BTreeSet::new();
         let mut all = Comparison::default();
+        let mut common = Comparison::default();
         let mut by_kind: BTreeMap<String, Comparison> = BTreeMap::new();
         let mut unexpected = Vec::new();
         let mut wall = 0.0;
@@ -1171,6 +1191,7 @@ impl CampaignReport {
                 ratio: BTreeMap::new(),
             };
             all.absorb(&all_r);
+            common.absorb(&r.common);
             for (k, c) in &r.by_kind {
                 by_kind.entry(k.clone()).or_default().absorb(c);
             }
@@ -1194,7 +1215,7 @@ impl CampaignReport {
             ..header
         };
         Ok(CampaignReport::assemble(
-            header, all, by_kind, unexpected, wall,
+            header, all, common, by_kind, unexpected, wall,
         ))
     }
 }
@@ -1250,6 +1271,9 @@ impl fmt::Display for CampaignReport {
             ratio: self.ratio.clone(),
         };
         rows.push(("all", &all));
+        if h.controllers.len() > 1 {
+            rows.push(("common", &self.common));
+        }
         for (kind, c) in rows {
             for name in &h.controllers {
                 let Some(t) = c.controllers.get(name) else {
@@ -1285,6 +1309,14 @@ impl fmt::Display for CampaignReport {
                     r("wall_time_ms")
                 )?;
             }
+        }
+        if h.controllers.len() > 1 {
+            let n = self.common.controllers.values().map(|t| t.paths).max();
+            writeln!(
+                f,
+                "common: the {} paths on which every controller ended as the path's kind predicts",
+                n.unwrap_or(0)
+            )?;
         }
         for name in &h.controllers {
             let Some(t) = self.controllers.get(name) else {

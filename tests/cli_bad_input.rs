@@ -176,3 +176,66 @@ fn a_valid_scenario_leaves_all_files_or_none() {
         other => panic!("unexpected exit {other:?}: {}", r.stderr),
     }
 }
+
+const ONE_TARGET: &str = "[path]\ntargets = [[-500, 200, 400]]\n";
+
+#[test]
+fn theta_min_above_theta_max() {
+    rejects(
+        &format!("{ONE_TARGET}[arm]\ntheta_min = [-3.0, -3.0, 3.0, -6.0]\n"),
+        "bad.toml:4: arm.theta_min[3]: theta_min[3] = 3 is not below theta_max[3] = 2.6927937030769655",
+    );
+    // Only theta_max written: the message points at it.
+    rejects(
+        &format!("{ONE_TARGET}\n[arm]\ntheta_max = [3.0, 3.0, -3.0, 6.0]\n"),
+        "bad.toml:5: arm.theta_max[3]: theta_min[3] = -2.6927937030769655 is not below theta_max[3] = -3",
+    );
+}
+
+#[test]
+fn a_non_positive_radius() {
+    rejects(
+        &format!("{ONE_TARGET}[arm]\nsphere_radius_mm = 0\n"),
+        "bad.toml:4: arm.sphere_radius_mm: must be positive, got 0",
+    );
+    rejects(
+        &format!("{ONE_TARGET}[arm]\nsphere_radius_mm = -25.0\n"),
+        "bad.toml:4: arm.sphere_radius_mm: must be positive, got -25",
+    );
+}
+
+#[test]
+fn a_non_positive_threshold() {
+    rejects(
+        &format!("{ONE_TARGET}\n[controller]\nr_th_mm = 0.0\n"),
+        "bad.toml:5: controller.r_th_mm: must be a positive number, got 0",
+    );
+    rejects(
+        &format!("{ONE_TARGET}[controller]\nepsilon_max = -1\n"),
+        "bad.toml:4: controller.epsilon_max: must be a positive number, got -1",
+    );
+}
+
+#[test]
+fn other_arm_and_controller_contradictions() {
+    rejects(
+        &format!("{ONE_TARGET}[arm.friction]\ndynamic_friction_n = 600.0\n"),
+        "bad.toml:4: arm.friction.dynamic_friction_n: dynamic_friction_n = 600 is not below static_friction_n = 500 (Assumption 1)",
+    );
+    rejects(
+        &format!("{ONE_TARGET}[arm]\ntheta_initial = [0, 0, 3.0, 0]\n"),
+        "bad.toml:4: arm.theta_initial[3]: theta_initial[3] = 3 is outside [-2.6927937030769655, 2.6927937030769655]",
+    );
+    rejects(
+        &format!("{ONE_TARGET}[arm.link1]\nspheres = 0\n"),
+        "bad.toml:4: arm.link1.spheres: must be positive, got 0",
+    );
+    rejects(
+        &format!("{ONE_TARGET}[controller]\nmode = \"best\"\n"),
+        "bad.toml:4: controller.mode: unknown variant `best`, expected `paper` or `default`",
+    );
+    rejects(
+        &format!("{ONE_TARGET}[controller]\nphi_max_rad = 2.0\n"),
+        "bad.toml:4: controller.phi_max_rad: must lie in (0, pi/2), got 2",
+    );
+}

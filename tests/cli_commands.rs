@@ -1,0 +1,249 @@
+//! `verify`, `export`, `info`, `fk` and `urdf` through the binary, checked
+//! against the library (and, for `urdf`, against an XML parser).
+
+use assert_cmd::Command;
+use hybrid_robot::arm::{ArmConfig, DeformableArm};
+use hybrid_robot::controller::ControllerParams;
+use hybrid_robot::controller::spec::KINEMATIC_FREE_TOML;
+use nalgebra::Vector4;
+use serde_json::Value;
+use std::fs;
+
+struct Ran {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+fn hybrid_robot(args: &[&str]) -> Ran {
+    let out = Command::cargo_bin("hybrid-robot")
+        .unwrap()
+        .args(args)
+        .output()
+        .unwrap();
+    Ran {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+fn json(r: &Ran) -> Value {
+    serde_json::from_str(&r.stdout).unwrap_or_else(|e| panic!("{e}: {}", r.stdout))
+}
+
+fn arm() -> DeformableArm {
+    DeformableArm::new(ArmConfig::default()).unwrap()
+}
+
+#[test]
+fn verify_passes_on_the_shipped_model_and_prints_the_report() {
+    let r = hybrid_robot(&["verify"]);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout
+            .starts_with("verification of `kinematic-free`: 12 checks, 0 failed"),
+        "{}",
+        r.stdout
+    );
+    let j = json(&hybrid_robot(&["verify", "--json"]));
+    assert_eq!(j["automaton"], "kinematic-free");
+    let checks = j["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 12);
+    assert!(checks.iter().all(|c| c["verdict"] != "fail"));
+}
+
+#[test]
+fn verify_exits_1_when_a_check_fails() {
+    // q1 -> q2 guarded by `true` overlaps q1 -> q3 and q1 -> q6, with no priority.
+    let eq10 = r#"guard = "(true \\ g(q1,q3)) \\ g(q1,q6)""#;
+    assert!(KINEMATIC_FREE_TOML.contains(eq10));
+    let spec = KINEMATIC_FREE_TOML.replace(eq10, r#"guard = "true""#);
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("overlap.toml");
+    fs::write(&file, spec).unwrap();
+    let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout
+            .lines()
+            .any(|l| l.contains("[FAIL] disjointness, mode `q1`")),
+        "{}",
+        r.stdout
+    );
+    let j = json(&hybrid_robot(&[
+        "verify",
+        "--json",
+        "--spec",
+        file.to_str().unwrap(),
+    ]));
+    assert!(
+        j["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c["verdict"] == "fail")
+    );
+    // A spec that does not parse is bad input.
+    fs::write(&file, "name = 3\n").unwrap();
+    let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
+}
+
+#[test]
+fn export_prints_the_ten_edges_in_each_format() {
+    let dot = hybrid_robot(&["export", "--format", "dot"]);
+    assert_eq!(dot.code, Some(0));
+    assert!(dot.stdout.starts_with("digraph \"kinematic-free\""));
+    assert_eq!(
+        dot.stdout.matches(" -> ").count(),
+        10 + 1,
+        "ten edges and the initial arrow"
+    );
+    let mermaid = hybrid_robot(&["export", "--format", "mermaid"]);
+    assert_eq!(mermaid.code, Some(0));
+    assert!(mermaid.stdout.starts_with("stateDiagram-v2"));
+    let j = json(&hybrid_robot(&["export", "--format", "json"]));
+    let edges = j["edges"].as_array().unwrap();
+    let mut labels: Vec<&str> = edges.iter().map(|e| e["label"].as_str().unwrap()).collect();
+    labels.sort();
+    assert_eq!(labels, hybrid_robot::campaign::EDGES);
+    assert_eq!(
+        hybrid_robot(&["export"]).stdout,
+        dot.stdout,
+        "dot is the default"
+    );
+}
+
+#[test]
+fn info_json_has_the_keys_of_the_issue_with_the_librarys_values() {
+    let r = hybrid_robot(&["info", "--json"]);
+    assert_eq!(r.code, Some(0));
+    let j = json(&r);
+    let d = arm().describe();
+    let v3 = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(v3(&j["r0"]), vec![d.r0.x, d.r0.y, d.r0.z]);
+    assert_eq!(
+        v3(&j["end_effector"]),
+        vec![d.end_effector.x, d.end_effector.y, d.end_effector.z]
+    );
+    for (key, value) in [
+        ("l1_mm", d.l1_mm),
+        ("l2_mm", d.l2_mm),
+        ("l_max1_mm", d.l_max1_mm),
+        ("l_max2_mm", d.l_max2_mm),
+        ("sphere_radius_mm", d.sphere_radius_mm),
+    ] {
+        assert_eq!(j[key].as_f64(), Some(value), "{key}");
+    }
+    assert_eq!(v3(&j["tool_offset_mm"]), d.tool_offset_mm.to_vec());
+    assert_eq!(v3(&j["theta_min"]), d.theta_min.to_vec());
+    assert_eq!(v3(&j["theta_max"]), d.theta_max.to_vec());
+    assert_eq!(v3(&j["theta_initial"]), d.theta_initial.to_vec());
+    // `controller` has every parameter, with its value.
+    let expected = serde_json::to_value(ControllerParams::default()).unwrap();
+    assert_eq!(j["controller"], expected);
+    let back: ControllerParams = serde_json::from_value(j["controller"].clone()).unwrap();
+    assert_eq!(back, ControllerParams::default());
+    // The text form names the same things.
+    let text = hybrid_robot(&["info"]);
+    assert_eq!(text.code, Some(0));
+    for word in ["r0", "end_effector", "theta_min", "r_th_mm", "epsilon_max"] {
+        assert!(text.stdout.contains(word), "{word}:\n{}", text.stdout);
+    }
+}
+
+#[test]
+fn fk_json_gives_the_four_points_of_the_library() {
+    let joints = [0.3, -0.7, 1.1, 2.0];
+    let r = hybrid_robot(&["fk", "--joints=0.3,-0.7,1.1,2.0", "--json"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let j = json(&r);
+    let obj = j.as_object().unwrap();
+    let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+    keys.sort();
+    assert_eq!(keys, ["end_effector", "r0", "r3", "r4"]);
+    let p = arm().points_at(&Vector4::from(joints));
+    for (key, v) in [
+        ("r0", p.r0),
+        ("r3", p.r3),
+        ("r4", p.r4),
+        ("end_effector", p.end_effector),
+    ] {
+        let got: Vec<f64> = j[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(got, vec![v.x, v.y, v.z], "{key}");
+    }
+    // Text form, and the negative first value written without `=`.
+    let t = hybrid_robot(&["fk", "--joints", "-0.3,0,1,0"]);
+    assert_eq!(t.code, Some(0), "{}", t.stderr);
+    assert!(
+        t.stdout
+            .starts_with("r0            [0.000, 200.000, 400.000] mm")
+    );
+}
+
+#[test]
+fn fk_refuses_joints_beyond_the_limits() {
+    let r = hybrid_robot(&["fk", "--joints=0,0,3.0,0"]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!(
+        r.stderr,
+        "error: --joints: joint 3 = 3 rad is outside its limits [-2.6927937030769655, 2.6927937030769655]\n"
+    );
+    assert!(r.stdout.is_empty());
+}
+
+#[test]
+fn urdf_is_xml_with_the_four_joints_and_out_writes_the_same_document() {
+    let r = hybrid_robot(&["urdf"]);
+    assert_eq!(r.code, Some(0));
+    let doc = roxmltree::Document::parse(&r.stdout).unwrap();
+    let robot = doc.root_element();
+    assert_eq!(robot.tag_name().name(), "robot");
+    let joint = |name: &str| {
+        robot
+            .children()
+            .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name))
+    };
+    for (i, lim) in [
+        3.141592653589793,
+        3.141592653589793,
+        2.6927937030769655,
+        6.283185307179586,
+    ]
+    .iter()
+    .enumerate()
+    {
+        let j = joint(&format!("joint{}", i + 1)).unwrap();
+        assert_eq!(j.attribute("type"), Some("revolute"));
+        let limit = j.children().find(|n| n.has_tag_name("limit")).unwrap();
+        let upper: f64 = limit.attribute("upper").unwrap().parse().unwrap();
+        assert_eq!(upper, *lim);
+    }
+    let links: Vec<&str> = robot
+        .children()
+        .filter(|n| n.has_tag_name("link"))
+        .filter_map(|n| n.attribute("name"))
+        .collect();
+    assert!(links.contains(&"world") && links.contains(&"end_effector"));
+    assert_eq!(links.iter().filter(|l| l.contains("sphere")).count(), 15);
+
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("arm.urdf");
+    let w = hybrid_robot(&["urdf", "--out", file.to_str().unwrap()]);
+    assert_eq!(w.code, Some(0), "{}", w.stderr);
+    assert_eq!(w.stdout, format!("wrote {}\n", file.display()));
+    assert_eq!(fs::read_to_string(&file).unwrap(), r.stdout);
+}
