@@ -217,20 +217,14 @@ fn urdf_is_xml_with_the_four_joints_and_out_writes_the_same_document() {
             .children()
             .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name))
     };
-    for (i, lim) in [
-        3.141592653589793,
-        3.141592653589793,
-        2.6927937030769655,
-        6.283185307179586,
-    ]
-    .iter()
-    .enumerate()
-    {
+    let cfg = ArmConfig::default();
+    for (i, lim) in cfg.theta_max.iter().enumerate() {
         let j = joint(&format!("joint{}", i + 1)).unwrap();
         assert_eq!(j.attribute("type"), Some("revolute"));
         let limit = j.children().find(|n| n.has_tag_name("limit")).unwrap();
         let upper: f64 = limit.attribute("upper").unwrap().parse().unwrap();
-        assert_eq!(upper, *lim);
+        let lower: f64 = limit.attribute("lower").unwrap().parse().unwrap();
+        assert_eq!((lower, upper), (cfg.theta_min[i], *lim));
     }
     let links: Vec<&str> = robot
         .children()
