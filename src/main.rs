@@ -75,7 +75,11 @@ enum Command {
     /// the run must track (all of a feasible path; those before the first
     /// infeasible one of a beyond path) of ceil(max(0, |x_j - x_{j-1}| -
     /// r_th) / 3 mm), x_0 the initial end effector, 0 for a target where a
-    /// bend happened; probe moves = 4 x (1 + bends).
+    /// bend happened; probe moves = 4 x (1 + bends). A run that stops near
+    /// the rim of a ball can beat the period bound, so the report also gives
+    /// a strict one (2 r_th instead of r_th for every target after the
+    /// first), and counts the runs below each. The `common` rows compare the
+    /// controllers on the paths every one of them ran as predicted.
     ///
     /// `campaign merge FILE...` combines the JSON reports of all N shards
     /// into the unsharded report (equal but for wall times).
@@ -136,7 +140,7 @@ enum CampaignSub {
 
 #[derive(Debug, Args)]
 struct CampaignFlags {
-    /// Number of random paths.
+    /// Number of random paths (of the selected kinds).
     #[arg(long, value_name = "N", default_value_t = 200)]
     paths: u64,
     /// Targets per path.
