@@ -64,7 +64,7 @@ fn bench_campaign(c: &mut Criterion) {
             PATHS,
             mode.name(),
             r.paths_per_second,
-            t.success_rate,
+            t.success_rate.unwrap_or(f64::NAN),
             t.feasible_paths,
             t.as_predicted,
             t.control_periods,
@@ -74,7 +74,7 @@ fn bench_campaign(c: &mut Criterion) {
             t.bends
         );
         for (kind, per) in &r.by_kind {
-            if let Some(k) = per.get(mode.name()) {
+            if let Some(k) = per.controllers.get(mode.name()) {
                 println!(
                     "  {kind}: {} paths, {} succeeded, {} control periods (lower bound {}), \
                      {} probe moves (lower bound {}), {} bends",
@@ -89,7 +89,7 @@ fn bench_campaign(c: &mut Criterion) {
             }
         }
         group.bench_function(format!("run_campaign 1000 paths ({})", mode.name()), |b| {
-            b.iter(|| campaign(&s).results.len())
+            b.iter(|| campaign(&s).controllers.len())
         });
     }
 
@@ -99,12 +99,13 @@ fn bench_campaign(c: &mut Criterion) {
     let spec = ModelSpec::kinematic_free().expect("spec/kinematic-free.toml loads");
     let aut = build_automaton(&spec, &s.params, s.targets).expect("automaton builds");
     let indices = inside_indices();
+    let start = arm.points().end_effector;
     let run_all = || -> Vec<PathResult> {
         indices
             .par_iter()
             .map(|&i| {
                 let path = generate_path(&arm, s.seed, i, s.targets);
-                run_path(&aut, &s, &path, ControllerMode::Default).expect("the path runs")
+                run_path(&aut, &s, start, &path, ControllerMode::Default).expect("the path runs")
             })
             .collect()
     };

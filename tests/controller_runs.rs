@@ -82,7 +82,10 @@ fn type2_first_target_is_too_close_a_bend_shortens_link1_and_the_path_is_tracked
     assert!(first.l1_after_mm < first.l1_before_mm - 50.0, "{first:?}");
     // eq. 23 both ways: a later bend lengthens link 1 again.
     assert!(
-        s.bends.iter().skip(1).any(|b| b.l1_after_mm > b.l1_before_mm + 50.0),
+        s.bends
+            .iter()
+            .skip(1)
+            .any(|b| b.l1_after_mm > b.l1_before_mm + 50.0),
         "{:?}",
         s.bends
     );
