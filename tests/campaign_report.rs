@@ -2,7 +2,9 @@
 //! `--compare`), totals that add up, shards whose merge is the unsharded
 //! report, and replays that repeat a campaign's run.
 
-use assert_cmd::Command;
+mod cli_support;
+use cli_support::hybrid_robot_in as hybrid_robot;
+
 use hybrid_robot::arm::{ArmConfig, DeformableArm};
 use hybrid_robot::campaign::{
     self, CampaignReport, CampaignSettings, PathKind, PathResult, generate_path, kind_of,
@@ -11,26 +13,6 @@ use hybrid_robot::controller::{self, ControllerMode, ControllerParams, ModelSpec
 use serde_json::Value;
 use std::fs;
 use std::path::Path;
-
-struct Ran {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-fn hybrid_robot(dir: &Path, args: &[&str]) -> Ran {
-    let out = Command::cargo_bin("hybrid-robot")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap();
-    Ran {
-        code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
 
 fn json_of(dir: &Path, args: &[&str]) -> Value {
     let r = hybrid_robot(dir, args);

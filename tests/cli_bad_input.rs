@@ -1,30 +1,11 @@
 //! Bad input exits with 2 and one clear message naming the file, the field
 //! and the line; no panic, no backtrace, no files left behind.
 
-use assert_cmd::Command;
+mod cli_support;
+use cli_support::hybrid_robot_in as hybrid_robot;
+
 use std::fs;
 use std::path::Path;
-
-struct Ran {
-    code: Option<i32>,
-    stderr: String,
-    stdout: String,
-}
-
-fn hybrid_robot(dir: &Path, args: &[&str]) -> Ran {
-    let out = Command::cargo_bin("hybrid-robot")
-        .unwrap()
-        .current_dir(dir)
-        .env("RUST_BACKTRACE", "1")
-        .args(args)
-        .output()
-        .unwrap();
-    Ran {
-        code: out.status.code(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-    }
-}
 
 fn listing(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = fs::read_dir(dir)

@@ -1,32 +1,15 @@
 //! `verify`, `export`, `info`, `fk` and `urdf` through the binary, checked
 //! against the library (and, for `urdf`, against an XML parser).
 
-use assert_cmd::Command;
+mod cli_support;
+use cli_support::{Ran, hybrid_robot_here as hybrid_robot};
+
 use hybrid_robot::arm::{ArmConfig, DeformableArm};
 use hybrid_robot::controller::ControllerParams;
 use hybrid_robot::controller::spec::KINEMATIC_FREE_TOML;
 use nalgebra::Vector4;
 use serde_json::Value;
 use std::fs;
-
-struct Ran {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-fn hybrid_robot(args: &[&str]) -> Ran {
-    let out = Command::cargo_bin("hybrid-robot")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap();
-    Ran {
-        code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
 
 fn json(r: &Ran) -> Value {
     serde_json::from_str(&r.stdout).unwrap_or_else(|e| panic!("{e}: {}", r.stdout))

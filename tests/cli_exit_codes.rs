@@ -2,36 +2,12 @@
 //! exit 3 for a path beyond reach (with the reason), exit 4 for a tiny
 //! budget, and what the files say.
 
-use assert_cmd::Command;
+mod cli_support;
+use cli_support::{Ran, hybrid_robot_in as hybrid_robot, shipped};
+
 use serde_json::Value;
 use std::fs;
-use std::path::{Path, PathBuf};
-
-struct Ran {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-fn hybrid_robot(dir: &Path, args: &[&str]) -> Ran {
-    let out = Command::cargo_bin("hybrid-robot")
-        .unwrap()
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .unwrap();
-    Ran {
-        code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-fn shipped(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("spec/scenarios")
-        .join(name)
-}
+use std::path::Path;
 
 fn summary(dir: &Path) -> Value {
     serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
