@@ -162,3 +162,17 @@ fn default_q1_needs_a_stall_so_type1_is_bend_free_while_the_paper_bends() {
         paper.bends
     );
 }
+
+#[test]
+fn absurd_coordinates_are_refused_at_the_edge_not_overflowed() {
+    // Fuzz findings F1 (a 1.6e27 mm path overflowed the step budget) and F2
+    // (a target 1e300 mm away gave an infinite error norm).
+    for far in [[1e300, 0.0, 0.0], [-7.8125e24, 9.53125e26, 9.53125e26], [0.0, 2e6, 0.0]] {
+        let cfg = RunConfig::new("far", vec![initial_end_effector(), Vector3::from(far)]);
+        let err = run(&cfg).err().expect("refused");
+        assert_eq!(err.to_string(), "path: target 2 has a coordinate beyond 1e6 mm");
+    }
+    // A kilometre is still accepted: eq. 2 declares it infeasible.
+    let cfg = RunConfig::new("km", vec![Vector3::new(1e6, 0.0, 0.0)]);
+    assert_eq!(run(&cfg).unwrap().final_mode, KfMode::Q6);
+}

@@ -318,10 +318,15 @@ impl RunConfig {
             prev = Some(*p);
         }
         let m = self.path.len() as u64;
-        let steps = 5_000 + 200 * m + (length / 0.5) as u64 * 4;
+        // Saturating: a validated path is at most a few km long, but the
+        // budget must not wrap whatever it is given.
+        let per_length = ((length / 0.5).min(1e12) as u64).saturating_mul(4);
+        let steps = 5_000u64
+            .saturating_add(m.saturating_mul(200))
+            .saturating_add(per_length);
         Budget {
             max_steps: steps,
-            max_jumps: 2_000 + 200 * m,
+            max_jumps: 2_000u64.saturating_add(m.saturating_mul(200)),
         }
     }
 }
@@ -434,6 +439,10 @@ pub fn run(cfg: &RunConfig) -> Result<Outcome, ControllerError> {
     run_with(&aut, cfg)
 }
 
+/// The largest coordinate a target may have, mm: a kilometre is far beyond
+/// any arm, and it keeps every distance the controller computes finite.
+pub const MAX_COORDINATE_MM: f64 = 1e6;
+
 fn validate_path(path: &[Vector3<f64>]) -> Result<(), ControllerError> {
     if path.is_empty() {
         return Err(ControllerError::Path("the path has no target".into()));
@@ -441,6 +450,15 @@ fn validate_path(path: &[Vector3<f64>]) -> Result<(), ControllerError> {
     if let Some(i) = path.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
         return Err(ControllerError::Path(format!(
             "target {} is not finite",
+            i + 1
+        )));
+    }
+    if let Some(i) = path
+        .iter()
+        .position(|p| p.iter().any(|v| v.abs() > MAX_COORDINATE_MM))
+    {
+        return Err(ControllerError::Path(format!(
+            "target {} has a coordinate beyond {MAX_COORDINATE_MM:e} mm",
             i + 1
         )));
     }
