@@ -169,7 +169,7 @@ fn absurd_coordinates_are_refused_at_the_edge_not_overflowed() {
     // (a target 1e300 mm away gave an infinite error norm).
     for far in [[1e300, 0.0, 0.0], [-7.8125e24, 9.53125e26, 9.53125e26], [0.0, 2e6, 0.0]] {
         let cfg = RunConfig::new("far", vec![initial_end_effector(), Vector3::from(far)]);
-        let err = run(&cfg).err().expect("refused");
+        let err = run(&cfg).expect_err("refused");
         assert_eq!(err.to_string(), "path: target 2 has a coordinate beyond 1e6 mm");
     }
     // A kilometre is still accepted: eq. 2 declares it infeasible.
