@@ -307,13 +307,16 @@ impl RunConfig {
     }
 
     /// The budget used when none is given: generous, but proportional to the
-    /// path (each target may cost its distance in 0.5 mm steps, plus bends).
+    /// path (each leg, up to [`MAX_TRACKABLE_LEG_MM`], may cost its length in
+    /// 0.5 mm steps four times over, plus 200 steps per target for bends and
+    /// re-estimations).
     pub fn default_budget(&self) -> Budget {
         let mut length = 0.0;
         let mut prev: Option<Vector3<f64>> = None;
         for p in &self.path {
             if let Some(q) = prev {
-                length += (p - q).norm();
+                // No leg the arm can track is longer than its reach diameter.
+                length += (p - q).norm().min(MAX_TRACKABLE_LEG_MM);
             }
             prev = Some(*p);
         }
@@ -438,6 +441,11 @@ pub fn run(cfg: &RunConfig) -> Result<Outcome, ControllerError> {
     let aut = build_automaton(&spec, &cfg.params, cfg.path.len())?;
     run_with(&aut, cfg)
 }
+
+/// The longest leg between targets that the step budget pays for, mm: twice
+/// the default arm's reach (2 x 800 mm), rounded up. A longer leg cannot be
+/// tracked, so paying for it would only let a stuck run go on for longer.
+pub const MAX_TRACKABLE_LEG_MM: f64 = 2_000.0;
 
 /// The largest coordinate a target may have, mm: a kilometre is far beyond
 /// any arm, and it keeps every distance the controller computes finite.
