@@ -99,7 +99,11 @@ pub fn generate_path(arm: &DeformableArm, seed: u64, index: u64, targets: usize)
         PathKind::Inside => (random_walk(arm, &mut rng, targets), None),
         PathKind::NeedsBend => (inward_line(arm, &mut rng, targets), None),
         PathKind::Beyond => {
-            let k = if targets > 1 { rng.random_range(1..targets) } else { 0 };
+            let k = if targets > 1 {
+                rng.random_range(1..targets)
+            } else {
+                0
+            };
             let mut pts = random_walk(arm, &mut rng, k);
             let r0 = arm.points().r0;
             let reach = arm.l_max1() + arm.l_max2();
@@ -190,7 +194,11 @@ fn inward_line(arm: &DeformableArm, rng: &mut ChaCha8Rng, n: usize) -> Vec<Vecto
     let (p0, p1) = (r0 + u0 * d0, r0 + u1 * d1);
     (0..n)
         .map(|i| {
-            let t = if n > 1 { i as f64 / (n - 1) as f64 } else { 0.0 };
+            let t = if n > 1 {
+                i as f64 / (n - 1) as f64
+            } else {
+                0.0
+            };
             p0 + (p1 - p0) * t
         })
         .collect()
@@ -270,7 +278,12 @@ impl Default for CampaignSettings {
 }
 
 /// The lower bounds of issue 8 for one path run from `start`.
-pub fn lower_bounds(start: Vector3<f64>, path: &[Vector3<f64>], r_th: f64, bends: u64) -> (u64, u64) {
+pub fn lower_bounds(
+    start: Vector3<f64>,
+    path: &[Vector3<f64>],
+    r_th: f64,
+    bends: u64,
+) -> (u64, u64) {
     let mut prev = start;
     let mut periods = 0u64;
     for p in path {
@@ -297,10 +310,14 @@ pub fn run_path(
     cfg.trace = TraceLevel::Off;
     let out = controller::run_with(aut, &cfg)?;
     let s = &out.report.summary;
-    let start = DeformableArm::new(settings.arm.clone())?.points().end_effector;
-    let (lb_periods, lb_probes) = lower_bounds(start, &targets, cfg.params.r_th_mm, s.bends.len() as u64);
+    let start = DeformableArm::new(settings.arm.clone())?
+        .points()
+        .end_effector;
+    let (lb_periods, lb_probes) =
+        lower_bounds(start, &targets, cfg.params.r_th_mm, s.bends.len() as u64);
     let as_predicted = s.final_mode == path.expected_mode
-        && (path.kind != PathKind::Beyond || s.infeasible_target == path.expected_infeasible_target)
+        && (path.kind != PathKind::Beyond
+            || s.infeasible_target == path.expected_infeasible_target)
         && (path.kind != PathKind::Inside || s.bends.is_empty());
     Ok(PathResult {
         index: path.index,
@@ -334,7 +351,9 @@ pub fn run_campaign(
         )));
     }
     if let Some((k, n)) = settings.shard.filter(|&(k, n)| n == 0 || k == 0 || k > n) {
-        return Err(CampaignError::Settings(format!("shard {k}/{n}: need 1 <= K <= N")));
+        return Err(CampaignError::Settings(format!(
+            "shard {k}/{n}: need 1 <= K <= N"
+        )));
     }
     if settings.controllers.is_empty() {
         return Err(CampaignError::Settings("no controller to run".into()));
@@ -492,7 +511,11 @@ pub struct CampaignReport {
 
 impl CampaignReport {
     /// Aggregates a set of per-path results.
-    pub fn from_results(header: CampaignHeader, results: Vec<PathResult>, wall_time_s: f64) -> Self {
+    pub fn from_results(
+        header: CampaignHeader,
+        results: Vec<PathResult>,
+        wall_time_s: f64,
+    ) -> Self {
         let mut controllers: BTreeMap<String, ControllerTotals> = BTreeMap::new();
         let mut by_kind: BTreeMap<String, BTreeMap<String, ControllerTotals>> = BTreeMap::new();
         for r in &results {
@@ -502,12 +525,20 @@ impl CampaignReport {
                 .ok()
                 .and_then(|v| v.as_str().map(str::to_string))
                 .unwrap_or_default();
-            by_kind.entry(kind).or_default().entry(c).or_default().add(r);
+            by_kind
+                .entry(kind)
+                .or_default()
+                .entry(c)
+                .or_default()
+                .add(r);
         }
         let mut ratio = BTreeMap::new();
         if let (Some(d), Some(p)) = (controllers.get("default"), controllers.get("paper")) {
             let div = |a: f64, b: f64| if b == 0.0 { f64::NAN } else { a / b };
-            ratio.insert("probe_moves".into(), div(d.probe_moves as f64, p.probe_moves as f64));
+            ratio.insert(
+                "probe_moves".into(),
+                div(d.probe_moves as f64, p.probe_moves as f64),
+            );
             ratio.insert(
                 "control_periods".into(),
                 div(d.control_periods as f64, p.control_periods as f64),
@@ -523,10 +554,18 @@ impl CampaignReport {
         ];
         let edges_never_taken = all_edges
             .iter()
-            .filter(|e| controllers.values().all(|t| t.edges.get(**e).copied().unwrap_or(0) == 0))
+            .filter(|e| {
+                controllers
+                    .values()
+                    .all(|t| t.edges.get(**e).copied().unwrap_or(0) == 0)
+            })
             .map(|e| e.to_string())
             .collect();
-        let unexpected = results.iter().filter(|r| !r.as_predicted).cloned().collect();
+        let unexpected = results
+            .iter()
+            .filter(|r| !r.as_predicted)
+            .cloned()
+            .collect();
         let distinct_paths = {
             let mut v: Vec<u64> = results.iter().map(|r| r.index).collect();
             v.dedup();
@@ -540,7 +579,11 @@ impl CampaignReport {
             edges_never_taken,
             unexpected,
             wall_time_s,
-            paths_per_second: if wall_time_s > 0.0 { distinct_paths as f64 / wall_time_s } else { 0.0 },
+            paths_per_second: if wall_time_s > 0.0 {
+                distinct_paths as f64 / wall_time_s
+            } else {
+                0.0
+            },
             results,
         }
     }
@@ -548,13 +591,21 @@ impl CampaignReport {
     /// Merges the reports of the shards of one campaign into the report an
     /// unsharded run gives (wall time: the sum of the shards').
     pub fn merge(reports: Vec<CampaignReport>) -> Result<CampaignReport, CampaignError> {
-        let first = reports.first().ok_or_else(|| CampaignError::Merge("no report given".into()))?;
-        let header = CampaignHeader { shard: None, ..first.header.clone() };
+        let first = reports
+            .first()
+            .ok_or_else(|| CampaignError::Merge("no report given".into()))?;
+        let header = CampaignHeader {
+            shard: None,
+            ..first.header.clone()
+        };
         let mut seen = std::collections::BTreeSet::new();
         let mut results = Vec::new();
         let mut wall = 0.0;
         for r in &reports {
-            let h = CampaignHeader { shard: None, ..r.header.clone() };
+            let h = CampaignHeader {
+                shard: None,
+                ..r.header.clone()
+            };
             if h != header {
                 return Err(CampaignError::Merge(format!(
                     "reports are of different campaigns ({:?} and {:?})",

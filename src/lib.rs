@@ -13,6 +13,7 @@ pub mod bend;
 pub mod campaign;
 pub mod controller;
 pub mod figures;
+pub mod fuzzing;
 pub mod output;
 pub mod scenario;
 pub mod solver;

@@ -16,7 +16,9 @@ pub mod spec;
 pub mod state;
 
 pub use params::{ControllerMode, ControllerParams};
-pub use report::{BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord};
+pub use report::{
+    BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord,
+};
 pub use spec::{ModelSpec, SpecError};
 pub use state::{Counters, KfState, PayloadPlan, Plant};
 
@@ -49,8 +51,14 @@ pub enum KfMode {
 
 impl KfMode {
     /// All modes in order.
-    pub const ALL: [KfMode; 6] =
-        [KfMode::Q1, KfMode::Q2, KfMode::Q3, KfMode::Q4, KfMode::Q5, KfMode::Q6];
+    pub const ALL: [KfMode; 6] = [
+        KfMode::Q1,
+        KfMode::Q2,
+        KfMode::Q3,
+        KfMode::Q4,
+        KfMode::Q5,
+        KfMode::Q6,
+    ];
 
     /// The mode of a spec id (`q1` … `q6`).
     pub fn from_id(id: &str) -> Option<KfMode> {
@@ -172,7 +180,11 @@ pub fn build_automaton(
     targets: usize,
 ) -> Result<HybridAutomaton<KfMode, KfState>, ControllerError> {
     let file = "spec/kinematic-free.toml";
-    check_bindings("atom", spec.atoms.iter().map(|a| a.name.as_str()), ATOMS.iter().map(|a| a.0))?;
+    check_bindings(
+        "atom",
+        spec.atoms.iter().map(|a| a.name.as_str()),
+        ATOMS.iter().map(|a| a.0),
+    )?;
     check_bindings(
         "flow",
         spec.modes.iter().filter_map(|m| m.flow.as_deref()),
@@ -232,7 +244,14 @@ pub fn build_automaton(
                 Reset::new(name, f)
             }
         };
-        b = b.edge(&label, mode_of(&e.source)?, mode_of(&e.target)?, guard, reset, e.priority);
+        b = b.edge(
+            &label,
+            mode_of(&e.source)?,
+            mode_of(&e.target)?,
+            guard,
+            reset,
+            e.priority,
+        );
     }
     for v in &spec.variants {
         let f = lookup(VARIANTS, &v.name)
@@ -300,7 +319,10 @@ impl RunConfig {
         }
         let m = self.path.len() as u64;
         let steps = 5_000 + 200 * m + (length / 0.5) as u64 * 4;
-        Budget { max_steps: steps, max_jumps: 2_000 + 200 * m }
+        Budget {
+            max_steps: steps,
+            max_jumps: 2_000 + 200 * m,
+        }
     }
 }
 
@@ -344,7 +366,11 @@ pub fn run_with(
     let c = st.counters();
     let infeasible = (run.final_mode == KfMode::Q6).then(|| st.current_target() + 1);
     let infeasible_reason = infeasible.map(|_| infeasible_reason(st));
-    let edges: BTreeMap<String, u64> = run.edge_counts.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    let edges: BTreeMap<String, u64> = run
+        .edge_counts
+        .iter()
+        .map(|(k, v)| (k.to_string(), *v))
+        .collect();
     let summary = Summary {
         scenario: cfg.name.clone(),
         controller_mode: cfg.params.mode.name().to_string(),
@@ -390,7 +416,12 @@ pub fn run_with(
         path: cfg.path.iter().map(|p| [p.x, p.y, p.z]).collect(),
         trace,
     };
-    Ok(Outcome { final_mode: run.final_mode, termination: run.termination, report, state: run.state })
+    Ok(Outcome {
+        final_mode: run.final_mode,
+        termination: run.termination,
+        report,
+        state: run.state,
+    })
 }
 
 /// Builds the automaton from the shipped spec and runs one path.
@@ -405,7 +436,10 @@ fn validate_path(path: &[Vector3<f64>]) -> Result<(), ControllerError> {
         return Err(ControllerError::Path("the path has no target".into()));
     }
     if let Some(i) = path.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-        return Err(ControllerError::Path(format!("target {} is not finite", i + 1)));
+        return Err(ControllerError::Path(format!(
+            "target {} is not finite",
+            i + 1
+        )));
     }
     Ok(())
 }
@@ -466,10 +500,16 @@ impl Snapshot {
 fn snapshot(x: &KfState) -> Snapshot {
     let target = x.target();
     Snapshot {
-        target: if target.is_some() { x.current_target() + 1 } else { 0 },
+        target: if target.is_some() {
+            x.current_target() + 1
+        } else {
+            0
+        },
         joints: x.joints().into(),
         end_effector: x.seen().end_effector.into(),
-        target_position: target.or_else(|| x.path().last().copied()).map_or([0.0; 3], Into::into),
+        target_position: target
+            .or_else(|| x.path().last().copied())
+            .map_or([0.0; 3], Into::into),
         error_mm: x.error_mm(),
         period: x.counters().control_periods,
     }

@@ -107,7 +107,8 @@ impl Default for ControllerParams {
 impl ControllerParams {
     /// Checks every parameter's range; the error names the field.
     pub fn validate(&self) -> Result<(), super::ControllerError> {
-        let err = |field: &'static str, message: String| super::ControllerError::Param { field, message };
+        let err =
+            |field: &'static str, message: String| super::ControllerError::Param { field, message };
         let positive: [(&'static str, f64); 11] = [
             ("r_th_mm", self.r_th_mm),
             ("epsilon_max", self.epsilon_max),
@@ -133,23 +134,42 @@ impl ControllerParams {
         ];
         for (field, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(err(field, format!("must be a non-negative number, got {v}")));
+                return Err(err(
+                    field,
+                    format!("must be a non-negative number, got {v}"),
+                ));
             }
         }
-        if !(self.phi_max_rad.is_finite() && self.phi_max_rad > 0.0 && self.phi_max_rad < PI / 2.0) {
-            return Err(err("phi_max_rad", format!("must lie in (0, pi/2), got {}", self.phi_max_rad)));
+        if !(self.phi_max_rad.is_finite() && self.phi_max_rad > 0.0 && self.phi_max_rad < PI / 2.0)
+        {
+            return Err(err(
+                "phi_max_rad",
+                format!("must lie in (0, pi/2), got {}", self.phi_max_rad),
+            ));
         }
         if self.weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
-            return Err(err("weights", format!("must be non-negative numbers, got {:?}", self.weights)));
+            return Err(err(
+                "weights",
+                format!("must be non-negative numbers, got {:?}", self.weights),
+            ));
         }
         if self.probe_rad > 0.5 {
-            return Err(err("probe_rad", format!("must be at most 0.5 rad, got {}", self.probe_rad)));
+            return Err(err(
+                "probe_rad",
+                format!("must be at most 0.5 rad, got {}", self.probe_rad),
+            ));
         }
         if self.stall_periods == 0 || self.stall_periods > 60 {
-            return Err(err("stall_periods", format!("must lie in 1..=60, got {}", self.stall_periods)));
+            return Err(err(
+                "stall_periods",
+                format!("must lie in 1..=60, got {}", self.stall_periods),
+            ));
         }
         if self.max_estimations_per_target == 0 {
-            return Err(err("max_estimations_per_target", "must be at least 1".into()));
+            return Err(err(
+                "max_estimations_per_target",
+                "must be at least 1".into(),
+            ));
         }
         self.bend
             .validate()

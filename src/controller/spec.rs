@@ -186,7 +186,10 @@ impl ModelSpec {
     }
 
     fn check(&self, file: &str) -> Result<(), SpecError> {
-        let name_err = |message: String| SpecError::Name { file: file.to_string(), message };
+        let name_err = |message: String| SpecError::Name {
+            file: file.to_string(),
+            message,
+        };
         let mut modes = BTreeSet::new();
         for m in &self.modes {
             if !modes.insert(m.id.as_str()) {
@@ -209,14 +212,20 @@ impl ModelSpec {
         for e in &self.edges {
             for q in [&e.source, &e.target] {
                 if !modes.contains(q.as_str()) {
-                    return Err(name_err(format!("edge `{}`: unknown mode `{q}`", e.label())));
+                    return Err(name_err(format!(
+                        "edge `{}`: unknown mode `{q}`",
+                        e.label()
+                    )));
                 }
             }
             if !labels.insert(e.label()) {
                 return Err(name_err(format!("edge `{}` declared twice", e.label())));
             }
             if let Some(r) = e.reset.as_ref().filter(|r| !resets.contains(r.as_str())) {
-                return Err(name_err(format!("edge `{}`: unknown reset `{r}`", e.label())));
+                return Err(name_err(format!(
+                    "edge `{}`: unknown reset `{r}`",
+                    e.label()
+                )));
             }
         }
         for b in self.variants.iter().chain(&self.budgets) {
@@ -243,15 +252,19 @@ impl ModelSpec {
 
     /// Every edge's guard with the `g(qi,qj)` references expanded, parsed.
     pub fn guards(&self, file: &str) -> Result<BTreeMap<String, Guard>, SpecError> {
-        let raw: BTreeMap<String, &str> =
-            self.edges.iter().map(|e| (e.label(), e.guard.as_str())).collect();
+        let raw: BTreeMap<String, &str> = self
+            .edges
+            .iter()
+            .map(|e| (e.label(), e.guard.as_str()))
+            .collect();
         let mut out = BTreeMap::new();
         for label in raw.keys() {
-            let text = expand(label, &raw, &mut Vec::new()).map_err(|message| SpecError::Guard {
-                file: file.to_string(),
-                edge: label.clone(),
-                message,
-            })?;
+            let text =
+                expand(label, &raw, &mut Vec::new()).map_err(|message| SpecError::Guard {
+                    file: file.to_string(),
+                    edge: label.clone(),
+                    message,
+                })?;
             let guard = Guard::parse(&text).map_err(|e| SpecError::Guard {
                 file: file.to_string(),
                 edge: label.clone(),
@@ -283,9 +296,13 @@ fn expand(
     stack: &mut Vec<String>,
 ) -> Result<String, String> {
     if stack.iter().any(|l| l == label) {
-        return Err(format!("guards refer to each other in a cycle through `{label}`"));
+        return Err(format!(
+            "guards refer to each other in a cycle through `{label}`"
+        ));
     }
-    let text = raw.get(label).ok_or_else(|| format!("unknown edge `{label}` in g(..)"))?;
+    let text = raw
+        .get(label)
+        .ok_or_else(|| format!("unknown edge `{label}` in g(..)"))?;
     stack.push(label.to_string());
     let mut out = String::new();
     let mut rest: &str = text;
@@ -303,8 +320,13 @@ fn expand(
         out.push_str(&rest[..pos]);
         let after = &rest[pos + 2..];
         let close = after.find(')').ok_or("unclosed g(")?;
-        let inner: String = after[..close].chars().filter(|c| !c.is_whitespace()).collect();
-        let (s, t) = inner.split_once(',').ok_or(format!("g({inner}) needs two modes"))?;
+        let inner: String = after[..close]
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect();
+        let (s, t) = inner
+            .split_once(',')
+            .ok_or(format!("g({inner}) needs two modes"))?;
         let referenced = format!("{s}->{t}");
         out.push('(');
         out.push_str(&expand(&referenced, raw, stack)?);

@@ -167,7 +167,8 @@ impl KfState {
 
     /// `|x_tar - x_cur|`, 0 when the path is done.
     pub fn error_mm(&self) -> f64 {
-        self.target().map_or(0.0, |t| (t - self.seen.end_effector).norm())
+        self.target()
+            .map_or(0.0, |t| (t - self.seen.end_effector).norm())
     }
 
     fn apply_payload_plan(&mut self) {
@@ -215,7 +216,8 @@ impl KfState {
         for i in 0..4 {
             let before_x = self.seen.end_effector;
             let before_theta = self.theta[i];
-            let towards_max = self.theta_max[i] - self.theta[i] >= self.theta[i] - self.theta_min[i];
+            let towards_max =
+                self.theta_max[i] - self.theta[i] >= self.theta[i] - self.theta_min[i];
             let mut cmd = self.theta;
             cmd[i] += if towards_max { probe } else { -probe };
             self.command(cmd);
@@ -234,19 +236,18 @@ impl KfState {
     /// q2, DSM: one control period of eqs. 13-17.
     pub fn differential_motion(&mut self) -> Step {
         let Some(target) = self.target() else {
-            return Step::Blocked { reason: "no target left in DSM".into() };
+            return Step::Blocked {
+                reason: "no target left in DSM".into(),
+            };
         };
         let p = Arc::clone(&self.params);
         let x_cur = self.seen.end_effector;
         let dx = target - x_cur;
         let distance = dx.norm();
         let a = match p.mode {
-            ControllerMode::Paper => law::step_length_paper(
-                distance,
-                p.step_far_mm,
-                p.step_mid_mm,
-                p.step_near_mm,
-            ),
+            ControllerMode::Paper => {
+                law::step_length_paper(distance, p.step_far_mm, p.step_mid_mm, p.step_near_mm)
+            }
             ControllerMode::Default => law::step_length_aimed(distance, p.max_step_mm),
         };
         let dx_desired = law::desired_displacement(&dx, a);
@@ -259,12 +260,22 @@ impl KfState {
         };
         let Some(pinv) = pinv.filter(|m| m.iter().all(|v| v.is_finite())) else {
             // No usable J-hat: do not move, and let eq. 19 send us back to JEM.
-            self.last = Some(PeriodMemory { step_length: a, epsilon: f64::INFINITY });
+            self.last = Some(PeriodMemory {
+                step_length: a,
+                epsilon: f64::INFINITY,
+            });
             return Step::Advanced { dt: 0.0 };
         };
-        let nu = law::centring_task(&self.theta, &self.theta_min, &self.theta_max, &p.weights, p.lambda);
+        let nu = law::centring_task(
+            &self.theta,
+            &self.theta_min,
+            &self.theta_max,
+            &p.weights,
+            p.lambda,
+        );
         let task = pinv * dx_desired;
-        let mut centring = law::control_signal(&self.jacobian, &pinv, &nalgebra::Vector3::zeros(), &nu);
+        let mut centring =
+            law::control_signal(&self.jacobian, &pinv, &nalgebra::Vector3::zeros(), &nu);
         let biggest = centring.amax();
         if biggest > p.centring_max_rad && biggest > 0.0 {
             centring *= p.centring_max_rad / biggest;
@@ -284,7 +295,10 @@ impl KfState {
                 self.jacobian = law::broyden_update(&self.jacobian, &dtheta, &dx_actual);
             }
         }
-        self.last = Some(PeriodMemory { step_length: a, epsilon });
+        self.last = Some(PeriodMemory {
+            step_length: a,
+            epsilon,
+        });
         self.commanded_past_limit = past;
         self.counters.control_periods += 1;
         let d = (target - self.seen.end_effector).norm();
@@ -295,7 +309,9 @@ impl KfState {
     /// q3, BOM: bend link 1 to the solution of eq. 23 for the current target.
     pub fn bending_operation(&mut self) -> Step {
         let Some(target) = self.target() else {
-            return Step::Blocked { reason: "no target left in BOM".into() };
+            return Step::Blocked {
+                reason: "no target left in BOM".into(),
+            };
         };
         let cause = if self.commanded_past_limit.iter().any(|&b| b) {
             BendCause::Q2
@@ -384,7 +400,8 @@ impl KfState {
 
     /// eq. 2.
     pub fn far(&self) -> bool {
-        self.target().is_some_and(|t| (t - self.seen.r0).norm() > self.l_max_sum)
+        self.target()
+            .is_some_and(|t| (t - self.seen.r0).norm() > self.l_max_sum)
     }
 
     /// eq. 6 (and, under the default semantics, a stall).
@@ -402,7 +419,8 @@ impl KfState {
 
     /// eq. 18.
     pub fn reached(&self) -> bool {
-        self.target().is_some_and(|t| (t - self.seen.end_effector).norm() < self.params.r_th_mm)
+        self.target()
+            .is_some_and(|t| (t - self.seen.end_effector).norm() < self.params.r_th_mm)
     }
 
     /// eq. 19.

@@ -1,0 +1,1264 @@
+//! The inputs and property checks of the fuzz targets in `fuzz/` (issue 7),
+//! kept in the library so that `cargo test` replays them:
+//! `tests/random_paths.rs` runs [`check_random_path`] over seeded random
+//! paths, and `tests/fuzz_regressions.rs` replays every input a fuzzer found.
+//!
+//! | fuzz target | input | check |
+//! |---|---|---|
+//! | `random_path` | [`PathCase`] | [`check_random_path`] |
+//! | `scenario_file` | [`ScenarioCase`] | [`check_scenario_text`] |
+//! | `guard_expr` | [`GuardCase`] | [`check_guards`] |
+//!
+//! The fuzz crate derives `arbitrary::Arbitrary` for its own mirror types and
+//! converts them into these plain structs (so the library does not depend on
+//! `arbitrary`). The `Debug` text of each input here is a Rust expression
+//! that rebuilds it exactly (floats print with `{:?}`, which round-trips):
+//! paste it into `tests/fuzz_regressions.rs` to replay a finding.
+//!
+//! Every check returns `Err` with a message naming the broken property; it
+//! never panics on its own account, so a panic in a fuzz run is a panic of
+//! the code under test.
+
+use crate::arm::{ArmConfig, Camera, DeformableArm};
+use crate::automaton::{
+    Budget, Executor, Guard, HybridAutomaton, MAX_GUARD_DEPTH, Reset, Step, Termination, TraceLevel,
+};
+use crate::bend::BendSettings;
+use crate::controller::{
+    self, ControllerMode, ControllerParams, KfMode, KfState, ModelSpec, Outcome, PayloadPlan,
+    PeriodRecord, Plant, RunConfig, Summary,
+};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::verify::{
+    self, Check, Concrete, Verdict, VerifyOptions, Witness, disjointness, exhaustiveness,
+};
+use nalgebra::{Vector3, Vector4};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::{self, Write as _};
+use std::path::Path;
+use std::sync::Arc;
+
+// ------------------------------------------------------------ random paths
+
+/// Most targets [`expand_path`] produces ("a few hundred", issue 7).
+pub const MAX_PATH_TARGETS: usize = 300;
+
+/// One piece of a random path, turned into targets by [`expand_path`]. The
+/// pieces cover what issue 7 asks for: reachable targets, targets near the
+/// base (inside the hole of the initial workspace), far beyond reach,
+/// duplicates and collinear runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TargetPiece {
+    /// The end effector of the initial arm at these joint values (clamped
+    /// into the joint limits): reachable without a bend.
+    Reachable {
+        /// Joint values, rad.
+        joints: [f64; 4],
+    },
+    /// The previous target (the initial end effector for the first one)
+    /// moved by `delta_mm`: a random walk.
+    Step {
+        /// The move, world mm.
+        delta_mm: [f64; 3],
+    },
+    /// `r0 + distance_mm * direction / |direction|` (world `+x` for a zero
+    /// direction): near the base for small distances, beyond reach past
+    /// `L_max1 + L_max2`.
+    FromBase {
+        /// Direction from the base origin (any length).
+        direction: [f64; 3],
+        /// Distance from the base origin, mm.
+        distance_mm: f64,
+    },
+    /// A point in world mm, anywhere.
+    Absolute {
+        /// The point, world mm.
+        point_mm: [f64; 3],
+    },
+    /// The previous target `times` more times (duplicates).
+    Repeat {
+        /// How many copies.
+        times: usize,
+    },
+    /// `count` targets continuing from the previous one by `step_mm` each
+    /// (a collinear run).
+    Collinear {
+        /// The step between targets, world mm.
+        step_mm: [f64; 3],
+        /// How many targets.
+        count: usize,
+    },
+}
+
+/// The targets of `pieces` for `arm` (at its initial joints), at most
+/// `max_targets` (itself capped at [`MAX_PATH_TARGETS`]) and at least one
+/// (the initial end effector when the pieces give none). A point that is not
+/// finite (an overflowing collinear run) is left out.
+pub fn expand_path(
+    arm: &DeformableArm,
+    pieces: &[TargetPiece],
+    max_targets: usize,
+) -> Vec<[f64; 3]> {
+    let max = max_targets.clamp(1, MAX_PATH_TARGETS);
+    let start = arm.points();
+    let cfg = arm.config();
+    let mut out: Vec<Vector3<f64>> = Vec::new();
+    let push = |out: &mut Vec<Vector3<f64>>, p: Vector3<f64>| {
+        if out.len() < max && p.iter().all(|v| v.is_finite()) {
+            out.push(p);
+        }
+    };
+    for piece in pieces {
+        let last = out.last().copied().unwrap_or(start.end_effector);
+        match piece {
+            TargetPiece::Reachable { joints } => {
+                let theta = Vector4::from_fn(|i, _| {
+                    let (lo, hi) = (cfg.theta_min[i], cfg.theta_max[i]);
+                    if joints[i].is_finite() {
+                        joints[i].clamp(lo, hi)
+                    } else {
+                        0.5 * (lo + hi)
+                    }
+                });
+                push(&mut out, arm.end_effector_at(&theta));
+            }
+            TargetPiece::Step { delta_mm } => push(&mut out, last + Vector3::from(*delta_mm)),
+            TargetPiece::FromBase {
+                direction,
+                distance_mm,
+            } => {
+                let d = Vector3::from(*direction);
+                let n = d.norm();
+                let unit = if n.is_finite() && n > 1e-9 {
+                    d / n
+                } else {
+                    Vector3::x()
+                };
+                push(&mut out, start.r0 + unit * *distance_mm);
+            }
+            TargetPiece::Absolute { point_mm } => push(&mut out, Vector3::from(*point_mm)),
+            TargetPiece::Repeat { times } => {
+                for _ in 0..*times {
+                    push(&mut out, last);
+                }
+            }
+            TargetPiece::Collinear { step_mm, count } => {
+                let step = Vector3::from(*step_mm);
+                for k in 1..=*count {
+                    push(&mut out, last + step * k as f64);
+                }
+            }
+        }
+        if out.len() >= max {
+            break;
+        }
+    }
+    if out.is_empty() {
+        out.push(start.end_effector);
+    }
+    out.into_iter().map(|p| [p.x, p.y, p.z]).collect()
+}
+
+/// The controller parameters a random path varies, each over `[lo, hi]`: a
+/// box around the paper's values (section IV) inside the ranges of
+/// [`ControllerParams::validate`]. Step lengths stay at 0.2 mm or more so
+/// that the proportional budget of [`RunConfig::default_budget`] (which
+/// allows 8 periods per mm of path) is not exceeded by construction.
+pub const PARAM_RANGES: [(&str, f64, f64); 19] = [
+    ("r_th_mm", 0.5, 5.0),
+    ("epsilon_max", 0.2, 3.0),
+    ("phi_max_rad", 0.1, 1.5),
+    ("weights[0]", 0.0, 3.0),
+    ("weights[1]", 0.0, 3.0),
+    ("weights[2]", 0.0, 3.0),
+    ("weights[3]", 0.0, 3.0),
+    ("lambda", 0.0, 5.0),
+    ("probe_rad", 0.001, 0.05),
+    ("step_far_mm", 1.0, 5.0),
+    ("step_mid_mm", 0.5, 2.0),
+    ("step_near_mm", 0.2, 1.0),
+    ("max_step_mm", 1.0, 5.0),
+    ("bend_margin_mm", 0.0, 20.0),
+    ("max_bends_per_target", 0.0, 4.0),
+    ("max_estimations_per_target", 1.0, 40.0),
+    ("stall_periods", 1.0, 20.0),
+    ("stall_progress_mm", 0.1, 1.0),
+    ("centring_max_rad", 0.0005, 0.01),
+];
+
+/// Parameters of `mode` with the varied ones set from `knobs` (one per
+/// entry of [`PARAM_RANGES`], each in `[0, 1]`: 0 is `lo`, 1 is `hi`; a knob
+/// outside or not finite is clamped, NaN reads 0.5). Integer parameters are
+/// rounded. The rest (the damping of the default controller, the bending
+/// optimiser's settings) keep their defaults.
+pub fn params_from_knobs(
+    mode: ControllerMode,
+    knobs: &[f64; PARAM_RANGES.len()],
+) -> ControllerParams {
+    let v: Vec<f64> = PARAM_RANGES
+        .iter()
+        .zip(knobs)
+        .map(|(&(_, lo, hi), &k)| {
+            let k = if k.is_nan() { 0.5 } else { k.clamp(0.0, 1.0) };
+            lo + (hi - lo) * k
+        })
+        .collect();
+    ControllerParams {
+        mode,
+        r_th_mm: v[0],
+        epsilon_max: v[1],
+        phi_max_rad: v[2],
+        weights: [v[3], v[4], v[5], v[6]],
+        lambda: v[7],
+        probe_rad: v[8],
+        step_far_mm: v[9],
+        step_mid_mm: v[10],
+        step_near_mm: v[11],
+        max_step_mm: v[12],
+        bend_margin_mm: v[13],
+        max_bends_per_target: v[14].round() as u32,
+        max_estimations_per_target: v[15].round() as u32,
+        stall_periods: v[16].round() as u32,
+        stall_progress_mm: v[17],
+        centring_max_rad: v[18],
+        ..ControllerParams::default()
+    }
+}
+
+/// The input of the `random_path` target: a path for the default arm, the
+/// controller's parameters, camera noise and a payload. `Debug` prints a
+/// Rust expression that rebuilds it.
+#[derive(Clone, PartialEq)]
+pub struct PathCase {
+    /// The targets, world mm.
+    pub targets: Vec<[f64; 3]>,
+    /// The controller.
+    pub params: ControllerParams,
+    /// Camera noise sigma, mm (0 = exact).
+    pub camera_noise_mm: f64,
+    /// Seed of the camera noise.
+    pub camera_seed: u64,
+    /// An optional payload.
+    pub payload: Option<PayloadPlan>,
+}
+
+impl PathCase {
+    /// The run this case describes: the default arm, the proportional
+    /// default budget ([`RunConfig::default_budget`]) and a full trace.
+    pub fn run_config(&self) -> RunConfig {
+        let path = self.targets.iter().map(|p| Vector3::from(*p)).collect();
+        let mut cfg = RunConfig::new("fuzz-random-path", path);
+        cfg.params = self.params.clone();
+        cfg.camera_noise_mm = self.camera_noise_mm;
+        cfg.camera_seed = self.camera_seed;
+        cfg.payload = self.payload;
+        cfg.budget = None;
+        cfg.trace = TraceLevel::Full;
+        cfg
+    }
+}
+
+fn write_f64s(out: &mut String, v: &[f64]) {
+    out.push('[');
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            out.push_str(", ");
+        }
+        let _ = write!(out, "{}", rust_f64(*x));
+    }
+    out.push(']');
+}
+
+/// A float as a Rust literal that parses back to the same value.
+fn rust_f64(x: f64) -> String {
+    if x.is_nan() {
+        "f64::NAN".into()
+    } else if x == f64::INFINITY {
+        "f64::INFINITY".into()
+    } else if x == f64::NEG_INFINITY {
+        "f64::NEG_INFINITY".into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// `ControllerParams { .. }` as Rust code. The destructuring lists every
+/// field, so adding a field to `ControllerParams` breaks the build here
+/// instead of silently dropping it from reproducers.
+fn rust_params(p: &ControllerParams) -> String {
+    let ControllerParams {
+        mode,
+        r_th_mm,
+        epsilon_max,
+        phi_max_rad,
+        weights,
+        lambda,
+        probe_rad,
+        step_far_mm,
+        step_mid_mm,
+        step_near_mm,
+        max_step_mm,
+        bend_margin_mm,
+        max_bends_per_target,
+        max_estimations_per_target,
+        stall_periods,
+        stall_progress_mm,
+        centring_max_rad,
+        broyden_min_motion_rad,
+        damping,
+        damping_threshold,
+        bend,
+    } = p;
+    let BendSettings {
+        tolerance_mm,
+        max_iterations,
+        trust_region_rad,
+        min_trust_region_rad,
+        shape_change_weight,
+    } = bend;
+    let mode = match mode {
+        ControllerMode::Paper => "ControllerMode::Paper",
+        ControllerMode::Default => "ControllerMode::Default",
+    };
+    let mut w = String::new();
+    write_f64s(&mut w, weights);
+    let f = rust_f64;
+    format!(
+        "ControllerParams {{\n        mode: {mode},\n        r_th_mm: {},\n        epsilon_max: {},\n        \
+         phi_max_rad: {},\n        weights: {w},\n        lambda: {},\n        probe_rad: {},\n        \
+         step_far_mm: {},\n        step_mid_mm: {},\n        step_near_mm: {},\n        max_step_mm: {},\n        \
+         bend_margin_mm: {},\n        max_bends_per_target: {max_bends_per_target},\n        \
+         max_estimations_per_target: {max_estimations_per_target},\n        stall_periods: {stall_periods},\n        \
+         stall_progress_mm: {},\n        centring_max_rad: {},\n        broyden_min_motion_rad: {},\n        \
+         damping: {},\n        damping_threshold: {},\n        bend: BendSettings {{\n            \
+         tolerance_mm: {},\n            max_iterations: {max_iterations},\n            trust_region_rad: {},\n            \
+         min_trust_region_rad: {},\n            shape_change_weight: {},\n        }},\n    }}",
+        f(*r_th_mm),
+        f(*epsilon_max),
+        f(*phi_max_rad),
+        f(*lambda),
+        f(*probe_rad),
+        f(*step_far_mm),
+        f(*step_mid_mm),
+        f(*step_near_mm),
+        f(*max_step_mm),
+        f(*bend_margin_mm),
+        f(*stall_progress_mm),
+        f(*centring_max_rad),
+        f(*broyden_min_motion_rad),
+        f(*damping),
+        f(*damping_threshold),
+        f(*tolerance_mm),
+        f(*trust_region_rad),
+        f(*min_trust_region_rad),
+        f(*shape_change_weight),
+    )
+}
+
+impl fmt::Debug for PathCase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut t = String::from("vec![");
+        for (i, p) in self.targets.iter().enumerate() {
+            if i > 0 {
+                t.push_str(", ");
+            }
+            write_f64s(&mut t, p);
+        }
+        t.push(']');
+        let payload = match self.payload {
+            None => "None".to_string(),
+            Some(p) => format!(
+                "Some(PayloadPlan {{ kg: {}, from_target: {} }})",
+                rust_f64(p.kg),
+                p.from_target
+            ),
+        };
+        write!(
+            f,
+            "PathCase {{\n    targets: {t},\n    params: {},\n    camera_noise_mm: {},\n    \
+             camera_seed: {},\n    payload: {payload},\n}}",
+            rust_params(&self.params),
+            rust_f64(self.camera_noise_mm),
+            self.camera_seed
+        )
+    }
+}
+
+/// Checks the properties of issue 7 on one run of `case`, with the run-time
+/// monitor on (at most one edge enabled after priorities, declared variants
+/// decreasing), and returns the run's summary:
+///
+/// - the run is accepted (the input is valid) and ends in q5 or q6, or by
+///   the declared proportional budgets: the step and jump budget of
+///   [`RunConfig::default_budget`] or the `jacobian_estimations` budget
+///   (`max_estimations_per_target` x targets). Any other cause (an overlap
+///   of guards, a variant that did not decrease, a blocked flow, no edge
+///   enabled) is a failure;
+/// - every number in the report (summary, bends, trace) and in the final
+///   state is finite, and the joints stay within their limits;
+/// - the summary agrees with itself and with the trace: targets reached,
+///   the infeasible target, edge counts against the recorded jumps, the
+///   jumps chain from q1 along edges of Fig. 3, the counters against the
+///   edges taken, the error at a reached target below `r_th`;
+/// - against the geometry (the oracle eq. 2 describes): a target farther
+///   from `r0` than `L_max1 + L_max2` (plus a margin for camera noise) is
+///   never reached, and a run that declares a target beyond reach is right.
+///
+/// The monitor is on in builds with debug assertions (`cargo test`, and
+/// `cargo fuzz`, which enables them by default), where
+/// [`controller::run`] turns it on; without them the run is repeated with
+/// the monitor on explicitly and the two must agree.
+pub fn check_random_path(case: &PathCase) -> Result<Summary, String> {
+    let cfg = case.run_config();
+    let out = controller::run(&cfg).map_err(|e| format!("the run refused a valid input: {e}"))?;
+    if !cfg!(debug_assertions) {
+        let monitored = run_monitored(&cfg)?;
+        if monitored != out.termination {
+            return Err(format!(
+                "with the monitor on the run ended with {monitored:?}, without it with {:?}",
+                out.termination
+            ));
+        }
+    }
+    check_outcome(&cfg, &out)?;
+    Ok(out.report.summary)
+}
+
+/// The run of `cfg` through an executor with the monitor switched on
+/// explicitly (what [`controller::run`] does in debug builds).
+fn run_monitored(cfg: &RunConfig) -> Result<Termination<KfMode>, String> {
+    let spec = ModelSpec::kinematic_free().map_err(|e| e.to_string())?;
+    let aut = controller::build_automaton(&spec, &cfg.params, cfg.path.len())
+        .map_err(|e| e.to_string())?;
+    let arm = DeformableArm::new(cfg.arm.clone()).map_err(|e| e.to_string())?;
+    let camera = if cfg.camera_noise_mm > 0.0 {
+        Camera::noisy(cfg.camera_noise_mm, cfg.camera_seed).map_err(|e| e.to_string())?
+    } else {
+        Camera::exact()
+    };
+    let state = KfState::new(
+        Plant { arm, camera },
+        Arc::new(cfg.params.clone()),
+        Arc::new(cfg.path.clone()),
+        cfg.payload,
+    );
+    let run = Executor::new(&aut)
+        .monitor(true)
+        .budget(cfg.budget.unwrap_or_else(|| cfg.default_budget()))
+        .trace(TraceLevel::Off)
+        .run(KfMode::Q1, state, |_| ());
+    Ok(run.termination)
+}
+
+/// The edges of Fig. 3, as labels.
+const FIG3_EDGES: [&str; 10] = [
+    "q1->q6", "q1->q3", "q1->q2", "q2->q6", "q2->q3", "q2->q4", "q2->q1", "q3->q1", "q4->q2",
+    "q4->q5",
+];
+
+fn finite_record(what: &str, r: &PeriodRecord) -> Result<(), String> {
+    let all = r
+        .joints
+        .iter()
+        .chain(&r.end_effector)
+        .chain(&r.target_position)
+        .chain(std::iter::once(&r.error_mm));
+    if all.into_iter().any(|v| !v.is_finite()) {
+        return Err(format!("{what} has a non-finite number: {r:?}"));
+    }
+    Ok(())
+}
+
+/// The checks of [`check_random_path`] on a finished run of `cfg` (also
+/// used for the scenario runs of [`check_scenario_text`]).
+fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String> {
+    let s = &out.report.summary;
+    let m = cfg.path.len();
+    let fail = |msg: String| Err(format!("{msg} (termination: {:?})", out.termination));
+    // How it ended.
+    match &out.termination {
+        Termination::Terminal(KfMode::Q5 | KfMode::Q6) => {}
+        Termination::StepBudget | Termination::JumpBudget if cfg.budget.is_none() => {}
+        Termination::BudgetExceeded { budget } if budget == "jacobian_estimations" => {}
+        other => return fail(format!("the run ended with {other}, which is not allowed")),
+    }
+    if s.final_mode != out.final_mode.id() {
+        return fail(format!(
+            "summary says final mode {}, the run {}",
+            s.final_mode, out.final_mode
+        ));
+    }
+    // Finite numbers everywhere.
+    let mut numbers: Vec<(&str, f64)> = vec![
+        ("max_error_at_reach_mm", s.max_error_at_reach_mm),
+        ("wall_time_ms", s.wall_time_ms),
+    ];
+    for b in &s.bends {
+        numbers.push(("bend.l1_before_mm", b.l1_before_mm));
+        numbers.push(("bend.l1_after_mm", b.l1_after_mm));
+        numbers.extend(
+            b.end_effector_before
+                .iter()
+                .map(|v| ("bend.end_effector_before", *v)),
+        );
+        numbers.extend(
+            b.end_effector_after
+                .iter()
+                .map(|v| ("bend.end_effector_after", *v)),
+        );
+    }
+    let st = &out.state;
+    numbers.extend(st.joints().iter().map(|v| ("state.joints", *v)));
+    numbers.extend(st.jacobian().iter().map(|v| ("state.jacobian", *v)));
+    let seen = st.seen();
+    for p in [seen.r0, seen.r3, seen.r4, seen.end_effector] {
+        numbers.extend(p.iter().map(|v| ("state.seen", *v)));
+    }
+    if let Some((name, v)) = numbers.iter().find(|(_, v)| !v.is_finite()) {
+        return fail(format!("{name} is not finite: {v}"));
+    }
+    for (i, r) in out.report.trace.steps.iter().enumerate() {
+        finite_record(&format!("trace step {i}"), r)?;
+    }
+    for (i, j) in out.report.trace.jumps.iter().enumerate() {
+        finite_record(&format!("jump {} (before)", i + 1), &j.before)?;
+        finite_record(&format!("jump {} (after)", i + 1), &j.after)?;
+    }
+    // Joints within their limits (the arm clamps every command).
+    let (lo, hi) = (cfg.arm.theta_min, cfg.arm.theta_max);
+    for r in &out.report.trace.steps {
+        for k in 0..4 {
+            if r.joints[k] < lo[k] || r.joints[k] > hi[k] {
+                return fail(format!(
+                    "joint {} = {} outside [{}, {}] at period {}",
+                    k + 1,
+                    r.joints[k],
+                    lo[k],
+                    hi[k],
+                    r.period
+                ));
+            }
+        }
+    }
+    // The summary against itself.
+    if s.targets_total != m || s.targets_reached > m {
+        return fail(format!(
+            "{} of {} targets reached, path has {m}",
+            s.targets_reached, s.targets_total
+        ));
+    }
+    match out.final_mode {
+        KfMode::Q5 if s.targets_reached != m || s.infeasible_target.is_some() => {
+            return fail(format!(
+                "q5 with {} of {m} targets reached",
+                s.targets_reached
+            ));
+        }
+        KfMode::Q6
+            if s.infeasible_target != Some(s.targets_reached + 1)
+                || s.infeasible_reason.is_none() =>
+        {
+            return fail(format!(
+                "q6 names target {:?} after {} reached",
+                s.infeasible_target, s.targets_reached
+            ));
+        }
+        KfMode::Q6 => {}
+        _ if s.infeasible_target.is_some() => {
+            return fail("an infeasible target outside q6".to_string());
+        }
+        _ => {}
+    }
+    if s.targets_reached > 0 && s.max_error_at_reach_mm >= cfg.params.r_th_mm {
+        return fail(format!(
+            "a target counted as reached at {} mm, r_th is {}",
+            s.max_error_at_reach_mm, cfg.params.r_th_mm
+        ));
+    }
+    // Edges against the trace.
+    let jumps = &out.report.trace.jumps;
+    let count = |label: &str| s.edges.get(label).copied().unwrap_or(0);
+    if let Some(bad) = s.edges.keys().find(|l| !FIG3_EDGES.contains(&l.as_str())) {
+        return fail(format!("edge `{bad}` is not an edge of Fig. 3"));
+    }
+    let total: u64 = s.edges.values().sum();
+    if total != jumps.len() as u64 {
+        return fail(format!(
+            "{total} edges counted, {} jumps recorded",
+            jumps.len()
+        ));
+    }
+    let mut mode = KfMode::Q1.id().to_string();
+    for (i, j) in jumps.iter().enumerate() {
+        if j.from != mode || j.edge != format!("{}->{}", j.from, j.to) {
+            return fail(format!(
+                "jump {} ({}) does not follow from {mode}",
+                i + 1,
+                j.edge
+            ));
+        }
+        mode = j.to.clone();
+    }
+    if mode != s.final_mode {
+        return fail(format!(
+            "the jumps end in {mode}, the run in {}",
+            s.final_mode
+        ));
+    }
+    let reached = s.targets_reached as u64;
+    let in_mode = |q: KfMode| u64::from(out.final_mode == q);
+    // q2->q4 enters q4, whose flow pops the target, then q4 leaves.
+    if !(count("q2->q4") - in_mode(KfMode::Q4)..=count("q2->q4")).contains(&reached)
+        || count("q4->q2") + count("q4->q5") + in_mode(KfMode::Q4) < reached
+        || count("q4->q2") + count("q4->q5") > reached
+    {
+        return fail(format!("{reached} targets reached, edges {:?}", s.edges));
+    }
+    // Every entry of q1 estimates J-hat (one probe move per joint); every
+    // entry of q3 bends once.
+    let q1_entries = 1 + count("q2->q1") + count("q3->q1");
+    if !(q1_entries - in_mode(KfMode::Q1)..=q1_entries).contains(&s.jacobian_estimations)
+        || s.probe_moves != 4 * s.jacobian_estimations
+    {
+        return fail(format!(
+            "{} estimations and {} probe moves after {q1_entries} entries of q1",
+            s.jacobian_estimations, s.probe_moves
+        ));
+    }
+    let q3_entries = count("q1->q3") + count("q2->q3");
+    if !(q3_entries - in_mode(KfMode::Q3)..=q3_entries).contains(&(s.bends.len() as u64)) {
+        return fail(format!(
+            "{} bends after {q3_entries} entries of q3",
+            s.bends.len()
+        ));
+    }
+    let budget = cfg.budget.unwrap_or_else(|| cfg.default_budget());
+    if count("q2->q1") > u64::from(cfg.params.max_estimations_per_target) * m.max(1) as u64
+        || s.control_periods > budget.max_steps
+        || total > budget.max_jumps
+    {
+        return fail(format!(
+            "budgets exceeded: {} periods, {total} jumps, {} re-estimations",
+            s.control_periods,
+            count("q2->q1")
+        ));
+    }
+    // Bends per target are bounded.
+    let mut per_target: BTreeMap<usize, u32> = BTreeMap::new();
+    for b in &s.bends {
+        *per_target.entry(b.target).or_default() += 1;
+    }
+    if let Some((t, n)) = per_target
+        .iter()
+        .find(|(t, n)| **n > cfg.params.max_bends_per_target || **t == 0 || **t > m)
+    {
+        return fail(format!("{n} bends for target {t}"));
+    }
+    // The geometry: eq. 2 against the true base and reach.
+    let arm = DeformableArm::new(cfg.arm.clone()).map_err(|e| e.to_string())?;
+    let r0 = arm.points().r0;
+    let reach = arm.l_max1() + arm.l_max2();
+    // The camera sees r0 with noise: leave 8 sigma per coordinate.
+    let margin = 8.0 * cfg.camera_noise_mm.max(0.0) * 3f64.sqrt() + 1e-6 * reach;
+    let first_far = cfg
+        .path
+        .iter()
+        .position(|t| (t - r0).norm() > reach + margin);
+    if let Some(k) = first_far
+        && s.targets_reached > k
+    {
+        return fail(format!(
+            "target {} is {:.1} mm from r0, beyond L_max1 + L_max2 = {reach:.1} mm, yet was reached",
+            k + 1,
+            (cfg.path[k] - r0).norm()
+        ));
+    }
+    if let (Some(t), Some(reason)) = (s.infeasible_target, &s.infeasible_reason)
+        && reason.contains("beyond L_max1 + L_max2")
+    {
+        let d = t
+            .checked_sub(1)
+            .and_then(|i| cfg.path.get(i))
+            .map(|p| (p - r0).norm());
+        if d.is_none_or(|d| d <= reach - margin) {
+            return fail(format!(
+                "target {t} declared beyond reach at {d:?} mm (reach {reach} mm)"
+            ));
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------ scenario files
+
+/// The input of the `scenario_file` target: the text of a scenario file
+/// (read as `fuzz.toml`).
+#[derive(Clone, PartialEq)]
+pub struct ScenarioCase {
+    /// The TOML text.
+    pub text: String,
+}
+
+impl fmt::Debug for ScenarioCase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ScenarioCase {{ text: {:?}.to_string() }}", self.text)
+    }
+}
+
+/// Most targets a scenario may have for [`check_scenario_text`] to run it
+/// (a longer path is parsed and validated only: one fuzz input must stay cheap).
+pub const MAX_RUN_TARGETS: usize = 64;
+
+/// Most spheres per link for [`check_scenario_text`] to build the arm (the
+/// arm accepts any count; a billion spheres would exhaust the memory).
+pub const MAX_RUN_SPHERES: usize = 200;
+
+/// What [`check_scenario_text`] did with a scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioVerdict {
+    /// Rejected with this message.
+    Rejected(String),
+    /// Valid, but too big to run here (more than [`MAX_RUN_TARGETS`] targets
+    /// or [`MAX_RUN_SPHERES`] spheres in a link).
+    NotRun,
+    /// Valid and run; its final mode.
+    Ran(String),
+}
+
+/// Checks that `text` as a scenario file is either a clean error or a valid
+/// run:
+///
+/// - parsing never panics; an error is one line that starts with the file
+///   name (`fuzz.toml`), points at a line of the text if it names one, and
+///   names a field when it has one;
+/// - a parsed scenario gives controller parameters, an arm and a camera that
+///   either validate or are rejected with a clean error, the way the
+///   scenario's own module documents (`controller_with`, `arm_with`, then
+///   each `validate`);
+/// - a valid scenario of at most [`MAX_RUN_TARGETS`] targets runs and passes
+///   the run checks of [`check_random_path`]. Its budget is the scenario's,
+///   capped at the proportional default so that one input stays cheap; a run
+///   stopped by that budget is accepted.
+pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
+    let file = Path::new("fuzz.toml");
+    let scenario = match Scenario::from_toml_str(text, file) {
+        Ok(s) => s,
+        Err(e) => return clean_error(text, &e).map(ScenarioVerdict::Rejected),
+    };
+    if scenario.targets.is_empty() {
+        return Err("a valid scenario has no target".into());
+    }
+    if scenario.targets.iter().flatten().any(|v| !v.is_finite()) {
+        return Err("a valid scenario has a non-finite target".into());
+    }
+    let params = match scenario.controller_with(&ControllerParams::default()) {
+        Ok(p) => p,
+        Err(e) => return clean_error(text, &e).map(ScenarioVerdict::Rejected),
+    };
+    if let Err(e) = params.validate() {
+        return clean_message(&e.to_string()).map(ScenarioVerdict::Rejected);
+    }
+    let arm = match scenario.arm_with(&ArmConfig::default()) {
+        Ok(a) => a,
+        Err(e) => return clean_error(text, &e).map(ScenarioVerdict::Rejected),
+    };
+    if let Err(e) = arm.validate() {
+        return clean_message(&e.to_string()).map(ScenarioVerdict::Rejected);
+    }
+    if scenario.targets.len() > MAX_RUN_TARGETS
+        || arm.link1.spheres > MAX_RUN_SPHERES
+        || arm.link2.spheres > MAX_RUN_SPHERES
+    {
+        return Ok(ScenarioVerdict::NotRun);
+    }
+    if let Err(e) = DeformableArm::new(arm.clone()) {
+        return clean_message(&e.to_string()).map(ScenarioVerdict::Rejected);
+    }
+    let path = scenario.targets.iter().map(|p| Vector3::from(*p)).collect();
+    let mut cfg = RunConfig::new(&scenario.name, path);
+    cfg.arm = arm;
+    cfg.params = params;
+    cfg.camera_noise_mm = scenario.camera.noise_sigma_mm;
+    cfg.camera_seed = scenario.camera.seed;
+    cfg.payload = scenario.payload.as_ref().map(|p| PayloadPlan {
+        kg: p.kg,
+        from_target: p.from_target,
+    });
+    let cap = cfg.default_budget();
+    cfg.budget = Some(Budget {
+        max_steps: scenario
+            .budget
+            .max_steps
+            .unwrap_or(u64::MAX)
+            .min(cap.max_steps),
+        max_jumps: scenario
+            .budget
+            .max_jumps
+            .unwrap_or(u64::MAX)
+            .min(cap.max_jumps),
+    });
+    cfg.trace = TraceLevel::Full;
+    let out = match controller::run(&cfg) {
+        Ok(out) => out,
+        Err(e) => return clean_message(&e.to_string()).map(ScenarioVerdict::Rejected),
+    };
+    // The budget is given here, so let the budget causes through.
+    let accepted_budget = matches!(
+        out.termination,
+        Termination::StepBudget | Termination::JumpBudget
+    );
+    let mut as_default = cfg.clone();
+    if accepted_budget {
+        as_default.budget = None;
+    }
+    check_outcome(&as_default, &out)?;
+    Ok(ScenarioVerdict::Ran(out.final_mode.id().to_string()))
+}
+
+/// A clean message: one non-empty line.
+fn clean_message(msg: &str) -> Result<String, String> {
+    if msg.trim().is_empty() || msg.contains('\n') {
+        return Err(format!("the error message is not one line: {msg:?}"));
+    }
+    Ok(msg.to_string())
+}
+
+/// A clean scenario error: one line, starting with the file name, pointing
+/// into the text, naming a non-empty field.
+fn clean_error(text: &str, e: &ScenarioError) -> Result<String, String> {
+    let msg = clean_message(&e.to_string())?;
+    if !msg.starts_with("fuzz.toml") {
+        return Err(format!("the error does not name the file: {msg:?}"));
+    }
+    let lines = text.split('\n').count();
+    if let Some(line) = e.location().and_then(|l| l.line)
+        && (line == 0 || line > lines)
+    {
+        return Err(format!(
+            "the error points at line {line} of {lines}: {msg:?}"
+        ));
+    }
+    if e.field().is_some_and(|f| f.trim().is_empty()) {
+        return Err(format!("the error names an empty field: {msg:?}"));
+    }
+    Ok(msg)
+}
+
+// ------------------------------------------------------------ guards
+
+/// Most atoms a [`GuardCase`] may use (`A0` … `A5`): brute force enumerates
+/// `2^n` valuations.
+pub const MAX_GUARD_ATOMS: usize = 6;
+
+/// The input of the `guard_expr` target: one mode `0` whose edges `e{i}`
+/// lead to terminal modes `i + 1` with these guards and priorities, a stay
+/// condition, relations, and a state: bit `i` of `state` is atom `A{i}`.
+#[derive(Clone, PartialEq)]
+pub struct GuardCase {
+    /// Number of atoms, `1..=`[`MAX_GUARD_ATOMS`].
+    pub atoms: usize,
+    /// The edges' guards and priorities.
+    pub edges: Vec<(Guard, Option<i32>)>,
+    /// The stay condition of mode `0`.
+    pub stay: Guard,
+    /// Declared relations.
+    pub relations: Vec<Guard>,
+    /// The state: a valuation of the atoms as bits.
+    pub state: u8,
+    /// States the verifier's concrete search draws (0: no search).
+    pub search_cases: u32,
+}
+
+/// A guard as Rust code (`Guard::parse` of its text would do, but this
+/// keeps the exact tree, e.g. `!!A`).
+fn rust_guard(g: &Guard) -> String {
+    match g {
+        Guard::True => "Guard::True".into(),
+        Guard::False => "Guard::False".into(),
+        Guard::Atom(a) => format!("Guard::atom({a:?})"),
+        Guard::Not(x) => format!("{}.not()", rust_guard(x)),
+        Guard::And(a, b) => format!("{}.and({})", rust_guard(a), rust_guard(b)),
+        Guard::Or(a, b) => format!("{}.or({})", rust_guard(a), rust_guard(b)),
+        Guard::Diff(a, b) => format!("{}.minus({})", rust_guard(a), rust_guard(b)),
+    }
+}
+
+impl fmt::Debug for GuardCase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "GuardCase {{")?;
+        writeln!(f, "    atoms: {},", self.atoms)?;
+        writeln!(f, "    edges: vec![")?;
+        for (g, p) in &self.edges {
+            writeln!(f, "        ({}, {p:?}), // {g}", rust_guard(g))?;
+        }
+        writeln!(f, "    ],")?;
+        writeln!(f, "    stay: {}, // {}", rust_guard(&self.stay), self.stay)?;
+        writeln!(f, "    relations: vec![")?;
+        for r in &self.relations {
+            writeln!(f, "        {}, // {r}", rust_guard(r))?;
+        }
+        writeln!(f, "    ],")?;
+        writeln!(f, "    state: {:#010b},", self.state)?;
+        writeln!(f, "    search_cases: {},", self.search_cases)?;
+        write!(f, "}}")
+    }
+}
+
+/// What [`check_guards`] found, for statistics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GuardVerdicts {
+    /// The verdict on disjointness.
+    pub disjointness: Verdict,
+    /// The verdict on exhaustiveness.
+    pub exhaustiveness: Verdict,
+    /// Whether the executor took an edge at the state (else it stayed,
+    /// found no edge or found an overlap).
+    pub took_edge: bool,
+}
+
+fn atom_name(i: usize) -> String {
+    format!("A{i}")
+}
+
+/// Brute-force truth of `g` under the valuation `bits`; `None` when `g`
+/// names an atom outside `A0..A{n-1}`.
+fn eval_bits(g: &Guard, n: usize, bits: u32) -> Option<bool> {
+    let mut ok = true;
+    let v = g.eval(
+        &mut |a| match a.strip_prefix('A').and_then(|i| i.parse::<usize>().ok()) {
+            Some(i) if i < n && atom_name(i) == a => (bits >> i) & 1 == 1,
+            _ => {
+                ok = false;
+                false
+            }
+        },
+    );
+    ok.then_some(v)
+}
+
+fn eval_assignment(g: &Guard, a: &BTreeMap<String, bool>) -> bool {
+    g.eval(&mut |name| a.get(name).copied().unwrap_or(false))
+}
+
+/// Checks the symbolic verdicts of the verifier and the executor's choice
+/// against brute-force evaluation over all `2^atoms` valuations:
+///
+/// - every guard prints and parses back to itself;
+/// - `disjointness`: the verdict (pass, resolved by priority, fail) and one
+///   witness per overlapping pair, as brute force finds them among the
+///   valuations the relations allow; each witness's assignment lies in both
+///   guards, and a state the concrete search found really does;
+/// - `exhaustiveness`: fails exactly when some allowed valuation enables no
+///   guard and falsifies the stay condition; every witness is such a gap;
+/// - each relation passes exactly when it holds in every valuation, and the
+///   check of all relations together passes exactly when one valuation
+///   satisfies them all;
+/// - at `state`, the executor (monitor on) takes the one enabled edge of
+///   highest priority, reports an overlap when two tie there, stays when none
+///   is enabled and the stay condition holds, and stops otherwise; with the
+///   monitor off it takes the first enabled edge in priority order.
+///
+/// Inputs outside the case's own limits (no atom, more than
+/// [`MAX_GUARD_ATOMS`], an atom name outside `A0..`, nesting deeper than
+/// [`MAX_GUARD_DEPTH`], no edge) are an `Err` naming the problem: the fuzz
+/// mirror never produces them.
+pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
+    let n = case.atoms;
+    if n == 0 || n > MAX_GUARD_ATOMS {
+        return Err(format!(
+            "the case needs 1 to {MAX_GUARD_ATOMS} atoms, has {n}"
+        ));
+    }
+    if case.edges.is_empty() {
+        return Err("the case has no edge".into());
+    }
+    let all: Vec<&Guard> = case
+        .edges
+        .iter()
+        .map(|(g, _)| g)
+        .chain(std::iter::once(&case.stay))
+        .chain(&case.relations)
+        .collect();
+    for g in &all {
+        if g.depth() > MAX_GUARD_DEPTH {
+            return Err(format!("a guard is nested {} deep", g.depth()));
+        }
+        if eval_bits(g, n, 0).is_none() {
+            return Err(format!("guard `{g}` names an atom outside A0..A{}", n - 1));
+        }
+        let text = g.to_string();
+        match Guard::parse(&text) {
+            Ok(back) if &back == *g => {}
+            Ok(back) => {
+                return Err(format!(
+                    "`{text}` parses back as {back:?}, printed from {g:?}"
+                ));
+            }
+            Err(e) => return Err(format!("`{text}` (printed from {g:?}) does not parse: {e}")),
+        }
+    }
+    // The model.
+    let mut b = HybridAutomaton::<u8, u8>::builder("fuzz")
+        .mode(0, |_: &mut u8| Step::Advanced { dt: 1.0 })
+        .initial(0)
+        .stay(0, case.stay.clone());
+    for i in 0..n {
+        b = b.atom(&atom_name(i), None, "bit i of the state", move |x: &u8| {
+            (x >> i) & 1 == 1
+        });
+    }
+    for (i, (g, p)) in case.edges.iter().enumerate() {
+        let target = u8::try_from(i + 1).map_err(|_| "too many edges".to_string())?;
+        b = b.terminal(target).edge(
+            &format!("e{i}"),
+            0,
+            target,
+            g.clone(),
+            Reset::identity(),
+            *p,
+        );
+    }
+    for (i, r) in case.relations.iter().enumerate() {
+        b = b.relation(&format!("r{i}"), r.clone());
+    }
+    let aut = b
+        .build()
+        .map_err(|e| format!("the model did not build: {e}"))?;
+    let valuations = 0u32..(1 << n);
+    let allowed = |v: u32| {
+        case.relations
+            .iter()
+            .all(|r| eval_bits(r, n, v) == Some(true))
+    };
+    let holds = |g: &Guard, v: u32| eval_bits(g, n, v) == Some(true);
+    let states = 1u8 << n;
+    let mut opts = VerifyOptions::new();
+    if case.search_cases > 0 {
+        opts = opts.search(0u8..states, case.search_cases.min(1000));
+    }
+
+    // Disjointness.
+    let check = disjointness(&aut, 0, &opts);
+    let k = case.edges.len();
+    let mut overlapping = 0;
+    let mut must_fail = false;
+    let mut pairs = BTreeSet::new();
+    for i in 0..k {
+        for j in i + 1..k {
+            let (gi, gj) = (&case.edges[i].0, &case.edges[j].0);
+            if valuations
+                .clone()
+                .any(|v| allowed(v) && holds(gi, v) && holds(gj, v))
+            {
+                overlapping += 1;
+                must_fail |= case.edges[i].1 == case.edges[j].1;
+                pairs.insert((format!("e{i}"), format!("e{j}")));
+            }
+        }
+    }
+    let expected = if overlapping == 0 {
+        Verdict::Pass
+    } else if must_fail {
+        Verdict::Fail
+    } else {
+        Verdict::ResolvedByPriority
+    };
+    let explain = |c: &Check| format!("{c}\n{case:?}");
+    if check.verdict != expected || check.witnesses.len() != overlapping {
+        return Err(format!(
+            "disjointness: verdict {} with {} witnesses, brute force {expected} with {overlapping} pairs: {}",
+            check.verdict,
+            check.witnesses.len(),
+            explain(&check)
+        ));
+    }
+    for w in &check.witnesses {
+        let Witness::Overlap { edges, at, .. } = w else {
+            return Err(format!("disjointness: not an overlap witness: {w}"));
+        };
+        let index = |l: &String| l.strip_prefix('e').and_then(|i| i.parse::<usize>().ok());
+        let (Some(i), Some(j)) = (edges.first().and_then(index), edges.get(1).and_then(index))
+        else {
+            return Err(format!("disjointness: witness names edges {edges:?}"));
+        };
+        if !pairs.contains(&(format!("e{i}"), format!("e{j}"))) {
+            return Err(format!(
+                "disjointness: e{i} and e{j} do not overlap: {}",
+                explain(&check)
+            ));
+        }
+        let (gi, gj) = (&case.edges[i].0, &case.edges[j].0);
+        if !(eval_assignment(gi, &at.assignment) && eval_assignment(gj, &at.assignment)) {
+            return Err(format!(
+                "disjointness: the witness assignment misses a guard: {w}"
+            ));
+        }
+        realised_in(&at.concrete, &|x| {
+            aut.eval_guard(gi, x) == Some(true) && aut.eval_guard(gj, x) == Some(true)
+        })?;
+    }
+
+    // Exhaustiveness.
+    let check = exhaustiveness(&aut, 0, &opts);
+    let is_gap = |v: u32| !case.edges.iter().any(|(g, _)| holds(g, v)) && !holds(&case.stay, v);
+    let gaps = valuations
+        .clone()
+        .filter(|&v| allowed(v) && is_gap(v))
+        .count();
+    if (check.verdict == Verdict::Fail) != (gaps > 0)
+        || !matches!(check.verdict, Verdict::Pass | Verdict::Fail)
+    {
+        return Err(format!(
+            "exhaustiveness: verdict {}, brute force finds {gaps} gap valuations: {}",
+            check.verdict,
+            explain(&check)
+        ));
+    }
+    // One witness per gap projected onto the mode's own atoms, up to the cap.
+    let mode_mask: u32 = case
+        .edges
+        .iter()
+        .map(|(g, _)| g)
+        .chain(std::iter::once(&case.stay))
+        .flat_map(|g| g.atoms())
+        .filter_map(|a| a.strip_prefix('A').and_then(|i| i.parse::<u32>().ok()))
+        .fold(0, |mask, i| mask | (1 << i));
+    let projected: BTreeSet<u32> = valuations
+        .clone()
+        .filter(|&v| allowed(v) && is_gap(v))
+        .map(|v| v & mode_mask)
+        .collect();
+    let cap = verify::VerifyConfig::default().max_witnesses;
+    if check.witnesses.len() != projected.len().min(cap) {
+        return Err(format!(
+            "exhaustiveness: {} witnesses, brute force finds {} gaps of the mode's atoms: {}",
+            check.witnesses.len(),
+            projected.len(),
+            explain(&check)
+        ));
+    }
+    for w in &check.witnesses {
+        let Witness::Gap { at } = w else {
+            return Err(format!("exhaustiveness: not a gap witness: {w}"));
+        };
+        let a = &at.assignment;
+        if case.edges.iter().any(|(g, _)| eval_assignment(g, a)) || eval_assignment(&case.stay, a) {
+            return Err(format!("exhaustiveness: the witness is no gap: {w}"));
+        }
+        realised_in(&at.concrete, &|x| {
+            case.edges
+                .iter()
+                .all(|(g, _)| aut.eval_guard(g, x) == Some(false))
+                && aut.eval_guard(&case.stay, x) == Some(false)
+        })?;
+    }
+    let disjoint_verdict = expected;
+    let exhaustive_verdict = check.verdict;
+
+    // Relations.
+    let checks = verify::relations(&aut, &opts);
+    let want = case.relations.len() + usize::from(!case.relations.is_empty());
+    if checks.len() != want {
+        return Err(format!(
+            "relations: {} checks for {} relations",
+            checks.len(),
+            case.relations.len()
+        ));
+    }
+    for (r, c) in case.relations.iter().zip(&checks) {
+        let valid = valuations.clone().all(|v| holds(r, v));
+        let ok = if valid {
+            c.verdict == Verdict::Pass
+        } else {
+            matches!(c.verdict, Verdict::Fail | Verdict::Unverified)
+        };
+        if !ok {
+            return Err(format!(
+                "relation `{r}`: verdict {}, valid in every valuation: {valid}: {c}",
+                c.verdict
+            ));
+        }
+    }
+    if let Some(c) = checks.get(case.relations.len()) {
+        let satisfiable = valuations.clone().any(allowed);
+        let want = if satisfiable {
+            Verdict::Pass
+        } else {
+            Verdict::Fail
+        };
+        if c.verdict != want {
+            return Err(format!(
+                "all relations together: verdict {}, satisfiable: {satisfiable}: {c}",
+                c.verdict
+            ));
+        }
+    }
+
+    // The executor at `state`.
+    let x = case.state & (states - 1);
+    let v = u32::from(x);
+    let enabled: Vec<usize> = (0..k).filter(|&i| holds(&case.edges[i].0, v)).collect();
+    let top = enabled.iter().map(|&i| case.edges[i].1).max();
+    let tied: Vec<usize> = enabled
+        .iter()
+        .copied()
+        .filter(|&i| Some(case.edges[i].1) == top)
+        .collect();
+    let budget = Budget {
+        max_steps: 1,
+        max_jumps: 1,
+    };
+    let run = Executor::new(&aut)
+        .monitor(true)
+        .budget(budget)
+        .trace(TraceLevel::Off)
+        .run(0, x, |_| ());
+    let expected = match tied.as_slice() {
+        [] if holds(&case.stay, v) => Termination::StepBudget,
+        [] => Termination::NoEdgeEnabled { mode: 0 },
+        [i] => Termination::Terminal((i + 1) as u8),
+        several => Termination::Overlap {
+            mode: 0,
+            edges: several.iter().map(|i| format!("e{i}")).collect(),
+        },
+    };
+    if run.termination != expected {
+        return Err(format!(
+            "executor (monitor on) at state {x:#b}: {:?}, brute force: {expected:?}\n{case:?}",
+            run.termination
+        ));
+    }
+    let run = Executor::new(&aut)
+        .monitor(false)
+        .budget(budget)
+        .trace(TraceLevel::Off)
+        .run(0, x, |_| ());
+    let first = tied.first().map(|i| Termination::Terminal((i + 1) as u8));
+    let expected_off = first.unwrap_or(expected.clone());
+    if run.termination != expected_off {
+        return Err(format!(
+            "executor (monitor off) at state {x:#b}: {:?}, brute force: {expected_off:?}\n{case:?}",
+            run.termination
+        ));
+    }
+    Ok(GuardVerdicts {
+        disjointness: disjoint_verdict,
+        exhaustiveness: exhaustive_verdict,
+        took_edge: matches!(expected, Termination::Terminal(_)),
+    })
+}
+
+/// A state the concrete search reports must satisfy `pred`.
+fn realised_in(c: &Concrete, pred: &dyn Fn(&u8) -> bool) -> Result<(), String> {
+    if let Concrete::Found { state } = c {
+        let x: u8 = state
+            .parse()
+            .map_err(|_| format!("the search reports state `{state}`, which is no state"))?;
+        if !pred(&x) {
+            return Err(format!(
+                "the search reports state {x:#b}, which does not realise the witness"
+            ));
+        }
+    }
+    Ok(())
+}
