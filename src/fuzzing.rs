@@ -1262,3 +1262,25 @@ fn realised_in(c: &Concrete, pred: &dyn Fn(&u8) -> bool) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// Checks the guard parser on any text: it never panics, accepts nothing
+/// nested deeper than [`MAX_GUARD_DEPTH`], and what it accepts prints back
+/// to text that parses to the same guard. Returns whether the text parsed.
+pub fn check_guard_text(text: &str) -> Result<bool, String> {
+    let Ok(g) = Guard::parse(text) else {
+        return Ok(false);
+    };
+    if g.depth() > MAX_GUARD_DEPTH + 1 {
+        return Err(format!("{text:?} parsed to a guard {} deep", g.depth()));
+    }
+    let printed = g.to_string();
+    match Guard::parse(&printed) {
+        Ok(back) if back == g => Ok(true),
+        Ok(back) => Err(format!(
+            "{text:?} parsed to {g:?}, printed as {printed:?}, which parses to {back:?}"
+        )),
+        Err(e) => Err(format!(
+            "{text:?} parsed to {g:?}, printed as {printed:?}, which does not parse: {e}"
+        )),
+    }
+}
