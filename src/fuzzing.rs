@@ -159,47 +159,81 @@ pub fn expand_path(
     out.into_iter().map(|p| [p.x, p.y, p.z]).collect()
 }
 
-/// The controller parameters a random path varies, each over `[lo, hi]`: a
-/// box around the paper's values (section IV) inside the ranges of
-/// [`ControllerParams::validate`]. Step lengths stay at 0.2 mm or more so
-/// that the proportional budget of [`RunConfig::default_budget`] (which
-/// allows 8 periods per mm of path) is not exceeded by construction.
-pub const PARAM_RANGES: [(&str, f64, f64); 19] = [
-    ("r_th_mm", 0.5, 5.0),
-    ("epsilon_max", 0.2, 3.0),
-    ("phi_max_rad", 0.1, 1.5),
-    ("weights[0]", 0.0, 3.0),
-    ("weights[1]", 0.0, 3.0),
-    ("weights[2]", 0.0, 3.0),
-    ("weights[3]", 0.0, 3.0),
-    ("lambda", 0.0, 5.0),
-    ("probe_rad", 0.001, 0.05),
-    ("step_far_mm", 1.0, 5.0),
-    ("step_mid_mm", 0.5, 2.0),
-    ("step_near_mm", 0.2, 1.0),
-    ("max_step_mm", 1.0, 5.0),
-    ("bend_margin_mm", 0.0, 20.0),
-    ("max_bends_per_target", 0.0, 4.0),
-    ("max_estimations_per_target", 1.0, 40.0),
-    ("stall_periods", 1.0, 20.0),
-    ("stall_progress_mm", 0.1, 1.0),
-    ("centring_max_rad", 0.0005, 0.01),
+/// The controller parameters a random path varies, each over `[lo, hi]`:
+/// wide boxes around the paper's values (section IV) inside the ranges that
+/// [`ControllerParams::validate`] accepts (`phi_max` below pi/2, `probe_rad`
+/// at most 0.5, positive lengths). Step lengths stay at 0.2 mm or more:
+/// the proportional budget of [`RunConfig::default_budget`] allows 8
+/// periods per mm of path.
+pub const PARAM_RANGES: [(&str, f64, f64); 22] = [
+    ("r_th_mm", 0.1, 20.0),
+    ("epsilon_max", 0.05, 10.0),
+    ("phi_max_rad", 0.01, 1.57),
+    ("weights[0]", 0.0, 10.0),
+    ("weights[1]", 0.0, 10.0),
+    ("weights[2]", 0.0, 10.0),
+    ("weights[3]", 0.0, 10.0),
+    ("lambda", 0.0, 20.0),
+    ("probe_rad", 1e-4, 0.5),
+    ("step_far_mm", 0.2, 20.0),
+    ("step_mid_mm", 0.2, 10.0),
+    ("step_near_mm", 0.2, 5.0),
+    ("max_step_mm", 0.2, 20.0),
+    ("bend_margin_mm", 0.0, 100.0),
+    ("max_bends_per_target", 0.0, 8.0),
+    ("max_estimations_per_target", 1.0, 60.0),
+    ("stall_periods", 1.0, 60.0),
+    ("stall_progress_mm", 0.01, 5.0),
+    ("centring_max_rad", 1e-5, 0.1),
+    ("broyden_min_motion_rad", 1e-7, 1e-2),
+    ("damping", 0.0, 50.0),
+    ("damping_threshold", 1e-6, 0.5),
 ];
 
 /// Parameters of `mode` with the varied ones set from `knobs` (one per
-/// entry of [`PARAM_RANGES`], each in `[0, 1]`: 0 is `lo`, 1 is `hi`; a knob
-/// outside or not finite is clamped, NaN reads 0.5). Integer parameters are
-/// rounded. The rest (the damping of the default controller, the bending
-/// optimiser's settings) keep their defaults.
+/// entry of [`PARAM_RANGES`], in order): a knob in `[0, 1]` sets its
+/// parameter to `lo + (hi - lo) knob`, a negative knob keeps the paper's
+/// value (the default), a knob above 1 reads 1 and NaN reads 0.5. Integer
+/// parameters are rounded. The bending optimiser's settings keep their
+/// defaults.
 pub fn params_from_knobs(
     mode: ControllerMode,
     knobs: &[f64; PARAM_RANGES.len()],
 ) -> ControllerParams {
+    let d = ControllerParams::default();
+    let defaults = [
+        d.r_th_mm,
+        d.epsilon_max,
+        d.phi_max_rad,
+        d.weights[0],
+        d.weights[1],
+        d.weights[2],
+        d.weights[3],
+        d.lambda,
+        d.probe_rad,
+        d.step_far_mm,
+        d.step_mid_mm,
+        d.step_near_mm,
+        d.max_step_mm,
+        d.bend_margin_mm,
+        f64::from(d.max_bends_per_target),
+        f64::from(d.max_estimations_per_target),
+        f64::from(d.stall_periods),
+        d.stall_progress_mm,
+        d.centring_max_rad,
+        d.broyden_min_motion_rad,
+        d.damping,
+        d.damping_threshold,
+    ];
     let v: Vec<f64> = PARAM_RANGES
         .iter()
         .zip(knobs)
-        .map(|(&(_, lo, hi), &k)| {
-            let k = if k.is_nan() { 0.5 } else { k.clamp(0.0, 1.0) };
+        .zip(defaults)
+        .map(|((&(_, lo, hi), &k), default)| {
+            if k < 0.0 {
+                return default;
+            }
+            let k = if k.is_nan() { 0.5 } else { k.min(1.0) };
             lo + (hi - lo) * k
         })
         .collect();
@@ -221,7 +255,10 @@ pub fn params_from_knobs(
         stall_periods: v[16].round() as u32,
         stall_progress_mm: v[17],
         centring_max_rad: v[18],
-        ..ControllerParams::default()
+        broyden_min_motion_rad: v[19],
+        damping: v[20],
+        damping_threshold: v[21],
+        bend: BendSettings::default(),
     }
 }
 
@@ -707,7 +744,7 @@ impl fmt::Debug for ScenarioCase {
 
 /// Most targets a scenario may have for [`check_scenario_text`] to run it
 /// (a longer path is parsed and validated only: one fuzz input must stay cheap).
-pub const MAX_RUN_TARGETS: usize = 64;
+pub const MAX_RUN_TARGETS: usize = 100;
 
 /// Most spheres per link for [`check_scenario_text`] to build the arm (the
 /// arm accepts any count; a billion spheres would exhaust the memory).

@@ -9,7 +9,7 @@
 //! controllers, with random parameters, camera noise and payloads.
 
 use hybrid_robot::arm::{ArmConfig, DeformableArm};
-use hybrid_robot::controller::{ControllerMode, PayloadPlan};
+use hybrid_robot::controller::{ControllerMode, ControllerParams, PayloadPlan};
 use hybrid_robot::fuzzing::{
     PARAM_RANGES, PathCase, TargetPiece, check_random_path, expand_path, params_from_knobs,
 };
@@ -46,7 +46,7 @@ fn path_case(max_targets: usize) -> impl Strategy<Value = PathCase> {
     (
         proptest::collection::vec(piece(), 1..6),
         any::<bool>(),
-        proptest::array::uniform19(0.0..=1.0f64),
+        proptest::array::uniform22(prop_oneof![1 => Just(-1.0), 1 => 0.0..=1.0f64]),
         proptest::option::weighted(0.3, (0.0..0.5f64, any::<u64>())),
         proptest::option::weighted(0.2, (0.0..3.0f64, 0.0..1.0f64)),
     )
@@ -124,6 +124,22 @@ fn the_knobs_cover_the_declared_ranges() {
     }
     let p = params_from_knobs(ControllerMode::Default, &[f64::NAN; PARAM_RANGES.len()]);
     p.validate().expect("NaN knobs read 0.5");
+    let p = params_from_knobs(ControllerMode::Default, &[-1.0; PARAM_RANGES.len()]);
+    assert_eq!(
+        p,
+        ControllerParams::default(),
+        "negative knobs keep the paper's values"
+    );
+    // Every range lies inside what `validate` accepts, at both ends.
+    for i in 0..PARAM_RANGES.len() {
+        for k in [0.0, 1.0] {
+            let mut knobs = [-1.0; PARAM_RANGES.len()];
+            knobs[i] = k;
+            params_from_knobs(ControllerMode::Paper, &knobs)
+                .validate()
+                .unwrap_or_else(|e| panic!("{} at {k}: {e}", PARAM_RANGES[i].0));
+        }
+    }
 }
 
 #[test]

@@ -22,6 +22,9 @@ pub static ARM: LazyLock<DeformableArm> =
 
 // ------------------------------------------------------------ random_path
 
+/// The largest power of ten a [`RawPiece::Huge`] coordinate reaches.
+pub const MAX_EXPONENT: u8 = 308;
+
 /// One piece of a path, in raw numbers.
 #[derive(Arbitrary, Debug, Clone)]
 pub enum RawPiece {
@@ -37,6 +40,9 @@ pub enum RawPiece {
     AtReach([i8; 3], i16),
     /// A point anywhere: `i32 / 16` mm per axis (up to 134 km).
     Far([i32; 3]),
+    /// A point `10^(u8 % (MAX_EXPONENT + 1))` mm from the origin in a
+    /// direction: far beyond reach, up to where numbers overflow.
+    Huge(u8, [i8; 3]),
     /// The previous target `u8 % 16` more times.
     Repeat(u8),
     /// `u8 % 64` targets continuing by `i16 / 100` mm per axis.
@@ -64,6 +70,12 @@ impl RawPiece {
             RawPiece::Far(p) => TargetPiece::Absolute {
                 point_mm: p.map(|v| f64::from(v) / 16.0),
             },
+            RawPiece::Huge(e, d) => {
+                let scale = 10f64.powi(i32::from(*e % (MAX_EXPONENT + 1)));
+                TargetPiece::Absolute {
+                    point_mm: d.map(|v| f64::from(v) / 128.0 * scale),
+                }
+            }
             RawPiece::Repeat(n) => TargetPiece::Repeat {
                 times: usize::from(n % 16),
             },
@@ -82,8 +94,9 @@ pub struct RandomPathInput {
     pub pieces: Vec<RawPiece>,
     /// `mode = paper` (else `default`).
     pub paper: bool,
-    /// One knob per entry of `PARAM_RANGES`, `u16 / 65535`.
-    pub knobs: [u16; PARAM_RANGES.len()],
+    /// One knob per entry of `PARAM_RANGES`, `u16 / 65535`; `None` keeps
+    /// the paper's value.
+    pub knobs: [Option<u16>; PARAM_RANGES.len()],
     /// Camera noise: sigma `u16 / 65535` mm (up to 1 mm), and the seed.
     pub noise: Option<(u16, u64)>,
     /// A payload: `u16 / 65535 * 5` kg, from the target `1 + u16 % m`.
@@ -101,7 +114,9 @@ impl RandomPathInput {
         } else {
             ControllerMode::Default
         };
-        let knobs = self.knobs.map(|k| f64::from(k) / 65535.0);
+        let knobs = self
+            .knobs
+            .map(|k| k.map_or(-1.0, |k| f64::from(k) / 65535.0));
         PathCase {
             params: params_from_knobs(mode, &knobs),
             camera_noise_mm: self.noise.map_or(0.0, |(s, _)| f64::from(s) / 65535.0),
