@@ -1321,3 +1321,244 @@ pub fn check_guard_text(text: &str) -> Result<bool, String> {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::BendRecord;
+
+    fn short_case() -> PathCase {
+        let arm = DeformableArm::new(ArmConfig::default()).unwrap();
+        let e = arm.points().end_effector;
+        PathCase {
+            targets: vec![[e.x + 10.0, e.y, e.z], [e.x + 10.0, e.y + 10.0, e.z]],
+            params: ControllerParams::default(),
+            camera_noise_mm: 0.0,
+            camera_seed: 0,
+            payload: None,
+        }
+    }
+
+    fn run(case: &PathCase) -> (RunConfig, Outcome) {
+        let cfg = case.run_config();
+        let out = controller::run(&cfg).unwrap();
+        (cfg, out)
+    }
+
+    #[test]
+    fn a_clean_run_passes_and_each_corruption_is_caught() {
+        let (cfg, out) = run(&short_case());
+        check_outcome(&cfg, &out).unwrap();
+        assert_eq!(out.final_mode, KfMode::Q5);
+        type Corruption = fn(&mut Outcome);
+        let corruptions: [(&str, Corruption); 9] = [
+            ("targets reached", |o| o.report.summary.targets_reached += 1),
+            ("a NaN in the trace", |o| {
+                o.report.trace.steps[1].error_mm = f64::NAN
+            }),
+            ("an infinite bend record", |o| {
+                o.report.summary.bends.push(BendRecord {
+                    target: 1,
+                    cause: crate::controller::BendCause::Q1,
+                    l1_before_mm: f64::INFINITY,
+                    l1_after_mm: 0.0,
+                    period: 0,
+                    end_effector_before: [0.0; 3],
+                    end_effector_after: [0.0; 3],
+                    outcome: String::new(),
+                })
+            }),
+            ("an overlap", |o| {
+                o.termination = Termination::Overlap {
+                    mode: KfMode::Q2,
+                    edges: vec!["q2->q4".into(), "q2->q1".into()],
+                }
+            }),
+            ("a variant", |o| {
+                o.termination = Termination::VariantViolated {
+                    variant: "targets_left".into(),
+                    edge: "q4->q2".into(),
+                    previous: Some(1.0),
+                    value: 1.0,
+                }
+            }),
+            ("an edge count", |o| {
+                *o.report.summary.edges.get_mut("q2->q4").unwrap() += 1
+            }),
+            ("a joint past its limit", |o| {
+                o.report.trace.steps[0].joints[2] = 3.0
+            }),
+            ("the final mode", |o| {
+                o.report.summary.final_mode = "q6".into()
+            }),
+            ("a broken jump chain", |o| {
+                o.report.trace.jumps[0].from = "q2".into()
+            }),
+        ];
+        for (what, corrupt) in corruptions {
+            let mut bad = out.clone();
+            corrupt(&mut bad);
+            assert!(check_outcome(&cfg, &bad).is_err(), "{what} went unnoticed");
+        }
+    }
+
+    #[test]
+    fn a_target_beyond_reach_ends_in_q6_and_may_not_be_reached() {
+        let mut case = short_case();
+        case.targets.push([2000.0, 200.0, 400.0]);
+        let (cfg, out) = run(&case);
+        check_outcome(&cfg, &out).unwrap();
+        assert_eq!(out.report.summary.infeasible_target, Some(3));
+        let mut bad = out.clone();
+        bad.report.summary.targets_reached = 3;
+        bad.report.summary.infeasible_target = Some(4);
+        assert!(check_outcome(&cfg, &bad).is_err());
+        // And the random-path check agrees, with a reproducer that names the case.
+        assert!(check_random_path(&case).is_ok());
+        let text = format!("{case:?}");
+        assert!(
+            text.starts_with("PathCase {") && text.contains("[2000.0, 200.0, 400.0]"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn scenario_texts_are_errors_or_runs() {
+        let type2 = include_str!("../spec/scenarios/type2-long-line.toml");
+        assert_eq!(
+            check_scenario_text(type2),
+            Ok(ScenarioVerdict::Ran("q5".into()))
+        );
+        let Ok(ScenarioVerdict::Rejected(msg)) = check_scenario_text("[[path") else {
+            panic!("malformed TOML must be rejected");
+        };
+        assert!(msg.starts_with("fuzz.toml:1: "), "{msg}");
+        let many = format!(
+            "[path]\ntargets = [{}]\n",
+            vec!["[-540, 200, 400]"; 101].join(", ")
+        );
+        assert_eq!(check_scenario_text(&many), Ok(ScenarioVerdict::NotRun));
+        let bad = "[path]\ntargets = [[-540, 200, 400]]\n[controller]\nr_th_mm = -1\n";
+        assert!(matches!(
+            check_scenario_text(bad),
+            Ok(ScenarioVerdict::Rejected(_))
+        ));
+    }
+
+    #[test]
+    fn unclean_errors_are_caught() {
+        let e = ScenarioError::Invalid {
+            at: crate::scenario::Location {
+                file: "fuzz.toml".into(),
+                line: Some(9),
+            },
+            field: "path".into(),
+            message: "two\nlines".into(),
+        };
+        assert!(clean_error("a\nb", &e).is_err(), "two lines");
+        let e = ScenarioError::Invalid {
+            at: crate::scenario::Location {
+                file: "fuzz.toml".into(),
+                line: Some(9),
+            },
+            field: "path".into(),
+            message: "one line".into(),
+        };
+        assert!(clean_error("a\nb", &e).is_err(), "line 9 of 2");
+        assert!(clean_error(&"\n".repeat(9), &e).is_ok());
+        let e = ScenarioError::Invalid {
+            at: crate::scenario::Location {
+                file: "other.toml".into(),
+                line: None,
+            },
+            field: "path".into(),
+            message: "one line".into(),
+        };
+        assert!(clean_error("", &e).is_err(), "another file");
+    }
+
+    fn a(i: usize) -> Guard {
+        Guard::atom(&atom_name(i))
+    }
+
+    #[test]
+    fn guard_cases_agree_with_brute_force() {
+        // e0 and e1 overlap where A0 & A1; the state 0b11 enables both.
+        let mut case = GuardCase {
+            atoms: 2,
+            edges: vec![(a(0), None), (a(1), None)],
+            stay: Guard::False,
+            relations: vec![],
+            state: 0b11,
+            search_cases: 16,
+        };
+        let v = check_guards(&case).unwrap();
+        assert_eq!(v.disjointness, Verdict::Fail);
+        assert_eq!(v.exhaustiveness, Verdict::Fail, "neither atom: a gap");
+        assert!(!v.took_edge, "an overlap at 0b11");
+        // A priority resolves it, the relation `!A0 | !A1` rules it out.
+        case.edges[1].1 = Some(1);
+        assert_eq!(
+            check_guards(&case).unwrap().disjointness,
+            Verdict::ResolvedByPriority
+        );
+        case.edges[1].1 = None;
+        case.relations = vec![a(0).not().or(a(1).not())];
+        case.state = 0b01;
+        let v = check_guards(&case).unwrap();
+        assert_eq!(v.disjointness, Verdict::Pass);
+        assert!(v.took_edge);
+        // Cases outside the limits are refused.
+        let mut bad = case.clone();
+        bad.atoms = 0;
+        assert!(check_guards(&bad).is_err());
+        let mut bad = case.clone();
+        bad.stay = a(5);
+        assert!(check_guards(&bad).is_err(), "A5 with 2 atoms");
+        // The reproducer rebuilds the exact tree.
+        let text = format!("{case:?}");
+        assert!(
+            text.contains("Guard::atom(\"A0\").not().or(Guard::atom(\"A1\").not())"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn guard_cases_from_the_shared_strategies_pass() {
+        use crate::strategies::automaton::{atom_names, guard_expr};
+        use proptest::prelude::*;
+        use proptest::test_runner::TestRunner;
+        let names = atom_names(4);
+        let strategy = (
+            proptest::collection::vec(
+                (guard_expr(names.clone(), 3), proptest::option::of(0i32..2)),
+                1..4,
+            ),
+            guard_expr(names.clone(), 2),
+            proptest::collection::vec(guard_expr(names, 2), 0..2),
+            any::<u8>(),
+        );
+        let mut runner = TestRunner::deterministic();
+        runner
+            .run(&strategy, |(edges, stay, relations, state)| {
+                let case = GuardCase {
+                    atoms: 4,
+                    edges,
+                    stay,
+                    relations,
+                    state,
+                    search_cases: 0,
+                };
+                check_guards(&case).map_err(proptest::test_runner::TestCaseError::fail)?;
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    #[test]
+    fn guard_texts_round_trip_or_are_refused() {
+        assert_eq!(check_guard_text("A | B \\ C & !D"), Ok(true));
+        assert_eq!(check_guard_text("(("), Ok(false));
+        assert_eq!(check_guard_text(&"!".repeat(10_000)), Ok(false));
+    }
+}

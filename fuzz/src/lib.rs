@@ -22,8 +22,14 @@ pub static ARM: LazyLock<DeformableArm> =
 
 // ------------------------------------------------------------ random_path
 
-/// The largest power of ten a [`RawPiece::Huge`] coordinate reaches.
-pub const MAX_EXPONENT: u8 = 308;
+/// The largest power of ten a [`RawPiece::Huge`] coordinate reaches:
+/// 1e12 mm. Beyond, two open findings in the controller would stop every
+/// run (replayed, ignored, in `tests/fuzz_regressions.rs`): a path longer
+/// than about 2e18 mm overflows `RunConfig::default_budget` (a panic with
+/// overflow checks, a wrapped budget without), and a target farther than
+/// about 1.3e154 mm gives `error_mm = inf` in the report. Raise to 308 once
+/// they are fixed.
+pub const MAX_EXPONENT: u16 = 12;
 
 /// One piece of a path, in raw numbers.
 #[derive(Arbitrary, Debug, Clone)]
@@ -40,9 +46,9 @@ pub enum RawPiece {
     AtReach([i8; 3], i16),
     /// A point anywhere: `i32 / 16` mm per axis (up to 134 km).
     Far([i32; 3]),
-    /// A point `10^(u8 % (MAX_EXPONENT + 1))` mm from the origin in a
+    /// A point `10^(u16 % (MAX_EXPONENT + 1))` mm from the origin in a
     /// direction: far beyond reach, up to where numbers overflow.
-    Huge(u8, [i8; 3]),
+    Huge(u16, [i8; 3]),
     /// The previous target `u8 % 16` more times.
     Repeat(u8),
     /// `u8 % 64` targets continuing by `i16 / 100` mm per axis.

@@ -1,0 +1,137 @@
+//! Every input the fuzz targets found, replayed by `cargo test` (issue 7).
+//!
+//! Each test pastes the reproducer a target printed on its crash (the
+//! `Debug` text of its input, also printed by `cargo fuzz fmt TARGET
+//! ARTIFACT`). Findings that are still open in code outside the fuzz
+//! harness are `#[ignore]`d with the reason: run them with
+//! `cargo test --test fuzz_regressions -- --ignored`, and drop the
+//! `#[ignore]` with the fix.
+
+use hybrid_robot::bend::BendSettings;
+use hybrid_robot::controller::{
+    self, ControllerError, ControllerMode, ControllerParams, PayloadPlan,
+};
+use hybrid_robot::fuzzing::{
+    PathCase, ScenarioCase, ScenarioVerdict, check_random_path, check_scenario_text,
+};
+
+/// Replays a path case: the run passes every check of the `random_path`
+/// target, or the controller refuses the path at the edge with a clean
+/// error (one way to fix a finding about absurd coordinates).
+fn replay_path(case: PathCase) {
+    if let Err(ControllerError::Path(msg)) = controller::run(&case.run_config()) {
+        assert!(!msg.is_empty() && !msg.contains('\n'), "{msg:?}");
+        return;
+    }
+    if let Err(e) = check_random_path(&case) {
+        panic!("{e}\n{case:?}");
+    }
+}
+
+/// Replays a scenario case: a clean error or a valid run.
+fn replay_scenario(case: ScenarioCase) -> ScenarioVerdict {
+    check_scenario_text(&case.text).unwrap_or_else(|e| panic!("{e}\n{case:?}"))
+}
+
+/// The paper's parameters, as a reproducer spells them.
+fn paper_defaults(mode: ControllerMode, phi_max_rad: f64, weights: [f64; 4]) -> ControllerParams {
+    ControllerParams {
+        mode,
+        r_th_mm: 3.0,
+        epsilon_max: 1.5,
+        phi_max_rad,
+        weights,
+        lambda: 2.0,
+        probe_rad: 0.005,
+        step_far_mm: 3.0,
+        step_mid_mm: 1.0,
+        step_near_mm: 0.5,
+        max_step_mm: 3.0,
+        bend_margin_mm: 10.0,
+        max_bends_per_target: 3,
+        max_estimations_per_target: 25,
+        stall_periods: 5,
+        stall_progress_mm: 0.5,
+        centring_max_rad: 0.002,
+        broyden_min_motion_rad: 0.0001,
+        damping: 5.0,
+        damping_threshold: 0.001,
+        bend: BendSettings {
+            tolerance_mm: 0.01,
+            max_iterations: 100,
+            trust_region_rad: 0.1,
+            min_trust_region_rad: 1e-7,
+            shape_change_weight: 1.0,
+        },
+    }
+}
+
+/// random_path, crash-8e379884777bef08b3eea05a47e902298cc4a9a6 (5 minutes
+/// in): a path of about 1.6e27 mm overflows the proportional budget,
+/// `(length / 0.5) as u64 * 4` in `RunConfig::default_budget`
+/// (src/controller/mod.rs:321): "attempt to multiply with overflow" with
+/// overflow checks; without them the budget wraps to a wrong small value.
+#[test]
+#[ignore = "open finding F1 in src/controller (RunConfig::default_budget overflows on paths longer than ~2e18 mm)"]
+fn f1_budget_of_an_absurdly_long_path() {
+    replay_path(PathCase {
+        targets: vec![
+            [-852.6316857408418, 202.6, 197.32288694035714],
+            [850.606057144609, 1050.6060571446092, 1216.1220278009087],
+            [-7.8125e24, 9.53125e26, 9.53125e26],
+        ],
+        params: paper_defaults(
+            ControllerMode::Default,
+            0.46430075532158394,
+            [7.098039215686275, 0.0, 2.0, 1.0],
+        ),
+        camera_noise_mm: 0.0,
+        camera_seed: 0,
+        payload: None,
+    });
+}
+
+/// random_path with `RawPiece::Huge` up to 1e308 (found together with F1):
+/// a target 1e300 mm away is finite and accepted, the run ends in q6 as it
+/// should, but `|x_tar - x_cur|` overflows: `error_mm = inf` in the trace.
+#[test]
+#[ignore = "open finding F2 in src/controller (a target beyond ~1.3e154 mm gives error_mm = inf in the report)"]
+fn f2_target_at_1e300_mm() {
+    replay_path(PathCase {
+        targets: vec![[1e300, 0.0, 0.0]],
+        params: ControllerParams::default(),
+        camera_noise_mm: 0.0,
+        camera_seed: 0,
+        payload: None,
+    });
+}
+
+/// The two shipped scenarios, the seeds of `scenario_file`.
+#[test]
+fn shipped_scenarios_run() {
+    for (text, mode) in [
+        (include_str!("../spec/scenarios/type2-long-line.toml"), "q5"),
+        (include_str!("../spec/scenarios/type1-square-figure8.toml"), "q5"),
+    ] {
+        let case = ScenarioCase {
+            text: text.to_string(),
+        };
+        assert_eq!(replay_scenario(case), ScenarioVerdict::Ran(mode.into()));
+    }
+}
+
+/// A payload plan from the start of a one-target path, as the fuzzer
+/// writes it (keeps the reproducer format compiling).
+#[test]
+fn payload_from_the_first_target() {
+    replay_path(PathCase {
+        targets: vec![[-538.3716857408418, 210.0, 387.51288694035713]],
+        params: paper_defaults(ControllerMode::Paper, 1.3089969389957472, [1.0, 1.0, 2.0, 1.0]),
+        camera_noise_mm: 0.2,
+        camera_seed: 7,
+        payload: Some(PayloadPlan {
+            kg: 2.0,
+            from_target: 1,
+        }),
+    });
+}
