@@ -279,9 +279,17 @@ pub struct PathCase {
     pub payload: Option<PayloadPlan>,
 }
 
+/// Most flow steps one checked run may take: the proportional budget of
+/// [`RunConfig::default_budget`] is capped here so that one input stays
+/// cheap (about a second in the fuzz build). The declared budget counts the
+/// length of every leg of the path, also legs to targets beyond reach, and
+/// so can be astronomically large (finding F3 in `tests/fuzz_regressions.rs`).
+pub const HARNESS_MAX_STEPS: u64 = 200_000;
+
 impl PathCase {
     /// The run this case describes: the default arm, the proportional
-    /// default budget ([`RunConfig::default_budget`]) and a full trace.
+    /// default budget ([`RunConfig::default_budget`]) with its steps capped
+    /// at [`HARNESS_MAX_STEPS`], and a full trace.
     pub fn run_config(&self) -> RunConfig {
         let path = self.targets.iter().map(|p| Vector3::from(*p)).collect();
         let mut cfg = RunConfig::new("fuzz-random-path", path);
@@ -289,7 +297,11 @@ impl PathCase {
         cfg.camera_noise_mm = self.camera_noise_mm;
         cfg.camera_seed = self.camera_seed;
         cfg.payload = self.payload;
-        cfg.budget = None;
+        let declared = cfg.default_budget();
+        cfg.budget = Some(Budget {
+            max_steps: declared.max_steps.min(HARNESS_MAX_STEPS),
+            max_jumps: declared.max_jumps,
+        });
         cfg.trace = TraceLevel::Full;
         cfg
     }
@@ -427,7 +439,8 @@ impl fmt::Debug for PathCase {
 ///
 /// - the run is accepted (the input is valid) and ends in q5 or q6, or by
 ///   the declared proportional budgets: the step and jump budget of
-///   [`RunConfig::default_budget`] or the `jacobian_estimations` budget
+///   [`RunConfig::default_budget`] (its steps capped at
+///   [`HARNESS_MAX_STEPS`]) or the `jacobian_estimations` budget
 ///   (`max_estimations_per_target` x targets). Any other cause (an overlap
 ///   of guards, a variant that did not decrease, a blocked flow, no edge
 ///   enabled) is a failure;
@@ -515,7 +528,10 @@ fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String> {
     // How it ended.
     match &out.termination {
         Termination::Terminal(KfMode::Q5 | KfMode::Q6) => {}
-        Termination::StepBudget | Termination::JumpBudget if cfg.budget.is_none() => {}
+        // Every budget given to a checked run is the declared proportional
+        // one (capped at HARNESS_MAX_STEPS for a path, the file's for a
+        // scenario): ending by it is allowed.
+        Termination::StepBudget | Termination::JumpBudget => {}
         Termination::BudgetExceeded { budget } if budget == "jacobian_estimations" => {}
         other => return fail(format!("the run ended with {other}, which is not allowed")),
     }
@@ -774,8 +790,8 @@ pub enum ScenarioVerdict {
 ///   each `validate`);
 /// - a valid scenario of at most [`MAX_RUN_TARGETS`] targets runs and passes
 ///   the run checks of [`check_random_path`]. Its budget is the scenario's,
-///   capped at the proportional default so that one input stays cheap; a run
-///   stopped by that budget is accepted.
+///   capped at the proportional default and at [`HARNESS_MAX_STEPS`] so
+///   that one input stays cheap; a run stopped by that budget is accepted.
 pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
     let file = Path::new("fuzz.toml");
     let scenario = match Scenario::from_toml_str(text, file) {
@@ -827,7 +843,8 @@ pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
             .budget
             .max_steps
             .unwrap_or(u64::MAX)
-            .min(cap.max_steps),
+            .min(cap.max_steps)
+            .min(HARNESS_MAX_STEPS),
         max_jumps: scenario
             .budget
             .max_jumps
@@ -839,16 +856,7 @@ pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
         Ok(out) => out,
         Err(e) => return clean_message(&e.to_string()).map(ScenarioVerdict::Rejected),
     };
-    // The budget is given here, so let the budget causes through.
-    let accepted_budget = matches!(
-        out.termination,
-        Termination::StepBudget | Termination::JumpBudget
-    );
-    let mut as_default = cfg.clone();
-    if accepted_budget {
-        as_default.budget = None;
-    }
-    check_outcome(&as_default, &out)?;
+    check_outcome(&cfg, &out)?;
     Ok(ScenarioVerdict::Ran(out.final_mode.id().to_string()))
 }
 

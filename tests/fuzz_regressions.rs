@@ -12,7 +12,8 @@ use hybrid_robot::controller::{
     self, ControllerError, ControllerMode, ControllerParams, PayloadPlan,
 };
 use hybrid_robot::fuzzing::{
-    PathCase, ScenarioCase, ScenarioVerdict, check_random_path, check_scenario_text,
+    HARNESS_MAX_STEPS, PathCase, ScenarioCase, ScenarioVerdict, check_random_path,
+    check_scenario_text,
 };
 
 /// Replays a path case: the run passes every check of the `random_path`
@@ -106,12 +107,73 @@ fn f2_target_at_1e300_mm() {
     });
 }
 
+/// random_path, oom-59c1fa8009b6c344412232195995b073846d5068 (an
+/// out-of-memory after 4 minutes, when the harness still ran the declared
+/// budget uncapped), reduced by hand to its two causes:
+///
+/// 1. a valid parameter set under which no guard out of q2 ever holds while
+///    the end effector circles target 1 at 7.4 mm (paper mode with
+///    `step_mid_mm` = 8.1 mm, longer than the 5-10 mm band of eq. 13 it
+///    serves): only the step budget ends the run (1.6 % of the seeded runs
+///    of `tests/random_paths.rs` end so);
+/// 2. the proportional budget of `RunConfig::default_budget` counts every
+///    leg, also the leg to a target beyond reach that the run can only
+///    declare infeasible: one target 1e12 mm out makes it 8e12 steps.
+///
+/// The fuzz harness caps runs at `HARNESS_MAX_STEPS`; this test asks that
+/// the run ends by a guard, or that its declared budget stays within the cap.
+#[test]
+#[ignore = "open finding F3 in src/controller (a DSM livelock under valid parameters, and a budget counting legs beyond reach)"]
+fn f3_livelock_in_dsm_under_an_astronomic_budget() {
+    let mut params = paper_defaults(
+        ControllerMode::Paper,
+        1.3010344600592783,
+        [1.0, 1.0, 2.0, 1.0],
+    );
+    params.epsilon_max = 2.8188926414636652;
+    params.lambda = 16.806441534387137;
+    params.step_mid_mm = 8.085081178066291;
+    params.step_near_mm = 1.6354634222925366;
+    params.max_step_mm = 1.2789651729776539;
+    params.bend_margin_mm = 6.588756513551653;
+    params.max_bends_per_target = 2;
+    params.damping_threshold = 0.009227009989050206;
+    let case = PathCase {
+        targets: vec![
+            [-219.96306440023645, 30.149375017951172, 140.93509398348704],
+            [1e12, 0.0, 0.0],
+        ],
+        params,
+        camera_noise_mm: 0.0,
+        camera_seed: 0,
+        payload: None,
+    };
+    replay_path(case.clone());
+    let cfg = case.run_config();
+    let out = controller::run(&cfg).unwrap();
+    let declared = cfg.default_budget().max_steps;
+    assert!(
+        out.termination.is_terminal() || declared <= HARNESS_MAX_STEPS,
+        "{:?} after {} periods at {:.1} mm from target 1; the declared budget is {declared} steps",
+        out.termination,
+        out.report.summary.control_periods,
+        out.report
+            .trace
+            .steps
+            .last()
+            .map_or(f64::NAN, |s| s.error_mm),
+    );
+}
+
 /// The two shipped scenarios, the seeds of `scenario_file`.
 #[test]
 fn shipped_scenarios_run() {
     for (text, mode) in [
         (include_str!("../spec/scenarios/type2-long-line.toml"), "q5"),
-        (include_str!("../spec/scenarios/type1-square-figure8.toml"), "q5"),
+        (
+            include_str!("../spec/scenarios/type1-square-figure8.toml"),
+            "q5",
+        ),
     ] {
         let case = ScenarioCase {
             text: text.to_string(),
@@ -126,7 +188,11 @@ fn shipped_scenarios_run() {
 fn payload_from_the_first_target() {
     replay_path(PathCase {
         targets: vec![[-538.3716857408418, 210.0, 387.51288694035713]],
-        params: paper_defaults(ControllerMode::Paper, 1.3089969389957472, [1.0, 1.0, 2.0, 1.0]),
+        params: paper_defaults(
+            ControllerMode::Paper,
+            1.3089969389957472,
+            [1.0, 1.0, 2.0, 1.0],
+        ),
         camera_noise_mm: 0.2,
         camera_seed: 7,
         payload: Some(PayloadPlan {
