@@ -1411,6 +1411,17 @@ mod tests {
     }
 
     #[test]
+    fn the_explicitly_monitored_run_agrees() {
+        // What release builds of `check_random_path` compare against.
+        let mut case = short_case();
+        case.targets.push([2000.0, 200.0, 400.0]);
+        let cfg = case.run_config();
+        let out = controller::run(&cfg).unwrap();
+        assert_eq!(run_monitored(&cfg).unwrap(), out.termination);
+        assert_eq!(out.termination, Termination::Terminal(KfMode::Q6));
+    }
+
+    #[test]
     fn a_target_beyond_reach_ends_in_q6_and_may_not_be_reached() {
         let mut case = short_case();
         case.targets.push([2000.0, 200.0, 400.0]);

@@ -156,7 +156,8 @@ pub enum RawValue {
     /// A float from bits (anything, including NaN and infinities, printed
     /// as TOML would).
     Bits(u64),
-    /// One of `nan`, `inf`, `-inf`, `1e400`, `-0.0`, `1e-400`.
+    /// A special number: NaN, infinities, out of range, the largest and
+    /// smallest floats, huge finite ones, the integer extremes.
     Special(u8),
     /// A boolean.
     Bool(bool),
@@ -182,7 +183,22 @@ const WORDS: &[&str] = &[
 ];
 
 const SPECIALS: &[&str] = &[
-    "nan", "inf", "-inf", "1e400", "-0.0", "1e-400", "+inf", "-nan",
+    "nan",
+    "inf",
+    "-inf",
+    "1e400",
+    "-0.0",
+    "1e-400",
+    "+inf",
+    "-nan",
+    "1e300",
+    "-1e300",
+    "1.7976931348623157e308",
+    "5e-324",
+    "1e160",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "4294967296",
 ];
 
 /// Keys per table, plus typos; the generator picks `u8 % len`.
