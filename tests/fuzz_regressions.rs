@@ -7,7 +7,6 @@
 //! `cargo test --test fuzz_regressions -- --ignored`, and drop the
 //! `#[ignore]` with the fix.
 
-use hybrid_robot::bend::BendSettings;
 use hybrid_robot::controller::{
     self, ControllerError, ControllerMode, ControllerParams, PayloadPlan,
 };
@@ -38,32 +37,9 @@ fn replay_scenario(case: ScenarioCase) -> ScenarioVerdict {
 fn paper_defaults(mode: ControllerMode, phi_max_rad: f64, weights: [f64; 4]) -> ControllerParams {
     ControllerParams {
         mode,
-        r_th_mm: 3.0,
-        epsilon_max: 1.5,
         phi_max_rad,
         weights,
-        lambda: 2.0,
-        probe_rad: 0.005,
-        step_far_mm: 3.0,
-        step_mid_mm: 1.0,
-        step_near_mm: 0.5,
-        max_step_mm: 3.0,
-        bend_margin_mm: 10.0,
-        max_bends_per_target: 3,
-        max_estimations_per_target: 25,
-        stall_periods: 5,
-        stall_progress_mm: 0.5,
-        centring_max_rad: 0.002,
-        broyden_min_motion_rad: 0.0001,
-        damping: 5.0,
-        damping_threshold: 0.001,
-        bend: BendSettings {
-            tolerance_mm: 0.01,
-            max_iterations: 100,
-            trust_region_rad: 0.1,
-            min_trust_region_rad: 1e-7,
-            shape_change_weight: 1.0,
-        },
+        ..ControllerParams::default()
     }
 }
 
