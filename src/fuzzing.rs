@@ -103,9 +103,13 @@ pub fn expand_path(
     let start = arm.points();
     let cfg = arm.config();
     let mut out: Vec<Vector3<f64>> = Vec::new();
+    // The controller refuses coordinates beyond MAX_COORDINATE_MM at the
+    // edge (tested in tests/controller_runs.rs and by the F1/F2 replays);
+    // points farther out are pulled onto that edge so the run checks apply.
+    let edge = crate::controller::MAX_COORDINATE_MM;
     let push = |out: &mut Vec<Vector3<f64>>, p: Vector3<f64>| {
         if out.len() < max && p.iter().all(|v| v.is_finite()) {
-            out.push(p);
+            out.push(p.map(|v| v.clamp(-edge, edge)));
         }
     };
     for piece in pieces {

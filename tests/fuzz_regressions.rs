@@ -177,3 +177,21 @@ fn payload_from_the_first_target() {
         }),
     });
 }
+
+/// random_path, crash-b9ed852223f0b719aa4ac81b031d9632ddc58467 (the CI smoke
+/// run, after F1-F2 were fixed): nine targets 7.1e11 mm out per axis made the
+/// controller refuse the path, which the harness took for a failure. The
+/// path builder now pulls coordinates onto `MAX_COORDINATE_MM`; the raw
+/// path is refused at the edge with a one-line error.
+#[test]
+fn f4_coordinates_beyond_the_edge_are_refused_cleanly() {
+    let mut targets = vec![[-710937500000.0, -710937500000.0, -710937500000.0]; 9];
+    targets.push([0.0, 0.0, 0.0]);
+    replay_path(PathCase {
+        targets,
+        params: ControllerParams::default(),
+        camera_noise_mm: 0.0,
+        camera_seed: 0,
+        payload: None,
+    });
+}

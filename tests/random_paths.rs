@@ -181,8 +181,10 @@ fn pieces_expand_as_documented() {
     let far = nalgebra::Vector3::from(t[5]);
     assert!(((far - start.r0).norm() - (reach + 1.0)).abs() < 1e-9);
     assert_eq!(t[6], [t[5][0], t[5][1], t[5][2] + 5.0]);
-    assert_eq!(t[7], [1e300, 0.0, 0.0]);
-    // 1e300 + 1e308 is finite, 1e300 + 2e308 and 3e308 are not.
+    // Pulled onto the controller's edge (MAX_COORDINATE_MM).
+    assert_eq!(t[7], [1e6, 0.0, 0.0]);
+    // 1e6 + 1e308 is finite (and pulled onto the edge), 1e6 + 2e308 and 3e308 are not.
+    assert_eq!(t[8], [1e6, 0.0, 0.0]);
     assert_eq!(t.len(), 9);
     assert!(t.iter().flatten().all(|v| v.is_finite()));
     // The cap, and at least one target.

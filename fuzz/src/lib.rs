@@ -23,12 +23,10 @@ pub static ARM: LazyLock<DeformableArm> =
 // ------------------------------------------------------------ random_path
 
 /// The largest power of ten a [`RawPiece::Huge`] coordinate reaches:
-/// 1e12 mm. Beyond, two open findings in the controller would stop every
-/// run (replayed, ignored, in `tests/fuzz_regressions.rs`): a path longer
-/// than about 2e18 mm overflows `RunConfig::default_budget` (a panic with
-/// overflow checks, a wrapped budget without), and a target farther than
-/// about 1.3e154 mm gives `error_mm = inf` in the report. Raise to 308 once
-/// they are fixed.
+/// 1e12 mm. The path builder pulls every coordinate onto the controller's
+/// edge, `MAX_COORDINATE_MM` (1e6 mm); beyond it the controller refuses the
+/// path (findings F1 and F2, fixed and replayed in
+/// `tests/fuzz_regressions.rs`).
 pub const MAX_EXPONENT: u16 = 12;
 
 /// One piece of a path, in raw numbers.
