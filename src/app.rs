@@ -229,6 +229,10 @@ pub fn arm_error_field(e: &ArmError, overrides: &toml::Table) -> (String, String
             format!("arm.{}", one_based(field)),
             format!("must not be negative, got {value}"),
         ),
+        ArmError::TooLarge { field, value, max } => (
+            format!("arm.{}", one_based(field)),
+            format!("must be at most {max}, got {value}"),
+        ),
         ArmError::NoSpheres { link } => (
             format!("arm.{link}.spheres"),
             "must be positive, got 0".into(),

@@ -367,7 +367,7 @@ impl Source {
                 .replace("` or `", "`, `");
             return ScenarioError::UnknownKey {
                 at,
-                field: field_here,
+                field: shown_key(field_here),
                 expected,
             };
         }
@@ -1053,7 +1053,7 @@ fn merge_table(
             let expected = key_list(base);
             return Err(ScenarioError::UnknownKey {
                 at: source.locate(&field),
-                field,
+                field: shown_key(field),
                 expected,
             });
         };
@@ -1170,5 +1170,17 @@ mod tests {
         assert_eq!(s.line_of("c"), Some(4));
         assert_eq!(s.line_of("c.d"), Some(4), "falls back to the parent");
         assert_eq!(s.line_of("zzz"), None);
+    }
+}
+
+/// A field path as a message shows it: an empty key is spelt `''`, as TOML
+/// writes it, so that the message still names a field.
+fn shown_key(field: String) -> String {
+    if field.is_empty() {
+        "''".to_string()
+    } else if let Some(parent) = field.strip_suffix('.') {
+        format!("{parent}.''")
+    } else {
+        field
     }
 }

@@ -9,6 +9,9 @@ use rand_distr::{Distribution, Normal};
 
 use super::{ArmError, ArmPoints, DeformableArm};
 
+/// The largest camera noise accepted, mm (a camera a metre off sees nothing).
+pub const MAX_NOISE_MM: f64 = 1_000.0;
+
 /// Measures the arm's points.
 #[derive(Debug, Clone)]
 pub struct Camera {
@@ -48,6 +51,13 @@ impl Camera {
             return Err(ArmError::Negative {
                 field: "camera sigma_mm".into(),
                 value: sigma_mm,
+            });
+        }
+        if sigma_mm > MAX_NOISE_MM {
+            return Err(ArmError::TooLarge {
+                field: "camera sigma_mm".into(),
+                value: sigma_mm,
+                max: MAX_NOISE_MM,
             });
         }
         if sigma_mm == 0.0 {

@@ -115,12 +115,16 @@ impl ArmConfig {
     /// Checks every number; each error names the offending field.
     pub fn validate(&self) -> Result<(), ArmError> {
         positive("sphere_radius_mm", self.sphere_radius_mm)?;
+        // A sphere of a metre is no link of an arm; bounding sizes keeps every
+        // distance the simulator and the controller compute finite.
+        at_most("sphere_radius_mm", self.sphere_radius_mm, MAX_SIZE_MM)?;
         for id in [LinkId::Link1, LinkId::Link2] {
             validate_link(id, self.link(id))?;
         }
         self.validate_base()?;
         for (k, v) in self.tool_offset_mm.iter().enumerate() {
             finite(&format!("tool_offset_mm[{k}]"), *v)?;
+            at_most(&format!("tool_offset_mm[{k}]"), v.abs(), MAX_SIZE_MM)?;
         }
         for k in 0..4 {
             let (lo, hi, init) = (self.theta_min[k], self.theta_max[k], self.theta_initial[k]);
@@ -186,6 +190,21 @@ fn finite(field: &str, v: f64) -> Result<(), ArmError> {
         Err(ArmError::NonFinite {
             field: field.to_string(),
             value: v,
+        })
+    }
+}
+
+/// The largest sphere radius or tool offset component accepted, mm.
+pub const MAX_SIZE_MM: f64 = 1_000.0;
+
+fn at_most(field: &str, v: f64, max: f64) -> Result<(), ArmError> {
+    if v <= max {
+        Ok(())
+    } else {
+        Err(ArmError::TooLarge {
+            field: field.to_string(),
+            value: v,
+            max,
         })
     }
 }

@@ -118,7 +118,17 @@ pub enum ArmError {
         /// Its value.
         value: f64,
     },
-    /// A number that must not be negative is.
+    /// A number is larger than the largest accepted value.
+    #[error("`{field}` is {value}, above the largest accepted {max}")]
+    TooLarge {
+        /// The field.
+        field: String,
+        /// Its value.
+        value: f64,
+        /// The largest accepted value.
+        max: f64,
+    },
+    /// A number is negative where it must not be.
     #[error("`{field}` is {value}, it must not be negative")]
     Negative {
         /// The field.
