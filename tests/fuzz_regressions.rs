@@ -165,6 +165,31 @@ fn f3_livelock_in_dsm_under_an_astronomic_budget() {
     );
 }
 
+/// Found by hand while writing `scenario_file` (its generator has since
+/// learnt huge finite values; 20 minutes of fuzzing have not reached this
+/// combination yet): `noise_sigma_mm = 1e300` passes the scenario's check
+/// (finite, not negative) and the camera's, and every measurement is then
+/// ~1e300 mm off: `error_mm = inf` in the trace.
+#[test]
+#[ignore = "open finding F4 in src/scenario.rs / src/arm/camera.rs (no upper bound on the camera noise)"]
+fn f4_camera_noise_of_1e300_mm() {
+    replay_scenario(ScenarioCase {
+        text: "[path]\ntargets = [[-540, 200, 400]]\n[camera]\nnoise_sigma_mm = 1e300\n"
+            .to_string(),
+    });
+}
+
+/// Found by hand with F4: `sphere_radius_mm = 1e300` passes
+/// `ArmConfig::validate` (positive, finite) and the arm's points are then
+/// ~1e301 mm out: `error_mm = inf` in the trace.
+#[test]
+#[ignore = "open finding F5 in src/arm/config.rs (no upper bound on sizes such as sphere_radius_mm)"]
+fn f5_spheres_of_1e300_mm() {
+    replay_scenario(ScenarioCase {
+        text: "[path]\ntargets = [[-540, 200, 400]]\n[arm]\nsphere_radius_mm = 1e300\n".to_string(),
+    });
+}
+
 /// The two shipped scenarios, the seeds of `scenario_file`.
 #[test]
 fn shipped_scenarios_run() {
