@@ -141,6 +141,29 @@ fn f3_livelock_in_dsm_under_an_astronomic_budget() {
     );
 }
 
+/// Found by hand while writing `scenario_file` (its generator has since
+/// learnt huge finite values; 20 minutes of fuzzing have not reached this
+/// combination yet): `noise_sigma_mm = 1e300` passes the scenario's check
+/// (finite, not negative) and the camera's, and every measurement is then
+/// ~1e300 mm off: `error_mm = inf` in the trace.
+#[test]
+fn f5_camera_noise_of_1e300_mm() {
+    replay_scenario(ScenarioCase {
+        text: "[path]\ntargets = [[-540, 200, 400]]\n[camera]\nnoise_sigma_mm = 1e300\n"
+            .to_string(),
+    });
+}
+
+/// Found by hand with F4: `sphere_radius_mm = 1e300` passes
+/// `ArmConfig::validate` (positive, finite) and the arm's points are then
+/// ~1e301 mm out: `error_mm = inf` in the trace.
+#[test]
+fn f6_spheres_of_1e300_mm() {
+    replay_scenario(ScenarioCase {
+        text: "[path]\ntargets = [[-540, 200, 400]]\n[arm]\nsphere_radius_mm = 1e300\n".to_string(),
+    });
+}
+
 /// The two shipped scenarios, the seeds of `scenario_file`.
 #[test]
 fn shipped_scenarios_run() {
@@ -194,4 +217,17 @@ fn f4_coordinates_beyond_the_edge_are_refused_cleanly() {
         camera_seed: 0,
         payload: None,
     });
+}
+
+/// scenario_file, crash-64caa82301770044e7d9a973f2fa12e8cc407afe: an empty
+/// key (`''=1`) gave an error naming an empty field; it is now spelt `''`.
+#[test]
+fn f7_an_empty_key_is_named() {
+    let case = ScenarioCase {
+        text: "''=1".to_string(),
+    };
+    assert!(matches!(
+        replay_scenario(case),
+        ScenarioVerdict::Rejected(_)
+    ));
 }
