@@ -1131,6 +1131,18 @@ fn coerce(
     })
 }
 
+/// A field path as a message shows it: an empty key is spelt `''`, as TOML
+/// writes it, so that the message still names a field.
+fn shown_key(field: String) -> String {
+    if field.is_empty() {
+        "''".to_string()
+    } else if let Some(parent) = field.strip_suffix('.') {
+        format!("{parent}.''")
+    } else {
+        field
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1170,17 +1182,5 @@ mod tests {
         assert_eq!(s.line_of("c"), Some(4));
         assert_eq!(s.line_of("c.d"), Some(4), "falls back to the parent");
         assert_eq!(s.line_of("zzz"), None);
-    }
-}
-
-/// A field path as a message shows it: an empty key is spelt `''`, as TOML
-/// writes it, so that the message still names a field.
-fn shown_key(field: String) -> String {
-    if field.is_empty() {
-        "''".to_string()
-    } else if let Some(parent) = field.strip_suffix('.') {
-        format!("{parent}.''")
-    } else {
-        field
     }
 }
