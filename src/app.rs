@@ -589,8 +589,11 @@ pub fn campaign_replay(args: &ReplayArgs) -> Result<Outcome, AppError> {
         );
         let _ = writeln!(
             out.stdout,
-            "bounds      {} control periods, {} probe moves at least",
-            r.lower_bound_control_periods, r.lower_bound_probe_moves
+            "bounds      {} control periods (jump bound {}, strict {}), {} probe moves at least",
+            r.lower_bound_control_periods,
+            r.jump_lower_bound_control_periods,
+            r.strict_lower_bound_control_periods,
+            r.lower_bound_probe_moves
         );
     }
     Ok(out)

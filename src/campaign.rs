@@ -22,27 +22,41 @@
 //!
 //! # Lower bounds (issue 8)
 //!
-//! For each path, the fewest control periods any controller whose desired
-//! step is at most `s` (the larger of `step_far_mm` and `max_step_mm`, 3 mm
-//! by default) could use: over the targets the run must track (every target
-//! of a feasible path; for a [`PathKind::Beyond`] path the targets before the
-//! first infeasible one, since the controller declares that one from eq. 2
-//! without moving), the sum of
-//! `ceil(max(0, |x_j - x_{j-1}| - r_th) / s)`, with `x_0` the initial end
-//! effector, counting 0 for a target at which a bend happened (the bend's
-//! jump can land anywhere). This is the distance left after entering the
-//! `r_th` ball, taking each target's motion to start at the previous target
-//! (issue 8's definition). It is not a strict bound: a run reaches a target
+//! Three bounds on the control periods of each path, from loosest to
+//! strictest, all for a controller whose desired step is at most `s` (the
+//! larger of `step_far_mm` and `max_step_mm`, 3 mm by default), over the
+//! targets the run must track (every target of a feasible path; for a
+//! [`PathKind::Beyond`] path the targets before the first infeasible one,
+//! since the controller declares that one from eq. 2 without moving):
+//!
+//! - **The bound of issue 8** ([`lower_bound_control_periods`] with no bend
+//!   target): the sum of `ceil(max(0, |x_j - x_{j-1}| - r_th) / s)`, with
+//!   `x_0` the initial end effector: the distance left after entering each
+//!   target's `r_th` ball, each target's motion starting at the previous
+//!   target. It depends on the path alone, so every controller is measured
+//!   against the same figure. It bounds a run whose end effector moves only
+//!   by its control periods; a bend's jump (eq. 11) also moves it, so a run
+//!   with bends could in principle beat it.
+//! - **The jump bound** (the same function, counting 0 for every target at
+//!   which the run bent, since a bend's jump can land anywhere): it holds
+//!   for runs with bends too, and it is what the first version of the
+//!   report called the lower bound. It gives no credit for the approach to
+//!   a target found unreachable, which a kinematic-free controller must make
+//!   before Theorem 1 can tell, nor for the walk back after the jump.
+//! - **The strict bound** ([`strict_lower_bound_control_periods`]): the jump
+//!   bound, but each target after the first may be approached from anywhere
+//!   in the previous target's ball, `ceil(max(0, |x_j - x_{j-1}| - 2 r_th) /
+//!   s)` for `j >= 2`.
+//!
+//! Only the strict bound is a theorem for every run: a run reaches a target
 //! anywhere inside its ball, and one that stops near the rim on the side of
-//! the next target can beat it by a period; the report counts such runs
-//! ([`ControllerTotals::below_lower_bound`]). The strict bound
-//! ([`strict_lower_bound_control_periods`]) lets each target's motion start
-//! anywhere in the previous target's ball, `ceil(max(0, |x_j - x_{j-1}| -
-//! 2 r_th) / s)` for `j >= 2`: no run whose end effector moves at most `s`
-//! per period can go below it ([`ControllerTotals::below_strict_lower_bound`]
-//! counts the runs that do, which moved more than `s` in some period). The
-//! fewest probe moves are `n = 4` per Jacobian estimation and one estimation
-//! per kinematic change: `4 (1 + bends)`.
+//! the next target can beat the other two by a period. The report counts the
+//! runs below each ([`ControllerTotals::below_lower_bound`],
+//! [`ControllerTotals::below_jump_lower_bound`],
+//! [`ControllerTotals::below_strict_lower_bound`]; a run below the strict one
+//! moved more than `s` in some period). The fewest probe moves are `n = 4`
+//! per Jacobian estimation and one estimation per kinematic change:
+//! `4 (1 + bends)`.
 
 use crate::arm::{ArmConfig, DeformableArm};
 use crate::automaton::{HybridAutomaton, TraceLevel};
@@ -375,7 +389,8 @@ fn inward_line(arm: &DeformableArm, rng: &mut ChaCha8Rng, n: usize) -> Vec<Vecto
 
 /// The fewest control periods of the module docs: over the first `tracked`
 /// targets of `path`, `sum ceil(max(0, |x_j - x_{j-1}| - r_th) / step)` with
-/// `x_0 = start`, counting 0 for every target (1-based) in `bend_targets`.
+/// `x_0 = start`, counting 0 for every target (1-based) in `bend_targets`
+/// (none for issue 8's bound, the run's bend targets for the jump bound).
 pub fn lower_bound_control_periods(
     start: Vector3<f64>,
     path: &[Vector3<f64>],
@@ -468,6 +483,8 @@ pub struct PathResult {
     pub edges: BTreeMap<String, u64>,
     /// Fewest DSM periods of a 3 mm-step controller, issue 8's definition (module docs).
     pub lower_bound_control_periods: u64,
+    /// The jump bound: issue 8's, counting 0 at every target where this run bent (module docs).
+    pub jump_lower_bound_control_periods: u64,
     /// The strict bound on DSM periods (module docs).
     pub strict_lower_bound_control_periods: u64,
     /// Fewest probe moves (n per kinematic change).
@@ -657,7 +674,15 @@ fn path_result(
         jacobian_estimations: s.jacobian_estimations,
         bends,
         edges: s.edges.clone(),
-        lower_bound_control_periods: bound(lower_bound_control_periods),
+        lower_bound_control_periods: lower_bound_control_periods(
+            start,
+            &cfg.path,
+            path.tracked_targets(),
+            cfg.params.r_th_mm,
+            settings.step_bound(),
+            &[],
+        ),
+        jump_lower_bound_control_periods: bound(lower_bound_control_periods),
         strict_lower_bound_control_periods: bound(strict_lower_bound_control_periods),
         lower_bound_probe_moves: lower_bound_probe_moves(bends),
         wall_time_ms: s.wall_time_ms,
@@ -813,14 +838,18 @@ pub struct ControllerTotals {
     pub jacobian_estimations: u64,
     /// Total bends.
     pub bends: u64,
-    /// Total of the per-path period lower bounds.
+    /// Total of the per-path period lower bounds (issue 8's definition).
     pub lower_bound_control_periods: u64,
+    /// Total of the per-path jump bounds (0 at the targets where a run bent).
+    pub jump_lower_bound_control_periods: u64,
     /// Total of the per-path strict period lower bounds.
     pub strict_lower_bound_control_periods: u64,
     /// Total of the per-path probe lower bounds.
     pub lower_bound_probe_moves: u64,
     /// `control_periods / lower_bound_control_periods`.
     pub control_periods_over_lower_bound: Option<f64>,
+    /// `control_periods / jump_lower_bound_control_periods`.
+    pub control_periods_over_jump_lower_bound: Option<f64>,
     /// `control_periods / strict_lower_bound_control_periods`.
     pub control_periods_over_strict_lower_bound: Option<f64>,
     /// `probe_moves / lower_bound_probe_moves`.
@@ -828,6 +857,8 @@ pub struct ControllerTotals {
     /// Runs ended as predicted that used fewer periods than their lower
     /// bound (see the module docs; a run that gave up early is not counted).
     pub below_lower_bound: u64,
+    /// Runs ended as predicted that used fewer periods than their jump bound.
+    pub below_jump_lower_bound: u64,
     /// Runs ended as predicted that used fewer periods than their strict
     /// lower bound (they moved more than the step bound in some period).
     pub below_strict_lower_bound: u64,
@@ -869,9 +900,12 @@ impl ControllerTotals {
         self.wall_time_ms += r.wall_time_ms;
         self.lower_bound_control_periods += r.lower_bound_control_periods;
         self.lower_bound_probe_moves += r.lower_bound_probe_moves;
+        self.jump_lower_bound_control_periods += r.jump_lower_bound_control_periods;
         self.strict_lower_bound_control_periods += r.strict_lower_bound_control_periods;
         self.below_lower_bound +=
             (r.as_predicted && r.control_periods < r.lower_bound_control_periods) as u64;
+        self.below_jump_lower_bound +=
+            (r.as_predicted && r.control_periods < r.jump_lower_bound_control_periods) as u64;
         self.below_strict_lower_bound +=
             (r.as_predicted && r.control_periods < r.strict_lower_bound_control_periods) as u64;
         *self.final_modes.entry(r.final_mode.clone()).or_default() += 1;
@@ -893,8 +927,10 @@ impl ControllerTotals {
         self.wall_time_ms += o.wall_time_ms;
         self.lower_bound_control_periods += o.lower_bound_control_periods;
         self.lower_bound_probe_moves += o.lower_bound_probe_moves;
+        self.jump_lower_bound_control_periods += o.jump_lower_bound_control_periods;
         self.strict_lower_bound_control_periods += o.strict_lower_bound_control_periods;
         self.below_lower_bound += o.below_lower_bound;
+        self.below_jump_lower_bound += o.below_jump_lower_bound;
         self.below_strict_lower_bound += o.below_strict_lower_bound;
         for (mine, theirs) in [
             (&mut self.final_modes, &o.final_modes),
@@ -914,6 +950,10 @@ impl ControllerTotals {
         self.control_periods_over_lower_bound = ratio(
             self.control_periods as f64,
             self.lower_bound_control_periods as f64,
+        );
+        self.control_periods_over_jump_lower_bound = ratio(
+            self.control_periods as f64,
+            self.jump_lower_bound_control_periods as f64,
         );
         self.control_periods_over_strict_lower_bound = ratio(
             self.control_periods as f64,
@@ -1339,11 +1379,14 @@ impl fmt::Display for CampaignReport {
             )?;
             writeln!(
                 f,
-                "{name}: periods {} against the strict lower bound {} ({}); runs below the lower bound {}, below the strict one {}",
+                "{name}: periods {} against the jump bound {} ({}) and the strict bound {} ({}); runs below the lower bound {}, the jump bound {}, the strict one {}",
                 t.control_periods,
+                t.jump_lower_bound_control_periods,
+                times(t.control_periods_over_jump_lower_bound),
                 t.strict_lower_bound_control_periods,
                 times(t.control_periods_over_strict_lower_bound),
                 t.below_lower_bound,
+                t.below_jump_lower_bound,
                 t.below_strict_lower_bound
             )?;
             let cover: Vec<String> = EDGES

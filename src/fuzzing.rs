@@ -169,7 +169,7 @@ pub fn expand_path(
 /// at most 0.5, positive lengths). Step lengths stay at 0.2 mm or more:
 /// the proportional budget of [`RunConfig::default_budget`] allows 8
 /// periods per mm of path.
-pub const PARAM_RANGES: [(&str, f64, f64); 22] = [
+pub const PARAM_RANGES: [(&str, f64, f64); 23] = [
     ("r_th_mm", 0.1, 20.0),
     ("epsilon_max", 0.05, 10.0),
     ("phi_max_rad", 0.01, 1.57),
@@ -192,6 +192,7 @@ pub const PARAM_RANGES: [(&str, f64, f64); 22] = [
     ("broyden_min_motion_rad", 1e-7, 1e-2),
     ("damping", 0.0, 50.0),
     ("damping_threshold", 1e-6, 0.5),
+    ("q2_reset_fraction", 0.01, 1.0),
 ];
 
 /// Parameters of `mode` with the varied ones set from `knobs` (one per
@@ -228,6 +229,7 @@ pub fn params_from_knobs(
         d.broyden_min_motion_rad,
         d.damping,
         d.damping_threshold,
+        d.q2_reset_fraction,
     ];
     let v: Vec<f64> = PARAM_RANGES
         .iter()
@@ -262,6 +264,7 @@ pub fn params_from_knobs(
         broyden_min_motion_rad: v[19],
         damping: v[20],
         damping_threshold: v[21],
+        q2_reset_fraction: v[22],
         bend: BendSettings::default(),
     }
 }
@@ -360,6 +363,7 @@ fn rust_params(p: &ControllerParams) -> String {
         broyden_min_motion_rad,
         damping,
         damping_threshold,
+        q2_reset_fraction,
         bend,
     } = p;
     let BendSettings {
@@ -383,7 +387,7 @@ fn rust_params(p: &ControllerParams) -> String {
          bend_margin_mm: {},\n        max_bends_per_target: {max_bends_per_target},\n        \
          max_estimations_per_target: {max_estimations_per_target},\n        stall_periods: {stall_periods},\n        \
          stall_progress_mm: {},\n        centring_max_rad: {},\n        broyden_min_motion_rad: {},\n        \
-         damping: {},\n        damping_threshold: {},\n        bend: BendSettings {{\n            \
+         damping: {},\n        damping_threshold: {},\n        q2_reset_fraction: {},\n        bend: BendSettings {{\n            \
          tolerance_mm: {},\n            max_iterations: {max_iterations},\n            trust_region_rad: {},\n            \
          min_trust_region_rad: {},\n            shape_change_weight: {},\n        }},\n    }}",
         f(*r_th_mm),
@@ -401,6 +405,7 @@ fn rust_params(p: &ControllerParams) -> String {
         f(*broyden_min_motion_rad),
         f(*damping),
         f(*damping_threshold),
+        f(*q2_reset_fraction),
         f(*tolerance_mm),
         f(*trust_region_rad),
         f(*min_trust_region_rad),

@@ -74,10 +74,12 @@ enum Command {
     /// Lower bounds, per path: control periods = the sum over the targets
     /// the run must track (all of a feasible path; those before the first
     /// infeasible one of a beyond path) of ceil(max(0, |x_j - x_{j-1}| -
-    /// r_th) / 3 mm), x_0 the initial end effector, 0 for a target where a
-    /// bend happened; probe moves = 4 x (1 + bends). A run that stops near
-    /// the rim of a ball can beat the period bound, so the report also gives
-    /// a strict one (2 r_th instead of r_th for every target after the
+    /// r_th) / 3 mm), x_0 the initial end effector (issue 8's bound, the
+    /// same for every controller); probe moves = 4 x (1 + bends). A bend's
+    /// jump moves the tool too, so the report also gives the jump bound (0
+    /// for a target where the run bent), and a run that stops near the rim
+    /// of a ball can beat both, so it gives a strict one (the jump bound
+    /// with 2 r_th instead of r_th for every target after the
     /// first), and counts the runs below each. The `common` rows compare the
     /// controllers on the paths every one of them ran as predicted.
     ///

@@ -219,4 +219,8 @@ fn other_arm_and_controller_contradictions() {
         &format!("{ONE_TARGET}[controller]\nphi_max_rad = 2.0\n"),
         "bad.toml:4: controller.phi_max_rad: must lie in (0, pi/2), got 2",
     );
+    rejects(
+        &format!("{ONE_TARGET}[controller]\nq2_reset_fraction = 0.0\n"),
+        "bad.toml:4: controller.q2_reset_fraction: must lie in (0, 1], got 0",
+    );
 }

@@ -183,3 +183,79 @@ fn absurd_coordinates_are_refused_at_the_edge_not_overflowed() {
     let cfg = RunConfig::new("km", vec![Vector3::new(1e6, 0.0, 0.0)]);
     assert_eq!(run(&cfg).unwrap().final_mode, KfMode::Q6);
 }
+
+/// The joints before and after the eq. 11 reset of Type 2's Q2 bend (the
+/// `q3->q1` jump that follows it), with the given semantics and fraction.
+fn q2_reset_of_type2(mode: ControllerMode, fraction: f64) -> (Summary, [f64; 4], [f64; 4]) {
+    let (path, mut params) = scenario("type2-long-line");
+    params.mode = mode;
+    params.q2_reset_fraction = fraction;
+    let mut cfg = RunConfig::new("type2", path);
+    cfg.params = params;
+    cfg.trace = hybrid_robot::automaton::TraceLevel::Full;
+    let out = run(&cfg).unwrap();
+    let s = out.report.summary;
+    let q2 = s
+        .bends
+        .iter()
+        .position(|b| b.cause == BendCause::Q2)
+        .expect("Type 2 has a Q2 bend");
+    let jump = out
+        .report
+        .trace
+        .jumps
+        .iter()
+        .filter(|j| j.edge == "q3->q1")
+        .nth(q2)
+        .expect("every bend is followed by q3->q1")
+        .clone();
+    (s, jump.before.joints, jump.after.joints)
+}
+
+#[test]
+fn eq11_moves_the_blocked_joint_to_its_middle_in_paper_mode_and_half_way_by_default() {
+    let cfg = ArmConfig::default();
+    let middle: Vec<f64> = (0..4)
+        .map(|i| 0.5 * (cfg.theta_min[i] + cfg.theta_max[i]))
+        .collect();
+    let moved = |before: &[f64; 4], after: &[f64; 4]| -> Vec<usize> {
+        (0..4)
+            .filter(|&i| (after[i] - before[i]).abs() > 1e-12)
+            .collect()
+    };
+    // The paper's semantics ignore the fraction: eq. 11 as printed.
+    let (_, before, after) = q2_reset_of_type2(ControllerMode::Paper, 0.5);
+    let joints = moved(&before, &after);
+    assert!(
+        !joints.is_empty(),
+        "eq. 11 moved no joint: {before:?} -> {after:?}"
+    );
+    for &i in &joints {
+        assert!((after[i] - middle[i]).abs() < 1e-9, "joint {i}: {after:?}");
+    }
+    // The default moves the same kind of joint half the way there.
+    let (s, before, after) = q2_reset_of_type2(ControllerMode::Default, 0.5);
+    assert_eq!(s.final_mode, "q5", "{s:?}");
+    let joints = moved(&before, &after);
+    assert!(!joints.is_empty());
+    for &i in &joints {
+        let half = before[i] + 0.5 * (middle[i] - before[i]);
+        assert!(
+            (after[i] - half).abs() < 1e-9,
+            "joint {i}: {before:?} -> {after:?}"
+        );
+    }
+    // And with the fraction at 1 the default resets as the paper does, at
+    // the price of a longer walk back.
+    let (full, before, after) = q2_reset_of_type2(ControllerMode::Default, 1.0);
+    for i in moved(&before, &after) {
+        assert!((after[i] - middle[i]).abs() < 1e-9);
+    }
+    assert_eq!(full.final_mode, "q5");
+    assert!(
+        s.control_periods < full.control_periods,
+        "half way: {} periods, to the middle: {}",
+        s.control_periods,
+        full.control_periods
+    );
+}

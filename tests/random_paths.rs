@@ -46,7 +46,7 @@ fn path_case(max_targets: usize) -> impl Strategy<Value = PathCase> {
     (
         proptest::collection::vec(piece(), 1..6),
         any::<bool>(),
-        proptest::array::uniform22(prop_oneof![1 => Just(-1.0), 1 => 0.0..=1.0f64]),
+        proptest::array::uniform23(prop_oneof![1 => Just(-1.0), 1 => 0.0..=1.0f64]),
         proptest::option::weighted(0.3, (0.0..0.5f64, any::<u64>())),
         proptest::option::weighted(0.2, (0.0..3.0f64, 0.0..1.0f64)),
     )

@@ -232,6 +232,7 @@ const TABLES: &[(&str, &[&str])] = &[
             "broyden_min_motion_rad",
             "damping",
             "damping_threshold",
+            "q2_reset_fraction",
             "r_th",
         ],
     ),

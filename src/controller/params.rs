@@ -72,6 +72,10 @@ pub struct ControllerParams {
     pub damping: f64,
     /// Default only: the conditioning of J-hat (`det / (trace/3)^3` of `J J^T`) below which damping starts.
     pub damping_threshold: f64,
+    /// Default only: after a bend caused by Q2, how far each joint that
+    /// crossed a limit moves towards its middle, as a fraction of the way
+    /// (1 is eq. 11 as printed; the paper's semantics always use 1).
+    pub q2_reset_fraction: f64,
     /// Settings of the bending optimiser (eq. 23).
     pub bend: BendSettings,
 }
@@ -99,6 +103,7 @@ impl Default for ControllerParams {
             broyden_min_motion_rad: 1e-4,
             damping: 5.0,
             damping_threshold: 1e-3,
+            q2_reset_fraction: 0.5,
             bend: BendSettings::default(),
         }
     }
@@ -151,6 +156,15 @@ impl ControllerParams {
             return Err(err(
                 "weights",
                 format!("must be non-negative numbers, got {:?}", self.weights),
+            ));
+        }
+        if !(self.q2_reset_fraction.is_finite()
+            && self.q2_reset_fraction > 0.0
+            && self.q2_reset_fraction <= 1.0)
+        {
+            return Err(err(
+                "q2_reset_fraction",
+                format!("must lie in (0, 1], got {}", self.q2_reset_fraction),
             ));
         }
         if self.probe_rad > 0.5 {

@@ -451,13 +451,20 @@ impl KfState {
     // ------------------------------------------------------------ resets (R)
 
     /// eq. 11: after a bend caused by Q2, the joints commanded past a limit
-    /// go to their middle value; otherwise x' is only measured.
+    /// go to their middle value (the paper), or under the default semantics
+    /// the fraction `q2_reset_fraction` of the way there; otherwise x' is
+    /// only measured.
     pub fn centre_blocked_joints(&mut self) {
         if self.last_bend_cause == Some(BendCause::Q2) {
+            let fraction = match self.params.mode {
+                ControllerMode::Paper => 1.0,
+                ControllerMode::Default => self.params.q2_reset_fraction,
+            };
             let mut cmd = self.theta;
             for i in 0..4 {
                 if self.commanded_past_limit[i] {
-                    cmd[i] = 0.5 * (self.theta_min[i] + self.theta_max[i]);
+                    let middle = 0.5 * (self.theta_min[i] + self.theta_max[i]);
+                    cmd[i] += fraction * (middle - cmd[i]);
                 }
             }
             self.command(cmd);
