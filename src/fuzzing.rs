@@ -490,7 +490,7 @@ fn run_monitored(cfg: &RunConfig) -> Result<Termination<KfMode>, String> {
     let aut = controller::build_automaton(&spec, &cfg.params, cfg.path.len())
         .map_err(|e| e.to_string())?;
     let arm = DeformableArm::new(cfg.arm.clone()).map_err(|e| e.to_string())?;
-    let camera = if cfg.camera_noise_mm > 0.0 {
+    let camera = if cfg.camera_noise_mm != 0.0 {
         Camera::noisy(cfg.camera_noise_mm, cfg.camera_seed).map_err(|e| e.to_string())?
     } else {
         Camera::exact()

@@ -72,6 +72,23 @@ fn verify_exits_1_when_a_check_fails() {
     let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
     assert_eq!(r.code, Some(2));
     assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
+    // A spec that names an atom with no Rust binding is bad input, and the
+    // error names that file, not the shipped one.
+    let renamed = KINEMATIC_FREE_TOML
+        .replace("name = \"NO_BEND_LEFT\"", "name = \"NO_BEND\"")
+        .replace("& NO_BEND_LEFT)", "& NO_BEND)")
+        .replace("| NO_BEND_LEFT)", "| NO_BEND)");
+    fs::write(&file, renamed).unwrap();
+    let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
+    assert_eq!(r.code, Some(2), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stderr.contains(&format!(
+            "{}: atom `NO_BEND` has no Rust binding",
+            file.display()
+        )),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]

@@ -259,3 +259,20 @@ fn eq11_moves_the_blocked_joint_to_its_middle_in_paper_mode_and_half_way_by_defa
         full.control_periods
     );
 }
+
+#[test]
+fn a_negative_or_nan_camera_noise_is_refused_not_read_as_exact() {
+    let x0 = initial_end_effector();
+    let path = vec![x0 + Vector3::new(0.0, 5.0, 0.0)];
+    for bad in [-0.5, f64::NAN, f64::NEG_INFINITY] {
+        let mut cfg = RunConfig::new("noise", path.clone());
+        cfg.camera_noise_mm = bad;
+        let err = run(&cfg)
+            .err()
+            .unwrap_or_else(|| panic!("noise {bad} accepted"));
+        assert!(err.to_string().contains("camera sigma_mm"), "{err}");
+    }
+    let mut cfg = RunConfig::new("noise", path);
+    cfg.camera_noise_mm = 0.0;
+    assert_eq!(run(&cfg).unwrap().final_mode, KfMode::Q5);
+}

@@ -106,7 +106,7 @@ fn a_spec_atom_without_a_rust_binding_is_an_error() {
     let err = build_automaton(&spec, &ControllerParams::default(), 5)
         .err()
         .unwrap();
-    assert!(matches!(err, ControllerError::Binding(_)), "{err}");
+    assert!(matches!(err, ControllerError::Binding { .. }), "{err}");
     assert!(err.to_string().contains("NO_BEND_LEFT_EITHER"), "{err}");
 }
 
@@ -124,7 +124,7 @@ fn a_rust_atom_the_spec_never_uses_is_an_error() {
         .unwrap();
     assert_eq!(
         err.to_string(),
-        "spec/kinematic-free.toml: Rust atom `NO_BEND_LEFT` is never used by the spec"
+        "k.toml: Rust atom `NO_BEND_LEFT` is never used by the spec"
     );
 }
 

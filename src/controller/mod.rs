@@ -91,8 +91,13 @@ pub enum ControllerError {
     #[error(transparent)]
     Spec(#[from] SpecError),
     /// The spec and the Rust bindings disagree.
-    #[error("spec/kinematic-free.toml: {0}")]
-    Binding(String),
+    #[error("{file}: {message}")]
+    Binding {
+        /// The specification file.
+        file: String,
+        /// What disagrees.
+        message: String,
+    },
     /// The automaton did not build.
     #[error("the automaton did not build: {0}")]
     Build(#[from] BuildError),
@@ -149,6 +154,7 @@ const VARIANTS: &[(&str, MeasureFn)] = &[
 const BUDGETS: &[&str] = &["jacobian_estimations"];
 
 fn check_bindings<'a>(
+    file: &str,
     kind: &str,
     declared: impl IntoIterator<Item = &'a str>,
     bound: impl IntoIterator<Item = &'a str>,
@@ -156,14 +162,16 @@ fn check_bindings<'a>(
     let declared: BTreeSet<&str> = declared.into_iter().collect();
     let bound: BTreeSet<&str> = bound.into_iter().collect();
     if let Some(missing) = declared.difference(&bound).next() {
-        return Err(ControllerError::Binding(format!(
-            "{kind} `{missing}` has no Rust binding"
-        )));
+        return Err(ControllerError::Binding {
+            file: file.to_string(),
+            message: format!("{kind} `{missing}` has no Rust binding"),
+        });
     }
     if let Some(unused) = bound.difference(&declared).next() {
-        return Err(ControllerError::Binding(format!(
-            "Rust {kind} `{unused}` is never used by the spec"
-        )));
+        return Err(ControllerError::Binding {
+            file: file.to_string(),
+            message: format!("Rust {kind} `{unused}` is never used by the spec"),
+        });
     }
     Ok(())
 }
@@ -179,28 +187,33 @@ pub fn build_automaton(
     params: &ControllerParams,
     targets: usize,
 ) -> Result<HybridAutomaton<KfMode, KfState>, ControllerError> {
-    let file = "spec/kinematic-free.toml";
+    let file = spec.file.as_str();
     check_bindings(
+        file,
         "atom",
         spec.atoms.iter().map(|a| a.name.as_str()),
         ATOMS.iter().map(|a| a.0),
     )?;
     check_bindings(
+        file,
         "flow",
         spec.modes.iter().filter_map(|m| m.flow.as_deref()),
         FLOWS.iter().map(|f| f.0),
     )?;
     check_bindings(
+        file,
         "reset",
         spec.resets.iter().map(|r| r.name.as_str()),
         RESETS.iter().map(|r| r.0),
     )?;
     check_bindings(
+        file,
         "variant",
         spec.variants.iter().map(|v| v.name.as_str()),
         VARIANTS.iter().map(|v| v.0),
     )?;
     check_bindings(
+        file,
         "budget",
         spec.budgets.iter().map(|b| b.name.as_str()),
         BUDGETS.iter().copied(),
@@ -208,19 +221,26 @@ pub fn build_automaton(
 
     let mut b = HybridAutomaton::<KfMode, KfState>::builder(&spec.name);
     for a in &spec.atoms {
-        let f = lookup(ATOMS, &a.name)
-            .ok_or_else(|| ControllerError::Binding(format!("atom `{}`", a.name)))?;
+        let f = lookup(ATOMS, &a.name).ok_or_else(|| ControllerError::Binding {
+            file: file.to_string(),
+            message: format!("atom `{}`", a.name),
+        })?;
         b = b.atom(&a.name, a.equation.as_deref(), &a.meaning, f);
     }
     let mode_of = |id: &str| {
-        KfMode::from_id(id).ok_or_else(|| ControllerError::Binding(format!("unknown mode `{id}`")))
+        KfMode::from_id(id).ok_or_else(|| ControllerError::Binding {
+            file: file.to_string(),
+            message: format!("unknown mode `{id}`"),
+        })
     };
     for m in &spec.modes {
         let q = mode_of(&m.id)?;
         match &m.flow {
             Some(flow) => {
-                let f = lookup(FLOWS, flow)
-                    .ok_or_else(|| ControllerError::Binding(format!("flow `{flow}`")))?;
+                let f = lookup(FLOWS, flow).ok_or_else(|| ControllerError::Binding {
+                    file: file.to_string(),
+                    message: format!("flow `{flow}`"),
+                })?;
                 b = b.mode(q, f).stay(q, spec.stay_guard(m, file)?);
             }
             None => b = b.terminal(q),
@@ -235,12 +255,17 @@ pub fn build_automaton(
         let guard = guards
             .get(&label)
             .cloned()
-            .ok_or_else(|| ControllerError::Binding(format!("guard of `{label}`")))?;
+            .ok_or_else(|| ControllerError::Binding {
+                file: file.to_string(),
+                message: format!("guard of `{label}`"),
+            })?;
         let reset = match &e.reset {
             None => Reset::identity(),
             Some(name) => {
-                let f = lookup(RESETS, name)
-                    .ok_or_else(|| ControllerError::Binding(format!("reset `{name}`")))?;
+                let f = lookup(RESETS, name).ok_or_else(|| ControllerError::Binding {
+                    file: file.to_string(),
+                    message: format!("reset `{name}`"),
+                })?;
                 Reset::new(name, f)
             }
         };
@@ -254,8 +279,10 @@ pub fn build_automaton(
         );
     }
     for v in &spec.variants {
-        let f = lookup(VARIANTS, &v.name)
-            .ok_or_else(|| ControllerError::Binding(format!("variant `{}`", v.name)))?;
+        let f = lookup(VARIANTS, &v.name).ok_or_else(|| ControllerError::Binding {
+            file: file.to_string(),
+            message: format!("variant `{}`", v.name),
+        })?;
         let edges: Vec<&str> = v.edges.iter().map(String::as_str).collect();
         b = b.variant(&v.name, &edges, f);
     }
@@ -356,7 +383,7 @@ pub fn run_with(
     cfg.params.validate()?;
     let started = std::time::Instant::now();
     let arm = DeformableArm::new(cfg.arm.clone())?;
-    let camera = if cfg.camera_noise_mm > 0.0 {
+    let camera = if cfg.camera_noise_mm != 0.0 {
         Camera::noisy(cfg.camera_noise_mm, cfg.camera_seed)?
     } else {
         Camera::exact()

@@ -167,6 +167,10 @@ pub struct ModelSpec {
     /// The holes the paper leaves, decided.
     #[serde(rename = "decision", default)]
     pub decisions: Vec<DecisionSpec>,
+    /// The file the specification was read from (named in errors; not a key
+    /// of the file).
+    #[serde(skip)]
+    pub file: String,
 }
 
 impl ModelSpec {
@@ -182,7 +186,10 @@ impl ModelSpec {
             message: e.to_string().trim_end().to_string(),
         })?;
         spec.check(file)?;
-        Ok(spec)
+        Ok(ModelSpec {
+            file: file.to_string(),
+            ..spec
+        })
     }
 
     fn check(&self, file: &str) -> Result<(), SpecError> {
