@@ -211,6 +211,12 @@ fn other_arm_and_controller_contradictions() {
         &format!("{ONE_TARGET}[arm.link1]\nspheres = 0\n"),
         "bad.toml:4: arm.link1.spheres: must be positive, got 0",
     );
+    // A count the simulator would try to allocate (24 TB of angles) is
+    // refused before anything is built (it aborted the process before).
+    rejects(
+        &format!("{ONE_TARGET}[arm.link1]\nspheres = 1000000000000\n"),
+        "bad.toml:4: arm.link1.spheres: must be at most 100, got 1000000000000",
+    );
     rejects(
         &format!("{ONE_TARGET}[controller]\nmode = \"best\"\n"),
         "bad.toml:4: controller.mode: unknown variant `best`, expected `paper` or `default`",

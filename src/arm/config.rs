@@ -197,6 +197,11 @@ fn finite(field: &str, v: f64) -> Result<(), ArmError> {
 /// The largest sphere radius or tool offset component accepted, mm.
 pub const MAX_SIZE_MM: f64 = 1_000.0;
 
+/// The most spheres a link may have. The paper's links have 10 and 5; the
+/// bound keeps every shape the simulator allocates, and every bending solve,
+/// small, whatever a file says.
+pub const MAX_SPHERES: usize = 100;
+
 fn at_most(field: &str, v: f64, max: f64) -> Result<(), ArmError> {
     if v <= max {
         Ok(())
@@ -237,6 +242,11 @@ fn validate_link(id: LinkId, link: &LinkConfig) -> Result<(), ArmError> {
     if link.spheres == 0 {
         return Err(ArmError::NoSpheres { link: id });
     }
+    at_most(
+        &format!("{id}.spheres"),
+        link.spheres as f64,
+        MAX_SPHERES as f64,
+    )?;
     let l = link.limits;
     non_negative(&format!("{id}.limits.alpha_max"), l.alpha_max)?;
     non_negative(&format!("{id}.limits.beta_max"), l.beta_max)?;
@@ -355,6 +365,10 @@ mod tests {
                 "sphere_radius_mm",
             ),
             (Box::new(|c| c.link2.spheres = 0), "link2"),
+            (
+                Box::new(|c| c.link1.spheres = MAX_SPHERES + 1),
+                "link1.spheres",
+            ),
             (
                 Box::new(|c| c.link1.limits.beta_max = -0.1),
                 "link1.limits.beta_max",
