@@ -10,6 +10,9 @@
 //! [`path_seed`]`(seed, i)` and its kind alone ([`generate_path`]), so a
 //! campaign is reproducible and any run can be replayed from that seed and
 //! kind ([`replay`], `hybrid-robot campaign --replay SEED --kind KIND`).
+//! Paths are tallied a few thousand at a time as they end, so a campaign's
+//! memory does not grow with its number of paths (only with the runs that
+//! end other than their kind predicts, which the report lists).
 //!
 //! # Shards
 //!
@@ -737,6 +740,15 @@ pub fn run_campaign(
     settings: &CampaignSettings,
     progress: &(dyn Fn() + Sync),
 ) -> Result<CampaignReport, CampaignError> {
+    run_campaign_in_chunks(settings, progress, CAMPAIGN_CHUNK)
+}
+
+/// [`run_campaign`], tallying after every `chunk` paths.
+fn run_campaign_in_chunks(
+    settings: &CampaignSettings,
+    progress: &(dyn Fn() + Sync),
+    chunk: u64,
+) -> Result<CampaignReport, CampaignError> {
     settings.validate()?;
     let kinds = settings.kinds_set();
     let controllers = settings.controllers_list();
@@ -753,23 +765,35 @@ pub fn run_campaign(
         .collect::<Result<Vec<_>, _>>()?;
     let positions = settings.shard.range(settings.paths);
     let started = std::time::Instant::now();
-    let work = || {
-        positions
-            .clone()
-            .into_par_iter()
-            .map(|pos| {
-                let index = index_of_position(pos, &kinds).unwrap_or(pos);
-                let path = generate_path(&arm, settings.seed, index, settings.targets);
-                let r = automata
-                    .iter()
-                    .map(|(m, aut)| run_path(aut, settings, start, &path, *m))
-                    .collect::<Result<Vec<_>, _>>();
-                progress();
-                r
-            })
-            .collect::<Result<Vec<Vec<PathResult>>, _>>()
+    // Paths run in chunks, each tallied as it ends, so that memory stays flat
+    // however many paths a campaign has (a run's edge counts alone take about
+    // a kilobyte); the tally adds them in index order, as one pass would.
+    let work = || -> Result<Tally, CampaignError> {
+        let mut tally = Tally::default();
+        let mut next = positions.start;
+        while next < positions.end {
+            let end = positions.end.min(next.saturating_add(chunk.max(1)));
+            let chunk = (next..end)
+                .into_par_iter()
+                .map(|pos| {
+                    let index = index_of_position(pos, &kinds).unwrap_or(pos);
+                    let path = generate_path(&arm, settings.seed, index, settings.targets);
+                    let r = automata
+                        .iter()
+                        .map(|(m, aut)| run_path(aut, settings, start, &path, *m))
+                        .collect::<Result<Vec<_>, _>>();
+                    progress();
+                    r
+                })
+                .collect::<Result<Vec<Vec<PathResult>>, _>>()?;
+            for runs in &chunk {
+                tally.add_path(runs);
+            }
+            next = end;
+        }
+        Ok(tally)
     };
-    let results = match settings.jobs {
+    let tally = match settings.jobs {
         Some(j) => rayon::ThreadPoolBuilder::new()
             .num_threads(j.max(1))
             .build()
@@ -778,8 +802,7 @@ pub fn run_campaign(
         None => work(),
     }?;
     let wall = started.elapsed().as_secs_f64();
-    let results: Vec<PathResult> = results.into_iter().flatten().collect();
-    Ok(CampaignReport::from_results(
+    Ok(tally.into_report(
         CampaignHeader {
             paths: settings.paths,
             targets: settings.targets,
@@ -789,9 +812,57 @@ pub fn run_campaign(
             shard: (!settings.shard.whole()).then_some(settings.shard),
             paths_run: positions.end - positions.start,
         },
-        &results,
         wall,
     ))
+}
+
+/// Paths run between two tallies of a campaign.
+const CAMPAIGN_CHUNK: u64 = 4096;
+
+/// A campaign's totals so far, one path at a time.
+#[derive(Default)]
+struct Tally {
+    all: Comparison,
+    common: Comparison,
+    by_kind: BTreeMap<String, Comparison>,
+    unexpected: Vec<Unexpected>,
+}
+
+impl Tally {
+    /// Adds the runs of one path, one per controller.
+    fn add_path<'a>(&mut self, runs: impl IntoIterator<Item = &'a PathResult> + Clone) {
+        let all_predicted = runs.clone().into_iter().all(|r| r.as_predicted);
+        for r in runs {
+            let c = r.controller.name().to_string();
+            self.all.controllers.entry(c.clone()).or_default().add(r);
+            if all_predicted {
+                self.common.controllers.entry(c.clone()).or_default().add(r);
+            }
+            self.by_kind
+                .entry(r.kind.name().to_string())
+                .or_default()
+                .controllers
+                .entry(c)
+                .or_default()
+                .add(r);
+            if !r.as_predicted {
+                self.unexpected.push(Unexpected::from(r));
+            }
+        }
+    }
+
+    fn into_report(mut self, header: CampaignHeader, wall_time_s: f64) -> CampaignReport {
+        self.unexpected
+            .sort_by(|a, b| (a.index, &a.controller).cmp(&(b.index, &b.controller)));
+        CampaignReport::assemble(
+            header,
+            self.all,
+            self.common,
+            self.by_kind,
+            self.unexpected,
+            wall_time_s,
+        )
+    }
 }
 
 /// What identifies a campaign (the shards of one campaign share it but for
@@ -1113,36 +1184,16 @@ pub struct CampaignReport {
 impl CampaignReport {
     /// Aggregates a set of per-path results.
     pub fn from_results(header: CampaignHeader, results: &[PathResult], wall_time_s: f64) -> Self {
-        let mut all = Comparison::default();
-        let mut common = Comparison::default();
-        let mut by_kind: BTreeMap<String, Comparison> = BTreeMap::new();
-        // Paths (by index and seed) on which every controller ran as predicted.
-        let mut all_predicted: BTreeMap<(Option<u64>, u64), bool> = BTreeMap::new();
+        // The runs of each path (by index and seed), in the order given.
+        let mut paths: BTreeMap<(Option<u64>, u64), Vec<&PathResult>> = BTreeMap::new();
         for r in results {
-            let ok = all_predicted.entry((r.index, r.seed)).or_insert(true);
-            *ok &= r.as_predicted;
+            paths.entry((r.index, r.seed)).or_default().push(r);
         }
-        for r in results {
-            let c = r.controller.name().to_string();
-            all.controllers.entry(c.clone()).or_default().add(r);
-            if all_predicted.get(&(r.index, r.seed)) == Some(&true) {
-                common.controllers.entry(c.clone()).or_default().add(r);
-            }
-            by_kind
-                .entry(r.kind.name().to_string())
-                .or_default()
-                .controllers
-                .entry(c)
-                .or_default()
-                .add(r);
+        let mut tally = Tally::default();
+        for runs in paths.values() {
+            tally.add_path(runs.iter().copied());
         }
-        let mut unexpected: Vec<Unexpected> = results
-            .iter()
-            .filter(|r| !r.as_predicted)
-            .map(Unexpected::from)
-            .collect();
-        unexpected.sort_by(|a, b| (a.index, &a.controller).cmp(&(b.index, &b.controller)));
-        CampaignReport::assemble(header, all, common, by_kind, unexpected, wall_time_s)
+        tally.into_report(header, wall_time_s)
     }
 
     fn assemble(
@@ -1446,6 +1497,47 @@ impl fmt::Display for CampaignReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The report with every wall-time field set to 0.
+    fn without_wall_times(mut r: CampaignReport) -> CampaignReport {
+        fn clear(c: &mut Comparison) {
+            c.controllers
+                .values_mut()
+                .for_each(|t| t.wall_time_ms = 0.0);
+            c.ratio.remove("wall_time_ms");
+        }
+        r.wall_time_s = 0.0;
+        r.paths_per_second = 0.0;
+        r.controllers
+            .values_mut()
+            .for_each(|t| t.wall_time_ms = 0.0);
+        r.ratio.remove("wall_time_ms");
+        clear(&mut r.common);
+        r.by_kind.values_mut().for_each(clear);
+        r
+    }
+
+    #[test]
+    fn tallying_in_chunks_gives_the_report_of_one_pass() {
+        let settings = CampaignSettings {
+            paths: 11,
+            targets: 6,
+            seed: 3,
+            controllers: vec![ControllerMode::Paper, ControllerMode::Default],
+            ..CampaignSettings::default()
+        };
+        let whole = run_campaign_in_chunks(&settings, &|| {}, u64::MAX).unwrap();
+        assert_eq!(whole.header.paths_run, 11);
+        assert_eq!(whole.controllers["paper"].paths, 11);
+        for chunk in [1, 4, 11] {
+            let chunked = run_campaign_in_chunks(&settings, &|| {}, chunk).unwrap();
+            assert_eq!(
+                without_wall_times(chunked),
+                without_wall_times(whole.clone()),
+                "chunk {chunk}"
+            );
+        }
+    }
 
     #[test]
     fn shards_partition_the_path_set() {
