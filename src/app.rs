@@ -522,8 +522,9 @@ pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError
         })?;
         let r: CampaignReport = serde_json::from_str(&text).map_err(|e| {
             AppError::BadInput(format!(
-                "{}: not a campaign report (from `campaign --json`): {e}",
-                f.display()
+                "{}: not a campaign report (from `campaign --json`): {}",
+                f.display(),
+                crate::text::one_line(&e.to_string())
             ))
         })?;
         reports.push(r);

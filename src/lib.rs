@@ -77,6 +77,7 @@ pub mod output;
 pub mod scenario;
 pub mod solver;
 pub mod strategies;
+mod text;
 pub mod urdf;
 pub mod verify;
 

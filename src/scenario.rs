@@ -70,6 +70,7 @@
 //! Non-finite numbers (TOML accepts `nan` and `inf`) are rejected anywhere in
 //! the file, the override tables included.
 
+use crate::text::one_line;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -94,8 +95,8 @@ pub struct Location {
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.line {
-            Some(line) => write!(f, "{}:{line}", self.file.display()),
-            None => write!(f, "{}", self.file.display()),
+            Some(line) => write!(f, "{}:{line}", one_line(&self.file.display().to_string())),
+            None => write!(f, "{}", one_line(&self.file.display().to_string())),
         }
     }
 }
@@ -104,7 +105,7 @@ impl fmt::Display for Location {
 #[derive(Debug, Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{}: cannot read the scenario file: {source}", file.display())]
+    #[error("{}: cannot read the scenario file: {source}", one_line(&file.display().to_string()))]
     Read {
         /// The file.
         file: PathBuf,
@@ -112,7 +113,7 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
     /// The file is not valid TOML.
-    #[error("{at}: malformed TOML: {message}")]
+    #[error("{at}: malformed TOML: {}", one_line(message))]
     Syntax {
         /// Where.
         at: Location,
@@ -120,7 +121,11 @@ pub enum ScenarioError {
         message: String,
     },
     /// A key that the scenario (or the overridden struct) does not have.
-    #[error("{at}: {field}: unknown key (expected one of: {expected})")]
+    #[error(
+        "{at}: {}: unknown key (expected one of: {})",
+        one_line(field),
+        one_line(expected)
+    )]
     UnknownKey {
         /// Where.
         at: Location,
@@ -130,7 +135,7 @@ pub enum ScenarioError {
         expected: String,
     },
     /// A required key is absent.
-    #[error("{at}: {field}: missing")]
+    #[error("{at}: {}: missing", one_line(field))]
     Missing {
         /// Where (the enclosing table).
         at: Location,
@@ -138,7 +143,7 @@ pub enum ScenarioError {
         field: String,
     },
     /// A value of the wrong type.
-    #[error("{at}: {field}: {message}")]
+    #[error("{at}: {}: {}", one_line(field), one_line(message))]
     WrongType {
         /// Where.
         at: Location,
@@ -148,7 +153,11 @@ pub enum ScenarioError {
         message: String,
     },
     /// `nan`, `inf` or a float too large for `f64`.
-    #[error("{at}: {field}: must be a finite number, got {value}")]
+    #[error(
+        "{at}: {}: must be a finite number, got {}",
+        one_line(field),
+        one_line(value)
+    )]
     NonFinite {
         /// Where.
         at: Location,
@@ -160,7 +169,7 @@ pub enum ScenarioError {
     /// A value of the right type outside its allowed range, or values that
     /// contradict each other (also used for the messages of the arm's and
     /// the controller's own `validate()`, see [`Source::invalid`]).
-    #[error("{at}: {field}: {message}")]
+    #[error("{at}: {}: {}", one_line(field), one_line(message))]
     Invalid {
         /// Where.
         at: Location,

@@ -282,6 +282,12 @@ fn merge_refuses_reports_that_do_not_make_one_campaign() {
         "{}",
         r.stderr
     );
+    // A key with a newline in it stays on the error's one line.
+    std::fs::write(d.join("newline.json"), "{\"a\\nb\": 1}").unwrap();
+    let r = hybrid_robot(d, &["campaign", "merge", "newline.json"]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    assert!(r.stderr.contains("unknown field `a\\nb`"), "{}", r.stderr);
     let r = hybrid_robot(d, &["campaign", "merge", "nope.json"]);
     assert_eq!(r.code, Some(2));
     assert!(

@@ -221,6 +221,11 @@ fn other_arm_and_controller_contradictions() {
         &format!("{ONE_TARGET}[controller]\nmode = \"best\"\n"),
         "bad.toml:4: controller.mode: unknown variant `best`, expected `paper` or `default`",
     );
+    // A newline in the value is escaped: the error stays on one line.
+    rejects(
+        &format!("{ONE_TARGET}[controller]\nmode = \"a\\nb\"\n"),
+        "bad.toml:4: controller.mode: unknown variant `a\\nb`, expected `paper` or `default`",
+    );
     rejects(
         &format!("{ONE_TARGET}[controller]\nphi_max_rad = 2.0\n"),
         "bad.toml:4: controller.phi_max_rad: must lie in (0, pi/2), got 2",

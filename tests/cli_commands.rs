@@ -72,6 +72,20 @@ fn verify_exits_1_when_a_check_fails() {
     let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
     assert_eq!(r.code, Some(2));
     assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
+    // A key with a newline in it is named on the one line of the error,
+    // with the line of the file.
+    fs::write(&file, "name = \"k\"\n\"a\\nb\" = 1\n").unwrap();
+    let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
+    assert_eq!(r.code, Some(2));
+    assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    assert!(
+        r.stderr.starts_with(&format!(
+            "error: {}:2: unknown field `a\\nb`",
+            file.display()
+        )),
+        "{}",
+        r.stderr
+    );
     // A spec that names an atom with no Rust binding is bad input, and the
     // error names that file, not the shipped one.
     let renamed = KINEMATIC_FREE_TOML

@@ -231,3 +231,25 @@ fn f7_an_empty_key_is_named() {
         ScenarioVerdict::Rejected(_)
     ));
 }
+
+/// scenario_file, crash-4170efefe735987f9e4afcdd917d8730bf8ecc88: a string
+/// with a newline in it, quoted back by serde's "unknown variant" message,
+/// split the error over two lines; control characters are now escaped.
+#[test]
+fn f8_a_newline_in_a_quoted_string_stays_escaped() {
+    let case = ScenarioCase {
+        text: "name = \"line\"\n[[path.generator]]\nshape = \"rr# n\\n\"\n".to_string(),
+    };
+    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
+        panic!("an unknown shape must be refused");
+    };
+    assert!(msg.contains("unknown variant `rr# n\\n`"), "{msg}");
+    // The same through a key: `"a\nb" = 1`.
+    let case = ScenarioCase {
+        text: "\"a\\nb\" = 1\n".to_string(),
+    };
+    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
+        panic!("an unknown key must be refused");
+    };
+    assert!(msg.starts_with("fuzz.toml:1: a\\nb: unknown key"), "{msg}");
+}

@@ -91,7 +91,7 @@ pub enum ControllerError {
     #[error(transparent)]
     Spec(#[from] SpecError),
     /// The spec and the Rust bindings disagree.
-    #[error("{file}: {message}")]
+    #[error("{}: {}", crate::text::one_line(file), crate::text::one_line(message))]
     Binding {
         /// The specification file.
         file: String,

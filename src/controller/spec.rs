@@ -3,6 +3,7 @@
 //! module) binds its names to Rust functions.
 
 use crate::automaton::Guard;
+use crate::text::{line_of, one_line};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -13,15 +14,22 @@ pub const KINEMATIC_FREE_TOML: &str = include_str!("../../spec/kinematic-free.to
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SpecError {
     /// The TOML does not parse or does not have the expected shape.
-    #[error("{file}: {message}")]
+    #[error("{}{}: {}", one_line(file), line.map(|l| format!(":{l}")).unwrap_or_default(), one_line(message))]
     Toml {
         /// The file.
         file: String,
+        /// The 1-based line the reader pointed at, when it did.
+        line: Option<usize>,
         /// What the TOML reader said.
         message: String,
     },
     /// A guard expression does not parse.
-    #[error("{file}: guard of edge `{edge}`: {message}")]
+    #[error(
+        "{}: guard of edge `{}`: {}",
+        one_line(file),
+        one_line(edge),
+        one_line(message)
+    )]
     Guard {
         /// The file.
         file: String,
@@ -31,7 +39,7 @@ pub enum SpecError {
         message: String,
     },
     /// A name is used but not declared, declared twice, or has no Rust binding.
-    #[error("{file}: {message}")]
+    #[error("{}: {}", one_line(file), one_line(message))]
     Name {
         /// The file.
         file: String,
@@ -183,7 +191,8 @@ impl ModelSpec {
     pub fn from_toml_str(text: &str, file: &str) -> Result<ModelSpec, SpecError> {
         let spec: ModelSpec = toml::from_str(text).map_err(|e| SpecError::Toml {
             file: file.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            line: e.span().map(|s| line_of(text, s.start)),
+            message: e.message().trim().to_string(),
         })?;
         spec.check(file)?;
         Ok(ModelSpec {
