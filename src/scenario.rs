@@ -399,9 +399,34 @@ impl Source {
     }
 }
 
+/// The dotted path of `key` in the table at `prefix`, the key written as
+/// TOML would: bare when it is a bare key, quoted otherwise (so that `' '`,
+/// `'a.b'` and `"a\nb"` are named unambiguously, on one line).
 fn join_key(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() {
+    let bare = !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    let key = if bare {
         key.to_string()
+    } else {
+        let mut quoted = String::from("\"");
+        for c in key.chars() {
+            match c {
+                '"' => quoted.push_str("\\\""),
+                '\\' => quoted.push_str("\\\\"),
+                '\n' => quoted.push_str("\\n"),
+                '\t' => quoted.push_str("\\t"),
+                '\r' => quoted.push_str("\\r"),
+                c if c.is_control() => quoted.push_str(&format!("\\u{:04X}", c as u32)),
+                c => quoted.push(c),
+            }
+        }
+        quoted.push('"');
+        quoted
+    };
+    if prefix.is_empty() {
+        key
     } else {
         format!("{prefix}.{key}")
     }
@@ -1140,13 +1165,13 @@ fn coerce(
     })
 }
 
-/// A field path as a message shows it: an empty key is spelt `''`, as TOML
-/// writes it, so that the message still names a field.
+/// A field path as a message shows it: an empty one is spelt `""`, as TOML
+/// writes an empty key, so that the message still names a field.
 fn shown_key(field: String) -> String {
     if field.is_empty() {
-        "''".to_string()
+        "\"\"".to_string()
     } else if let Some(parent) = field.strip_suffix('.') {
-        format!("{parent}.''")
+        format!("{parent}.\"\"")
     } else {
         field
     }
@@ -1181,6 +1206,17 @@ mod tests {
             Some(([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]))
         );
         assert!(plane_axes([0.0, 0.0, 0.0]).is_none());
+    }
+
+    #[test]
+    fn keys_that_are_not_bare_are_quoted_in_paths() {
+        assert_eq!(join_key("", "controller"), "controller");
+        assert_eq!(join_key("arm", "link-1_b"), "arm.link-1_b");
+        assert_eq!(join_key("", ""), "\"\"");
+        assert_eq!(join_key("arm", " "), "arm.\" \"");
+        assert_eq!(join_key("", "a.b"), "\"a.b\"");
+        assert_eq!(join_key("", "a\nb\"\\"), "\"a\\nb\\\"\\\\\"");
+        assert_eq!(join_key("", "\u{7}é"), "\"\\u0007é\"");
     }
 
     #[test]

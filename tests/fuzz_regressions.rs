@@ -220,16 +220,16 @@ fn f4_coordinates_beyond_the_edge_are_refused_cleanly() {
 }
 
 /// scenario_file, crash-64caa82301770044e7d9a973f2fa12e8cc407afe: an empty
-/// key (`''=1`) gave an error naming an empty field; it is now spelt `''`.
+/// key (`''=1`) gave an error naming an empty field; it is now spelt `""`.
 #[test]
 fn f7_an_empty_key_is_named() {
     let case = ScenarioCase {
         text: "''=1".to_string(),
     };
-    assert!(matches!(
-        replay_scenario(case),
-        ScenarioVerdict::Rejected(_)
-    ));
+    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
+        panic!("an unknown key must be refused");
+    };
+    assert!(msg.starts_with("fuzz.toml:1: \"\": unknown key"), "{msg}");
 }
 
 /// scenario_file, crash-4170efefe735987f9e4afcdd917d8730bf8ecc88: a string
@@ -251,5 +251,22 @@ fn f8_a_newline_in_a_quoted_string_stays_escaped() {
     let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
         panic!("an unknown key must be refused");
     };
-    assert!(msg.starts_with("fuzz.toml:1: a\\nb: unknown key"), "{msg}");
+    assert!(
+        msg.starts_with("fuzz.toml:1: \"a\\nb\": unknown key"),
+        "{msg}"
+    );
+}
+
+/// scenario_file, after F8 was fixed: a key of one space (`' '=''`) was
+/// named as a blank field. A key that is not a bare key is now named as
+/// TOML quotes it: `" "`.
+#[test]
+fn f9_a_blank_key_is_named_quoted() {
+    let case = ScenarioCase {
+        text: "# Type , e in the\n' '=''".to_string(),
+    };
+    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
+        panic!("an unknown key must be refused");
+    };
+    assert!(msg.starts_with("fuzz.toml:2: \" \": unknown key"), "{msg}");
 }
