@@ -33,6 +33,16 @@ fn replay_scenario(case: ScenarioCase) -> ScenarioVerdict {
     check_scenario_text(&case.text).unwrap_or_else(|e| panic!("{e}\n{case:?}"))
 }
 
+/// Replays a scenario case that must be refused; returns the message.
+fn rejected(text: &str) -> String {
+    match replay_scenario(ScenarioCase {
+        text: text.to_string(),
+    }) {
+        ScenarioVerdict::Rejected(msg) => msg,
+        other => panic!("{text:?} must be refused, got {other:?}"),
+    }
+}
+
 /// The paper's parameters, as a reproducer spells them.
 fn paper_defaults(mode: ControllerMode, phi_max_rad: f64, weights: [f64; 4]) -> ControllerParams {
     ControllerParams {
@@ -223,12 +233,7 @@ fn f4_coordinates_beyond_the_edge_are_refused_cleanly() {
 /// key (`''=1`) gave an error naming an empty field; it is now spelt `""`.
 #[test]
 fn f7_an_empty_key_is_named() {
-    let case = ScenarioCase {
-        text: "''=1".to_string(),
-    };
-    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
-        panic!("an unknown key must be refused");
-    };
+    let msg = rejected("''=1");
     assert!(msg.starts_with("fuzz.toml:1: \"\": unknown key"), "{msg}");
 }
 
@@ -237,20 +242,10 @@ fn f7_an_empty_key_is_named() {
 /// split the error over two lines; control characters are now escaped.
 #[test]
 fn f8_a_newline_in_a_quoted_string_stays_escaped() {
-    let case = ScenarioCase {
-        text: "name = \"line\"\n[[path.generator]]\nshape = \"rr# n\\n\"\n".to_string(),
-    };
-    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
-        panic!("an unknown shape must be refused");
-    };
+    let msg = rejected("name = \"line\"\n[[path.generator]]\nshape = \"rr# n\\n\"\n");
     assert!(msg.contains("unknown variant `rr# n\\n`"), "{msg}");
     // The same through a key: `"a\nb" = 1`.
-    let case = ScenarioCase {
-        text: "\"a\\nb\" = 1\n".to_string(),
-    };
-    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
-        panic!("an unknown key must be refused");
-    };
+    let msg = rejected("\"a\\nb\" = 1\n");
     assert!(
         msg.starts_with("fuzz.toml:1: \"a\\nb\": unknown key"),
         "{msg}"
@@ -262,11 +257,6 @@ fn f8_a_newline_in_a_quoted_string_stays_escaped() {
 /// TOML quotes it: `" "`.
 #[test]
 fn f9_a_blank_key_is_named_quoted() {
-    let case = ScenarioCase {
-        text: "# Type , e in the\n' '=''".to_string(),
-    };
-    let ScenarioVerdict::Rejected(msg) = replay_scenario(case) else {
-        panic!("an unknown key must be refused");
-    };
+    let msg = rejected("# Type , e in the\n' '=''");
     assert!(msg.starts_with("fuzz.toml:2: \" \": unknown key"), "{msg}");
 }
