@@ -4,8 +4,10 @@
 //! State `x = [T, tau]` (temperature, time in mode). Heating drives `T`
 //! towards the heater's temperature, idling towards the room's. Heating
 //! stops when `T >= 22` (edge `reached`) or, for a weak heater, after 60 s
-//! below 22 (edge `timeout`, guard `TIMEOUT & BELOW_MAX`); heating starts
-//! again when `T <= 18`. The guards `HOT` and `TIMEOUT & BELOW_MAX` overlap
+//! below 22 and above 18 (edge `timeout`, guard `TIMEOUT & BELOW_MAX &
+//! ABOVE_MIN`: idling below 18 would be outside the idle mode's range, so a
+//! heater that has not reached 18 keeps heating); heating starts again when
+//! `T <= 18`. The guards `HOT` and `TIMEOUT & BELOW_MAX` overlap
 //! symbolically (all three atoms true) but not on any state: the LP shows
 //! `T >= 22 & T < 22` empty. Likewise the stay conditions cover the gaps.
 //!
@@ -76,8 +78,7 @@ pub fn model(heater: f64) -> HybridAutomaton<Thermo, [f64; 2]> {
         .linear_atom("COLD", None, vec![1.0, 0.0], Cmp::Le, T_MIN)
         .linear_atom("ABOVE_MIN", None, vec![1.0, 0.0], Cmp::Gt, T_MIN)
         .linear_atom("TIMEOUT", None, vec![0.0, 1.0], Cmp::Ge, TIMEOUT)
-        .linear_atom("IN_TIME", None, vec![0.0, 1.0], Cmp::Lt, TIMEOUT)
-        .stay(Thermo::Heating, guard("BELOW_MAX & IN_TIME"))
+        .stay(Thermo::Heating, guard("BELOW_MAX"))
         .stay(Thermo::Idle, guard("ABOVE_MIN"))
         .edge(
             "reached",
@@ -91,7 +92,7 @@ pub fn model(heater: f64) -> HybridAutomaton<Thermo, [f64; 2]> {
             "timeout",
             Thermo::Heating,
             Thermo::Idle,
-            guard("TIMEOUT & BELOW_MAX"),
+            guard("TIMEOUT & BELOW_MAX & ABOVE_MIN"),
             restart(),
             None,
         )

@@ -959,7 +959,7 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
     let step = hybrid_automaton::sx::simulate::step_of(&m);
     let (aut, _) = m
         .system
-        .automaton(step, step * 1e-7)
+        .automaton_to_verify(step, step * 1e-7)
         .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
     let report = verify::verify(&aut, &VerifyOptions::new());
     let stdout = if json {

@@ -27,8 +27,10 @@ fuzz_target!(|data: &[u8]| {
     if model.system.modes.len() > 8 || model.system.variables.len() > 8 {
         return;
     }
-    if let Ok((aut, _)) = model.system.automaton(0.01, 1e-8) {
+    if let Ok((aut, _)) = model.system.automaton_to_verify(0.01, 1e-8) {
         let _ = verify::verify(&aut, &VerifyOptions::new());
+    }
+    if model.system.automaton(0.01, 1e-8).is_ok() {
         hybrid_robot_fuzz::run_briefly(&model);
     }
 });

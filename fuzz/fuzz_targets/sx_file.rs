@@ -38,6 +38,9 @@ fuzz_target!(|data: &[u8]| {
     };
     let _ = model.system.to_sx_xml();
     let _ = model.problem.to_sx_cfg(&model.system);
+    // The automaton to verify gates each edge by its target's invariant
+    // (substituted with the reset): built here so that path is fuzzed too.
+    let _ = model.system.automaton_to_verify(0.01, 1e-8);
     if model.system.automaton(0.01, 1e-8).is_ok() && model.system.modes.len() <= 8 {
         hybrid_robot_fuzz::run_briefly(&model);
     }

@@ -1,7 +1,8 @@
 //! Running imported SX models: the bouncing ball's bounce times against
 //! the closed form, the water tank's synchronised switching, the
-//! thermostat's verdicts, and the disjointness check on overlapping
-//! may-guards.
+//! thermostat's verdicts, the disjointness check on overlapping
+//! may-guards (decided within the invariants), and SpaceEx's rule that a
+//! jump needs its target's invariant.
 
 use hybrid_automaton::sx::simulate::{SimSettings, simulate};
 use hybrid_automaton::sx::{SxConfig, SxFile, SxModel};
@@ -131,7 +132,7 @@ fn the_thermostat_runs_from_every_vertex_and_random_point() {
 #[test]
 fn the_thermostat_guards_are_disjoint_within_their_modes() {
     let m = load("thermostat");
-    let (h, _) = m.system.automaton(0.1, 1e-7).unwrap();
+    let (h, _) = m.system.automaton_to_verify(0.1, 1e-7).unwrap();
     let report = verify::verify(&h, &VerifyOptions::new());
     for mode in ["heating", "idle"] {
         let c = report
@@ -157,7 +158,7 @@ fn overlapping_may_guards_are_reported_as_nondeterminism() {
   </component>
 </sspaceex>"#;
     let m = SxModel::import(&SxFile::parse("m.xml", xml).unwrap(), None, None).unwrap();
-    let (h, _) = m.system.automaton(0.01, 1e-9).unwrap();
+    let (h, _) = m.system.automaton_to_verify(0.01, 1e-9).unwrap();
     let report = verify::verify(&h, &VerifyOptions::new());
     let c = report.find(CheckKind::Disjointness, "mode `a`").unwrap();
     assert_eq!(c.verdict, Verdict::Fail, "{c:?}");
@@ -183,7 +184,7 @@ fn an_overlap_witness_uses_the_files_names_and_satisfies_both_guards() {
   </component>
 </sspaceex>"#;
     let m = SxModel::import(&SxFile::parse("m.xml", xml).unwrap(), None, None).unwrap();
-    let (h, _) = m.system.automaton(0.01, 1e-9).unwrap();
+    let (h, _) = m.system.automaton_to_verify(0.01, 1e-9).unwrap();
     assert_eq!(h.variables(), ["x", "y"]);
     let report = verify::verify(&h, &VerifyOptions::new());
     let c = report.find(CheckKind::Disjointness, "mode `a`").unwrap();
@@ -195,4 +196,124 @@ fn an_overlap_witness_uses_the_files_names_and_satisfies_both_guards() {
     let point = &json["witnesses"][0]["point"];
     let (x, y) = (point["x"].as_f64().unwrap(), point["y"].as_f64().unwrap());
     assert!(x >= 1.0 && y >= 1.0, "{point}");
+}
+
+/// A model of one component `c` over `x`, `y` with `body` (locations and
+/// transitions) and the `.cfg` text `cfg`, if any.
+fn one_component(body: &str, cfg: Option<&str>) -> SxModel {
+    let xml = format!(
+        r#"<?xml version="1.0"?>
+<sspaceex version="0.2" math="SpaceEx">
+  <component id="c">
+    <param name="x" type="real" local="false" d1="1" d2="1" dynamics="any"/>
+    <param name="y" type="real" local="false" d1="1" d2="1" dynamics="any"/>
+    {body}
+  </component>
+</sspaceex>"#
+    );
+    let cfg = cfg.map(|text| SxConfig::parse("m.cfg", text).unwrap());
+    SxModel::import(&SxFile::parse("m.xml", &xml).unwrap(), cfg.as_ref(), None).unwrap()
+}
+
+fn verified(m: &SxModel) -> verify::Report {
+    let (h, _) = m.system.automaton_to_verify(0.01, 1e-9).unwrap();
+    verify::verify(&h, &VerifyOptions::new())
+}
+
+#[test]
+fn guards_that_overlap_only_outside_the_invariant_are_disjoint_and_inside_fail() {
+    // x >= 1.5 and y >= 1.5 meet only where x + y >= 3, outside a's
+    // invariant x + y <= 2.
+    let outside = one_component(
+        r#"<location id="1" name="a"><invariant>x + y &lt;= 2</invariant><flow>x' == 1 &amp; y' == 1</flow></location>
+    <location id="2" name="b"><flow>x' == 0 &amp; y' == 0</flow></location>
+    <location id="3" name="d"><flow>x' == 0 &amp; y' == 0</flow></location>
+    <transition source="1" target="2"><guard>x &gt;= 1.5</guard></transition>
+    <transition source="1" target="3"><guard>y &gt;= 1.5</guard></transition>"#,
+        None,
+    );
+    let report = verified(&outside);
+    let c = report.find(CheckKind::Disjointness, "mode `a`").unwrap();
+    assert_eq!(c.verdict, Verdict::Pass, "{c}");
+    assert!(c.summary.contains("within the invariant"), "{c}");
+    // The same guards over every state (the automaton that runs declares
+    // no invariant) overlap: the invariant is what makes them disjoint.
+    let (run, _) = outside.system.automaton(0.01, 1e-9).unwrap();
+    let everywhere = verify::verify(&run, &VerifyOptions::new());
+    let c = everywhere
+        .find(CheckKind::Disjointness, "mode `a`")
+        .unwrap();
+    assert_eq!(c.verdict, Verdict::Fail, "{c}");
+
+    // x >= 1 and x <= 1 meet on the segment x = 1 inside 0 <= y <= 1.
+    let face = one_component(
+        r#"<location id="1" name="a"><invariant>x &lt;= 3 &amp; y &gt;= 0 &amp; y &lt;= 1</invariant><flow>x' == 1 &amp; y' == 0</flow></location>
+    <location id="2" name="b"><flow>x' == 0 &amp; y' == 0</flow></location>
+    <location id="3" name="d"><flow>x' == 0 &amp; y' == 0</flow></location>
+    <transition source="1" target="2"><guard>x &gt;= 1</guard></transition>
+    <transition source="1" target="3"><guard>x &lt;= 1</guard></transition>"#,
+        None,
+    );
+    let report = verified(&face);
+    let c = report.find(CheckKind::Disjointness, "mode `a`").unwrap();
+    assert_eq!(c.verdict, Verdict::Fail, "{c}");
+    let json = serde_json::to_value(c).unwrap();
+    let w = &json["witnesses"][0];
+    assert_eq!(w["exact"], true, "{json}");
+    let (x, y) = (
+        w["point"]["x"].as_f64().unwrap(),
+        w["point"]["y"].as_f64().unwrap(),
+    );
+    // On the face, inside the invariant, by direct evaluation.
+    assert_eq!(x, 1.0, "{w}");
+    assert!((0.0..=1.0).contains(&y), "{w}");
+}
+
+#[test]
+fn a_transition_without_a_guard_waits_for_its_targets_invariant() {
+    // SpaceEx may jump from a to b only where b's invariant x >= 1 holds
+    // after the jump; x grows at rate 1 from 0, so the jump is at t = 1.
+    let m = one_component(
+        r#"<location id="1" name="a"><invariant>x &lt;= 2</invariant><flow>x' == 1 &amp; y' == 0</flow></location>
+    <location id="2" name="b"><invariant>x &gt;= 1</invariant><flow>x' == 1 &amp; y' == 0</flow></location>
+    <transition source="1" target="2"></transition>"#,
+        Some(
+            "initially = \"loc(c) == a & x == 0 & y == 0\"\ntime-horizon = 3\nsampling-time = 0.01",
+        ),
+    );
+    let runs = simulate(
+        &m,
+        SimSettings {
+            samples: 0,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    assert_eq!(runs.len(), 1);
+    let run = &runs[0];
+    assert_eq!(run.modes, ["a", "b"], "{run:?}");
+    let (t, _) = run.jumps[0];
+    assert!((t - 1.0).abs() < 1e-5, "jumped at {t}");
+    // Verified: the landing is part of the edge, so the jump is consistent
+    // and the edge is not dead.
+    let report = verified(&m);
+    for kind in [CheckKind::JumpConsistency, CheckKind::DeadEdge] {
+        let c = report.find(kind, "edge `to_b`").unwrap();
+        assert_eq!(c.verdict, Verdict::Pass, "{c}");
+    }
+}
+
+#[test]
+fn an_edge_that_can_never_land_in_its_target_is_dead() {
+    // The reset puts x at 5, outside b's invariant x <= 1: under SpaceEx's
+    // rule the transition can never be taken.
+    let m = one_component(
+        r#"<location id="1" name="a"><invariant>x &lt;= 2</invariant><flow>x' == 1 &amp; y' == 0</flow></location>
+    <location id="2" name="b"><invariant>x &lt;= 1</invariant><flow>x' == 0 &amp; y' == 0</flow></location>
+    <transition source="1" target="2"><guard>x &gt;= 1</guard><assignment>x := 5</assignment></transition>"#,
+        None,
+    );
+    let report = verified(&m);
+    let c = report.find(CheckKind::DeadEdge, "edge `to_b`").unwrap();
+    assert_eq!(c.verdict, Verdict::Fail, "{c}");
 }

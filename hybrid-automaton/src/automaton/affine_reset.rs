@@ -70,10 +70,13 @@ impl AffineMap {
     /// executor and the verifier alike.
     pub fn apply_into(&self, x: &[f64], out: &mut Vec<f64>) {
         out.clear();
-        for (row, c) in self.rows.iter().zip(&self.offset) {
-            let s: f64 = row.iter().zip(x).map(|(a, x)| a * x).sum();
-            out.push(s + c);
-        }
+        out.extend((0..self.offset.len()).map(|i| self.apply_row(i, x)));
+    }
+
+    /// Row `i` of `A x + c`, evaluated as [`AffineMap::apply_into`] does.
+    pub fn apply_row(&self, i: usize, x: &[f64]) -> f64 {
+        let s: f64 = self.rows[i].iter().zip(x).map(|(a, x)| a * x).sum();
+        s + self.offset[i]
     }
 
     /// `A x + c`.
@@ -219,6 +222,33 @@ impl<X> Reset<X> {
         });
         r.affine = Some(map);
         r
+    }
+
+    /// A reset `f` that is affine in some of the reals: row `i` of `map`
+    /// is the new value of real `i` where `known[i]`, and `f` must compute
+    /// those rows as [`AffineMap::apply_row`] does (the other rows of `map`
+    /// are not read). The verifier pulls a linear target invariant back
+    /// through the known rows when the invariant reads only those reals.
+    pub fn partly_affine(
+        name: &str,
+        map: AffineMap,
+        known: Vec<bool>,
+        f: impl Fn(&mut X) + Send + Sync + 'static,
+    ) -> Self {
+        let mut r = Reset::new(name, f);
+        r.partial = Some(Arc::new((map, known)));
+        r
+    }
+
+    /// The rows of the reset known as affine data: the whole map of a
+    /// [`Reset::affine`] (`None` for which rows: all of them), or the known
+    /// rows of a [`Reset::partly_affine`].
+    pub(crate) fn affine_rows(&self) -> Option<(&AffineMap, Option<&[bool]>)> {
+        match (&self.affine, &self.partial) {
+            (Some(m), _) => Some((m, None)),
+            (None, Some(p)) => Some((&p.0, Some(&p.1))),
+            (None, None) => None,
+        }
     }
 
     /// The affine map of a reset built with [`Reset::affine`] (the identity

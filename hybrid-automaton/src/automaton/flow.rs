@@ -169,6 +169,10 @@ pub struct Reset<X> {
     map: Option<ResetMap<X>>,
     /// The map as data, for resets built with [`Reset::affine`].
     pub(crate) affine: Option<Arc<super::affine_reset::AffineMap>>,
+    /// The rows known as affine data of a reset that is affine in some of
+    /// the reals only ([`Reset::partly_affine`]): the map, and which rows
+    /// are the reset's own.
+    pub(crate) partial: Option<Arc<(super::affine_reset::AffineMap, Vec<bool>)>>,
 }
 
 impl<X> Reset<X> {
@@ -178,6 +182,7 @@ impl<X> Reset<X> {
             name: "id".to_string(),
             map: None,
             affine: None,
+            partial: None,
         }
     }
 
@@ -187,6 +192,7 @@ impl<X> Reset<X> {
             name: name.to_string(),
             map: Some(Arc::new(f)),
             affine: None,
+            partial: None,
         }
     }
 
@@ -220,6 +226,7 @@ impl<X> Clone for Reset<X> {
             name: self.name.clone(),
             map: self.map.clone(),
             affine: self.affine.clone(),
+            partial: self.partial.clone(),
         }
     }
 }

@@ -435,6 +435,7 @@ impl Reader<'_> {
             terminal,
             ending,
             relations,
+            jumps_need_target_invariant: false,
         };
         let problem = SxProblem {
             initial: if initial_regions.is_empty() {

@@ -7,11 +7,13 @@
 //!   leaves it at once.
 //! - Its invariant is its stay condition: where it would be violated and no
 //!   edge is enabled, the run stops (`NoEdgeEnabled`), as a SpaceEx run
-//!   cannot continue there. It is not declared as the mode's invariant
-//!   (`Builder::invariant`): the executor checks an invariant on entry
-//!   exactly, and a jump located by bisection lands within the event
-//!   tolerance past the boundary (the ball's bounce at x = -1e-10 against
-//!   `x >= 0`), which would end the run.
+//!   cannot continue there. The automaton that runs does not declare it as
+//!   the mode's invariant (`Builder::invariant`): the executor checks an
+//!   invariant on entry exactly, and a jump located by bisection lands
+//!   within the event tolerance past the boundary (the ball's bounce at
+//!   x = -1e-10 against `x >= 0`), which would end the run. The automaton
+//!   to verify ([`SxSystem::automaton_to_verify`]) declares it, so the
+//!   verifier decides its checks within the invariants.
 //! - The variables keep their names from the file, and the automaton ends
 //!   as the system says ([`SxSystem::ending`]): an SX import runs forever
 //!   (SpaceEx has no terminal location, a run is analysed up to the
@@ -27,7 +29,7 @@
 //!   reports them as the nondeterminism they are.
 
 use super::system::{SxFlow, SxSystem};
-use crate::automaton::{BuildError, Ending, Guard, HybridAutomaton, Ode, Reset, Step};
+use crate::automaton::{AffineMap, BuildError, Ending, Guard, HybridAutomaton, Ode, Reset, Step};
 use crate::expr::{AffineComparison, Expr, Names, Program};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -53,6 +55,13 @@ impl fmt::Display for SxModeId {
     }
 }
 
+/// How far the automaton that runs an SX import lets a state be outside an
+/// invariant (each comparison's `l - r`, in the model's units): a jump is
+/// located by bisection to the event tolerance in time, so it lands just
+/// past a boundary, never on it. SpaceEx semantics asks for the invariant
+/// exactly; the verifier decides it exactly.
+pub const LANDING_MARGIN: f64 = 1e-6;
+
 /// The automaton of an imported system.
 pub type SxAutomaton = HybridAutomaton<SxModeId, Vec<f64>>;
 
@@ -72,25 +81,76 @@ impl SxSystem {
     }
 
     /// The system as an automaton whose ODE modes take RK4 steps of `step`
-    /// and locate jumps to `event_tolerance` in time.
+    /// and locate jumps to `event_tolerance` in time: the one that runs.
     pub fn automaton(
         &self,
         step: f64,
         event_tolerance: f64,
     ) -> Result<(SxAutomaton, Vec<SxModeId>), BuildError> {
+        self.build(step, event_tolerance, false)
+    }
+
+    /// The automaton of [`SxSystem::automaton`] with each location's
+    /// invariant also declared as the mode's invariant
+    /// ([`Builder::invariant`](crate::automaton::Builder::invariant)): the
+    /// one to verify, so that the guard checks are decided where the system
+    /// can be and every jump is checked to land in its target's invariant.
+    /// It is not the one to run: the executor checks a declared invariant
+    /// exactly on entry, and a jump located by bisection lands within the
+    /// event tolerance past a boundary.
+    pub fn automaton_to_verify(
+        &self,
+        step: f64,
+        event_tolerance: f64,
+    ) -> Result<(SxAutomaton, Vec<SxModeId>), BuildError> {
+        self.build(step, event_tolerance, true)
+    }
+
+    fn build(
+        &self,
+        step: f64,
+        event_tolerance: f64,
+        declare_invariants: bool,
+    ) -> Result<(SxAutomaton, Vec<SxModeId>), BuildError> {
         let ids = self.mode_ids();
         let names = Names::new(&self.variables);
         let n = self.variables.len();
         let mut atoms = Atoms::default();
+        // The automaton that runs widens what SpaceEx semantics asks to
+        // hold exactly (the invariants, each jump's landing in its target's,
+        // and the guards' equalities) by `LANDING_MARGIN`, which a jump
+        // located by bisection needs; the one to verify keeps them exact.
+        let widen = self.jumps_need_target_invariant && !declare_invariants;
+        let loose = |e: &Expr| {
+            if widen {
+                e.widened(LANDING_MARGIN)
+            } else {
+                e.clone()
+            }
+        };
         let stays: Vec<Guard> = self
             .modes
             .iter()
-            .map(|m| atoms.guard(&m.invariant, &names, n))
+            .map(|m| atoms.guard(&loose(&m.invariant), &names, n))
             .collect();
         let guards: Vec<Guard> = self
             .edges
             .iter()
-            .map(|e| atoms.guard(&e.guard, &names, n))
+            .map(|e| {
+                let own = if widen {
+                    e.guard.widened_equalities(LANDING_MARGIN)
+                } else {
+                    e.guard.clone()
+                };
+                let guard = match self.landing(e) {
+                    Some(landing) => Expr::new(crate::expr::ExprKind::And(
+                        Box::new(own),
+                        Box::new(loose(&landing)),
+                    )),
+                    None => own,
+                };
+                atoms.guard(&guard, &names, n)
+            })
             .collect();
         let relations: Vec<(&str, Guard)> = self
             .relations
@@ -149,6 +209,9 @@ impl SxSystem {
                 }
             };
             if stay != Guard::True {
+                if declare_invariants {
+                    b = b.invariant(*id, stay.clone());
+                }
                 b = b.stay(*id, stay);
             }
         }
@@ -171,6 +234,25 @@ impl SxSystem {
             );
         }
         Ok((b.build()?, ids))
+    }
+
+    /// Where edge `e` lands in its target's invariant, as a condition on
+    /// the state before the jump (the invariant with the reset's right-hand
+    /// sides substituted), when jumps need it and the target has one.
+    fn landing(&self, e: &super::system::SxEdge) -> Option<Expr> {
+        let inv = &self.modes[e.target].invariant;
+        if !self.jumps_need_target_invariant
+            || matches!(inv.kind, crate::expr::ExprKind::Bool(true))
+        {
+            return None;
+        }
+        Some(inv.substitute(&|name: &str| {
+            let i = self.variables.iter().position(|v| v == name)?;
+            e.reset
+                .iter()
+                .find(|(j, _)| *j == i)
+                .map(|(_, rhs)| rhs.clone())
+        }))
     }
 
     fn reset(
@@ -196,13 +278,52 @@ impl SxSystem {
                 mode: self.modes[e.source].name.clone(),
                 reason: format!("reset of edge `{}`: {err}", e.name),
             })?;
-        // All right-hand sides read the state before the jump.
-        Ok(Reset::new(&text, move |x: &mut Vec<f64>| {
-            let values: Vec<f64> = programs.iter().map(|(_, p)| p.eval(x)).collect();
-            for ((i, _), v) in programs.iter().zip(values) {
-                x[*i] = v;
+        // The assignments whose right-hand side is affine in the variables
+        // are rows of an affine map, for the verifier; the reset computes
+        // them from those rows, so that what is checked is what runs. An
+        // unassigned variable keeps its value (an identity row).
+        let n = self.variables.len();
+        let mut rows: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+            .collect();
+        let mut offset = vec![0.0; n];
+        let mut known = vec![true; n];
+        for (i, v) in &e.reset {
+            match crate::expr::Affine::of(v, names, n) {
+                Ok(Some(a)) => {
+                    rows[*i] = a.coeffs;
+                    offset[*i] = a.constant;
+                }
+                _ => known[*i] = false,
             }
-        }))
+        }
+        let map = AffineMap::new(rows, offset);
+        if known.iter().all(|&k| k) {
+            return Ok(Reset::affine(map).named(&text));
+        }
+        let rows_map = map.clone();
+        let known_rows = known.clone();
+        // All right-hand sides read the state before the jump.
+        Ok(Reset::partly_affine(
+            &text,
+            map,
+            known,
+            move |x: &mut Vec<f64>| {
+                let values: Vec<f64> = programs
+                    .iter()
+                    .map(|(i, p)| {
+                        if known_rows[*i] {
+                            rows_map.apply_row(*i, x)
+                        } else {
+                            p.eval(x)
+                        }
+                    })
+                    .collect();
+                for ((i, _), v) in programs.iter().zip(values) {
+                    x[*i] = v;
+                }
+            },
+        ))
     }
 }
 

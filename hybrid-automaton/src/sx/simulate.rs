@@ -8,7 +8,8 @@
 //! vertices are the corners over the variables whose bounds differ (at most
 //! [`MAX_VERTICES`], the first ones in binary order). Random points are
 //! uniform in the box, from a seeded generator (SplitMix64), so a run is
-//! reproducible.
+//! reproducible. A point outside its location's invariant is not a start:
+//! SpaceEx's initial states are the initial set within the invariant.
 
 use super::SxModel;
 use super::automaton::SxModeId;
@@ -77,6 +78,7 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
     let (h, ids) = sys
         .automaton(step, step * 1e-7)
         .map_err(|e| format!("the model does not build: {e}"))?;
+    let names = crate::expr::Names::new(&sys.variables);
     let mut rng = settings.seed;
     let mut runs = Vec::new();
     for (k, region) in model.problem.initial.iter().enumerate() {
@@ -116,7 +118,12 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
             starts.push(("random", x));
         }
         for &m in &region.modes {
+            let inv = crate::expr::Program::compile(&sys.modes[m].invariant, &names)
+                .map_err(|e| format!("the invariant of `{}`: {e}", sys.modes[m].name))?;
             for (kind, x0) in &starts {
+                if !inv.holds(x0) {
+                    continue;
+                }
                 runs.push(run_one(
                     &h,
                     ids[m],
@@ -128,6 +135,11 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
                 ));
             }
         }
+    }
+    if runs.is_empty() {
+        return Err(
+            "no vertex or drawn point of the initial set lies in its location's invariant".into(),
+        );
     }
     Ok(runs)
 }

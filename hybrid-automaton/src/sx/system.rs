@@ -44,6 +44,11 @@ pub struct SxSystem {
     /// the verifier checks and, where it proves them, uses to prune its
     /// guard checks. An SX import has none.
     pub relations: Vec<(String, Expr)>,
+    /// `true` when a jump is possible only where the target's invariant
+    /// holds after the reset (SpaceEx semantics: an SX import); `false`
+    /// when an edge is taken wherever its guard holds and the verifier
+    /// checks that it lands in the target's invariant (a model file).
+    pub jumps_need_target_invariant: bool,
 }
 
 /// A mode.
@@ -163,6 +168,7 @@ pub(crate) fn build(cx: &Context) -> Result<(SxSystem, Vec<Option<usize>>), SxEr
             terminal: Vec::new(),
             ending: Ending::Forever,
             relations: Vec::new(),
+            jumps_need_target_invariant: true,
         },
         var_map,
     ))

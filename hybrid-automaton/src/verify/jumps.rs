@@ -40,7 +40,7 @@ pub(crate) fn image_constraints<Q: Mode, X>(
         let Some(m) = aut.mode_rec(target) else {
             continue;
         };
-        let affine = rec.reset.affine.as_deref();
+        let affine = rec.reset.affine_rows();
         if affine.is_none() && !rec.reset.is_identity() {
             continue;
         }
@@ -52,7 +52,13 @@ pub(crate) fn image_constraints<Q: Mode, X>(
             };
             let image = match affine {
                 None => c.clone(),
-                Some(map) => {
+                // The atom reads a real whose new value is not affine data.
+                Some((_, Some(known)))
+                    if c.a.iter().zip(known).any(|(&ai, &k)| ai != 0.0 && !k) =>
+                {
+                    continue;
+                }
+                Some((map, _)) => {
                     let dim = c.a.len();
                     let a: Vec<f64> = (0..dim)
                         .map(|j| {
@@ -153,12 +159,18 @@ fn jump_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32) -> Check {
             vec![],
         );
     }
-    let readable = rec.reset.is_identity() || rec.reset.affine.is_some();
     let mut target_atoms = BTreeSet::new();
     tgt.invariant_expr.atoms(&mut target_atoms);
     let target_linear = target_atoms
         .iter()
         .all(|&a| matches!(aut.atoms[a as usize].sem, AtomSem::Linear(_)));
+    // Every atom of the target invariant has an image before the jump:
+    // the reset is the identity, affine, or affine in the reals it reads.
+    let readable = rec.reset.is_identity()
+        || (rec.reset.affine_rows().is_some()
+            && target_atoms
+                .iter()
+                .all(|&a| ctx.linear(offset + a).is_some()));
     let symbolic = readable && target_linear;
     let edges = vec![rec.label.clone()];
     let witness = |r: Refutation| Witness::Landing {
@@ -243,10 +255,17 @@ fn jump_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32) -> Check {
 
 /// Whether the target invariant holds after the reset of `e` applied to
 /// the reals `p` (affine or identity resets only), with the image.
+/// For a partly affine reset the image has the known rows only (the
+/// target invariant reads no other), the others left as they were.
 fn lands<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, e: u32, p: &[f64]) -> (bool, Vec<f64>) {
     let rec = aut.edge_rec(e);
-    let y = match rec.reset.affine.as_deref() {
-        Some(m) => m.apply(p),
+    let y = match rec.reset.affine_rows() {
+        Some((m, None)) => m.apply(p),
+        Some((m, Some(known))) => p
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| if known[i] { m.apply_row(i, p) } else { v })
+            .collect(),
         None => p.to_vec(),
     };
     let (_, target) = aut.edge_ends(e);
@@ -259,6 +278,17 @@ fn lands<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, e: u32, p: &[f64]) -> (bool, V
         AtomSem::Opaque(_) => false,
     });
     (inside, y)
+}
+
+/// The state after the jump, by name: of a partly affine reset, only the
+/// reals whose new value is known as affine data.
+fn after_point<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32, y: &[f64]) -> Point {
+    let mut p = ctx.point(y);
+    if let Some((_, Some(known))) = ctx.aut.edge_rec(e).reset.affine_rows() {
+        let mut k = known.iter();
+        p.coordinates.retain(|_| k.next().copied().unwrap_or(false));
+    }
+    p
 }
 
 /// A refutation from the LP points of `cubes`, re-evaluated with the
@@ -304,7 +334,7 @@ fn refute_by_points<Q: Mode, X: 'static>(
                     violation: None,
                     concrete: Concrete::Point,
                 },
-                after: ctx.point(&y),
+                after: after_point(ctx, e, &y),
                 after_state: None,
             });
         }

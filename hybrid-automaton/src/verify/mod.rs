@@ -971,16 +971,27 @@ fn notes<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, config: &VerifyConfig) -> Vec<
                 .to_string(),
         );
     } else {
-        let opaque_resets = aut
+        let resets: Vec<_> = aut
             .edges()
-            .filter(|e| {
-                let r = &aut.edge_rec(e.id.0).reset;
-                !r.is_identity() && r.affine.is_none()
-            })
+            .map(|e| &aut.edge_rec(e.id.0).reset)
+            .filter(|r| !r.is_identity())
+            .collect();
+        let opaque = resets.iter().filter(|r| r.affine_rows().is_none()).count();
+        let partly = resets
+            .iter()
+            .filter(|r| matches!(r.affine_rows(), Some((_, Some(_)))))
             .count();
+        let partly = if partly == 0 {
+            String::new()
+        } else {
+            format!(
+                " and {partly} affine in some variables only (decided by LP where the target's \
+                 invariant reads no other)"
+            )
+        };
         out.push(format!(
-            "{with_inv} of {} modes declare an invariant; {opaque_resets} of {} resets are opaque \
-             functions (their jumps are checked on drawn states only)",
+            "{with_inv} of {} modes declare an invariant; {opaque} of {} resets are opaque \
+             functions (their jumps are checked on drawn states only){partly}",
             flowing.len(),
             aut.edges().count()
         ));
