@@ -359,3 +359,181 @@ fn a_check_resting_on_an_unproved_relation_exits_5_and_names_it() {
         "{d}"
     );
 }
+
+/// `verify` on `spec/examples/counted_ball.toml` with `find` replaced by
+/// `replace` (each must occur), in a fresh directory.
+fn verify_counted_ball(edits: &[(&str, &str)], json: bool) -> Ran {
+    let mut text = std::fs::read_to_string(spec("examples/counted_ball.toml")).unwrap();
+    for (find, replace) in edits {
+        assert!(text.contains(find), "{find}");
+        text = text.replacen(find, replace, 1);
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("ball.toml"), text).unwrap();
+    let mut args = vec!["verify", "ball.toml"];
+    if json {
+        args.push("--json");
+    }
+    hybrid_robot_in(tmp.path(), &args)
+}
+
+fn check_of<'v>(v: &'v Value, kind: &str) -> &'v Value {
+    v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["kind"] == kind)
+        .unwrap_or_else(|| panic!("no {kind} check: {v}"))
+}
+
+/// A counter declared in a model file: the shipped model's variant and
+/// bounds are proved, its livelock resolved by the variant and its dwell by
+/// the budget; the termination statement names both ends.
+#[test]
+fn a_declared_counter_proves_that_the_counted_ball_stops() {
+    let r = verify_counted_ball(&[], false);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    for line in [
+        "[pass] bounds, variable `bounces_left`: every update keeps it in [0, 5]",
+        "[pass] variant, variant `bounces_left`: `bounces_left` decreases by at least 1 on bounce",
+        "[resolved by variant] livelock, {fly}: every cycle is bounded: `bounces_left` on bounce",
+        "[resolved by budget] dwell, mode `fly`",
+        "termination [pass]: every run ends in rest, the step budget of fly",
+    ] {
+        assert!(r.stdout.contains(line), "{line}\n{}", r.stdout);
+    }
+    // The witnesses keep the counter within its bounds (part of where the
+    // system can be).
+    let v: Value = serde_json::from_str(&verify_counted_ball(&[], true).stdout).unwrap();
+    for c in v["checks"].as_array().unwrap() {
+        for w in c["witnesses"].as_array().into_iter().flatten() {
+            if let Some(n) = w["point"]["bounces_left"].as_f64() {
+                assert!((0.0..=5.0).contains(&n), "{c}");
+            }
+        }
+    }
+}
+
+/// The variant declared on an edge that no longer decreases it (the
+/// bounce's update removed) fails, with the edge and the values before and
+/// after; the livelock check that rested on it is no longer proved.
+#[test]
+fn a_variant_that_does_not_decrease_fails_with_a_witness() {
+    let edit = [("update = [\"bounces_left := bounces_left - 1\"]\n", "")];
+    let r = verify_counted_ball(&edit, false);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout.contains("[FAIL] variant, variant `bounces_left`"),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        r.stdout.contains("[unverified] livelock, {fly}")
+            && r.stdout.contains("[rests on variant `bounces_left`]"),
+        "{}",
+        r.stdout
+    );
+    let v: Value = serde_json::from_str(&verify_counted_ball(&edit, true).stdout).unwrap();
+    let c = check_of(&v, "variant");
+    assert_eq!(c["verdict"], "fail", "{c}");
+    assert!(!c["witnesses"].as_array().unwrap().is_empty(), "{c}");
+    assert!(c.to_string().contains("bounce"), "{c}");
+}
+
+/// Without the counter in the bounce's guard, nothing bounds the bounces:
+/// the livelock check fails with a lasso through `bounce`.
+#[test]
+fn an_unbounded_cycle_fails_the_livelock_check() {
+    let edits = [
+        (
+            "guard = \"x <= 0 & v < 0 & bounces_left >= 1\"",
+            "guard = \"x <= 0 & v < 0\"",
+        ),
+        ("update = [\"bounces_left := bounces_left - 1\"]\n", ""),
+        ("edges = [\"bounce\"]", "edges = [\"stop\"]"),
+    ];
+    let r = verify_counted_ball(&edits, false);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    assert!(r.stdout.contains("[FAIL] livelock, {fly}"), "{}", r.stdout);
+    let v: Value = serde_json::from_str(&verify_counted_ball(&edits, true).stdout).unwrap();
+    let c = check_of(&v, "livelock");
+    assert_eq!(c["verdict"], "fail", "{c}");
+    assert!(c.to_string().contains("bounce"), "{c}");
+}
+
+#[test]
+fn the_counted_ball_stops_after_its_bounces() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ball = spec("examples/counted_ball.toml");
+    for (bounces, jumps) in [("3", 4), ("5", 6)] {
+        let r = hybrid_robot_in(
+            tmp.path(),
+            &[
+                "simulate",
+                ball.to_str().unwrap(),
+                "--set",
+                &format!("bounces={bounces}"),
+                "--samples",
+                "0",
+                "--out",
+                "o",
+                "--json",
+            ],
+        );
+        let v = json(&r);
+        let run = &v["runs"][0];
+        let modes = run["modes"].as_array().unwrap();
+        assert_eq!(modes.len(), jumps + 1, "{run}");
+        assert_eq!(modes.last().unwrap(), "rest", "{run}");
+        assert_eq!(run["start"][2].as_f64(), bounces.parse().ok(), "{run}");
+    }
+}
+
+#[test]
+fn a_counter_is_changed_by_updates_only() {
+    let ball = std::fs::read_to_string(spec("examples/counted_ball.toml")).unwrap();
+    for (find, replace, expected) in [
+        (
+            "update = [\"bounces_left := bounces_left - 1\"]",
+            "update = [\"v := 0\"]",
+            "edge bounce: update: `v` is a real variable: a `reset` assigns it",
+        ),
+        (
+            "reset = [\"v := -c*v\"]",
+            "reset = [\"bounces_left := 0\"]",
+            "edge bounce: reset: `bounces_left` is discrete: an `update` assigns it",
+        ),
+        (
+            "update = [\"bounces_left := bounces_left - 1\"]",
+            "update = [\"bounces_left := bounces_left - x\"]",
+            "edge bounce: update: `x` is a real variable: this reads discrete variables only",
+        ),
+        (
+            "flow = [\"x' = v\", \"v' = -g\"]",
+            "flow = [\"x' = v\", \"v' = -g\", \"bounces_left' = 1\"]",
+            "mode fly: flow: `bounces_left` is discrete: no flow changes it",
+        ),
+        (
+            "initial = \"bounces\"",
+            "initial = \"bounces + 1\"",
+            "discrete bounces_left: initial: initial 6 is not an integer in [0, 5]",
+        ),
+        (
+            "measure = \"bounces_left\"",
+            "measure = \"bounces_left * bounces_left\"",
+            "variant bounces_left: measure: `bounces_left * bounces_left` is not affine",
+        ),
+    ] {
+        assert!(ball.contains(find), "{find}");
+        let tmp = tempfile::tempdir().unwrap();
+        std::fs::write(tmp.path().join("b.toml"), ball.replacen(find, replace, 1)).unwrap();
+        let r = hybrid_robot_in(tmp.path(), &["verify", "b.toml"]);
+        assert_eq!(r.code, Some(2), "{replace}: {}{}", r.stdout, r.stderr);
+        assert!(
+            r.stderr.starts_with("error: b.toml:") && r.stderr.contains(expected),
+            "{replace}: {}",
+            r.stderr
+        );
+        assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
+    }
+}

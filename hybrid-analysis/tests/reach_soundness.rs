@@ -275,10 +275,11 @@ fn repository_models() -> Vec<(AffineModel, ReachOptions)> {
         ),
     ];
     let (files, not_affine) = support::spec_model_files();
-    // The bouncing ball and the thermostat are affine; the walker is not.
+    // The two bouncing balls and the thermostat are affine; the walker is
+    // not.
     assert_eq!(
         files.len(),
-        2,
+        3,
         "affine model files: {not_affine:?} left out"
     );
     assert_eq!(not_affine, ["walker.toml"]);

@@ -534,10 +534,14 @@ impl<Q: Mode, X: 'static> DiscreteDecl<Q, X> {
                 .map(|&(i, k)| (d.vars[i].read.clone(), k))
                 .collect();
             let (k0, cmp) = (c.expr.constant, c.cmp);
-            atoms[atom].sem = AtomSem::Opaque(Arc::new(move |x: &X| {
-                let l = k0 + reads.iter().map(|(r, k)| k * r(x)).sum::<f64>();
-                super::affine::cmp_zero(l, cmp, k0)
-            }));
+            // A linear atom stays linear: its variables are reals of the
+            // state too, and the guard checks' LP reads it.
+            if !matches!(atoms[atom].sem, AtomSem::Linear(_)) {
+                atoms[atom].sem = AtomSem::Opaque(Arc::new(move |x: &X| {
+                    let l = k0 + reads.iter().map(|(r, k)| k * r(x)).sum::<f64>();
+                    super::affine::cmp_zero(l, cmp, k0)
+                }));
+            }
             if atoms[atom].meaning.is_empty() {
                 atoms[atom].meaning = c.text.clone();
             }
@@ -647,6 +651,16 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             meaning: String::new(),
             sem: AtomSem::Opaque(Arc::new(|_: &X| false)),
         });
+        self
+    }
+
+    /// Declares the last atom added (a [`Builder::linear_atom`] over reals
+    /// that are also declared variables, as a model file keeps its
+    /// counters) to be `constraint` over the declared variables as well:
+    /// linear for the guard checks, exact for the termination analysis.
+    pub(crate) fn also_var_atom(mut self, constraint: &str) -> Self {
+        let last = self.atoms.len() - 1;
+        self.discrete.var_atoms.push((last, constraint.to_string()));
         self
     }
 

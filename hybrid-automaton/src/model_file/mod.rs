@@ -42,6 +42,14 @@
 //! needed); a mode's `invariant` is its stay condition, as in SX imports.
 //! A `[[relation]]` (`name`, `holds`) claims a condition on every state:
 //! the verifier checks it, and a guard check that needs it says so.
+//!
+//! Discrete variables (counters) are declared with `[[discrete]]` (`name`,
+//! `kind`, `min`, `max`, `initial`), changed by an edge's `update`
+//! (`["n := n - 1"]`) and never by a flow; a `[[variant]]` (`name`,
+//! `edges`, `measure`, `step`) is a measure over them that the listed edges
+//! decrease, and a mode's `dwell_budget` bounds the flow steps of one
+//! visit. The verifier proves bounds, variants and livelocks from them
+//! (`spec/examples/counted_ball.toml`).
 
 mod raw;
 
@@ -135,8 +143,17 @@ struct Reader<'a> {
 
 /// The file's names: variables in order, parameters with their values.
 struct Scope {
+    /// The real variables, then the discrete ones.
     variables: Vec<String>,
+    /// How many of `variables` are real.
+    reals: usize,
     parameters: BTreeMap<String, f64>,
+}
+
+impl Scope {
+    fn is_discrete(&self, i: usize) -> bool {
+        i >= self.reals
+    }
 }
 
 impl Reader<'_> {
@@ -252,10 +269,74 @@ impl Reader<'_> {
             }
             parameters.insert(name.clone(), *value);
         }
+        // Discrete variables, after the real ones.
+        let reals = variables.len();
+        let mut discrete_raw = Vec::new();
+        for d in &raw.discrete {
+            let name = d.name.get_ref();
+            let f = format!("discrete {name}");
+            if !is_identifier(name) {
+                return Err(self.error(d.name.span().start, &f, format!("`{name}` is not a name")));
+            }
+            if variables.contains(name) || parameters.contains_key(name) {
+                return Err(self.error(
+                    d.name.span().start,
+                    &f,
+                    format!("`{name}` is already a variable or a parameter"),
+                ));
+            }
+            variables.push(name.clone());
+            discrete_raw.push(d);
+        }
         let scope = Scope {
             variables,
+            reals,
             parameters,
         };
+        let mut discrete = Vec::new();
+        for (k, d) in discrete_raw.into_iter().enumerate() {
+            let name = d.name.get_ref();
+            let f = format!("discrete {name}");
+            let integer = match d.kind.as_ref().map(|k| (k.get_ref().as_str(), k)) {
+                None | Some(("int", _)) => true,
+                Some(("real", _)) => false,
+                Some((other, k)) => {
+                    return Err(self.error(
+                        k.span().start,
+                        &format!("{f}: kind"),
+                        format!("`{other}` is not a kind (int or real)"),
+                    ));
+                }
+            };
+            let min = self.number(&d.min, &format!("{f}: min"), &scope)?;
+            let max = self.number(&d.max, &format!("{f}: max"), &scope)?;
+            let initial = self.number(&d.initial, &format!("{f}: initial"), &scope)?;
+            if min > max {
+                return Err(self.error(
+                    d.max.span().start,
+                    &format!("{f}: max"),
+                    format!("max {max} is below min {min}"),
+                ));
+            }
+            if !(min..=max).contains(&initial) || (integer && initial.fract() != 0.0) {
+                return Err(self.error(
+                    d.initial.span().start,
+                    &format!("{f}: initial"),
+                    format!(
+                        "initial {initial} is not {} in [{min}, {max}]",
+                        if integer { "an integer" } else { "a value" }
+                    ),
+                ));
+            }
+            discrete.push(crate::sx::SxDiscrete {
+                index: reals + k,
+                integer,
+                min,
+                max,
+                initial,
+                meaning: d.meaning.clone(),
+            });
+        }
         // Modes.
         let mut modes: Vec<SxMode> = Vec::new();
         let mut terminal = Vec::new();
@@ -290,10 +371,20 @@ impl Reader<'_> {
             if m.terminal {
                 terminal.push(modes.len());
             }
+            if let Some(b) = &m.dwell_budget
+                && *b.get_ref() == 0
+            {
+                return Err(self.error(
+                    b.span().start,
+                    &format!("{f}: dwell_budget"),
+                    "a dwell budget is at least one step".into(),
+                ));
+            }
             modes.push(SxMode {
                 name: name.clone(),
                 invariant,
                 flow,
+                dwell_budget: m.dwell_budget.as_ref().map(|b| *b.get_ref()),
             });
         }
         if modes.is_empty() {
@@ -341,7 +432,9 @@ impl Reader<'_> {
                 Some(s) => self.condition(s, &format!("{f}: guard"), &scope)?,
                 None => Expr::new(ExprKind::Bool(true)),
             };
-            let reset = self.reset(&e.reset, &format!("{f}: reset"), &scope)?;
+            let mut reset = self.reset(&e.reset, &format!("{f}: reset"), &scope, false)?;
+            reset.extend(self.reset(&e.update, &format!("{f}: update"), &scope, true)?);
+            reset.sort_by_key(|(i, _)| *i);
             edges.push(SxEdge {
                 name: name.clone(),
                 label: None,
@@ -367,6 +460,53 @@ impl Reader<'_> {
             }
             let holds = self.condition(&r.holds, &format!("{f}: holds"), &scope)?;
             relations.push((name.clone(), holds));
+        }
+        // Variants.
+        let mut variants = Vec::new();
+        for v in &raw.variants {
+            let name = v.name.get_ref();
+            let f = format!("variant {name}");
+            let mut names = Vec::new();
+            for e in v.edges.get_ref() {
+                if !edges.iter().any(|x| &x.name == e.get_ref()) {
+                    return Err(self.error(
+                        e.span().start,
+                        &format!("{f}: edges"),
+                        format!("unknown edge `{}`", e.get_ref()),
+                    ));
+                }
+                names.push(e.get_ref().clone());
+            }
+            if names.is_empty() {
+                return Err(self.error(
+                    v.edges.span().start,
+                    &format!("{f}: edges"),
+                    "a variant needs an edge that decreases it".into(),
+                ));
+            }
+            let field = format!("{f}: measure");
+            let measure = self.parse_in(&v.measure, &field, Expr::parse_real)?;
+            let start = self.content_start(&v.measure.span());
+            let measure = self.bind(&measure, start, &field, &scope)?;
+            self.discrete_only(&measure, start, &field, &scope)?;
+            let step = match &v.step {
+                Some(st) if !(st.get_ref().is_finite() && *st.get_ref() > 0.0) => {
+                    return Err(self.error(
+                        st.span().start,
+                        &format!("{f}: step"),
+                        format!("{} is not a positive number", st.get_ref()),
+                    ));
+                }
+                Some(st) => *st.get_ref(),
+                None => 1.0,
+            };
+            variants.push(crate::sx::SxVariant {
+                name: name.clone(),
+                edges: names,
+                measure: measure.to_string(),
+                step,
+                meaning: v.meaning.clone(),
+            });
         }
         // How runs end, and the analysis.
         let ending = match raw.model.ending.as_ref().map(|s| (s.get_ref().as_str(), s)) {
@@ -414,7 +554,25 @@ impl Reader<'_> {
                 ));
             }
         }
-        let initial_regions = self.regions(&raw.initial, "initial", &scope, &mode_of)?;
+        let mut initial_regions = self.regions(&raw.initial, "initial", &scope, &mode_of)?;
+        // Every run starts with the discrete variables at their initial values.
+        if !discrete.is_empty() && initial_regions.is_empty() {
+            initial_regions.push(Region {
+                modes: (0..modes.len()).collect(),
+                constraints: Vec::new(),
+            });
+        }
+        for r in &mut initial_regions {
+            for d in &discrete {
+                let mut a = vec![0.0; scope.variables.len()];
+                a[d.index] = 1.0;
+                r.constraints.push(LinearConstraint {
+                    a,
+                    cmp: crate::automaton::Cmp::Eq,
+                    b: d.initial,
+                });
+            }
+        }
         let forbidden = self.regions(&raw.forbidden, "forbidden", &scope, &mode_of)?;
         let mut initial_modes: Vec<usize> = initial_regions
             .iter()
@@ -436,6 +594,8 @@ impl Reader<'_> {
             ending,
             relations,
             jumps_need_target_invariant: false,
+            discrete,
+            variants,
         };
         let problem = SxProblem {
             initial: if initial_regions.is_empty() {
@@ -518,6 +678,10 @@ impl Reader<'_> {
         scope: &Scope,
     ) -> Result<Vec<Expr>, ModelFileError> {
         let mut rates: Vec<Option<Expr>> = vec![None; scope.variables.len()];
+        // No flow changes a discrete variable.
+        for r in rates.iter_mut().skip(scope.reals) {
+            *r = Some(Expr::num(0.0));
+        }
         for s in list.get_ref() {
             let (a, start) = self.assignment(s, field)?;
             if a.kind != AssignmentKind::Derivative {
@@ -528,6 +692,16 @@ impl Reader<'_> {
                 ));
             }
             let i = self.variable(&a, start, field, scope)?;
+            if scope.is_discrete(i) {
+                return Err(self.error(
+                    start + a.target_span.start,
+                    field,
+                    format!(
+                        "`{}` is discrete: no flow changes it (an edge's `update` does)",
+                        a.target
+                    ),
+                ));
+            }
             if rates[i].is_some() {
                 return Err(self.error(
                     start + a.target_span.start,
@@ -556,12 +730,14 @@ impl Reader<'_> {
     }
 
     /// `x := e` assignments, by variable index ascending; each reads the
-    /// state before the jump.
+    /// state before the jump. A `reset` assigns real variables; an
+    /// `update` (`discrete`) assigns discrete ones from discrete ones.
     fn reset(
         &self,
         list: &[Spanned<String>],
         field: &str,
         scope: &Scope,
+        discrete: bool,
     ) -> Result<Vec<(usize, Expr)>, ModelFileError> {
         let mut out: Vec<(usize, Expr)> = Vec::new();
         for s in list {
@@ -574,6 +750,17 @@ impl Reader<'_> {
                 ));
             }
             let i = self.variable(&a, start, field, scope)?;
+            if scope.is_discrete(i) != discrete {
+                return Err(self.error(
+                    start + a.target_span.start,
+                    field,
+                    if discrete {
+                        format!("`{}` is a real variable: a `reset` assigns it", a.target)
+                    } else {
+                        format!("`{}` is discrete: an `update` assigns it", a.target)
+                    },
+                ));
+            }
             if out.iter().any(|(j, _)| *j == i) {
                 return Err(self.error(
                     start + a.target_span.start,
@@ -581,10 +768,83 @@ impl Reader<'_> {
                     format!("`{}` is assigned twice", a.target),
                 ));
             }
-            out.push((i, self.bind(&a.value, start, field, scope)?));
+            let value = self.bind(&a.value, start, field, scope)?;
+            if discrete {
+                self.discrete_only(&value, start, field, scope)?;
+            }
+            out.push((i, value));
         }
         out.sort_by_key(|(i, _)| *i);
         Ok(out)
+    }
+
+    /// `Err` unless `e` (bound) reads discrete variables only and is
+    /// affine in them: what the verifier's proofs on updates and measures
+    /// need.
+    fn discrete_only(
+        &self,
+        e: &Expr,
+        start: usize,
+        field: &str,
+        scope: &Scope,
+    ) -> Result<(), ModelFileError> {
+        let mut real = None;
+        e.visit(&mut |x| {
+            if let ExprKind::Name(n) = &x.kind
+                && real.is_none()
+                && scope.variables[..scope.reals].contains(n)
+            {
+                real = Some((n.clone(), x.span));
+            }
+        });
+        if let Some((n, span)) = real {
+            return Err(self.error(
+                start + span.start,
+                field,
+                format!("`{n}` is a real variable: this reads discrete variables only"),
+            ));
+        }
+        let names = Names::new(&scope.variables);
+        match crate::expr::Affine::of(e, &names, scope.variables.len()) {
+            Ok(Some(_)) => Ok(()),
+            _ => Err(self.error(
+                start + e.span.start,
+                field,
+                format!("`{e}` is not affine in the discrete variables"),
+            )),
+        }
+    }
+
+    /// A number, or an expression over the parameters.
+    fn number(
+        &self,
+        v: &Spanned<raw::RawNumber>,
+        field: &str,
+        scope: &Scope,
+    ) -> Result<f64, ModelFileError> {
+        let text = match v.get_ref() {
+            raw::RawNumber::Int(i) => return Ok(*i as f64),
+            raw::RawNumber::Float(x) if x.is_finite() => return Ok(*x),
+            raw::RawNumber::Float(x) => {
+                return Err(self.error(v.span().start, field, format!("{x} is not finite")));
+            }
+            raw::RawNumber::Expr(t) => t,
+        };
+        let start = self.content_start(&v.span());
+        let e = Expr::parse_real(text)
+            .map_err(|e| self.error(start + e.span.start, field, e.to_string()))?;
+        let only_parameters = Scope {
+            variables: Vec::new(),
+            reals: 0,
+            parameters: scope.parameters.clone(),
+        };
+        let e = self.bind(&e, start, field, &only_parameters)?;
+        let p = crate::expr::Program::compile(&e, &Names::new::<String>(&[]))
+            .map_err(|err| self.error(start, field, err.to_string()))?;
+        match p.constant() {
+            Some(x) if x.is_finite() => Ok(x),
+            _ => Err(self.error(start, field, format!("`{text}` is not a finite number"))),
+        }
     }
 
     fn assignment(

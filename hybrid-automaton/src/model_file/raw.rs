@@ -19,6 +19,10 @@ pub(crate) struct RawFile {
     #[serde(default, rename = "relation")]
     pub(crate) relations: Vec<RawRelation>,
     #[serde(default)]
+    pub(crate) discrete: Vec<RawDiscrete>,
+    #[serde(default, rename = "variant")]
+    pub(crate) variants: Vec<RawVariant>,
+    #[serde(default)]
     pub(crate) initial: Vec<RawRegion>,
     #[serde(default)]
     pub(crate) forbidden: Vec<RawRegion>,
@@ -51,6 +55,8 @@ pub(crate) struct RawMode {
     pub(crate) invariant: Option<Spanned<String>>,
     #[serde(default)]
     pub(crate) terminal: bool,
+    #[serde(default)]
+    pub(crate) dwell_budget: Option<Spanned<u64>>,
 }
 
 /// `[[edge]]`.
@@ -64,6 +70,8 @@ pub(crate) struct RawEdge {
     pub(crate) guard: Option<Spanned<String>>,
     #[serde(default)]
     pub(crate) reset: Vec<Spanned<String>>,
+    #[serde(default)]
+    pub(crate) update: Vec<Spanned<String>>,
     #[serde(default)]
     pub(crate) priority: Option<i32>,
 }
@@ -83,4 +91,41 @@ pub(crate) struct RawRegion {
 pub(crate) struct RawRelation {
     pub(crate) name: Spanned<String>,
     pub(crate) holds: Spanned<String>,
+}
+
+/// A number written as a number or as an expression over the parameters.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum RawNumber {
+    Int(i64),
+    Float(f64),
+    Expr(String),
+}
+
+/// `[[discrete]]`: a discrete variable (a counter).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDiscrete {
+    pub(crate) name: Spanned<String>,
+    #[serde(default)]
+    pub(crate) kind: Option<Spanned<String>>,
+    pub(crate) min: Spanned<RawNumber>,
+    pub(crate) max: Spanned<RawNumber>,
+    pub(crate) initial: Spanned<RawNumber>,
+    #[serde(default)]
+    pub(crate) meaning: String,
+}
+
+/// `[[variant]]`: a measure over the discrete variables that the listed
+/// edges decrease.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawVariant {
+    pub(crate) name: Spanned<String>,
+    pub(crate) edges: Spanned<Vec<Spanned<String>>>,
+    pub(crate) measure: Spanned<String>,
+    #[serde(default)]
+    pub(crate) step: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(crate) meaning: String,
 }

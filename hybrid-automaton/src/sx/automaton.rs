@@ -29,7 +29,9 @@
 //!   reports them as the nondeterminism they are.
 
 use super::system::{SxFlow, SxSystem};
-use crate::automaton::{AffineMap, BuildError, Ending, Guard, HybridAutomaton, Ode, Reset, Step};
+use crate::automaton::{
+    AffineMap, BuildError, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step, Var,
+};
 use crate::expr::{AffineComparison, Expr, Names, Program};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -133,6 +135,38 @@ impl SxSystem {
             .iter()
             .map(|m| atoms.guard(&loose(&m.invariant), &names, n))
             .collect();
+        // Where the system can be, for the verifier: each mode's invariant
+        // and the discrete variables' bounds (which the verifier proves
+        // every update keeps).
+        let bounds = self
+            .discrete
+            .iter()
+            .map(|d| {
+                let v = &self.variables[d.index];
+                format!("{v} >= {} & {v} <= {}", d.min, d.max)
+            })
+            .collect::<Vec<_>>()
+            .join(" & ");
+        let bounds = if bounds.is_empty() {
+            None
+        } else {
+            Expr::parse_condition(&bounds).ok()
+        };
+        let invariants: Vec<Guard> = self
+            .modes
+            .iter()
+            .map(|m| match &bounds {
+                Some(b) if declare_invariants => atoms.guard(
+                    &Expr::new(crate::expr::ExprKind::And(
+                        Box::new(m.invariant.clone()),
+                        Box::new(b.clone()),
+                    )),
+                    &names,
+                    n,
+                ),
+                _ => atoms.guard(&m.invariant, &names, n),
+            })
+            .collect();
         let guards: Vec<Guard> = self
             .edges
             .iter()
@@ -164,8 +198,42 @@ impl SxSystem {
             Ending::Forever => b.runs_forever(),
             Ending::Horizon { time } => b.horizon(time),
         };
+        // The discrete variables, read from their slots of the state, with
+        // the constants their bounds were written with already folded in.
+        for d in &self.discrete {
+            let name = &self.variables[d.index];
+            let var = if d.integer {
+                Var::int(name, d.min, d.max)
+            } else {
+                Var::real(name, d.min, d.max)
+            };
+            let k = d.index;
+            b = b.var(
+                var.initial(d.initial).meaning(&d.meaning),
+                move |x: &Vec<f64>| x[k],
+            );
+        }
+        let is_discrete = |e: &Expr| {
+            let mut any = false;
+            let mut real = false;
+            e.visit(&mut |x| {
+                if let crate::expr::ExprKind::Name(v) = &x.kind
+                    && let Some(i) = self.variables.iter().position(|w| w == v)
+                {
+                    if self.discrete.iter().any(|d| d.index == i) {
+                        any = true;
+                    } else {
+                        real = true;
+                    }
+                }
+            });
+            any && !real
+        };
         for (name, e) in atoms.defs {
             b = match AffineComparison::of(&e, &names, n) {
+                Ok(Some(AffineComparison::Linear(c))) if is_discrete(&e) => b
+                    .linear_atom(&name, None, c.a, c.cmp, c.b)
+                    .also_var_atom(&e.to_string()),
                 Ok(Some(AffineComparison::Linear(c))) => {
                     b.linear_atom(&name, None, c.a, c.cmp, c.b)
                 }
@@ -183,7 +251,14 @@ impl SxSystem {
                 }
             };
         }
-        for (i, ((m, id), stay)) in self.modes.iter().zip(&ids).zip(stays).enumerate() {
+        for (i, (((m, id), stay), invariant)) in self
+            .modes
+            .iter()
+            .zip(&ids)
+            .zip(stays)
+            .zip(invariants)
+            .enumerate()
+        {
             if self.terminal.contains(&i) {
                 b = b.terminal(*id);
                 continue;
@@ -208,10 +283,13 @@ impl SxSystem {
                     b.ode_mode(*id, ode)
                 }
             };
+            if let Some(steps) = m.dwell_budget {
+                b = b.dwell_budget(*id, steps);
+            }
+            if declare_invariants && invariant != Guard::True {
+                b = b.invariant(*id, invariant);
+            }
             if stay != Guard::True {
-                if declare_invariants {
-                    b = b.invariant(*id, stay.clone());
-                }
                 b = b.stay(*id, stay);
             }
         }
@@ -232,6 +310,21 @@ impl SxSystem {
                 reset,
                 e.priority,
             );
+        }
+        for e in &self.edges {
+            let update: Vec<String> = e
+                .reset
+                .iter()
+                .filter(|(i, _)| self.discrete.iter().any(|d| d.index == *i))
+                .map(|(i, v)| format!("{} := {v}", self.variables[*i]))
+                .collect();
+            if !update.is_empty() {
+                b = b.update(&e.name, &update.join("; "));
+            }
+        }
+        for v in &self.variants {
+            let edges: Vec<&str> = v.edges.iter().map(String::as_str).collect();
+            b = b.variant(&v.name, &edges, Measure::expr(&v.measure).step(v.step));
         }
         Ok((b.build()?, ids))
     }

@@ -47,7 +47,7 @@ pub use error::{SxError, SxErrorKind};
 pub use flatten::FlatSystem;
 pub use problem::{Region, SxProblem};
 pub use source::{Position, SxText};
-pub use system::{SxEdge, SxFlow, SxMode, SxSystem};
+pub use system::{SxDiscrete, SxEdge, SxFlow, SxMode, SxSystem, SxVariant};
 
 use source::Source;
 use std::collections::{BTreeSet, VecDeque};

@@ -49,6 +49,45 @@ pub struct SxSystem {
     /// when an edge is taken wherever its guard holds and the verifier
     /// checks that it lands in the target's invariant (a model file).
     pub jumps_need_target_invariant: bool,
+    /// The variables that are discrete (counters kept in the state, changed
+    /// only by edges): a model file's `[[discrete]]`. An SX import has none.
+    pub discrete: Vec<SxDiscrete>,
+    /// Declared variants over the discrete variables. An SX import has none.
+    pub variants: Vec<SxVariant>,
+}
+
+/// A discrete variable: the variable at `index`, its kind, bounds and
+/// initial value. Every mode's flow leaves it unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SxDiscrete {
+    /// Its index among the variables.
+    pub index: usize,
+    /// Integer (a counter) or real.
+    pub integer: bool,
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+    /// Its value at the start of every run.
+    pub initial: f64,
+    /// What it counts, in words.
+    pub meaning: String,
+}
+
+/// A variant: `measure` (an expression over the discrete variables)
+/// decreases by at least `step` along each of `edges`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SxVariant {
+    /// Its name.
+    pub name: String,
+    /// The edges that decrease it, by name.
+    pub edges: Vec<String>,
+    /// The measure, as text over the discrete variables.
+    pub measure: String,
+    /// The least decrease per traversal.
+    pub step: f64,
+    /// Why it decreases, in words.
+    pub meaning: String,
 }
 
 /// A mode.
@@ -60,6 +99,8 @@ pub struct SxMode {
     pub invariant: Expr,
     /// Its flow.
     pub flow: SxFlow,
+    /// The most flow steps of one visit, if declared (a termination cause).
+    pub dwell_budget: Option<u64>,
 }
 
 /// How a mode evolves.
@@ -169,6 +210,8 @@ pub(crate) fn build(cx: &Context) -> Result<(SxSystem, Vec<Option<usize>>), SxEr
             ending: Ending::Forever,
             relations: Vec::new(),
             jumps_need_target_invariant: true,
+            discrete: Vec::new(),
+            variants: Vec::new(),
         },
         var_map,
     ))
@@ -294,6 +337,7 @@ impl Binder<'_> {
             name: loc.name.clone(),
             invariant,
             flow,
+            dwell_budget: None,
         })
     }
 
