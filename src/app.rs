@@ -961,7 +961,24 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
         .system
         .automaton_to_verify(step, step * 1e-7)
         .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
-    let report = verify::verify(&aut, &VerifyOptions::new());
+    // What the LP cannot decide (a nonlinear comparison, a reset that is not
+    // affine where the target's invariant reads it) is searched on states
+    // drawn in a box around the model's own numbers; the search is seeded,
+    // so the report is reproducible.
+    let opaque = aut
+        .atoms()
+        .any(|a| matches!(a.kind, hybrid_automaton::automaton::AtomKind::Opaque))
+        || aut
+            .edges()
+            .any(|e| e.reset_kind == hybrid_automaton::automaton::ResetKind::Opaque);
+    let search_box = opaque.then(|| m.search_box());
+    let mut opts = VerifyOptions::new();
+    if let Some(b) = &search_box {
+        let ranges: Vec<std::ops::RangeInclusive<f64>> =
+            b.iter().map(|&(lo, hi)| lo..=hi).collect();
+        opts = opts.search(ranges, VERIFY_CASES);
+    }
+    let report = verify::verify(&aut, &opts);
     let stdout = if json {
         let mut v = report.to_json();
         if let Some(o) = v.as_object_mut() {
@@ -972,7 +989,22 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
         s.push('\n');
         s
     } else {
-        format!("{}{}{report}", sx_header(args, &m), atom_legend(&aut, &m))
+        let search = match &search_box {
+            None => String::new(),
+            Some(b) => format!(
+                "search: {VERIFY_CASES} states drawn uniformly in {}\n",
+                b.iter()
+                    .zip(&m.system.variables)
+                    .map(|((lo, hi), v)| format!("{v} in [{lo}, {hi}]"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
+        format!(
+            "{}{}{search}{report}",
+            sx_header(args, &m),
+            atom_legend(&aut, &m)
+        )
     };
     Ok(Outcome {
         stdout,

@@ -537,3 +537,63 @@ fn a_counter_is_changed_by_updates_only() {
         assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
     }
 }
+
+const SWINGING: &str = r#"
+[model]
+name = "swinging"
+variables = ["theta", "w"]
+ending = "forever"
+step = 0.01
+
+[[mode]]
+name = "a"
+flow = ["theta' = w", "w' = -sin(theta)"]
+invariant = "theta >= -4 & theta <= 4"
+
+[[edge]]
+name = "up"
+from = "a"
+to = "a"
+guard = "sin(theta) > 0.9"
+reset = ["w := -w"]
+
+[[edge]]
+name = "down"
+from = "a"
+to = "a"
+guard = "cos(theta) < -0.3"
+reset = ["theta := 0"]
+"#;
+
+/// Nonlinear guards are decided by a search over drawn states: an overlap
+/// found is a failure whose witness satisfies both guards as evaluated; a
+/// pair the search cannot break stays unverified (exit 5), never a pass.
+#[test]
+fn nonlinear_guards_are_searched_on_drawn_states() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("s.toml"), SWINGING).unwrap();
+    let r = hybrid_robot_in(tmp.path(), &["verify", "s.toml", "--json"]);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    let v: Value = serde_json::from_str(&r.stdout).unwrap();
+    let c = check_of(&v, "disjointness");
+    assert_eq!(c["verdict"], "fail", "{c}");
+    let p = &c["witnesses"][0]["point"];
+    let theta = p["theta"].as_f64().unwrap();
+    assert!(theta.sin() > 0.9 && theta.cos() < -0.3, "{c}");
+    assert!((-4.0..=4.0).contains(&theta), "inside the invariant: {c}");
+    let text = hybrid_robot_in(tmp.path(), &["verify", "s.toml"]).stdout;
+    assert!(
+        text.contains("search: 2000 states drawn uniformly in theta in [-8, 8], w in [-10, 10]"),
+        "{text}"
+    );
+    // sin(theta) > 0.9 and sin(theta) < -0.9 never meet: not proved either.
+    let apart = SWINGING.replace("cos(theta) < -0.3", "sin(theta) < -0.9");
+    std::fs::write(tmp.path().join("apart.toml"), apart).unwrap();
+    let r = hybrid_robot_in(tmp.path(), &["verify", "apart.toml"]);
+    assert_eq!(r.code, Some(5), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout.contains("[unverified] disjointness, mode `a`"),
+        "{}",
+        r.stdout
+    );
+}

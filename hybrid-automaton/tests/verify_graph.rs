@@ -111,7 +111,8 @@ fn fig3_graph_and_q1_guards() {
     let h = fig3().build().unwrap();
     assert_eq!(reachability(&h).verdict, Verdict::Pass);
     assert_eq!(terminal_reachability(&h).verdict, Verdict::Pass);
-    let report = verify(&h, &VerifyOptions::new());
+    // The states are the atoms' bits: drawing them shows every overlap.
+    let report = verify(&h, &VerifyOptions::new().search(0u32..64, 256));
     // eqs. 8 and 10 make q1's guards disjoint and exhaustive by construction.
     for kind in [CheckKind::Disjointness, CheckKind::Exhaustiveness] {
         assert_eq!(
@@ -205,10 +206,15 @@ fn the_report_reads_as_text_and_round_trips_as_json() {
         .relation("reached is near", g("!REACHED | !FAR"))
         .build()
         .unwrap();
+    // No search: q2's overlaps are symbolic only, and the relation is
+    // neither proved nor broken.
     let report = verify(&h, &VerifyOptions::new());
     let text = report.to_string();
     assert!(text.starts_with("verification of `fig. 3`:"), "{text}");
-    assert!(text.contains("[FAIL] disjointness, mode `q2`"), "{text}");
+    assert!(
+        text.contains("[unverified] disjointness, mode `q2`"),
+        "{text}"
+    );
     assert!(
         text.contains("[unverified] relation, `reached is near` (!REACHED | !FAR)"),
         "{text}"

@@ -132,10 +132,13 @@ fn the_overlap_is_reported_with_a_concrete_witness() {
 }
 
 #[test]
-fn without_a_search_the_overlap_is_still_reported_but_not_realised() {
+fn without_a_search_the_overlap_is_reported_but_not_a_refutation() {
+    // The truth values allow the overlap, but no state shows it: not a
+    // fail (the atoms might be impossible together), not a pass either.
     let h = tank("LOW", None).build().unwrap();
     let c = disjointness(&h, Tank::Drain, &VerifyOptions::new());
-    assert_eq!(c.verdict, Verdict::Fail);
+    assert_eq!(c.verdict, Verdict::Unverified, "{c}");
+    assert!(c.summary.contains("no state was found"), "{c}");
     let Witness::Overlap { at, .. } = &c.witnesses[0] else {
         panic!()
     };

@@ -139,12 +139,13 @@ proptest! {
 
 #[test]
 fn relations_prune_assignments() {
-    // A0 and A1 overlap unless the relation !A0 | !A1 rules it out.
+    // A0 and A1 may overlap (no state is drawn to show it) unless the
+    // relation !A0 | !A1 rules it out.
     let guards = [(Guard::atom("A0"), None), (Guard::atom("A1"), None)];
     let h = model(&guards, &Guard::True, &None);
     assert_eq!(
         disjointness(&h, 0, &VerifyOptions::new()).verdict,
-        Verdict::Fail
+        Verdict::Unverified
     );
     let h = model(
         &guards,

@@ -984,12 +984,14 @@ fn eval_assignment(g: &Guard, a: &BTreeMap<String, bool>) -> bool {
 /// against brute-force evaluation over all `2^atoms` valuations:
 ///
 /// - every guard prints and parses back to itself;
-/// - `disjointness`: the verdict (pass, resolved by priority, fail) and one
-///   witness per overlapping pair, as brute force finds them among the
-///   valuations the relations allow; each witness's assignment lies in both
-///   guards, and a state the concrete search found really does;
-/// - `exhaustiveness`: fails exactly when some allowed valuation enables no
-///   guard and falsifies the stay condition; every witness is such a gap;
+/// - `disjointness`: the verdict (pass, resolved by priority, fail where a
+///   drawn state shows an overlap, else unverified) and one witness per
+///   overlapping pair, as brute force finds them among the valuations the
+///   relations allow; each witness's assignment lies in both guards, and a
+///   state the concrete search found really does;
+/// - `exhaustiveness`: not a pass exactly when some allowed valuation
+///   enables no guard and falsifies the stay condition (a fail when a drawn
+///   state shows it, else unverified); every witness is such a gap;
 /// - each relation passes exactly when it holds in every valuation, and the
 ///   check of all relations together passes exactly when one valuation
 ///   satisfies them all;
@@ -1096,10 +1098,17 @@ pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
             }
         }
     }
+    // An overlap not separated by priority fails only where a drawn state
+    // shows it; a symbolic one alone leaves the check unverified.
+    let shown = check.witnesses.iter().any(
+        |w| matches!(w, Witness::Overlap { resolved_by_priority: false, at, .. } if at.realised()),
+    );
     let expected = if overlapping == 0 {
         Verdict::Pass
-    } else if must_fail {
+    } else if must_fail && shown {
         Verdict::Fail
+    } else if must_fail {
+        Verdict::Unverified
     } else {
         Verdict::ResolvedByPriority
     };
@@ -1145,9 +1154,16 @@ pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
         .clone()
         .filter(|&v| allowed(v) && is_gap(v))
         .count();
-    if (check.verdict == Verdict::Fail) != (gaps > 0)
-        || !matches!(check.verdict, Verdict::Pass | Verdict::Fail)
-    {
+    let shown = check.witnesses.iter().any(|w| match w {
+        Witness::Gap { at, .. } => at.realised(),
+        _ => false,
+    });
+    let expected_gaps = match (gaps > 0, shown) {
+        (false, _) => Verdict::Pass,
+        (true, true) => Verdict::Fail,
+        (true, false) => Verdict::Unverified,
+    };
+    if check.verdict != expected_gaps {
         return Err(format!(
             "exhaustiveness: verdict {}, brute force finds {gaps} gap valuations: {}",
             check.verdict,

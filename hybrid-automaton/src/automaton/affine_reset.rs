@@ -169,6 +169,20 @@ impl fmt::Display for NamedMap<'_> {
     }
 }
 
+/// What the verifier can read of a reset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ResetKind {
+    /// The identity.
+    Identity,
+    /// An affine map `x' = A x + c` ([`Reset::affine`]).
+    Affine,
+    /// Affine in some of the reals only ([`Reset::partly_affine`]).
+    PartlyAffine,
+    /// An opaque function: the verifier can only try it on states.
+    Opaque,
+}
+
 /// `reset` checked against the state (`names`, or `dim` reals when the
 /// model names none) and, when it is affine and unnamed, named by its
 /// assignments.
@@ -238,6 +252,19 @@ impl<X> Reset<X> {
         let mut r = Reset::new(name, f);
         r.partial = Some(Arc::new((map, known)));
         r
+    }
+
+    /// What the verifier can read of it.
+    pub fn kind(&self) -> ResetKind {
+        if self.is_identity() {
+            ResetKind::Identity
+        } else {
+            match self.affine_rows() {
+                Some((_, None)) => ResetKind::Affine,
+                Some((_, Some(_))) => ResetKind::PartlyAffine,
+                None => ResetKind::Opaque,
+            }
+        }
     }
 
     /// The rows of the reset known as affine data: the whole map of a

@@ -56,7 +56,7 @@ mod records;
 mod variables;
 
 pub use affine::{Affine, DiscreteConstraint, ExprError};
-pub use affine_reset::AffineMap;
+pub use affine_reset::{AffineMap, ResetKind};
 pub use atom::{AtomId, AtomKind, AtomView, Cmp, EQ_TOLERANCE, LinearConstraint, RealVector};
 pub use builder::Builder;
 pub use discrete::{AffineFlow, Dwell, IntoMeasure, Measure, Value, Var, VarKind, VarView};

@@ -57,6 +57,8 @@ pub struct EdgeView<'a, Q> {
     pub guard: &'a Guard,
     /// Name of the reset `r(q_i, q_j, x)`.
     pub reset: &'a str,
+    /// What the verifier can read of the reset.
+    pub reset_kind: super::ResetKind,
     /// Priority (larger wins), if declared.
     pub priority: Option<i32>,
 }
@@ -298,6 +300,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
             target,
             guard: &rec.guard,
             reset: rec.reset.name(),
+            reset_kind: rec.reset.kind(),
             priority: rec.priority,
         }
     }

@@ -324,3 +324,62 @@ pub(crate) fn region(
     }
     Some(Region { modes, constraints })
 }
+
+impl super::SxModel {
+    /// A box to draw states from when the verifier searches for concrete
+    /// witnesses: per variable, the hull of the numbers that bound it alone
+    /// in the initial set, the invariants, the guards and the forbidden set
+    /// (`x <= 10`, `-2 * v > 3`), widened on each side by half its width and
+    /// at least 1; `[-10, 10]` for a variable nothing bounds; the declared
+    /// bounds of a discrete variable. A heuristic: it says where to look,
+    /// and a state found outside it would witness as well.
+    pub fn search_box(&self) -> Vec<(f64, f64)> {
+        let sys = &self.system;
+        let n = sys.variables.len();
+        let names = Names::new(&sys.variables);
+        let mut marks: Vec<Vec<f64>> = vec![Vec::new(); n];
+        let mut mark = |c: &LinearConstraint| {
+            let nz: Vec<usize> = (0..n).filter(|&i| c.a[i] != 0.0).collect();
+            if let [i] = nz.as_slice() {
+                let v = c.b / c.a[*i];
+                if v.is_finite() {
+                    marks[*i].push(v);
+                }
+            }
+        };
+        for r in self.problem.initial.iter().chain(&self.problem.forbidden) {
+            r.constraints.iter().for_each(&mut mark);
+        }
+        let conditions = sys
+            .modes
+            .iter()
+            .map(|m| &m.invariant)
+            .chain(sys.edges.iter().map(|e| &e.guard));
+        for e in conditions {
+            e.visit(&mut |x| {
+                if matches!(x.kind, ExprKind::Compare(..))
+                    && let Ok(Some(AffineComparison::Linear(c))) =
+                        AffineComparison::of(x, &names, n)
+                {
+                    mark(&c);
+                }
+            });
+        }
+        let mut out: Vec<(f64, f64)> = marks
+            .iter()
+            .map(|m| {
+                let lo = m.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                if lo > hi {
+                    return (-10.0, 10.0);
+                }
+                let pad = (0.5 * (hi - lo)).max(1.0);
+                (lo - pad, hi + pad)
+            })
+            .collect();
+        for d in &sys.discrete {
+            out[d.index] = (d.min, d.max);
+        }
+        out
+    }
+}

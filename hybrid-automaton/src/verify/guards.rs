@@ -552,6 +552,7 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
     let mut witnesses = Vec::new();
     let mut failed = 0;
     let mut unsure = 0;
+    let mut unrealised = 0;
     let mut tally = Found::default();
     let mut rests = BTreeSet::new();
     for i in 0..k {
@@ -575,14 +576,18 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
             }
             let at = ctx.realise(&main, &found.cubes, false);
             let resolved = a.2 != b.2;
-            // A linear overlap without an exact point is not shown: the LP
-            // saw one within its tolerance only.
-            let shown = at.exact || !ctx.all_linear(&main);
+            // An overlap is shown only by a point or a state that satisfies
+            // both guards as evaluated: a linear one the LP saw within its
+            // tolerance only, or a symbolic one no drawn state realises, is
+            // not a refutation.
+            let shown = at.realised();
             if !resolved {
                 if shown {
                     failed += 1;
-                } else {
+                } else if ctx.all_linear(&main) {
                     unsure += 1;
+                } else {
+                    unrealised += 1;
                 }
             }
             witnesses.push(Witness::Overlap {
@@ -602,12 +607,21 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
                 "{failed} pair(s) of guards overlap{within} without a priority to separate them ({tally}){note}"
             ),
         )
-    } else if unsure > 0 {
+    } else if unsure + unrealised > 0 {
+        let mut why = Vec::new();
+        if unsure > 0 {
+            why.push(format!(
+                "{unsure} pair(s) of guards overlap{within} within the LP tolerance only, with no point that satisfies both as evaluated"
+            ));
+        }
+        if unrealised > 0 {
+            why.push(format!(
+                "{unrealised} pair(s) of guards may overlap{within}: the truth values allow it, and no state was found where both hold"
+            ));
+        }
         (
             Verdict::Unverified,
-            format!(
-                "{unsure} pair(s) of guards overlap{within} within the LP tolerance only, with no point that satisfies both as evaluated ({tally}){note}"
-            ),
+            format!("{} ({tally}){note}", why.join("; ")),
         )
     } else if !witnesses.is_empty() {
         (
@@ -660,7 +674,7 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
         .map(|c| ctx.realise(&main, std::slice::from_ref(c), true))
         .collect();
     let all_linear = ctx.all_linear(&main);
-    let shown = gaps.iter().filter(|g| g.exact || !all_linear).count();
+    let shown = gaps.iter().filter(|g| g.realised()).count();
     let note = inexact_note(gaps.iter());
     let witnesses: Vec<Witness> = gaps
         .into_iter()
@@ -690,11 +704,19 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
                 mg.stay_text
             ),
         )
-    } else {
+    } else if all_linear {
         (
             Verdict::Unverified,
             format!(
                 "{n}{more} case(s){within} where no outgoing guard holds and the stay condition `{}` is false within the LP tolerance only, with no point that shows it as evaluated ({tally}){note}",
+                mg.stay_text
+            ),
+        )
+    } else {
+        (
+            Verdict::Unverified,
+            format!(
+                "{n}{more} case(s){within} where the truth values allow that no outgoing guard holds and the stay condition `{}` is false, and no state was found that shows it ({tally}){note}",
                 mg.stay_text
             ),
         )
