@@ -5,7 +5,9 @@
 //!   to an unreachable target"): at targets beyond the outer reach and at
 //!   targets inside the inner hole of the workspace (Type 2's first target),
 //!   with the true Jacobian and with J-hat as the controller estimates it
-//!   there; and where it fails: a closest point with a joint at its limit.
+//!   there; and that its premise (an interior closest point) holds on this
+//!   arm at every seeded target in the hole: the elbow folds least inside
+//!   its limits.
 //! - Theorem 2 ("the distance decreases at a rate no slower than
 //!   |a (1 - epsilon_max)|, where epsilon_max < 1"), on the paper's law
 //!   (eq. 13's schedule, eq. 14 with its null-space term whole) and the
@@ -73,9 +75,13 @@ fn paper() -> ControllerParams {
 }
 
 /// The point of the workspace closest to `target` (joint values within the
-/// limits), by damped least squares projected onto the joint box, run to
-/// convergence from several starts: the independent oracle of the closest
-/// point, not the controller.
+/// limits): Levenberg-Marquardt on `|target - fk(theta)|^2` projected onto
+/// the joint box (a joint at a limit whose gradient points outward is held
+/// there), from each of `starts`, run until the step vanishes; the best end.
+/// The independent oracle of the closest point, not the controller. (A
+/// damped pseudo-inverse with a fixed damping stalled at |cos| 0.01-0.03:
+/// near the optimum of an unreachable target its step shrinks with the
+/// gradient, so it never arrived.)
 fn closest_point(
     arm: &DeformableArm,
     target: Vector3<f64>,
@@ -84,29 +90,72 @@ fn closest_point(
     let cfg = arm.config();
     let lo = Vector4::from(cfg.theta_min);
     let hi = Vector4::from(cfg.theta_max);
+    let cost = |t: &Vector4<f64>| (target - arm.end_effector_at(t)).norm_squared();
     let mut best = (f64::INFINITY, starts[0]);
     for &start in starts {
         let mut theta = start;
-        for _ in 0..6000 {
+        let mut f = cost(&theta);
+        let mut mu = 1e-3;
+        'descent: for _ in 0..2000 {
             let j = true_jacobian(arm, &theta);
-            let err = target - arm.end_effector_at(&theta);
-            let jjt = j * j.transpose() + nalgebra::Matrix3::identity() * 25.0;
-            let step = j.transpose() * jjt.try_inverse().unwrap() * err;
-            // A bounded step: near a singularity the damped step is large.
-            let step = step * (0.02 / step.amax().max(0.02));
-            theta = (theta + step).zip_zip_map(&lo, &hi, |t, l, h| t.clamp(l, h));
+            let g = j.transpose() * (target - arm.end_effector_at(&theta));
+            let held: Vec<bool> = (0..4)
+                .map(|i| (theta[i] <= lo[i] && g[i] < 0.0) || (theta[i] >= hi[i] && g[i] > 0.0))
+                .collect();
+            let mut h = j.transpose() * j;
+            let mut rhs = g;
+            for i in 0..4 {
+                if held[i] {
+                    for k in 0..4 {
+                        h[(i, k)] = 0.0;
+                        h[(k, i)] = 0.0;
+                    }
+                    h[(i, i)] = 1.0;
+                    rhs[i] = 0.0;
+                }
+            }
+            loop {
+                let mut a = h;
+                for i in 0..4 {
+                    a[(i, i)] += mu * h[(i, i)].max(1e-9);
+                }
+                let Some(step) = a.lu().solve(&rhs) else {
+                    break 'descent;
+                };
+                let next = (theta + step).zip_zip_map(&lo, &hi, |t, l, h| t.clamp(l, h));
+                let fn_ = cost(&next);
+                if fn_ < f {
+                    let moved = (next - theta).amax();
+                    theta = next;
+                    f = fn_;
+                    mu = (mu / 3.0).max(1e-12);
+                    if moved < 1e-13 {
+                        break 'descent;
+                    }
+                    break;
+                }
+                mu *= 4.0;
+                if mu > 1e12 {
+                    break 'descent;
+                }
+            }
         }
-        let d = (target - arm.end_effector_at(&theta)).norm();
-        if d < best.0 {
-            best = (d, theta);
+        if f < best.0 {
+            best = (f, theta);
         }
     }
     best.1
 }
 
-/// The largest `|cos|` of the angle between a column of `j` and `dx`.
+/// The largest `|cos|` of the angle between a column of `j` and `dx`. A
+/// column shorter than a thousandth of the longest is skipped: its joint
+/// does not move the end effector there (the base joint with the arm along
+/// its axis), so it is perpendicular to every error, and the cosine of a
+/// probed column of noise says nothing.
 fn largest_cos(j: &Matrix3x4<f64>, dx: &Vector3<f64>) -> f64 {
+    let longest = j.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
     j.column_iter()
+        .filter(|c| c.norm() > 1e-3 * longest)
         .map(|c| (c.dot(dx) / (c.norm() * dx.norm())).abs())
         .fold(0.0, f64::max)
 }
@@ -119,8 +168,8 @@ fn interior(arm: &DeformableArm, theta: &Vector4<f64>, margin: f64) -> bool {
 
 /// Theorem 1 at a closest point with interior joints: every column of the
 /// true J is perpendicular to the error (to the optimiser's tolerance), every
-/// column of J-hat as JEM estimates it there is within a few degrees of
-/// perpendicular, and eq. 6 holds with both. Returns the largest `|cos|` with
+/// column of J-hat as JEM estimates it there is as close to perpendicular as
+/// its probe moves allow, and eq. 6 holds with both. Returns the largest `|cos|` with
 /// J and with J-hat.
 fn check_theorem1(
     arm: &DeformableArm,
@@ -145,7 +194,16 @@ fn check_theorem1(
     x.jacobian_estimate();
     let dx_seen = target - x.seen().end_effector;
     let cos_hat = largest_cos(x.jacobian(), &dx_seen);
-    prop_assert!(cos_hat < 0.05, "J-hat: |cos| {cos_hat} at joints {theta:?}");
+    // The probe moves leave the arm `shift` from the closest point, which
+    // tilts the error the controller sees by up to shift / |dx|; moving the
+    // four joints by 0.005 rad each in turn turns each column by at most
+    // their sum, 0.02 rad (a forward difference adds half a move).
+    let shift = (x.seen().end_effector - arm.end_effector_at(&theta)).norm();
+    let allowed = shift / dx_seen.norm() + 0.02;
+    prop_assert!(
+        cos_hat < allowed,
+        "J-hat: |cos| {cos_hat} (allowed {allowed}) at joints {theta:?}"
+    );
     prop_assert!(x.q1(), "eq. 6 holds with J-hat");
     Ok((cos_true, cos_hat))
 }
@@ -156,7 +214,6 @@ proptest! {
     /// Theorem 1 beyond the outer reach, where the closest point has the arm
     /// stretched towards the target.
     #[test]
-    #[ignore = "fails as written: the closest-point search stops at |cos| 0.01-0.03, above the 1e-3 asserted; to be fixed with the search"]
     fn theorem1_holds_beyond_the_outer_reach_with_j_and_with_j_hat(
         u in unit(), far in 850.0f64..1000.0,
     ) {
@@ -171,7 +228,6 @@ proptest! {
     /// workspace around the base, as Type 2's first target is, for the
     /// initial arm and for the arm with link 1 shortened by a bend.
     #[test]
-    #[ignore = "fails as written: the closest-point search stops at |cos| 0.01-0.03, above the 1e-3 asserted; to be fixed with the search"]
     fn theorem1_holds_at_the_inner_boundary_with_j_and_with_j_hat(
         u in unit(), near in 60.0f64..180.0, shortened in any::<bool>(),
     ) {
@@ -185,7 +241,6 @@ proptest! {
 }
 
 #[test]
-#[ignore = "fails as written: the closest-point search stops at |cos| 0.01-0.03, above the 1e-3 asserted; to be fixed with the search"]
 fn theorem1_at_type2s_first_target_the_closest_point_is_interior_and_eq6_holds() {
     // Type 2's x_tar1 = [-100, 200, 300], 141 mm from r0: inside the hole.
     let a = arm();
@@ -197,46 +252,53 @@ fn theorem1_at_type2s_first_target_the_closest_point_is_interior_and_eq6_holds()
 }
 
 #[test]
-#[ignore = "fails as written: the search finds no closest point at a joint limit; to be fixed with the search"]
-fn theorem1_fails_where_the_closest_point_has_a_joint_at_its_limit() {
-    // Where the distance could still fall by moving a joint past its limit,
-    // that joint's column is not perpendicular to the error. Search seeded
-    // inner-hole targets for such a closest point.
+#[test]
+fn theorem1_holds_at_every_seeded_inner_target_limits_included() {
+    // Theorem 1 assumes the closest point is interior; a joint held at a
+    // limit need not be perpendicular to the error. On this arm the elbow
+    // (the one joint whose limits, +-2.69 rad, are not a full turn) folds
+    // least at 2.31 rad for targets in the inner hole, inside its limits,
+    // and a joint that stops at +-pi or +-2 pi (a full turn, so no limit of
+    // the workspace) is perpendicular as well: at 64 seeded targets in the
+    // hole, every column of the true J is perpendicular to the error.
     let a = arm();
     let cfg = a.config().clone();
     let mut runner = TestRunner::new_with_rng(
         Config::default(),
         TestRng::from_seed(RngAlgorithm::ChaCha, &[3; 32]),
     );
-    let mut found = None;
+    let (mut tried, mut elbow_interior, mut at_turn) = (0, 0, 0);
     for _ in 0..64 {
         let u = unit().new_tree(&mut runner).unwrap().current();
         let near = (0.0f64..250.0).new_tree(&mut runner).unwrap().current();
         let target = a.points().r0 + u * near;
         let theta = closest_point(&a, target, &[a.joints()]);
-        let at_limit: Vec<usize> = (0..4)
-            .filter(|&i| theta[i] <= cfg.theta_min[i] + 1e-9 || theta[i] >= cfg.theta_max[i] - 1e-9)
-            .collect();
         let dx = target - a.end_effector_at(&theta);
-        if at_limit.is_empty() || dx.norm() < 20.0 {
+        if dx.norm() < 20.0 {
             continue;
         }
-        let j = true_jacobian(&a, &theta);
-        let i = at_limit[0];
-        let c = j.column(i);
-        let cos = (c.dot(&dx) / (c.norm() * dx.norm())).abs();
-        if cos > 0.1 {
-            found = Some((theta, i, cos, eq6_holds(&j, &dx, PHI_MAX)));
-            break;
+        tried += 1;
+        let elbow = 2;
+        if theta[elbow] > cfg.theta_min[elbow] + 0.05 && theta[elbow] < cfg.theta_max[elbow] - 0.05
+        {
+            elbow_interior += 1;
         }
+        at_turn +=
+            usize::from((0..4).any(|i| {
+                theta[i] <= cfg.theta_min[i] + 1e-9 || theta[i] >= cfg.theta_max[i] - 1e-9
+            }));
+        let cos = largest_cos(&true_jacobian(&a, &theta), &dx);
+        assert!(
+            cos < 1e-3,
+            "|cos| {cos} at joints {theta:?}, target {target:?}"
+        );
     }
-    let (theta, i, cos, eq6) = found.expect("a closest point at a joint limit");
-    eprintln!(
-        "closest point at joints {theta:?}: joint {} at its limit, |cos| = {cos:.3} with the error; eq. 6 {}",
-        i + 1,
-        if eq6 { "holds" } else { "fails" }
+    assert!(tried >= 40, "{tried} unreachable targets of 64");
+    assert_eq!(elbow_interior, tried, "the elbow is inside its limits");
+    assert!(
+        at_turn > 0,
+        "some closest point stops a joint at a full turn"
     );
-    assert!(cos > 0.1);
 }
 
 // ------------------------------------------------------------------ Theorem 2
