@@ -252,7 +252,6 @@ fn theorem1_at_type2s_first_target_the_closest_point_is_interior_and_eq6_holds()
 }
 
 #[test]
-#[test]
 fn theorem1_holds_at_every_seeded_inner_target_limits_included() {
     // Theorem 1 assumes the closest point is interior; a joint held at a
     // limit need not be perpendicular to the error. On this arm the elbow
