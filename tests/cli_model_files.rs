@@ -597,3 +597,77 @@ fn nonlinear_guards_are_searched_on_drawn_states() {
         r.stdout
     );
 }
+
+const HALVING: &str = r#"
+[model]
+name = "halving"
+variables = ["x", "t"]
+
+[[mode]]
+name = "halve"
+map = ["x := 0.5*x", "t := t + 1"]
+period = 1.0
+invariant = "x >= 0"
+dwell_budget = 1000
+
+[[mode]]
+name = "done"
+terminal = true
+
+[[edge]]
+name = "small"
+from = "halve"
+to = "done"
+guard = "x <= 0.01"
+
+[[initial]]
+modes = ["halve"]
+set = "x == 1 & t == 0"
+"#;
+
+/// A discrete-time mode (`map`, `period`): it halves x once per step, so
+/// x first falls to 0.01 or below after 7 steps (1/128), at time 7. SX and
+/// reachability have no form for it and say so (exit 2).
+#[test]
+fn a_discrete_time_map_steps_and_is_refused_where_only_flows_fit() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("h.toml"), HALVING).unwrap();
+    let r = hybrid_robot_in(
+        tmp.path(),
+        &[
+            "simulate",
+            "h.toml",
+            "--samples",
+            "0",
+            "--out",
+            "o",
+            "--json",
+        ],
+    );
+    let v = json(&r);
+    let run = &v["runs"][0];
+    assert_eq!(run["modes"], serde_json::json!(["halve", "done"]), "{run}");
+    assert_eq!(run["jump_times"][0].as_f64(), Some(7.0), "{run}");
+    assert_eq!(run["edges"], serde_json::json!(["small"]), "{run}");
+    let r = hybrid_robot_in(tmp.path(), &["verify", "h.toml"]);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout
+            .contains("termination [pass]: every run ends in done or the step budget of halve"),
+        "{}",
+        r.stdout
+    );
+    for cmd in [
+        &["export", "h.toml", "--format", "sx"][..],
+        &["reach", "h.toml"][..],
+    ] {
+        let r = hybrid_robot_in(tmp.path(), cmd);
+        assert_eq!(r.code, Some(2), "{cmd:?}: {}{}", r.stdout, r.stderr);
+        assert!(
+            r.stderr.contains("mode `halve` is a discrete-time map"),
+            "{}",
+            r.stderr
+        );
+        assert_eq!(r.stdout, "");
+    }
+}

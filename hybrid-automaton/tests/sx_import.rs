@@ -21,6 +21,7 @@ fn flows(m: &SxModel, mode: usize) -> Vec<String> {
     match &m.system.modes[mode].flow {
         SxFlow::Urgent => vec!["urgent".to_string()],
         SxFlow::Ode(f) => f.iter().map(|e| e.to_string()).collect(),
+        SxFlow::Map { .. } => panic!("an SX import has no discrete-time map"),
     }
 }
 

@@ -30,7 +30,7 @@ fn every_repository_sx_file_round_trips() {
         let cfg = xml.with_extension("cfg");
         let cfg = cfg.exists().then_some(cfg);
         let first = SxModel::load(&xml, cfg.as_deref(), None).unwrap();
-        let text = first.system.to_sx_xml();
+        let text = first.system.to_sx_xml().unwrap();
         let cfg_text = first.problem.to_sx_cfg(&first.system);
         let file = SxFile::parse("exported.xml", &text)
             .unwrap_or_else(|e| panic!("{}: {e}\n{text}", xml.display()));
@@ -45,6 +45,6 @@ fn every_repository_sx_file_round_trips() {
         assert_eq!(p1, p2, "{}:\n{cfg_text}", xml.display());
         assert_eq!(report(&first), report(&second), "{}", xml.display());
         // And once more: the export of the re-import is the same text.
-        assert_eq!(second.system.to_sx_xml(), text);
+        assert_eq!(second.system.to_sx_xml().unwrap(), text);
     }
 }

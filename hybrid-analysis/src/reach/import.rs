@@ -48,6 +48,14 @@ pub enum ImportError {
         /// `lower` or `upper`.
         side: &'static str,
     },
+    /// A mode is a discrete-time map: the flowpipes are of ODEs.
+    #[error("{file}: mode `{mode}` is a discrete-time map; reachability needs flows (ODEs)")]
+    DiscreteTime {
+        /// The model file.
+        file: String,
+        /// The mode.
+        mode: String,
+    },
     /// The model is not a valid affine model.
     #[error("{file}: {source}")]
     Model {
@@ -221,6 +229,12 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
         match &m.flow {
             SxFlow::Urgent => {
                 b.urgent_mode(&m.name, invariant);
+            }
+            SxFlow::Map { .. } => {
+                return Err(ImportError::DiscreteTime {
+                    file: file.to_string(),
+                    mode: m.name.clone(),
+                });
             }
             SxFlow::Ode(rhs) => {
                 let mut a = Vec::with_capacity(n);

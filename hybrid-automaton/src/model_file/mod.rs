@@ -48,7 +48,8 @@
 //! (`["n := n - 1"]`) and never by a flow; a `[[variant]]` (`name`,
 //! `edges`, `measure`, `step`) is a measure over them that the listed edges
 //! decrease, and a mode's `dwell_budget` bounds the flow steps of one
-//! visit. The verifier proves bounds, variants and livelocks from them
+//! visit. A mode steps in discrete time with `map = ["x := e", ...]` and
+//! `period` instead of a `flow`. The verifier proves bounds, variants and livelocks from them
 //! (`spec/examples/counted_ball.toml`).
 
 mod raw;
@@ -357,14 +358,59 @@ impl Reader<'_> {
                 Some(s) => self.condition(s, &format!("{f}: invariant"), &scope)?,
                 None => Expr::new(ExprKind::Bool(true)),
             };
-            let flow = match &m.flow {
-                Some(list) => SxFlow::Ode(self.flow(list, &format!("{f}: flow"), &scope)?),
-                None if m.terminal => SxFlow::Urgent,
-                None => {
+            let flow = match (&m.flow, &m.map) {
+                (Some(_), Some(map)) => {
+                    return Err(self.error(
+                        map.span().start,
+                        &format!("{f}: map"),
+                        "a mode has a `flow` (an ODE) or a `map` (a step), not both".into(),
+                    ));
+                }
+                (Some(list), None) => {
+                    if let Some(p) = &m.period {
+                        return Err(self.error(
+                            p.span().start,
+                            &format!("{f}: period"),
+                            "`period` is the time of a `map`'s step; an ODE's RK4 step is `[model] step`".into(),
+                        ));
+                    }
+                    SxFlow::Ode(self.flow(list, &format!("{f}: flow"), &scope)?)
+                }
+                (None, Some(list)) => {
+                    let field = format!("{f}: map");
+                    let mut rows: Vec<Expr> =
+                        scope.variables.iter().map(|v| Expr::name(v)).collect();
+                    for (i, e) in self.reset(list.get_ref(), &field, &scope, false)? {
+                        rows[i] = e;
+                    }
+                    let period = match (&m.period, &raw.model.step) {
+                        (Some(p), _) | (None, Some(p)) => p,
+                        (None, None) => {
+                            return Err(self.error(
+                                list.span().start,
+                                &field,
+                                "a map needs `period = T` (the time one step takes)".into(),
+                            ));
+                        }
+                    };
+                    if !(period.get_ref().is_finite() && *period.get_ref() > 0.0) {
+                        return Err(self.error(
+                            period.span().start,
+                            &format!("{f}: period"),
+                            format!("{} is not a positive number", period.get_ref()),
+                        ));
+                    }
+                    SxFlow::Map {
+                        rows,
+                        period: *period.get_ref(),
+                    }
+                }
+                (None, None) if m.terminal => SxFlow::Urgent,
+                (None, None) => {
                     return Err(self.error(
                         m.name.span().start,
                         &f,
-                        "a mode that is not terminal needs a `flow`".into(),
+                        "a mode that is not terminal needs a `flow` or a `map`".into(),
                     ));
                 }
             };

@@ -52,6 +52,10 @@ pub(crate) struct RawMode {
     #[serde(default)]
     pub(crate) flow: Option<Spanned<Vec<Spanned<String>>>>,
     #[serde(default)]
+    pub(crate) map: Option<Spanned<Vec<Spanned<String>>>>,
+    #[serde(default)]
+    pub(crate) period: Option<Spanned<f64>>,
+    #[serde(default)]
     pub(crate) invariant: Option<Spanned<String>>,
     #[serde(default)]
     pub(crate) terminal: bool,

@@ -265,6 +265,36 @@ impl SxSystem {
             }
             b = match &m.flow {
                 SxFlow::Urgent => b.mode(*id, |_: &mut Vec<f64>| Step::Advanced { dt: 0.0 }),
+                SxFlow::Map { rows, period } => {
+                    let affine: Option<Vec<crate::expr::Affine>> = rows
+                        .iter()
+                        .map(|r| crate::expr::Affine::of(r, &names, n).ok().flatten())
+                        .collect();
+                    match affine {
+                        // The verifier reads an affine map (dwell measures).
+                        Some(rows) => {
+                            let (a, c): (Vec<Vec<f64>>, Vec<f64>) =
+                                rows.into_iter().map(|r| (r.coeffs, r.constant)).unzip();
+                            b.affine_mode(*id, a, c, *period)
+                        }
+                        None => {
+                            let programs: Vec<Program> = rows
+                                .iter()
+                                .map(|r| Program::compile(r, &names))
+                                .collect::<Result<_, _>>()
+                                .map_err(|e| BuildError::BadOde {
+                                    mode: m.name.clone(),
+                                    reason: e.to_string(),
+                                })?;
+                            let dt = *period;
+                            b.mode(*id, move |x: &mut Vec<f64>| {
+                                let next: Vec<f64> = programs.iter().map(|p| p.eval(x)).collect();
+                                *x = next;
+                                Step::Advanced { dt }
+                            })
+                        }
+                    }
+                }
                 SxFlow::Ode(rates) => {
                     let programs: Vec<Program> = rates
                         .iter()

@@ -25,11 +25,23 @@ fn escape(s: &str) -> String {
     out
 }
 
+/// Why a system has no SX form.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExportError {
+    /// A mode is a discrete-time map, which SpaceEx's format cannot say.
+    #[error("mode `{mode}` is a discrete-time map (`map`): SpaceEx's format has flows only")]
+    DiscreteTime {
+        /// The mode.
+        mode: String,
+    },
+}
+
 impl SxSystem {
     /// The system as SX XML: one base component with its variables, the
     /// labels of its edges, a location per mode (invariant, flow) and a
     /// transition per edge (label, guard, assignment, `asap`, priority).
-    pub fn to_sx_xml(&self) -> String {
+    pub fn to_sx_xml(&self) -> Result<String, ExportError> {
         let mut s = String::new();
         let _ = writeln!(s, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
         let _ = writeln!(
@@ -75,6 +87,11 @@ impl SxSystem {
                     .map(|(r, v)| format!("{v}' == {r}"))
                     .collect::<Vec<_>>()
                     .join(" & "),
+                SxFlow::Map { .. } => {
+                    return Err(ExportError::DiscreteTime {
+                        mode: m.name.clone(),
+                    });
+                }
             };
             if !flow.is_empty() {
                 let _ = writeln!(s, "      <flow>{}</flow>", escape(&flow));
@@ -115,7 +132,7 @@ impl SxSystem {
         }
         let _ = writeln!(s, "  </component>");
         let _ = writeln!(s, "</sspaceex>");
-        s
+        Ok(s)
     }
 }
 

@@ -44,6 +44,7 @@ pub use automaton::{SxAutomaton, SxModeId};
 pub use cfg::SxConfig;
 pub use component::SxDocument;
 pub use error::{SxError, SxErrorKind};
+pub use export::ExportError;
 pub use flatten::FlatSystem;
 pub use problem::{Region, SxProblem};
 pub use source::{Position, SxText};

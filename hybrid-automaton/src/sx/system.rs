@@ -110,6 +110,16 @@ pub enum SxFlow {
     Urgent,
     /// `x_i' = f_i(x)`, one right-hand side per variable, in order.
     Ode(Vec<Expr>),
+    /// A discrete-time map `x_i := m_i(x)` per step (a model file's `map`),
+    /// one right-hand side per variable (`x_i` itself where the file
+    /// assigns none), all reading the state before the step; a step takes
+    /// `period` of time. SpaceEx's format has no form for it.
+    Map {
+        /// The right-hand sides, one per variable.
+        rows: Vec<Expr>,
+        /// Time per step.
+        period: f64,
+    },
 }
 
 /// An edge.
