@@ -235,8 +235,9 @@ pub struct AtomView<'a> {
     pub id: AtomId,
     /// Its name, as used in guards.
     pub name: &'a str,
-    /// The paper equation it comes from, if given (`"eq. 6"`).
-    pub equation: Option<&'a str>,
+    /// Where it comes from, if given: a paper's equation (`"eq. 6"`), a
+    /// section, a requirement.
+    pub reference: Option<&'a str>,
     /// A sentence saying what it means (for linear atoms, the constraint).
     pub meaning: &'a str,
     /// Its semantics.

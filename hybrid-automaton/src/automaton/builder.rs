@@ -110,19 +110,19 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         self
     }
 
-    /// An opaque atom: `pred` decides it on the state. `equation` names the
-    /// paper equation it implements (`Some("eq. 6")`), `meaning` says in
+    /// An opaque atom: `pred` decides it on the state. `reference` says
+    /// where it comes from (a paper's `Some("eq. 6")`, else `None`), `meaning` says in
     /// words what it means.
     pub fn atom(
         mut self,
         name: &str,
-        equation: Option<&str>,
+        reference: Option<&str>,
         meaning: &str,
         pred: impl Fn(&X) -> bool + Send + Sync + 'static,
     ) -> Self {
         self.atoms.push(AtomRec {
             name: name.to_string(),
-            equation: equation.map(str::to_string),
+            reference: reference.map(str::to_string),
             meaning: meaning.to_string(),
             sem: AtomSem::Opaque(Arc::new(pred)),
         });
@@ -133,7 +133,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
     pub fn linear_atom(
         mut self,
         name: &str,
-        equation: Option<&str>,
+        reference: Option<&str>,
         a: Vec<f64>,
         cmp: Cmp,
         b: f64,
@@ -145,7 +145,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         let c = LinearConstraint { a, cmp, b };
         self.atoms.push(AtomRec {
             name: name.to_string(),
-            equation: equation.map(str::to_string),
+            reference: reference.map(str::to_string),
             meaning: c.to_string(),
             sem: AtomSem::Linear(c),
         });
@@ -684,6 +684,6 @@ mod tests {
         assert_eq!(h.dimension(), Some(2));
         assert_eq!(h.holds("A", &vec![1.0, 1.0]), Some(true));
         assert_eq!(h.holds("A", &vec![1.0]), None, "wrong length");
-        assert_eq!(h.atom("A").unwrap().equation, Some("eq. 2"));
+        assert_eq!(h.atom("A").unwrap().reference, Some("eq. 2"));
     }
 }

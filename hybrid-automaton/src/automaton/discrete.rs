@@ -647,7 +647,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             .push((self.atoms.len(), constraint.to_string()));
         self.atoms.push(AtomRec {
             name: name.to_string(),
-            equation: None,
+            reference: None,
             meaning: String::new(),
             sem: AtomSem::Opaque(Arc::new(|_: &X| false)),
         });

@@ -310,7 +310,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
         AtomView {
             id: AtomId(i as u32),
             name: &a.name,
-            equation: a.equation.as_deref(),
+            reference: a.reference.as_deref(),
             meaning: &a.meaning,
             kind: match &a.sem {
                 AtomSem::Opaque(_) => AtomKind::Opaque,

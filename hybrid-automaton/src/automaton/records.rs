@@ -16,7 +16,7 @@ pub(crate) enum AtomSem<X> {
 
 pub(crate) struct AtomRec<X> {
     pub(crate) name: String,
-    pub(crate) equation: Option<String>,
+    pub(crate) reference: Option<String>,
     pub(crate) meaning: String,
     pub(crate) sem: AtomSem<X>,
 }

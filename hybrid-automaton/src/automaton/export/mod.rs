@@ -123,7 +123,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     }
 
     /// The structure as JSON: modes (with flow kind, initial, terminal, stay
-    /// condition), atoms (with equation and meaning, and the constraint of
+    /// condition), atoms (with reference and meaning, and the constraint of
     /// linear ones), edges, relations, variants and budgets. Modes are named
     /// by their `Display`.
     pub fn to_json(&self) -> Value {
@@ -146,7 +146,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
             .map(|a| {
                 let mut v = json!({
                     "name": a.name,
-                    "equation": a.equation,
+                    "reference": a.reference,
                     "meaning": a.meaning,
                     "kind": match a.kind { AtomKind::Opaque => "opaque", AtomKind::Linear(_) => "linear" },
                 });
@@ -262,6 +262,6 @@ mod tests {
         assert_eq!(j["edges"][0]["priority"], 2);
         assert_eq!(j["modes"][1]["terminal"], true);
         assert_eq!(j["modes"][0]["flow"]["kind"], "discrete");
-        assert_eq!(j["atoms"][0]["equation"], "eq. 2");
+        assert_eq!(j["atoms"][0]["reference"], "eq. 2");
     }
 }
