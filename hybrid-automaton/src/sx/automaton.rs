@@ -278,14 +278,7 @@ impl SxSystem {
                             b.affine_mode(*id, a, c, *period)
                         }
                         None => {
-                            let programs: Vec<Program> = rows
-                                .iter()
-                                .map(|r| Program::compile(r, &names))
-                                .collect::<Result<_, _>>()
-                                .map_err(|e| BuildError::BadOde {
-                                    mode: m.name.clone(),
-                                    reason: e.to_string(),
-                                })?;
+                            let programs = compiled(rows, &names, &m.name)?;
                             let dt = *period;
                             b.mode(*id, move |x: &mut Vec<f64>| {
                                 let next: Vec<f64> = programs.iter().map(|p| p.eval(x)).collect();
@@ -296,14 +289,7 @@ impl SxSystem {
                     }
                 }
                 SxFlow::Ode(rates) => {
-                    let programs: Vec<Program> = rates
-                        .iter()
-                        .map(|r| Program::compile(r, &names))
-                        .collect::<Result<_, _>>()
-                        .map_err(|e| BuildError::BadOde {
-                            mode: m.name.clone(),
-                            reason: e.to_string(),
-                        })?;
+                    let programs = compiled(rates, &names, &m.name)?;
                     let ode = Ode::new(step, move |x: &[f64], dx: &mut [f64]| {
                         for (d, p) in dx.iter_mut().zip(&programs) {
                             *d = p.eval(x);
@@ -448,6 +434,18 @@ impl SxSystem {
             },
         ))
     }
+}
+
+/// The right-hand sides of mode `mode`, compiled.
+fn compiled(exprs: &[Expr], names: &Names, mode: &str) -> Result<Vec<Program>, BuildError> {
+    exprs
+        .iter()
+        .map(|r| Program::compile(r, names))
+        .collect::<Result<_, _>>()
+        .map_err(|e| BuildError::BadOde {
+            mode: mode.to_string(),
+            reason: e.to_string(),
+        })
 }
 
 /// `name` as a `&'static str`, one allocation per distinct name for the
