@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hybrid_robot::app::VERIFY_CASES;
-use hybrid_robot::automaton::{AffineMap, Cmp, Guard, HybridAutomaton, Reset, Step};
+use hybrid_robot::automaton::{AffineMap, Cmp, Edge, Guard, HybridAutomaton, Reset, Step};
 use hybrid_robot::controller::{ControllerParams, ModelSpec, build_automaton, sampling};
 use hybrid_robot::verify::{self, VerifyOptions};
 
@@ -78,29 +78,18 @@ fn linear_model(modes: u32, per_mode: usize) -> HybridAutomaton<u32, [f64; 4]> {
         );
         b = b
             .edge(
-                &format!("{m}->next"),
-                m,
-                (m + 1) % modes,
-                gd("G#_0 & G#_1"),
-                Reset::affine(shrink.clone()),
-                Some(2),
+                Edge::new(&format!("{m}->next"), m, (m + 1) % modes)
+                    .guard(gd("G#_0 & G#_1"))
+                    .reset(Reset::affine(shrink.clone()))
+                    .priority(Some(2)),
             )
             .edge(
-                &format!("{m}->skip"),
-                m,
-                (m + 2) % modes,
-                gd("G#_2 & !G#_3"),
-                Reset::affine(shrink),
-                Some(1),
+                Edge::new(&format!("{m}->skip"), m, (m + 2) % modes)
+                    .guard(gd("G#_2 & !G#_3"))
+                    .reset(Reset::affine(shrink))
+                    .priority(Some(1)),
             )
-            .edge(
-                &format!("{m}->stop"),
-                m,
-                stop,
-                gd("G#_4 | G#_5"),
-                Reset::identity(),
-                None,
-            )
+            .edge(Edge::new(&format!("{m}->stop"), m, stop).guard(gd("G#_4 | G#_5")))
             .stay(m, gd("!(G#_6 & G#_7)"));
     }
     b.build().expect("the generated model builds")

@@ -11,7 +11,7 @@
 //! `cargo run --example bouncing_ball`
 
 use hybrid_robot::automaton::{
-    Budget, Cmp, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
+    Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_robot::verify::{self, Report, VerifyOptions};
 use std::fmt;
@@ -49,12 +49,9 @@ pub fn model() -> HybridAutomaton<Ball, [f64; 2]> {
         .linear_atom("GROUND", None, vec![1.0, 0.0], Cmp::Le, 0.0)
         .linear_atom("DOWN", None, vec![0.0, 1.0], Cmp::Lt, 0.0)
         .edge(
-            "bounce",
-            Ball::Fly,
-            Ball::Fly,
-            Guard::parse("GROUND & DOWN").expect("a valid guard"),
-            Reset::new("v := -c v", |x: &mut [f64; 2]| x[1] *= -C),
-            None,
+            Edge::new("bounce", Ball::Fly, Ball::Fly)
+                .guard(Guard::parse("GROUND & DOWN").expect("a valid guard"))
+                .reset(Reset::new("v := -c v", |x: &mut [f64; 2]| x[1] *= -C)),
         )
         .build()
         .expect("a valid model")

@@ -18,7 +18,7 @@
 //! `cargo run --example thermostat`
 
 use hybrid_robot::automaton::{
-    Budget, Cmp, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
+    Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_robot::verify::{self, Report, VerifyOptions};
 use std::fmt;
@@ -81,28 +81,19 @@ pub fn model(heater: f64) -> HybridAutomaton<Thermo, [f64; 2]> {
         .stay(Thermo::Heating, guard("BELOW_MAX"))
         .stay(Thermo::Idle, guard("ABOVE_MIN"))
         .edge(
-            "reached",
-            Thermo::Heating,
-            Thermo::Idle,
-            guard("HOT"),
-            restart(),
-            None,
+            Edge::new("reached", Thermo::Heating, Thermo::Idle)
+                .guard(guard("HOT"))
+                .reset(restart()),
         )
         .edge(
-            "timeout",
-            Thermo::Heating,
-            Thermo::Idle,
-            guard("TIMEOUT & BELOW_MAX & ABOVE_MIN"),
-            restart(),
-            None,
+            Edge::new("timeout", Thermo::Heating, Thermo::Idle)
+                .guard(guard("TIMEOUT & BELOW_MAX & ABOVE_MIN"))
+                .reset(restart()),
         )
         .edge(
-            "cooled",
-            Thermo::Idle,
-            Thermo::Heating,
-            guard("COLD"),
-            restart(),
-            None,
+            Edge::new("cooled", Thermo::Idle, Thermo::Heating)
+                .guard(guard("COLD"))
+                .reset(restart()),
         )
         .build()
         .expect("a valid model")

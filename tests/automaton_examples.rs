@@ -137,7 +137,7 @@ fn thermostat_runs_switch_at_the_thresholds() {
 fn thermostat_overlap_is_found_when_the_lp_cannot_refute_it() {
     // Dropping `& BELOW_MAX` from the timeout guard makes the guards overlap
     // at T >= 22 and tau >= 60; the LP returns a point there.
-    use hybrid_robot::automaton::{Cmp, Guard, HybridAutomaton, Reset};
+    use hybrid_robot::automaton::{Cmp, Edge, Guard, HybridAutomaton};
     use hybrid_robot::verify::{VerifyOptions, disjointness};
     use thermostat::Thermo;
     let h: HybridAutomaton<Thermo, [f64; 2]> = HybridAutomaton::builder("t")
@@ -148,22 +148,8 @@ fn thermostat_overlap_is_found_when_the_lp_cannot_refute_it() {
         .initial(Thermo::Heating)
         .linear_atom("HOT", None, vec![1.0, 0.0], Cmp::Ge, 22.0)
         .linear_atom("TIMEOUT", None, vec![0.0, 1.0], Cmp::Ge, 60.0)
-        .edge(
-            "reached",
-            Thermo::Heating,
-            Thermo::Idle,
-            Guard::atom("HOT"),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "timeout",
-            Thermo::Heating,
-            Thermo::Idle,
-            Guard::atom("TIMEOUT"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("reached", Thermo::Heating, Thermo::Idle).guard(Guard::atom("HOT")))
+        .edge(Edge::new("timeout", Thermo::Heating, Thermo::Idle).guard(Guard::atom("TIMEOUT")))
         .build()
         .unwrap();
     let c = disjointness(&h, Thermo::Heating, &VerifyOptions::new());

@@ -3,7 +3,7 @@
 //! allocator (this file holds one test so that nothing else runs beside it).
 
 use hybrid_automaton::automaton::{
-    Budget, Cmp, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination, TraceLevel,
+    Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination, TraceLevel,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -58,36 +58,16 @@ fn runs_without_trace_allocate_independently_of_their_length() {
         .atom("LOW", None, "x0 <= 0", |x: &[f64; 2]| x[0] <= 0.0)
         .linear_atom("LATE", None, vec![0.0, 1.0], Cmp::Ge, 0.5)
         .edge(
-            "down",
-            0,
-            1,
-            Guard::atom("HIGH"),
-            Reset::identity(),
-            Some(1),
+            Edge::new("down", 0, 1)
+                .guard(Guard::atom("HIGH"))
+                .priority(Some(1)),
         )
+        .edge(Edge::new("up", 1, 0).guard(Guard::parse("LOW \\ LATE").unwrap()))
+        .edge(Edge::new("rest", 1, 2).guard(Guard::parse("LOW & LATE").unwrap()))
         .edge(
-            "up",
-            1,
-            0,
-            Guard::parse("LOW \\ LATE").unwrap(),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "rest",
-            1,
-            2,
-            Guard::parse("LOW & LATE").unwrap(),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "back",
-            2,
-            0,
-            Guard::atom("LATE").not(),
-            Reset::new("t := 0", |x: &mut [f64; 2]| x[1] = 0.0),
-            None,
+            Edge::new("back", 2, 0)
+                .guard(Guard::atom("LATE").not())
+                .reset(Reset::new("t := 0", |x: &mut [f64; 2]| x[1] = 0.0)),
         )
         .budget("laps", &["up"], u64::MAX)
         .build()

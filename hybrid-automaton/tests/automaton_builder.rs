@@ -2,7 +2,7 @@
 //! random otherwise-valid models; a model that builds is valid.
 
 use hybrid_automaton::automaton::{
-    BuildError, Builder, Cmp, Guard, HybridAutomaton, Ode, Reset, Step,
+    BuildError, Builder, Cmp, Edge, Guard, HybridAutomaton, Ode, Reset, Step,
 };
 use hybrid_automaton_testkit::{atom_names, guard_expr};
 use proptest::prelude::*;
@@ -69,7 +69,7 @@ fn base(d: &Desc) -> B {
 
 fn with_edges(d: &Desc, mut b: B) -> B {
     for (i, (s, t, g)) in d.edges.iter().enumerate() {
-        b = b.edge(&format!("e{i}"), *s, *t, g.clone(), Reset::identity(), None);
+        b = b.edge(Edge::new(&format!("e{i}"), *s, *t).guard(g.clone()));
     }
     b
 }
@@ -146,11 +146,11 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
             matches!(e, E::DuplicateMode { .. })
         }),
         Defect::UnknownTarget => (
-            valid(d).edge("x", 0, 200, Guard::True, id(), None),
+            valid(d).edge(Edge::new("x", 0, 200).reset(id())),
             |e| matches!(e, E::UnknownMode { place, .. } if place.contains("target")),
         ),
         Defect::UnknownSource => (
-            valid(d).edge("x", 200, 0, Guard::True, id(), None),
+            valid(d).edge(Edge::new("x", 200, 0).reset(id())),
             |e| matches!(e, E::UnknownMode { place, .. } if place.contains("source")),
         ),
         Defect::UnknownInitial => (valid(d).initial(200), |e| {
@@ -171,10 +171,10 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
             (with_edges(d, b), |e| matches!(e, E::NoInitialMode))
         }
         Defect::DuplicateLabel => (
-            valid(d).edge("e0", 0, 0, Guard::True, id(), None),
+            valid(d).edge(Edge::new("e0", 0, 0).reset(id())),
             |e| matches!(e, E::DuplicateLabel { label } if label == "e0"),
         ),
-        Defect::EmptyLabel => (valid(d).edge("", 0, 0, Guard::True, id(), None), |e| {
+        Defect::EmptyLabel => (valid(d).edge(Edge::new("", 0, 0).reset(id())), |e| {
             matches!(e, E::EmptyLabel { .. })
         }),
         Defect::EdgeOutOfTerminal => {
@@ -182,18 +182,15 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
                 Some(t) => (valid(d), t),
                 None => (valid(d).terminal(100), 100),
             };
-            (b.edge("out", t, 0, Guard::True, id(), None), |e| {
+            (b.edge(Edge::new("out", t, 0).reset(id())), |e| {
                 matches!(e, E::EdgeOutOfTerminal { .. })
             })
         }
         Defect::UnknownAtomInGuard => (
             valid(d).edge(
-                "x",
-                0,
-                0,
-                Guard::atom("NOPE").and(Guard::atom("A0")),
-                id(),
-                None,
+                Edge::new("x", 0, 0)
+                    .guard(Guard::atom("NOPE").and(Guard::atom("A0")))
+                    .reset(id()),
             ),
             |e| e.to_string() == "unknown atom `NOPE` in guard of edge `x`",
         ),
@@ -281,9 +278,10 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
             for _ in 0..300 {
                 g = g.not();
             }
-            (valid(d).edge("deep", 0, 0, g, id(), None), |e| {
-                matches!(e, E::GuardTooDeep { .. })
-            })
+            (
+                valid(d).edge(Edge::new("deep", 0, 0).guard(g).reset(id())),
+                |e| matches!(e, E::GuardTooDeep { .. }),
+            )
         }
     }
 }

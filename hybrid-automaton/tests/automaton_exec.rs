@@ -3,7 +3,7 @@
 //! rule, and the termination causes.
 
 use hybrid_automaton::automaton::{
-    Budget, Executor, Guard, HybridAutomaton, Reset, Step, Termination, TraceLevel,
+    Budget, Edge, Executor, Guard, HybridAutomaton, Reset, Step, Termination, TraceLevel,
 };
 use hybrid_automaton_testkit::{atom_names, guard_expr};
 use proptest::prelude::*;
@@ -76,12 +76,10 @@ fn build(s: &Spec) -> HybridAutomaton<u8, i64> {
     for (i, (src, dst, g, p, r)) in s.edges.iter().enumerate() {
         let r = *r;
         b = b.edge(
-            &format!("e{i}"),
-            *src,
-            *dst,
-            g.clone(),
-            Reset::new(&format!("x += {r}"), move |x: &mut i64| *x += r),
-            *p,
+            Edge::new(&format!("e{i}"), *src, *dst)
+                .guard(g.clone())
+                .reset(Reset::new(&format!("x += {r}"), move |x: &mut i64| *x += r))
+                .priority(*p),
         );
     }
     b.build().unwrap()
@@ -168,22 +166,8 @@ fn looping(variant_start: f64) -> HybridAutomaton<&'static str, f64> {
         .terminal("done")
         .initial("work")
         .atom("ZERO", None, "x <= 0", |x: &f64| *x <= 0.0)
-        .edge(
-            "again",
-            "work",
-            "work",
-            Guard::atom("ZERO").not(),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "finish",
-            "work",
-            "done",
-            Guard::atom("ZERO"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("again", "work", "work").guard(Guard::atom("ZERO").not()))
+        .edge(Edge::new("finish", "work", "done").guard(Guard::atom("ZERO")))
         .variant("left", &["again"], move |x: &f64| *x + variant_start)
         .budget("laps", &["again"], 6)
         .build()
@@ -215,14 +199,7 @@ fn a_variant_that_does_not_decrease_stops_the_run() {
             Step::Advanced { dt: 1.0 }
         })
         .initial("work")
-        .edge(
-            "again",
-            "work",
-            "work",
-            Guard::True,
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("again", "work", "work"))
         .variant("grows", &["again"], |x: &f64| *x)
         .build()
         .unwrap();

@@ -2,7 +2,7 @@
 //! compared with expected mode sequences and closed forms.
 
 use hybrid_automaton::automaton::{
-    AffineMap, Cmp, Ending, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination,
+    AffineMap, Cmp, Edge, Ending, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination,
 };
 
 type State = [f64; 1];
@@ -27,7 +27,7 @@ fn counter(top: f64, reset: Reset<State>) -> HybridAutomaton<&'static str, State
         .linear_atom("TOP", None, vec![1.0], Cmp::Ge, top)
         .invariant("up", g("BELOW_10"))
         .invariant("down", g("NON_NEG"))
-        .edge("top", "up", "down", g("TOP"), reset, None)
+        .edge(Edge::new("top", "up", "down").guard(g("TOP")).reset(reset))
         .build()
         .unwrap()
 }
@@ -99,7 +99,7 @@ fn ramp(guard: Guard) -> HybridAutomaton<&'static str, Vec<f64>> {
         .linear_atom("INSIDE", None, vec![1.0], Cmp::Le, 10.0)
         .linear_atom("AT_TOP", None, vec![1.0], Cmp::Ge, 10.0)
         .invariant("flow", g("INSIDE"))
-        .edge("top", "flow", "done", guard, Reset::identity(), None)
+        .edge(Edge::new("top", "flow", "done").guard(guard))
         .build()
         .unwrap()
 }

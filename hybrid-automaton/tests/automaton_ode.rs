@@ -2,7 +2,7 @@
 //! and the ways an ODE run can stop.
 
 use hybrid_automaton::automaton::{
-    Cmp, Executor, Guard, HybridAutomaton, Ode, Reset, Termination, TraceLevel,
+    Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Termination, TraceLevel,
 };
 use proptest::prelude::*;
 
@@ -16,7 +16,7 @@ fn decay(k: f64, theta: f64, h: f64, tol: f64) -> HybridAutomaton<u8, Vec<f64>> 
         .terminal(1)
         .initial(0)
         .linear_atom("LOW", None, vec![1.0], Cmp::Le, theta)
-        .edge("low", 0, 1, Guard::atom("LOW"), Reset::identity(), None)
+        .edge(Edge::new("low", 0, 1).guard(Guard::atom("LOW")))
         .build()
         .unwrap()
 }
@@ -76,7 +76,7 @@ fn wrong_dimension_and_non_finite_states_block() {
         .ode_mode(0, Ode::new(0.1, |_: &[f64], dx: &mut [f64]| dx.fill(1.0)))
         .initial(0)
         .linear_atom("A", None, vec![1.0, 1.0], Cmp::Le, 0.0)
-        .edge("a", 0, 0, Guard::atom("A"), Reset::identity(), None)
+        .edge(Edge::new("a", 0, 0).guard(Guard::atom("A")))
         .build()
         .unwrap();
     let run = Executor::new(&h).run(0, vec![1.0], |_| ());

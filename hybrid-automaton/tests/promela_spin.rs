@@ -6,7 +6,7 @@
 //! spin and gcc must be installed (`.ci/run` installs them); without them
 //! these tests fail and say what to install.
 
-use hybrid_automaton::automaton::{Guard, HybridAutomaton, Reset, Step, Var};
+use hybrid_automaton::automaton::{Edge, Guard, HybridAutomaton, Step, Var};
 use hybrid_automaton::verify::{CheckKind, Report, Verdict, VerifyOptions, verify};
 use hybrid_automaton_testkit::models::{S, fig3};
 use hybrid_automaton_testkit::spin;
@@ -178,12 +178,9 @@ fn build(s: &Skel) -> HybridAutomaton<usize, S> {
             })
         };
         b = b.edge(
-            &label,
-            src,
-            tgt.min(term),
-            Guard::parse(&guard).unwrap(),
-            Reset::identity(),
-            prio,
+            Edge::new(&label, src, tgt.min(term))
+                .guard(Guard::parse(&guard).unwrap())
+                .priority(prio),
         );
         if let Some(u) = update {
             b = b.update(&label, &u);

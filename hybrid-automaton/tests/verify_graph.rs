@@ -1,7 +1,7 @@
 //! Graph checks: reachability, termination, livelocks resolved (or not) by
 //! variants and budgets, coverage; and the report's text and JSON.
 
-use hybrid_automaton::automaton::{Builder, Executor, Guard, HybridAutomaton, Reset, Step};
+use hybrid_automaton::automaton::{Builder, Edge, Executor, Guard, HybridAutomaton, Reset, Step};
 use hybrid_automaton::verify::{
     CheckKind, Report, Verdict, VerifyOptions, Witness, edge_coverage, livelocks, reachability,
     terminal_reachability, verify,
@@ -42,29 +42,31 @@ fn fig3() -> Builder<&'static str, u32> {
         b = b.atom(a, Some(eq), a, move |x: &u32| x & (1 << bit) != 0);
     }
     b.edge(
-        "g12",
-        "q1",
-        "q2",
-        g("true \\ ((Q1 | Q2) \\ FAR) \\ FAR"),
-        id(),
-        None,
+        Edge::new("g12", "q1", "q2")
+            .guard(g("true \\ ((Q1 | Q2) \\ FAR) \\ FAR"))
+            .reset(id()),
     )
-    .edge("g13", "q1", "q3", g("(Q1 | Q2) \\ FAR"), id(), None)
-    .edge("g16", "q1", "q6", g("FAR"), id(), None)
-    .edge("g21", "q2", "q1", g("BAD_J"), id(), None)
-    .edge("g23", "q2", "q3", g("(Q1 | Q2) \\ FAR"), id(), None)
     .edge(
-        "g24",
-        "q2",
-        "q4",
-        g("REACHED \\ ((Q1 | Q2) \\ FAR) \\ FAR"),
-        id(),
-        None,
+        Edge::new("g13", "q1", "q3")
+            .guard(g("(Q1 | Q2) \\ FAR"))
+            .reset(id()),
     )
-    .edge("g26", "q2", "q6", g("FAR"), id(), None)
-    .edge("g31", "q3", "q1", g("true"), id(), None)
-    .edge("g42", "q4", "q2", g("MORE"), id(), None)
-    .edge("g45", "q4", "q5", g("!MORE"), id(), None)
+    .edge(Edge::new("g16", "q1", "q6").guard(g("FAR")).reset(id()))
+    .edge(Edge::new("g21", "q2", "q1").guard(g("BAD_J")).reset(id()))
+    .edge(
+        Edge::new("g23", "q2", "q3")
+            .guard(g("(Q1 | Q2) \\ FAR"))
+            .reset(id()),
+    )
+    .edge(
+        Edge::new("g24", "q2", "q4")
+            .guard(g("REACHED \\ ((Q1 | Q2) \\ FAR) \\ FAR"))
+            .reset(id()),
+    )
+    .edge(Edge::new("g26", "q2", "q6").guard(g("FAR")).reset(id()))
+    .edge(Edge::new("g31", "q3", "q1").guard(g("true")).reset(id()))
+    .edge(Edge::new("g42", "q4", "q2").guard(g("MORE")).reset(id()))
+    .edge(Edge::new("g45", "q4", "q5").guard(g("!MORE")).reset(id()))
 }
 
 #[test]
@@ -154,9 +156,9 @@ fn unreachable_and_stuck_modes_are_named() {
         .mode("island", idle)
         .terminal("end")
         .initial("a")
-        .edge("ab", "a", "b", Guard::True, Reset::identity(), None)
-        .edge("ba", "b", "a", Guard::True, Reset::identity(), None)
-        .edge("ie", "island", "end", Guard::True, Reset::identity(), None)
+        .edge(Edge::new("ab", "a", "b"))
+        .edge(Edge::new("ba", "b", "a"))
+        .edge(Edge::new("ie", "island", "end"))
         .build()
         .unwrap();
     let r = reachability(&h);

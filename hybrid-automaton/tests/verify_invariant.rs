@@ -4,7 +4,7 @@
 //! evaluating the model's own guards, invariants and resets on it.
 
 use hybrid_automaton::automaton::{
-    AffineMap, BuildError, Builder, Cmp, Guard, HybridAutomaton, Reset, Step,
+    AffineMap, BuildError, Builder, Cmp, Edge, Guard, HybridAutomaton, Reset, Step,
 };
 use hybrid_automaton::verify::{
     self, CheckKind, Concrete, Verdict, VerifyOptions, Witness, dead_edges, disjointness,
@@ -36,22 +36,8 @@ fn approach(with_invariant: bool) -> HybridAutomaton<&'static str, State> {
         .linear_atom("NEAR", None, vec![1.0, 0.0], Cmp::Ge, -100.0)
         .linear_atom("LATE", None, vec![0.0, 1.0], Cmp::Ge, 125.0)
         .linear_atom("IN_TIME", None, vec![0.0, 1.0], Cmp::Le, 120.0)
-        .edge(
-            "attempt",
-            "approach",
-            "docked",
-            g("NEAR"),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "abort",
-            "approach",
-            "passive",
-            g("LATE"),
-            Reset::identity(),
-            None,
-        );
+        .edge(Edge::new("attempt", "approach", "docked").guard(g("NEAR")))
+        .edge(Edge::new("abort", "approach", "passive").guard(g("LATE")));
     if with_invariant {
         b = b.invariant("approach", g("IN_TIME"));
     }
@@ -92,14 +78,7 @@ fn a_gap_outside_the_invariant_is_no_gap() {
         .initial("approach")
         .stay("approach", Guard::False)
         .linear_atom("NEAR", None, vec![1.0, 0.0], Cmp::Ge, -100.0)
-        .edge(
-            "attempt",
-            "approach",
-            "docked",
-            g("NEAR"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("attempt", "approach", "docked").guard(g("NEAR")))
         .invariant("approach", g("NEAR"))
         .build()
         .unwrap();
@@ -124,8 +103,8 @@ fn face() -> HybridAutomaton<&'static str, State> {
         .linear_atom("Y_LO", None, vec![0.0, 1.0], Cmp::Ge, 0.0)
         .linear_atom("Y_HI", None, vec![0.0, 1.0], Cmp::Le, 3.0)
         .invariant("m", g("X_LO & X_HI & Y_LO & Y_HI"))
-        .edge("down", "m", "a", g("BELOW"), Reset::identity(), None)
-        .edge("up", "m", "b", g("ABOVE"), Reset::identity(), None)
+        .edge(Edge::new("down", "m", "a").guard(g("BELOW")))
+        .edge(Edge::new("up", "m", "b").guard(g("ABOVE")))
         .build()
         .unwrap()
 }
@@ -184,12 +163,9 @@ fn ball(reset: Reset<State>) -> HybridAutomaton<&'static str, State> {
         .linear_atom("SINKING", None, vec![0.0, 1.0], Cmp::Le, 0.0)
         .invariant("falling", g("ABOVE"))
         .edge(
-            "bounce",
-            "falling",
-            "falling",
-            g("DOWN & SINKING"),
-            reset,
-            None,
+            Edge::new("bounce", "falling", "falling")
+                .guard(g("DOWN & SINKING"))
+                .reset(reset),
         )
         .build()
         .unwrap()
@@ -314,15 +290,8 @@ fn a_dead_edge_and_a_vacuous_atom_are_reported() {
         .linear_atom("BEFORE_END", None, vec![0.0, 1.0], Cmp::Le, 200.0)
         .linear_atom("POSITIVE", None, vec![1.0, 0.0], Cmp::Gt, 0.0)
         .invariant("m", g("SMALL & EARLY"))
-        .edge("never", "m", "a", g("HUGE"), Reset::identity(), None)
-        .edge(
-            "go",
-            "m",
-            "b",
-            g("POSITIVE & BEFORE_END"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("never", "m", "a").guard(g("HUGE")))
+        .edge(Edge::new("go", "m", "b").guard(g("POSITIVE & BEFORE_END")))
         .build()
         .unwrap();
     let checks = dead_edges(&h, &VerifyOptions::new());
@@ -412,14 +381,7 @@ fn a_linear_atom_of_the_wrong_length_is_a_build_error() {
         .variables(&["x", "y"])
         .mode("m", |_: &mut Vec<f64>| Step::Advanced { dt: 1.0 })
         .initial("m")
-        .edge(
-            "e",
-            "m",
-            "m",
-            Guard::True,
-            Reset::affine(AffineMap::identity(3)),
-            None,
-        )
+        .edge(Edge::new("e", "m", "m").reset(Reset::affine(AffineMap::identity(3))))
         .build()
         .unwrap_err();
     assert!(matches!(err, BuildError::BadReset { .. }), "{err}");
@@ -515,7 +477,11 @@ fn build(r: &Random) -> HybridAutomaton<u8, State> {
     }
     for (i, (gd, (m, o))) in r.guards.iter().zip(&r.resets).enumerate() {
         let map = AffineMap::new(m.clone(), o.clone());
-        b = b.edge(&format!("e{i}"), 0, 1, gd.clone(), Reset::affine(map), None);
+        b = b.edge(
+            Edge::new(&format!("e{i}"), 0, 1)
+                .guard(gd.clone())
+                .reset(Reset::affine(map)),
+        );
     }
     b.build().unwrap()
 }

@@ -1,7 +1,7 @@
 //! The LP check of linear guards: its witness point lies in both guards,
 //! and where it says "disjoint", sampling finds no common point.
 
-use hybrid_automaton::automaton::{Cmp, Guard, HybridAutomaton, LinearConstraint, Reset, Step};
+use hybrid_automaton::automaton::{Cmp, Edge, Guard, HybridAutomaton, LinearConstraint, Step};
 use hybrid_automaton::verify::{
     Concrete, Verdict, VerifyOptions, Witness, disjointness, exhaustiveness,
 };
@@ -20,8 +20,8 @@ fn model(atoms: &[LinearConstraint], g1: &Guard, g2: &Guard) -> HybridAutomaton<
     for (name, c) in atom_names(ATOMS).iter().zip(atoms) {
         b = b.linear_atom(name, None, c.a.clone(), c.cmp, c.b);
     }
-    b.edge("g1", 0, 1, g1.clone(), Reset::identity(), None)
-        .edge("g2", 0, 1, g2.clone(), Reset::identity(), None)
+    b.edge(Edge::new("g1", 0, 1).guard(g1.clone()))
+        .edge(Edge::new("g2", 0, 1).guard(g2.clone()))
         .build()
         .unwrap()
 }

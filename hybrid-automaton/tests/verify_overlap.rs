@@ -3,7 +3,7 @@
 //! overlap with a concrete witness; removing the overlap, or giving
 //! `shutdown` a priority, makes the check pass.
 
-use hybrid_automaton::automaton::{Builder, Cmp, Guard, HybridAutomaton, Reset, Step};
+use hybrid_automaton::automaton::{Builder, Cmp, Edge, Guard, HybridAutomaton, Step};
 use hybrid_automaton::verify::{
     CheckKind, Concrete, Verdict, VerifyOptions, Witness, disjointness, relations, verify,
 };
@@ -48,30 +48,13 @@ fn tank(refill: &str, shutdown_priority: Option<i32>) -> Builder<Tank, Level> {
         .atom("LOW", None, "level below 2", |x: &Level| x.0 < 2.0)
         .atom("EMPTY", None, "level below 0.5", |x: &Level| x.0 < 0.5)
         .atom("FULL", None, "level above 8", |x: &Level| x.0 > 8.0)
+        .edge(Edge::new("refill", Tank::Drain, Tank::Refill).guard(g(refill)))
         .edge(
-            "refill",
-            Tank::Drain,
-            Tank::Refill,
-            g(refill),
-            Reset::identity(),
-            None,
+            Edge::new("shutdown", Tank::Drain, Tank::Off)
+                .guard(g("EMPTY"))
+                .priority(shutdown_priority),
         )
-        .edge(
-            "shutdown",
-            Tank::Drain,
-            Tank::Off,
-            g("EMPTY"),
-            Reset::identity(),
-            shutdown_priority,
-        )
-        .edge(
-            "stop",
-            Tank::Refill,
-            Tank::Drain,
-            g("FULL"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("stop", Tank::Refill, Tank::Drain).guard(g("FULL")))
 }
 
 fn levels() -> impl Strategy<Value = Level> {
@@ -241,22 +224,8 @@ fn the_linear_version_gets_an_lp_point() {
         .initial(Tank::Drain)
         .linear_atom("LOW", None, vec![1.0], Cmp::Lt, 2.0)
         .linear_atom("EMPTY", None, vec![1.0], Cmp::Lt, 0.5)
-        .edge(
-            "refill",
-            Tank::Drain,
-            Tank::Refill,
-            g("LOW"),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "shutdown",
-            Tank::Drain,
-            Tank::Off,
-            g("EMPTY"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("refill", Tank::Drain, Tank::Refill).guard(g("LOW")))
+        .edge(Edge::new("shutdown", Tank::Drain, Tank::Off).guard(g("EMPTY")))
         .build()
         .unwrap();
     let c = disjointness(&h, Tank::Drain, &VerifyOptions::new());
@@ -276,22 +245,8 @@ fn the_linear_version_gets_an_lp_point() {
         .linear_atom("LOW", None, vec![1.0], Cmp::Lt, 2.0)
         .linear_atom("NOT_EMPTY", None, vec![1.0], Cmp::Ge, 0.5)
         .linear_atom("EMPTY", None, vec![1.0], Cmp::Lt, 0.5)
-        .edge(
-            "refill",
-            Tank::Drain,
-            Tank::Off,
-            g("LOW & NOT_EMPTY"),
-            Reset::identity(),
-            None,
-        )
-        .edge(
-            "shutdown",
-            Tank::Drain,
-            Tank::Off,
-            g("EMPTY"),
-            Reset::identity(),
-            None,
-        )
+        .edge(Edge::new("refill", Tank::Drain, Tank::Off).guard(g("LOW & NOT_EMPTY")))
+        .edge(Edge::new("shutdown", Tank::Drain, Tank::Off).guard(g("EMPTY")))
         .build()
         .unwrap();
     let c = disjointness(&h2, Tank::Drain, &VerifyOptions::new());

@@ -1,7 +1,7 @@
 //! The symbolic guard checks against brute force and sampling, on random
 //! small guard expressions over opaque atoms.
 
-use hybrid_automaton::automaton::{Guard, HybridAutomaton, Reset, Step};
+use hybrid_automaton::automaton::{Edge, Guard, HybridAutomaton, Step};
 use hybrid_automaton::verify::{
     Concrete, Verdict, VerifyOptions, Witness, disjointness, exhaustiveness,
 };
@@ -27,7 +27,11 @@ fn model(
         b = b.atom(name, None, "bit i", move |x: &u8| (x >> i) & 1 == 1);
     }
     for (i, (g, p)) in guards.iter().enumerate() {
-        b = b.edge(&format!("e{i}"), 0, 1, g.clone(), Reset::identity(), *p);
+        b = b.edge(
+            Edge::new(&format!("e{i}"), 0, 1)
+                .guard(g.clone())
+                .priority(*p),
+        );
     }
     if let Some(r) = relation {
         b = b.relation("r", r.clone());

@@ -3,8 +3,8 @@
 //! three-valued verdicts, and the statement of how every run ends.
 
 use hybrid_automaton::automaton::{
-    Budget, Builder, Cmp, Executor, Guard, HybridAutomaton, Measure, Ode, Reset, Step, Termination,
-    Var,
+    Budget, Builder, Cmp, Edge, Executor, Guard, HybridAutomaton, Measure, Ode, Reset, Step,
+    Termination, Var,
 };
 use hybrid_automaton::verify::{
     CheckKind, Report, Standing, Verdict, VerifyOptions, Witness, verify,
@@ -193,9 +193,9 @@ fn a_guard_check_that_rests_on_an_unverified_relation_is_unverified_and_names_it
         .atom("P", None, "p", |x: &u32| x & 1 != 0)
         .atom("R", None, "r", |x: &u32| x & 2 != 0)
         .relation("p_excludes_r", g("!P | !R"))
-        .edge("to_b", "a", "b", g("P"), Reset::identity(), None)
-        .edge("to_c", "a", "c", g("R"), Reset::identity(), None)
-        .edge("neither", "a", "b", g("!P & !R"), Reset::identity(), None)
+        .edge(Edge::new("to_b", "a", "b").guard(g("P")))
+        .edge(Edge::new("to_c", "a", "c").guard(g("R")))
+        .edge(Edge::new("neither", "a", "b").guard(g("!P & !R")))
         .stay("a", Guard::False)
         .build()
         .unwrap();
@@ -219,8 +219,8 @@ fn a_guard_check_that_rests_on_an_unverified_relation_is_unverified_and_names_it
         .linear_atom("P", None, vec![1.0], Cmp::Ge, 1.0)
         .linear_atom("R", None, vec![1.0], Cmp::Le, 0.0)
         .relation("p_excludes_r", g("!P | !R"))
-        .edge("to_b", "a", "b", g("P"), Reset::identity(), None)
-        .edge("to_c", "a", "c", g("R"), Reset::identity(), None)
+        .edge(Edge::new("to_b", "a", "b").guard(g("P")))
+        .edge(Edge::new("to_c", "a", "c").guard(g("R")))
         .stay("a", g("!P & !R"))
         .build()
         .unwrap();
@@ -239,14 +239,7 @@ fn timer(ode: Ode, measure: Option<(Vec<f64>, f64)>) -> Report {
         .linear_atom("IN_TIME", None, vec![1.0], Cmp::Lt, 60.0)
         .linear_atom("TIMEOUT", None, vec![1.0], Cmp::Ge, 60.0)
         .stay("wait", g("IN_TIME"))
-        .edge(
-            "timeout",
-            "wait",
-            "done",
-            g("TIMEOUT"),
-            Reset::identity(),
-            None,
-        );
+        .edge(Edge::new("timeout", "wait", "done").guard(g("TIMEOUT")));
     if let Some((c, rate)) = measure {
         b = b.dwell_measure("wait", c, rate);
     }
@@ -345,24 +338,18 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
         .initial("q1")
         .atom("DONE", None, "done", |s: &S| s.bits != 0)
         .edge(
-            "q2->done",
-            "q2",
-            "done",
-            g("DONE"),
-            Reset::identity(),
-            Some(1),
+            Edge::new("q2->done", "q2", "done")
+                .guard(g("DONE"))
+                .priority(Some(1)),
         )
         .stay("q1", Guard::False)
         .var(Var::int("n", 0, 2).initial(2), |s: &S| s.el as f64)
         .var_atom("LEFT", "n >= 1")
-        .edge("q1->q2", "q1", "q2", Guard::True, Reset::identity(), None)
+        .edge(Edge::new("q1->q2", "q1", "q2"))
         .edge(
-            "q2->q1",
-            "q2",
-            "q1",
-            g("LEFT"),
-            Reset::new("n := n - 1", |s: &mut S| s.el -= 1),
-            None,
+            Edge::new("q2->q1", "q2", "q1")
+                .guard(g("LEFT"))
+                .reset(Reset::new("n := n - 1", |s: &mut S| s.el -= 1)),
         )
         .update("q2->q1", "n := n - 1")
         .dwell_budget("q2", 5)
@@ -416,7 +403,7 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
         .terminal("b")
         .initial("a")
         .var(Var::int("n", 0, 10).initial(0), |s: &S| s.el as f64)
-        .edge("go", "a", "b", Guard::True, Reset::identity(), None)
+        .edge(Edge::new("go", "a", "b"))
         .build()
         .unwrap();
     let run = Executor::new(&h)

@@ -26,8 +26,8 @@ pub use state::{Counters, KfState, PayloadPlan, Plant};
 
 use crate::arm::{ArmConfig, Camera, DeformableArm};
 use crate::automaton::{
-    Budget, BuildError, Executor, HybridAutomaton, Measure, Reset, Step, Termination, TraceLevel,
-    Var,
+    Budget, BuildError, Edge, Executor, HybridAutomaton, Measure, Reset, Step, Termination,
+    TraceLevel, Var,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -357,12 +357,10 @@ pub fn build_automaton(
             }
         };
         b = b.edge(
-            &label,
-            mode_of(&e.source)?,
-            mode_of(&e.target)?,
-            guard,
-            reset,
-            e.priority,
+            Edge::new(&label, mode_of(&e.source)?, mode_of(&e.target)?)
+                .guard(guard)
+                .reset(reset)
+                .priority(e.priority),
         );
         if let Some(update) = &e.update {
             b = b.update(&label, update);

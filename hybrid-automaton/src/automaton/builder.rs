@@ -39,13 +39,61 @@ impl<Q: Mode, X: 'static> HybridAutomaton<Q, X> {
     }
 }
 
-struct EdgeDecl<Q, X> {
+/// An edge for [`Builder::edge`]: `(source, target)` labelled `label`,
+/// with guard `true`, the identity reset and no priority until set.
+///
+/// ```
+/// use hybrid_automaton::automaton::{Edge, Guard, Reset};
+///
+/// let e: Edge<&str, f64> = Edge::new("bounce", "fly", "fly")
+///     .guard(Guard::atom("LOW"))
+///     .reset(Reset::new("v := -v", |v: &mut f64| *v = -*v))
+///     .priority(1);
+/// # let _ = e;
+/// ```
+#[must_use]
+pub struct Edge<Q, X> {
     label: String,
     source: Q,
     target: Q,
     guard: Guard,
     reset: Reset<X>,
     priority: Option<i32>,
+}
+
+impl<Q, X> Edge<Q, X> {
+    /// The edge from `source` to `target` labelled `label`: guard `true`,
+    /// the identity reset, no priority.
+    pub fn new(label: &str, source: Q, target: Q) -> Self {
+        Edge {
+            label: label.to_string(),
+            source,
+            target,
+            guard: Guard::True,
+            reset: Reset::identity(),
+            priority: None,
+        }
+    }
+
+    /// Its guard `g(source, target)`.
+    pub fn guard(self, guard: Guard) -> Self {
+        Edge { guard, ..self }
+    }
+
+    /// Its reset `r(source, target, x)`.
+    pub fn reset(self, reset: Reset<X>) -> Self {
+        Edge { reset, ..self }
+    }
+
+    /// Its priority: where several edges are enabled, the one with the
+    /// larger priority wins; an edge without one ranks below every edge
+    /// with one. Takes an `i32` or an `Option<i32>`.
+    pub fn priority(self, priority: impl Into<Option<i32>>) -> Self {
+        Edge {
+            priority: priority.into(),
+            ..self
+        }
+    }
 }
 
 /// Describes a [`HybridAutomaton`] step by step; [`build`](Builder::build)
@@ -56,7 +104,7 @@ pub struct Builder<Q, X> {
     initial: Vec<Q>,
     stays: Vec<(Q, Guard)>,
     pub(crate) atoms: Vec<AtomRec<X>>,
-    edges: Vec<EdgeDecl<Q, X>>,
+    edges: Vec<Edge<Q, X>>,
     relations: Vec<(String, Guard)>,
     variants: Vec<(String, Vec<String>, Measure<X>)>,
     budgets: Vec<(String, Vec<String>, u64)>,
@@ -152,27 +200,9 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         self
     }
 
-    /// An edge `(source, target)` labelled `label` with guard `g(source,
-    /// target)` and reset `r(source, target, x)`. Where several edges are
-    /// enabled, the one with the larger `priority` wins; an edge without a
-    /// priority ranks below every edge with one.
-    pub fn edge(
-        mut self,
-        label: &str,
-        source: Q,
-        target: Q,
-        guard: Guard,
-        reset: Reset<X>,
-        priority: Option<i32>,
-    ) -> Self {
-        self.edges.push(EdgeDecl {
-            label: label.to_string(),
-            source,
-            target,
-            guard,
-            reset,
-            priority,
-        });
+    /// Adds `edge` ([`Edge::new`] with its guard, reset and priority).
+    pub fn edge(mut self, edge: Edge<Q, X>) -> Self {
+        self.edges.push(edge);
         self
     }
 
@@ -567,7 +597,7 @@ mod tests {
             .terminal(1)
             .initial(0)
             .atom("BIG", None, "x > 3", |x: &f64| *x > 3.0)
-            .edge("done", 0, 1, Guard::atom("BIG"), Reset::identity(), None)
+            .edge(Edge::new("done", 0, 1).guard(Guard::atom("BIG")))
     }
 
     #[test]
@@ -592,8 +622,8 @@ mod tests {
     #[test]
     fn outgoing_edges_are_sorted_by_priority() {
         let h = ok()
-            .edge("a", 0, 1, Guard::True, Reset::identity(), Some(1))
-            .edge("b", 0, 1, Guard::True, Reset::identity(), Some(5))
+            .edge(Edge::new("a", 0, 1).priority(Some(1)))
+            .edge(Edge::new("b", 0, 1).priority(Some(5)))
             .build()
             .unwrap();
         let order: Vec<_> = h.edges_from(0).map(|e| e.label).collect();
@@ -609,22 +639,22 @@ mod tests {
         ));
         assert!(matches!(e(ok().initial(7)), BuildError::UnknownMode { .. }));
         assert!(matches!(
-            e(ok().edge("x", 0, 9, Guard::True, Reset::identity(), None)),
+            e(ok().edge(Edge::new("x", 0, 9))),
             BuildError::UnknownMode { .. }
         ));
         assert!(matches!(
-            e(ok().edge("done", 0, 0, Guard::True, Reset::identity(), None)),
+            e(ok().edge(Edge::new("done", 0, 0))),
             BuildError::DuplicateLabel { .. }
         ));
         assert!(matches!(
-            e(ok().edge("", 0, 0, Guard::True, Reset::identity(), None)),
+            e(ok().edge(Edge::new("", 0, 0))),
             BuildError::EmptyLabel { .. }
         ));
         assert!(matches!(
-            e(ok().edge("back", 1, 0, Guard::True, Reset::identity(), None)),
+            e(ok().edge(Edge::new("back", 1, 0))),
             BuildError::EdgeOutOfTerminal { .. }
         ));
-        let err = e(ok().edge("y", 0, 0, Guard::atom("FOO"), Reset::identity(), None));
+        let err = e(ok().edge(Edge::new("y", 0, 0).guard(Guard::atom("FOO"))));
         assert_eq!(err.to_string(), "unknown atom `FOO` in guard of edge `y`");
         assert!(matches!(
             e(ok().atom("BIG", None, "", |_: &f64| true)),

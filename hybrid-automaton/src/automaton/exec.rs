@@ -867,7 +867,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Guard, Reset};
+    use super::super::{Edge, Guard};
     use super::*;
 
     fn counter(limit: f64) -> HybridAutomaton<u8, f64> {
@@ -879,7 +879,7 @@ mod tests {
             .terminal(1)
             .initial(0)
             .atom("DONE", None, "x >= limit", move |x: &f64| *x >= limit)
-            .edge("finish", 0, 1, Guard::atom("DONE"), Reset::identity(), None)
+            .edge(Edge::new("finish", 0, 1).guard(Guard::atom("DONE")))
             .build()
             .unwrap()
     }
@@ -963,15 +963,8 @@ mod tests {
                 c.fetch_add(1, Ordering::Relaxed);
                 false
             })
-            .edge("e1", 0, 0, Guard::atom("A"), Reset::identity(), None)
-            .edge(
-                "e2",
-                0,
-                0,
-                Guard::atom("A").not().not(),
-                Reset::identity(),
-                None,
-            )
+            .edge(Edge::new("e1", 0, 0).guard(Guard::atom("A")))
+            .edge(Edge::new("e2", 0, 0).guard(Guard::atom("A").not().not()))
             .stay(0, Guard::atom("A").or(Guard::True))
             .build()
             .unwrap();

@@ -31,7 +31,7 @@
 //!     .terminal("done")
 //!     .initial("counting")
 //!     .atom("THREE", None, "x has reached 3", |x: &f64| *x >= 3.0)
-//!     .edge("finish", "counting", "done", Guard::parse("THREE").unwrap(), Reset::identity(), None)
+//!     .edge(Edge::new("finish", "counting", "done").guard(Guard::parse("THREE").unwrap()))
 //!     .build()
 //!     .unwrap();
 //! let run = Executor::new(&h).run("counting", 0.0, |x| *x);
@@ -58,7 +58,7 @@ mod variables;
 pub use affine::{Affine, DiscreteConstraint, ExprError};
 pub use affine_reset::{AffineMap, ResetKind};
 pub use atom::{AtomId, AtomKind, AtomView, Cmp, EQ_TOLERANCE, LinearConstraint, RealVector};
-pub use builder::Builder;
+pub use builder::{Builder, Edge};
 pub use discrete::{AffineFlow, Dwell, IntoMeasure, Measure, Value, Var, VarKind, VarView};
 pub use error::BuildError;
 pub use exec::{Budget, Executor, Jump, Run, Sample, Termination, Trace, TraceLevel};

@@ -30,7 +30,7 @@
 
 use super::system::{SxFlow, SxSystem};
 use crate::automaton::{
-    AffineMap, BuildError, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step, Var,
+    AffineMap, BuildError, Edge, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step, Var,
 };
 use crate::expr::{AffineComparison, Expr, Names, Program};
 use std::collections::BTreeMap;
@@ -319,12 +319,10 @@ impl SxSystem {
         for (e, guard) in self.edges.iter().zip(guards) {
             let reset = self.reset(e, &names)?;
             b = b.edge(
-                &e.name,
-                ids[e.source],
-                ids[e.target],
-                guard,
-                reset,
-                e.priority,
+                Edge::new(&e.name, ids[e.source], ids[e.target])
+                    .guard(guard)
+                    .reset(reset)
+                    .priority(e.priority),
             );
         }
         for e in &self.edges {

@@ -103,8 +103,8 @@
 //!     .initial("idle")
 //!     .linear_atom("BELOW_2", None, vec![1.0], Cmp::Le, 2.0)
 //!     .linear_atom("ABOVE_1", None, vec![1.0], Cmp::Ge, 1.0)
-//!     .edge("to_a", "idle", "a", Guard::atom("BELOW_2"), Reset::identity(), None)
-//!     .edge("to_b", "idle", "b", Guard::atom("ABOVE_1"), Reset::identity(), None)
+//!     .edge(Edge::new("to_a", "idle", "a").guard(Guard::atom("BELOW_2")))
+//!     .edge(Edge::new("to_b", "idle", "b").guard(Guard::atom("ABOVE_1")))
 //!     .build()
 //!     .unwrap();
 //! let report = verify::verify(&h, &VerifyOptions::new());

@@ -1,7 +1,9 @@
 //! Small models shared by the tests of the termination checks and of the
 //! Promela export.
 
-use hybrid_automaton::automaton::{Builder, Guard, HybridAutomaton, Measure, Reset, Step, Var};
+use hybrid_automaton::automaton::{
+    Builder, Edge, Guard, HybridAutomaton, Measure, Reset, Step, Var,
+};
 
 fn g(s: &str) -> Guard {
     Guard::parse(s).expect("a valid guard")
@@ -79,44 +81,52 @@ pub fn fig3_with(estimations: bool, dwell: bool, variants: bool) -> Builder<&'st
         "JACOBIAN_BAD"
     };
     b = b
-        .edge("q1->q6", "q1", "q6", g(G16), id(), None)
+        .edge(Edge::new("q1->q6", "q1", "q6").guard(g(G16)).reset(id()))
         .edge(
-            "q1->q3",
-            "q1",
-            "q3",
-            g(&format!("(Q1 | Q2) \\ ({G16})")),
-            id(),
-            None,
+            Edge::new("q1->q3", "q1", "q3")
+                .guard(g(&format!("(Q1 | Q2) \\ ({G16})")))
+                .reset(id()),
         )
         .edge(
-            "q1->q2",
-            "q1",
-            "q2",
-            g(&format!("!(Q1 | Q2) \\ ({G16})")),
-            id(),
-            None,
-        )
-        .edge("q2->q6", "q2", "q6", g(G16), id(), Some(3))
-        .edge(
-            "q2->q3",
-            "q2",
-            "q3",
-            g(&format!("(Q1 | Q2) \\ ({G16})")),
-            id(),
-            Some(2),
+            Edge::new("q1->q2", "q1", "q2")
+                .guard(g(&format!("!(Q1 | Q2) \\ ({G16})")))
+                .reset(id()),
         )
         .edge(
-            "q2->q4",
-            "q2",
-            "q4",
-            g(&format!("REACHED \\ ({G16} | Q1 | Q2)")),
-            id(),
-            Some(1),
+            Edge::new("q2->q6", "q2", "q6")
+                .guard(g(G16))
+                .reset(id())
+                .priority(Some(3)),
         )
-        .edge("q2->q1", "q2", "q1", g(bad_j), id(), Some(0))
-        .edge("q3->q1", "q3", "q1", Guard::True, id(), None)
-        .edge("q4->q2", "q4", "q2", g("TARGETS_LEFT"), id(), None)
-        .edge("q4->q5", "q4", "q5", g("!TARGETS_LEFT"), id(), None)
+        .edge(
+            Edge::new("q2->q3", "q2", "q3")
+                .guard(g(&format!("(Q1 | Q2) \\ ({G16})")))
+                .reset(id())
+                .priority(Some(2)),
+        )
+        .edge(
+            Edge::new("q2->q4", "q2", "q4")
+                .guard(g(&format!("REACHED \\ ({G16} | Q1 | Q2)")))
+                .reset(id())
+                .priority(Some(1)),
+        )
+        .edge(
+            Edge::new("q2->q1", "q2", "q1")
+                .guard(g(bad_j))
+                .reset(id())
+                .priority(Some(0)),
+        )
+        .edge(Edge::new("q3->q1", "q3", "q1").reset(id()))
+        .edge(
+            Edge::new("q4->q2", "q4", "q2")
+                .guard(g("TARGETS_LEFT"))
+                .reset(id()),
+        )
+        .edge(
+            Edge::new("q4->q5", "q4", "q5")
+                .guard(g("!TARGETS_LEFT"))
+                .reset(id()),
+        )
         .update(
             "q2->q4",
             "targets_left := targets_left - 1; bends_left := max_bends",

@@ -2,7 +2,7 @@
 //! and executor choices are checked against brute force over every valuation.
 
 use hybrid_robot::automaton::{
-    Budget, Executor, Guard, HybridAutomaton, MAX_GUARD_DEPTH, Reset, Step, Termination, TraceLevel,
+    Budget, Edge, Executor, Guard, HybridAutomaton, MAX_GUARD_DEPTH, Step, Termination, TraceLevel,
 };
 use hybrid_robot::verify::{
     self, Check, Concrete, Verdict, VerifyOptions, Witness, disjointness, exhaustiveness,
@@ -176,12 +176,9 @@ pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
     for (i, (g, p)) in case.edges.iter().enumerate() {
         let target = u8::try_from(i + 1).map_err(|_| "too many edges".to_string())?;
         b = b.terminal(target).edge(
-            &format!("e{i}"),
-            0,
-            target,
-            g.clone(),
-            Reset::identity(),
-            *p,
+            Edge::new(&format!("e{i}"), 0, target)
+                .guard(g.clone())
+                .priority(*p),
         );
     }
     for (i, r) in case.relations.iter().enumerate() {

@@ -210,7 +210,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Guard, HybridAutomaton, Reset, Step};
+    use super::super::{Edge, Guard, HybridAutomaton, Reset, Step};
 
     fn model() -> HybridAutomaton<&'static str, f64> {
         HybridAutomaton::builder("two \"modes\"")
@@ -220,14 +220,12 @@ mod tests {
             .atom("P", Some("eq. 2"), "p holds", |x: &f64| *x > 0.0)
             .atom("R", None, "r holds", |x: &f64| *x > 1.0)
             .edge(
-                "go",
-                "a",
-                "b",
-                Guard::parse("P \\ R").unwrap(),
-                Reset::new("x := 0", |x: &mut f64| *x = 0.0),
-                Some(2),
+                Edge::new("go", "a", "b")
+                    .guard(Guard::parse("P \\ R").unwrap())
+                    .reset(Reset::new("x := 0", |x: &mut f64| *x = 0.0))
+                    .priority(Some(2)),
             )
-            .edge("loop", "a", "a", Guard::atom("R"), Reset::identity(), None)
+            .edge(Edge::new("loop", "a", "a").guard(Guard::atom("R")))
             .build()
             .unwrap()
     }
