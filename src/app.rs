@@ -1039,17 +1039,14 @@ fn atom_legend(
 pub fn export_sx(args: &SxArgs, cfg_out: Option<&Path>) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
     // Refused before anything is written.
-    m.system
+    let xml = m
+        .system
         .to_sx_xml()
         .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
     if let Some(path) = cfg_out {
         std::fs::write(path, m.problem.to_sx_cfg(&m.system))
             .map_err(|e| AppError::BadInput(format!("{}: cannot write: {e}", path.display())))?;
     }
-    let xml = m
-        .system
-        .to_sx_xml()
-        .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
     Ok(Outcome::ok(xml))
 }
 

@@ -30,9 +30,10 @@
 
 use super::system::{SxFlow, SxSystem};
 use crate::automaton::{
-    AffineMap, BuildError, Edge, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step, Var,
+    AffineMap, BuildError, Cmp, Edge, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step,
+    Var,
 };
-use crate::expr::{AffineComparison, Expr, Names, Program};
+use crate::expr::{AffineComparison, Expr, ExprKind, Names, Program};
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -141,23 +142,18 @@ impl SxSystem {
         let bounds = self
             .discrete
             .iter()
-            .map(|d| {
-                let v = &self.variables[d.index];
-                format!("{v} >= {} & {v} <= {}", d.min, d.max)
+            .flat_map(|d| {
+                let v = || Box::new(Expr::name(&self.variables[d.index]));
+                [(Cmp::Ge, d.min), (Cmp::Le, d.max)]
+                    .map(|(c, k)| Expr::new(ExprKind::Compare(c, v(), Box::new(Expr::num(k)))))
             })
-            .collect::<Vec<_>>()
-            .join(" & ");
-        let bounds = if bounds.is_empty() {
-            None
-        } else {
-            Expr::parse_condition(&bounds).ok()
-        };
+            .reduce(|a, b| Expr::new(ExprKind::And(Box::new(a), Box::new(b))));
         let invariants: Vec<Guard> = self
             .modes
             .iter()
             .map(|m| match &bounds {
                 Some(b) if declare_invariants => atoms.guard(
-                    &Expr::new(crate::expr::ExprKind::And(
+                    &Expr::new(ExprKind::And(
                         Box::new(m.invariant.clone()),
                         Box::new(b.clone()),
                     )),
@@ -177,10 +173,9 @@ impl SxSystem {
                     e.guard.clone()
                 };
                 let guard = match self.landing(e) {
-                    Some(landing) => Expr::new(crate::expr::ExprKind::And(
-                        Box::new(own),
-                        Box::new(loose(&landing)),
-                    )),
+                    Some(landing) => {
+                        Expr::new(ExprKind::And(Box::new(own), Box::new(loose(&landing))))
+                    }
                     None => own,
                 };
                 atoms.guard(&guard, &names, n)
@@ -213,14 +208,15 @@ impl SxSystem {
                 move |x: &Vec<f64>| x[k],
             );
         }
+        // A comparison that reads discrete variables only.
         let is_discrete = |e: &Expr| {
             let mut any = false;
             let mut real = false;
             e.visit(&mut |x| {
-                if let crate::expr::ExprKind::Name(v) = &x.kind
+                if let ExprKind::Name(v) = &x.kind
                     && let Some(i) = self.variables.iter().position(|w| w == v)
                 {
-                    if self.discrete.iter().any(|d| d.index == i) {
+                    if self.is_discrete(i) {
                         any = true;
                     } else {
                         real = true;
@@ -329,7 +325,7 @@ impl SxSystem {
             let update: Vec<String> = e
                 .reset
                 .iter()
-                .filter(|(i, _)| self.discrete.iter().any(|d| d.index == *i))
+                .filter(|(i, _)| self.is_discrete(*i))
                 .map(|(i, v)| format!("{} := {v}", self.variables[*i]))
                 .collect();
             if !update.is_empty() {
@@ -348,9 +344,7 @@ impl SxSystem {
     /// sides substituted), when jumps need it and the target has one.
     fn landing(&self, e: &super::system::SxEdge) -> Option<Expr> {
         let inv = &self.modes[e.target].invariant;
-        if !self.jumps_need_target_invariant
-            || matches!(inv.kind, crate::expr::ExprKind::Bool(true))
-        {
+        if !self.jumps_need_target_invariant || matches!(inv.kind, ExprKind::Bool(true)) {
             return None;
         }
         Some(inv.substitute(&|name: &str| {
@@ -390,9 +384,7 @@ impl SxSystem {
         // them from those rows, so that what is checked is what runs. An
         // unassigned variable keeps its value (an identity row).
         let n = self.variables.len();
-        let mut rows: Vec<Vec<f64>> = (0..n)
-            .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-            .collect();
+        let mut rows = AffineMap::identity(n).rows().to_vec();
         let mut offset = vec![0.0; n];
         let mut known = vec![true; n];
         for (i, v) in &e.reset {

@@ -146,6 +146,11 @@ pub struct SxEdge {
 }
 
 impl SxSystem {
+    /// `true` when the variable at `index` is discrete.
+    pub fn is_discrete(&self, index: usize) -> bool {
+        self.discrete.iter().any(|d| d.index == index)
+    }
+
     /// Index of the mode called `name`.
     pub fn mode(&self, name: &str) -> Option<usize> {
         self.modes.iter().position(|m| m.name == name)

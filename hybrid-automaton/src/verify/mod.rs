@@ -971,16 +971,10 @@ fn notes<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, config: &VerifyConfig) -> Vec<
                 .to_string(),
         );
     } else {
-        let resets: Vec<_> = aut
-            .edges()
-            .map(|e| &aut.edge_rec(e.id.0).reset)
-            .filter(|r| !r.is_identity())
-            .collect();
-        let opaque = resets.iter().filter(|r| r.affine_rows().is_none()).count();
-        let partly = resets
-            .iter()
-            .filter(|r| matches!(r.affine_rows(), Some((_, Some(_)))))
-            .count();
+        let count =
+            |k: crate::automaton::ResetKind| aut.edges().filter(|e| e.reset_kind == k).count();
+        let opaque = count(crate::automaton::ResetKind::Opaque);
+        let partly = count(crate::automaton::ResetKind::PartlyAffine);
         let partly = if partly == 0 {
             String::new()
         } else {
