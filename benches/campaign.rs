@@ -20,7 +20,7 @@ use hybrid_robot::campaign::{
     CampaignReport, CampaignSettings, PathKind, PathResult, generate_path, kind_of, run_campaign,
     run_path,
 };
-use hybrid_robot::controller::{ControllerMode, KfMode, ModelSpec, build_automaton};
+use hybrid_robot::controller::{ControllerMode, KfMode, build_automaton};
 use rayon::prelude::*;
 
 const PATHS: u64 = 1000;
@@ -96,7 +96,8 @@ fn bench_campaign(c: &mut Criterion) {
     // The paths that need no bend.
     let s = settings(ControllerMode::Default);
     let arm = DeformableArm::new(s.arm.clone()).expect("the default arm builds");
-    let spec = ModelSpec::kinematic_free().expect("spec/kinematic-free.toml loads");
+    let spec =
+        hybrid_robot::controller::kinematic_free_spec().expect("spec/kinematic-free.toml loads");
     let aut = build_automaton(&spec, &s.params, s.targets).expect("automaton builds");
     let indices = inside_indices();
     let start = arm.points().end_effector;

@@ -25,7 +25,7 @@ use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use hybrid_robot::arm::{ArmConfig, Camera, DeformableArm};
 use hybrid_robot::automaton::{Guard, HybridAutomaton, Step};
 use hybrid_robot::controller::{
-    ControllerMode, ControllerParams, KfMode, KfState, ModelSpec, Plant, build_automaton,
+    ControllerMode, ControllerParams, KfMode, KfState, Plant, build_automaton,
 };
 use hybrid_robot::scenario::Scenario;
 use nalgebra::Vector3;
@@ -75,7 +75,8 @@ fn eval_all(aut: &HybridAutomaton<KfMode, KfState>, guards: &[Guard], st: &KfSta
 }
 
 fn controller(c: &mut Criterion) {
-    let spec = ModelSpec::kinematic_free().expect("spec/kinematic-free.toml loads");
+    let spec =
+        hybrid_robot::controller::kinematic_free_spec().expect("spec/kinematic-free.toml loads");
     let (paper, paper_params) = estimated_state(ControllerMode::Paper);
     let (default, default_params) = estimated_state(ControllerMode::Default);
     let aut =

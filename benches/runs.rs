@@ -16,7 +16,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use hybrid_robot::automaton::TraceLevel;
 use hybrid_robot::controller::{
-    self, ControllerMode, ControllerParams, KfMode, ModelSpec, Outcome, RunConfig, build_automaton,
+    self, ControllerMode, ControllerParams, KfMode, Outcome, RunConfig, build_automaton,
 };
 use hybrid_robot::scenario::Scenario;
 
@@ -69,7 +69,8 @@ fn runs(c: &mut Criterion) {
         }
     }
 
-    let spec = ModelSpec::kinematic_free().expect("spec/kinematic-free.toml loads");
+    let spec =
+        hybrid_robot::controller::kinematic_free_spec().expect("spec/kinematic-free.toml loads");
     let mut group = c.benchmark_group("runs");
     group
         .warm_up_time(Duration::from_secs(1))
@@ -77,7 +78,7 @@ fn runs(c: &mut Criterion) {
         .sample_size(30);
     group.bench_function("build_automaton (spec parse + build)", |b| {
         b.iter(|| {
-            let spec = ModelSpec::kinematic_free().expect("spec loads");
+            let spec = hybrid_robot::controller::kinematic_free_spec().expect("spec loads");
             build_automaton(&spec, &ControllerParams::default(), black_box(20)).expect("builds")
         })
     });

@@ -14,7 +14,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use hybrid_robot::app::VERIFY_CASES;
 use hybrid_robot::automaton::{AffineMap, Cmp, Edge, Guard, HybridAutomaton, Reset, Step};
-use hybrid_robot::controller::{ControllerParams, ModelSpec, build_automaton, sampling};
+use hybrid_robot::controller::{ControllerParams, build_automaton, sampling};
 use hybrid_robot::verify::{self, VerifyOptions};
 
 /// Deterministic coefficients: a small linear congruential generator.
@@ -96,7 +96,8 @@ fn linear_model(modes: u32, per_mode: usize) -> HybridAutomaton<u32, [f64; 4]> {
 }
 
 fn bench_verify(c: &mut Criterion) {
-    let spec = ModelSpec::kinematic_free().expect("spec/kinematic-free.toml loads");
+    let spec =
+        hybrid_robot::controller::kinematic_free_spec().expect("spec/kinematic-free.toml loads");
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).expect("automaton builds");
     let opts = VerifyOptions::new().search(sampling::kf_state(), VERIFY_CASES);
     let report = verify::verify(&aut, &opts);

@@ -240,7 +240,7 @@ fn automaton(
     spec_file: Option<&Path>,
 ) -> Result<crate::automaton::HybridAutomaton<controller::KfMode, controller::KfState>, AppError> {
     let spec = match spec_file {
-        None => ModelSpec::kinematic_free().map_err(ControllerError::from)?,
+        None => crate::controller::kinematic_free_spec().map_err(ControllerError::from)?,
         Some(file) => {
             let text = std::fs::read_to_string(file).map_err(|e| {
                 AppError::BadInput(format!(
@@ -488,7 +488,7 @@ pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError
             AppError::BadInput(format!(
                 "{}: not a campaign report (from `campaign --json`): {}",
                 f.display(),
-                crate::text::one_line(&e.to_string())
+                hybrid_automaton::text::one_line(&e.to_string())
             ))
         })?;
         reports.push(r);
@@ -899,7 +899,8 @@ pub fn load_sx(args: &SxArgs) -> Result<hybrid_automaton::sx::SxModel, AppError>
         if !hybrid_automaton::model_file::is_model_file(&text) {
             return Err(AppError::BadInput(format!(
                 "{}: not a model file (no [model] table); the kinematic-free automaton is \
-                 verified and exported with no MODEL argument",
+                 verified and exported with no MODEL argument, and a bound model file of its \
+                 controller with `verify --spec FILE`",
                 args.xml.display()
             )));
         }

@@ -78,7 +78,6 @@ pub mod output;
 pub mod reachability;
 pub mod replay;
 pub mod scenario;
-mod text;
 pub mod urdf;
 
 pub use automaton::{Executor, Guard, HybridAutomaton, Reset, Step, Termination, Trace};

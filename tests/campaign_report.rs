@@ -9,7 +9,7 @@ use hybrid_robot::arm::{ArmConfig, DeformableArm};
 use hybrid_robot::campaign::{
     self, CampaignReport, CampaignSettings, PathKind, PathResult, generate_path, kind_of,
 };
-use hybrid_robot::controller::{self, ControllerMode, ControllerParams, KfMode, ModelSpec};
+use hybrid_robot::controller::{self, ControllerMode, ControllerParams, KfMode};
 use serde_json::Value;
 use std::fs;
 use std::path::Path;
@@ -383,7 +383,7 @@ fn a_replay_repeats_the_campaigns_run() {
     let s = settings();
     let arm = DeformableArm::new(ArmConfig::default()).unwrap();
     let start = arm.points().end_effector;
-    let spec = ModelSpec::kinematic_free().unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     for mode in ControllerMode::ALL {
         let params = ControllerParams {
             mode,

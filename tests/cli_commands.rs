@@ -161,24 +161,28 @@ fn verify_exits_1_when_a_check_fails() {
     assert_eq!(r.stderr.lines().count(), 1, "{}", r.stderr);
     assert!(
         r.stderr.starts_with(&format!(
-            "error: {}:2: unknown field `a\\nb`",
+            "error: {}:2:1: unknown field `a\\nb`",
             file.display()
         )),
         "{}",
         r.stderr
     );
     // A spec that names an atom with no Rust binding is bad input, and the
-    // error names that file, not the shipped one.
+    // error names that file (not the shipped one), the atom's line and
+    // column, and what the registry does bind.
     let renamed = KINEMATIC_FREE_TOML
         .replace("name = \"NO_BEND_LEFT\"", "name = \"NO_BEND\"")
         .replace("& NO_BEND_LEFT)", "& NO_BEND)")
         .replace("| NO_BEND_LEFT)", "| NO_BEND)");
+    let line = 1 + renamed[..renamed.find("name = \"NO_BEND\"").unwrap()]
+        .matches('\n')
+        .count();
     fs::write(&file, renamed).unwrap();
     let r = hybrid_robot(&["verify", "--spec", file.to_str().unwrap()]);
     assert_eq!(r.code, Some(2), "{}{}", r.stdout, r.stderr);
     assert!(
-        r.stderr.contains(&format!(
-            "{}: atom `NO_BEND` has no Rust binding",
+        r.stderr.starts_with(&format!(
+            "error: {}:{line}:9: atom: atom `NO_BEND` has no rust binding in the registry (it binds FAR, Q1, Q2, REACHED, JACOBIAN_BAD, NO_BEND_LEFT)",
             file.display()
         )),
         "{}",

@@ -20,7 +20,7 @@ fn shipped() -> String {
 
 #[test]
 fn the_automaton_has_the_ten_edges_of_fig3_and_nothing_else() {
-    let spec = ModelSpec::kinematic_free().unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
     let edges: BTreeSet<(KfMode, KfMode)> = aut.edges().map(|e| (e.source, e.target)).collect();
     use KfMode::*;
@@ -62,8 +62,8 @@ fn the_automaton_has_the_ten_edges_of_fig3_and_nothing_else() {
 
 #[test]
 fn guards_read_as_the_paper_prints_them() {
-    let spec = ModelSpec::kinematic_free().unwrap();
-    let g = spec.guards("spec").unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
+    let g = spec.guards();
     let atoms = |l: &str| g[l].atoms().into_iter().collect::<Vec<_>>();
     // eq. 19, with a re-estimation left
     assert_eq!(atoms("q2->q1"), vec!["ESTIMATION_LEFT", "JACOBIAN_BAD"]);
@@ -113,7 +113,7 @@ fn a_spec_atom_without_a_rust_binding_is_an_error() {
     let err = build_automaton(&spec, &ControllerParams::default(), 5)
         .err()
         .unwrap();
-    assert!(matches!(err, ControllerError::Binding { .. }), "{err}");
+    assert!(matches!(err, ControllerError::Model(_)), "{err}");
     assert!(err.to_string().contains("NO_BEND_LEFT_EITHER"), "{err}");
 }
 
@@ -131,7 +131,7 @@ fn a_rust_atom_the_spec_never_uses_is_an_error() {
         .unwrap();
     assert_eq!(
         err.to_string(),
-        "k.toml: Rust atom `NO_BEND_LEFT` is never used by the spec"
+        "k.toml: bindings: the registry binds atom `NO_BEND_LEFT`, which the file never uses"
     );
 }
 
@@ -147,7 +147,7 @@ fn guard_references_in_a_cycle_are_an_error() {
 
 #[test]
 fn every_hole_of_the_paper_is_decided_with_a_reason() {
-    let spec = ModelSpec::kinematic_free().unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     let holes: Vec<&str> = spec.decisions.iter().map(|d| d.hole.as_str()).collect();
     for needle in [
         "|dx| = 10",
@@ -179,10 +179,10 @@ fn every_hole_of_the_paper_is_decided_with_a_reason() {
 /// no addition of ours, and every addition the code has is declared.
 #[test]
 fn every_decision_names_its_modes_and_the_paper_uses_no_addition() {
-    let spec = ModelSpec::kinematic_free().unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     for d in &spec.decisions {
-        assert!(!d.modes.is_empty(), "`{}` names no mode", d.hole);
-        for m in &d.modes {
+        assert!(!d.applies_to.is_empty(), "`{}` names no controller", d.hole);
+        for m in &d.applies_to {
             assert!(
                 ControllerMode::from_name(m).is_some(),
                 "`{}`: `{m}` is not a controller",
@@ -191,7 +191,7 @@ fn every_decision_names_its_modes_and_the_paper_uses_no_addition() {
         }
         if d.addition {
             assert!(
-                !d.modes.iter().any(|m| m == "paper"),
+                !d.applies_to.iter().any(|m| m == "paper"),
                 "the addition `{}` applies to the paper's semantics",
                 d.hole
             );
@@ -223,7 +223,7 @@ fn every_decision_names_its_modes_and_the_paper_uses_no_addition() {
 
 #[test]
 fn verify_passes_on_the_shipped_model_and_finds_the_q2_overlaps_the_paper_calls_disjoint() {
-    let spec = ModelSpec::kinematic_free().unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
     let opts = VerifyOptions::new().search(hybrid_robot::controller::sampling::kf_state(), 400);
     let report = verify(&aut, &opts);
@@ -357,7 +357,7 @@ fn spin_agrees_on_the_promela_export_of_the_shipped_model_and_of_the_mutant_with
     use hybrid_automaton_testkit::spin;
     // Two targets keep spin's state space small; the counters' bounds
     // scale with the path and the graph does not.
-    let spec = ModelSpec::kinematic_free().unwrap();
+    let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     let aut = build_automaton(&spec, &ControllerParams::default(), 2).unwrap();
     let out = spin::check(&aut.to_promela().unwrap());
     assert_eq!(out.safety_errors, 0, "{}", out.log);

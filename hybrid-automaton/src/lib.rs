@@ -9,8 +9,9 @@
 //! | [`automaton`] | the generic `HybridAutomaton<Q, X>`: builder, guards over atoms, resets, flows, executor, traces, exports |
 //! | [`expr`] | the expression language of model files: parsing with spans, printing, compilation to an allocation-free evaluator, exact affine forms |
 //! | [`verify`] | graph checks (reachability, livelocks, coverage) and per-mode guard disjointness and exhaustiveness, symbolic, by LP and by concrete search |
-//! | [`model_file`] | model files: a hybrid automaton in TOML with expressions (variables, parameters, modes with flows and invariants, edges with guards and resets, initial and forbidden sets), read into the same system as an SX import |
+//! | [`model_file`] | model files: a hybrid automaton in TOML with expressions (variables, parameters, modes with flows and invariants, edges with guards and resets, initial and forbidden sets), read into the same system as an SX import; bound model files (`model_file::bound`), whose flows, atoms and resets are Rust functions of a [`Registry`] |
 //! | [`sx`] | SpaceEx (SX) interchange: XML models and `.cfg` files read with positions, networks flattened by parallel composition |
+//! | [`text`] | one-line quoting of a user's text in errors |
 //! | [`solver`] | the one door to the convex solver (Clarabel): LPs and SOCPs in the crate's own types |
 
 #![deny(missing_docs)]
@@ -20,10 +21,12 @@ pub mod expr;
 pub mod model_file;
 pub mod solver;
 pub mod sx;
+pub mod text;
 pub mod verify;
 
 pub use automaton::{
     Budget, Cmp, Ending, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination, Trace,
     TraceLevel,
 };
+pub use model_file::bound::{BindingKind, BoundModel, Registry};
 pub use verify::{Report, Verdict, VerifyOptions};

@@ -10,7 +10,7 @@ use super::{CampaignError, RunEnd};
 use crate::arm::{ArmConfig, DeformableArm};
 use crate::automaton::{HybridAutomaton, TraceLevel};
 use crate::controller::{
-    self, ControllerError, ControllerMode, ControllerParams, KfMode, KfState, ModelSpec, RunConfig,
+    self, ControllerError, ControllerMode, ControllerParams, KfMode, KfState, RunConfig,
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -301,7 +301,7 @@ pub fn replay(
     params.validate()?;
     let arm = DeformableArm::new(settings.arm.clone()).map_err(ControllerError::from)?;
     let start = arm.points().end_effector;
-    let spec = ModelSpec::kinematic_free().map_err(ControllerError::from)?;
+    let spec = crate::controller::kinematic_free_spec().map_err(ControllerError::from)?;
     let aut = controller::build_automaton(&spec, &params, settings.targets)?;
     let path = generate_from_seed(&arm, kind, path_seed, settings.targets);
     let (outcome, cfg) = run_one(&aut, settings, &path, mode, TraceLevel::Full)?;
@@ -335,7 +335,7 @@ pub(super) fn run_campaign_in_chunks(
     let controllers = settings.controllers_list();
     let arm = DeformableArm::new(settings.arm.clone()).map_err(ControllerError::from)?;
     let start = arm.points().end_effector;
-    let spec = ModelSpec::kinematic_free().map_err(ControllerError::from)?;
+    let spec = crate::controller::kinematic_free_spec().map_err(ControllerError::from)?;
     let automata = controllers
         .iter()
         .map(|&m| {

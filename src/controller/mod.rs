@@ -21,17 +21,15 @@ pub use params::{ControllerMode, ControllerParams};
 pub use report::{
     BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord,
 };
-pub use spec::{ModelSpec, SpecError};
+pub use spec::{MAX_DSM_PERIODS_PER_VISIT, ModelSpec, kinematic_free as kinematic_free_spec};
 pub use state::{Counters, KfState, PayloadPlan, Plant};
 
 use crate::arm::{ArmConfig, Camera, DeformableArm};
-use crate::automaton::{
-    Budget, BuildError, Edge, Executor, HybridAutomaton, Measure, Reset, Step, Termination,
-    TraceLevel, Var,
-};
+use crate::automaton::{Budget, Executor, HybridAutomaton, Termination, TraceLevel};
+use hybrid_automaton::model_file::ModelFileError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// The six modes of Fig. 3.
@@ -90,20 +88,9 @@ impl std::fmt::Display for KfMode {
 /// Errors in building or running the controller.
 #[derive(Debug, thiserror::Error)]
 pub enum ControllerError {
-    /// The model specification is wrong.
+    /// The model file is wrong, or it and the Rust bindings disagree.
     #[error(transparent)]
-    Spec(#[from] SpecError),
-    /// The spec and the Rust bindings disagree.
-    #[error("{}: {}", crate::text::one_line(file), crate::text::one_line(message))]
-    Binding {
-        /// The specification file.
-        file: String,
-        /// What disagrees.
-        message: String,
-    },
-    /// The automaton did not build.
-    #[error("the automaton did not build: {0}")]
-    Build(#[from] BuildError),
+    Model(#[from] ModelFileError),
     /// A parameter is out of its range.
     #[error("controller.{field}: {message}")]
     Param {
@@ -120,103 +107,9 @@ pub enum ControllerError {
     Path(String),
 }
 
-type AtomFn = fn(&KfState) -> bool;
-type FlowFn = fn(&mut KfState) -> Step;
-type ResetFn = fn(&mut KfState);
-type MeasureFn = fn(&KfState) -> f64;
-
-/// The Rust side of the atoms named in the spec.
-const ATOMS: &[(&str, AtomFn)] = &[
-    ("FAR", KfState::far),
-    ("Q1", KfState::q1),
-    ("Q2", KfState::q2),
-    ("REACHED", KfState::reached),
-    ("JACOBIAN_BAD", KfState::jacobian_bad),
-    ("NO_BEND_LEFT", KfState::no_bend_left),
-];
-
-/// The Rust side of the flows named in the spec.
-const FLOWS: &[(&str, FlowFn)] = &[
-    ("jacobian_estimate", KfState::jacobian_estimate),
-    ("differential_motion", KfState::differential_motion),
-    ("bending_operation", KfState::bending_operation),
-    ("target_reached", KfState::target_reached),
-];
-
-/// The Rust side of the resets named in the spec.
-const RESETS: &[(&str, ResetFn)] = &[
-    ("centre_blocked_joints", KfState::centre_blocked_joints),
-    ("pop_target", KfState::pop_target),
-    ("spend_estimation", KfState::spend_estimation),
-];
-
-/// The Rust side of the declared variables named in the spec: the state
-/// keeps each one, and these read it.
-const VARIABLES: &[(&str, MeasureFn)] = &[
-    ("targets_left", KfState::targets_left_var),
-    ("bends_left", KfState::bends_left_var),
-    ("estimations_left", KfState::estimations_left_var),
-];
-
-/// The Rust side of the variants whose measure the spec does not write as
-/// an expression over the declared variables (none in the shipped spec).
-const VARIANTS: &[(&str, MeasureFn)] = &[];
-
-/// The Rust side of the budgets named in the spec (none in the shipped
-/// spec: its counters are declared variables).
-const BUDGETS: &[(&str, PerTargetFn)] = &[];
-
-/// A budget's size per target of the path.
-type PerTargetFn = fn(&ControllerParams) -> u64;
-
-/// The most DSM periods of one visit of q2: the constant
-/// `max_dsm_periods` of the spec's dwell budget. Three times the periods
-/// of the longest leg a run pays for ([`MAX_TRACKABLE_LEG_MM`] at the
-/// 3 mm step); a visit ends when a target is reached, a bend starts or
-/// J-hat is estimated again, so a visit this long has stalled.
-pub const MAX_DSM_PERIODS_PER_VISIT: u64 = 2_000;
-
-/// The named constants the spec's variables, updates and dwell budgets may
-/// use, for paths of `targets` targets.
-fn constants(params: &ControllerParams, targets: usize) -> [(&'static str, f64); 4] {
-    let m = targets.max(1) as f64;
-    [
-        ("targets", m),
-        ("max_bends", f64::from(params.max_bends_per_target)),
-        (
-            "max_estimations",
-            f64::from(params.max_estimations_per_target) * m,
-        ),
-        ("max_dsm_periods", MAX_DSM_PERIODS_PER_VISIT as f64),
-    ]
-}
-
-fn check_bindings<'a>(
-    file: &str,
-    kind: &str,
-    declared: impl IntoIterator<Item = &'a str>,
-    bound: impl IntoIterator<Item = &'a str>,
-) -> Result<(), ControllerError> {
-    let declared: BTreeSet<&str> = declared.into_iter().collect();
-    let bound: BTreeSet<&str> = bound.into_iter().collect();
-    if let Some(missing) = declared.difference(&bound).next() {
-        return Err(ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("{kind} `{missing}` has no Rust binding"),
-        });
-    }
-    if let Some(unused) = bound.difference(&declared).next() {
-        return Err(ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("Rust {kind} `{unused}` is never used by the spec"),
-        });
-    }
-    Ok(())
-}
-
-fn lookup<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {
-    table.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
-}
+/// The kinematic-free automaton: the modes of Fig. 3 over the
+/// controller's state.
+pub type KfAutomaton = HybridAutomaton<KfMode, KfState>;
 
 /// Builds the kinematic-free automaton from a specification, for paths of
 /// `targets` targets (the size of the re-estimation budget).
@@ -224,171 +117,8 @@ pub fn build_automaton(
     spec: &ModelSpec,
     params: &ControllerParams,
     targets: usize,
-) -> Result<HybridAutomaton<KfMode, KfState>, ControllerError> {
-    let file = spec.file.as_str();
-    check_bindings(
-        file,
-        "atom",
-        spec.atoms
-            .iter()
-            .filter(|a| a.over.is_none())
-            .map(|a| a.name.as_str()),
-        ATOMS.iter().map(|a| a.0),
-    )?;
-    check_bindings(
-        file,
-        "flow",
-        spec.modes.iter().filter_map(|m| m.flow.as_deref()),
-        FLOWS.iter().map(|f| f.0),
-    )?;
-    check_bindings(
-        file,
-        "reset",
-        spec.resets.iter().map(|r| r.name.as_str()),
-        RESETS.iter().map(|r| r.0),
-    )?;
-    check_bindings(
-        file,
-        "variable",
-        spec.variables.iter().map(|v| v.name.as_str()),
-        VARIABLES.iter().map(|v| v.0),
-    )?;
-    check_bindings(
-        file,
-        "variant",
-        spec.variants
-            .iter()
-            .filter(|v| v.measure.is_none())
-            .map(|v| v.name.as_str()),
-        VARIANTS.iter().map(|v| v.0),
-    )?;
-    check_bindings(
-        file,
-        "budget",
-        spec.budgets.iter().map(|b| b.name.as_str()),
-        BUDGETS.iter().map(|b| b.0),
-    )?;
-
-    let mut b = HybridAutomaton::<KfMode, KfState>::builder(&spec.name);
-    let consts = constants(params, targets);
-    for (name, value) in consts {
-        b = b.constant(name, value);
-    }
-    for v in &spec.variables {
-        let f = lookup(VARIABLES, &v.name).ok_or_else(|| ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("variable `{}`", v.name),
-        })?;
-        let var = Var::int(&v.name, v.min.as_str(), v.max.as_str())
-            .initial(v.initial.as_str())
-            .meaning(&v.meaning);
-        b = b.var(var, f);
-    }
-    for a in &spec.atoms {
-        if let Some(constraint) = &a.over {
-            b = b.var_atom(&a.name, constraint);
-            continue;
-        }
-        let f = lookup(ATOMS, &a.name).ok_or_else(|| ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("atom `{}`", a.name),
-        })?;
-        b = b.atom(&a.name, a.equation.as_deref(), &a.meaning, f);
-    }
-    let mode_of = |id: &str| {
-        KfMode::from_id(id).ok_or_else(|| ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("unknown mode `{id}`"),
-        })
-    };
-    for m in &spec.modes {
-        let q = mode_of(&m.id)?;
-        match &m.flow {
-            Some(flow) => {
-                let f = lookup(FLOWS, flow).ok_or_else(|| ControllerError::Binding {
-                    file: file.to_string(),
-                    message: format!("flow `{flow}`"),
-                })?;
-                b = b.mode(q, f).stay(q, spec.stay_guard(m, file)?);
-                if let Some(budget) = &m.dwell_budget {
-                    let steps = budget
-                        .parse::<u64>()
-                        .ok()
-                        .or_else(|| {
-                            consts
-                                .iter()
-                                .find(|(n, _)| n == budget)
-                                .map(|(_, v)| *v as u64)
-                        })
-                        .ok_or_else(|| ControllerError::Binding {
-                            file: file.to_string(),
-                            message: format!(
-                                "mode `{}`: dwell budget `{budget}` is neither a number nor a constant",
-                                m.id
-                            ),
-                        })?;
-                    b = b.dwell_budget(q, steps);
-                }
-            }
-            None => b = b.terminal(q),
-        }
-    }
-    for q in &spec.initial {
-        b = b.initial(mode_of(q)?);
-    }
-    let guards = spec.guards(file)?;
-    for e in &spec.edges {
-        let label = e.label();
-        let guard = guards
-            .get(&label)
-            .cloned()
-            .ok_or_else(|| ControllerError::Binding {
-                file: file.to_string(),
-                message: format!("guard of `{label}`"),
-            })?;
-        let reset = match &e.reset {
-            None => Reset::identity(),
-            Some(name) => {
-                let f = lookup(RESETS, name).ok_or_else(|| ControllerError::Binding {
-                    file: file.to_string(),
-                    message: format!("reset `{name}`"),
-                })?;
-                Reset::new(name, f)
-            }
-        };
-        b = b.edge(
-            Edge::new(&label, mode_of(&e.source)?, mode_of(&e.target)?)
-                .guard(guard)
-                .reset(reset)
-                .priority(e.priority),
-        );
-        if let Some(update) = &e.update {
-            b = b.update(&label, update);
-        }
-    }
-    for v in &spec.variants {
-        let edges: Vec<&str> = v.edges.iter().map(String::as_str).collect();
-        if let Some(measure) = &v.measure {
-            let m = Measure::expr(measure).step(v.step.unwrap_or(1.0));
-            b = b.variant(&v.name, &edges, m);
-            continue;
-        }
-        let f = lookup(VARIANTS, &v.name).ok_or_else(|| ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("variant `{}`", v.name),
-        })?;
-        b = b.variant(&v.name, &edges, f);
-    }
-    for bd in &spec.budgets {
-        let per_target = lookup(BUDGETS, &bd.name).ok_or_else(|| ControllerError::Binding {
-            file: file.to_string(),
-            message: format!("budget `{}`", bd.name),
-        })?;
-        let edges: Vec<&str> = bd.edges.iter().map(String::as_str).collect();
-        let size = per_target(params).saturating_mul(targets.max(1) as u64);
-        b = b.budget(&bd.name, &edges, size);
-    }
-    Ok(b.build()?)
+) -> Result<KfAutomaton, ControllerError> {
+    Ok(spec.build(&spec::registry(params, targets), KfMode::from_id)?)
 }
 
 /// Everything one run needs.
@@ -478,10 +208,7 @@ pub struct Outcome {
 }
 
 /// Runs a path with a prebuilt automaton (campaigns reuse one per path length).
-pub fn run_with(
-    aut: &HybridAutomaton<KfMode, KfState>,
-    cfg: &RunConfig,
-) -> Result<Outcome, ControllerError> {
+pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, ControllerError> {
     validate_path(&cfg.path)?;
     cfg.params.validate()?;
     let started = std::time::Instant::now();
@@ -569,7 +296,7 @@ pub fn run_with(
 
 /// Builds the automaton from the shipped spec and runs one path.
 pub fn run(cfg: &RunConfig) -> Result<Outcome, ControllerError> {
-    let spec = ModelSpec::kinematic_free()?;
+    let spec = spec::kinematic_free()?;
     let aut = build_automaton(&spec, &cfg.params, cfg.path.len())?;
     run_with(&aut, cfg)
 }

@@ -1,7 +1,7 @@
 //! Where in a scenario file something is, and everything that can be wrong
 //! with one.
 
-use crate::text::one_line;
+use hybrid_automaton::text::one_line;
 use std::fmt;
 use std::path::PathBuf;
 use thiserror::Error;

@@ -69,6 +69,7 @@ pub use invariant::Ending;
 pub use model::{EdgeId, EdgeView, HybridAutomaton, Mode};
 pub use records::FlowKind;
 
+pub(crate) use affine::{Name, parse_affine, parse_assignments, parse_constraint};
 pub(crate) use compiled::Expr;
 pub(crate) use discrete::VariantMeasure;
 pub(crate) use records::AtomSem;

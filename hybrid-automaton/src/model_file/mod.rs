@@ -52,6 +52,7 @@
 //! `period` instead of a `flow`. The verifier proves bounds, variants and livelocks from them
 //! (`spec/examples/counted_ball.toml`).
 
+pub mod bound;
 mod raw;
 
 use crate::automaton::{Ending, LinearConstraint};
@@ -83,14 +84,15 @@ pub struct ModelFileError {
 
 impl fmt::Display for ModelFileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
+        use crate::text::one_line;
+        write!(f, "{}", one_line(&self.file))?;
         if let Some((line, column)) = self.at {
             write!(f, ":{line}:{column}")?;
         }
         if !self.field.is_empty() {
-            write!(f, ": {}", self.field)?;
+            write!(f, ": {}", one_line(&self.field))?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", one_line(&self.message))
     }
 }
 

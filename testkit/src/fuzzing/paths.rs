@@ -5,8 +5,8 @@ use hybrid_robot::arm::{Camera, DeformableArm};
 use hybrid_robot::automaton::{Budget, Executor, Termination, TraceLevel};
 use hybrid_robot::bend::BendSettings;
 use hybrid_robot::controller::{
-    self, ControllerMode, ControllerParams, KfMode, KfState, ModelSpec, Outcome, PayloadPlan,
-    PeriodRecord, Plant, RunConfig, Summary,
+    self, ControllerMode, ControllerParams, KfMode, KfState, Outcome, PayloadPlan, PeriodRecord,
+    Plant, RunConfig, Summary,
 };
 use nalgebra::{Vector3, Vector4};
 use std::collections::BTreeMap;
@@ -462,7 +462,7 @@ pub fn check_random_path(case: &PathCase) -> Result<Summary, String> {
 /// The run of `cfg` through an executor with the monitor switched on
 /// explicitly (what [`controller::run`] does in debug builds).
 fn run_monitored(cfg: &RunConfig) -> Result<Termination<KfMode>, String> {
-    let spec = ModelSpec::kinematic_free().map_err(|e| e.to_string())?;
+    let spec = hybrid_robot::controller::kinematic_free_spec().map_err(|e| e.to_string())?;
     let aut = controller::build_automaton(&spec, &cfg.params, cfg.path.len())
         .map_err(|e| e.to_string())?;
     let arm = DeformableArm::new(cfg.arm.clone()).map_err(|e| e.to_string())?;

@@ -1,0 +1,796 @@
+//! Bound model files: a hybrid automaton `H = (Q, X, f, I, E, G, R)` over a
+//! state `X` of the caller's own Rust type, written in TOML, whose atoms,
+//! flows and resets are Rust functions named in the file and bound through
+//! a [`Registry`].
+//!
+//! A model file with expressions ([`super::parse`]) needs no Rust, but its
+//! state is a vector of reals and counters. A robot whose modes run a
+//! controller (a Jacobian estimate, an optimiser) keeps that state in a
+//! struct; its file names what the expressions cannot say, and the registry
+//! says which function each name is. Everything else is data the verifier
+//! reads: the guards, written over the atoms (`!`, `&`, `\`, `|`; `g(a,b)`
+//! is the guard of the edge from `a` to `b`, in parentheses), the declared
+//! counters and their updates, the variants and budgets that bound cycles,
+//! the dwell budgets of modes, and the decisions that fill holes of the
+//! source the model comes from.
+//!
+//! ```
+//! use hybrid_automaton::{BoundModel, Registry, Step};
+//!
+//! let text = r#"
+//! name = "countdown"
+//! initial = ["tick"]
+//! terminal = ["done"]
+//!
+//! [[mode]]
+//! id = "tick"
+//! flow = "count_down"     # a Rust flow: one step per call
+//! stay = "false"          # every step is followed by a jump
+//!
+//! [[mode]]
+//! id = "done"
+//!
+//! [[atom]]
+//! name = "MORE"
+//! over = "left >= 1"      # an atom over the declared variables
+//!
+//! [[variable]]
+//! name = "left"           # read from the state by a Rust function
+//! min = "0"
+//! max = "start"           # a constant of the registry
+//! initial = "start"
+//!
+//! [[edge]]
+//! source = "tick"
+//! target = "tick"
+//! guard = "MORE"
+//! reset = "take_one"
+//! update = "left := left - 1"
+//!
+//! [[edge]]
+//! source = "tick"
+//! target = "done"
+//! guard = "!g(tick,tick)"
+//!
+//! [[reset]]
+//! name = "take_one"
+//!
+//! [[variant]]
+//! name = "left"
+//! edges = ["tick->tick"]
+//! measure = "left"
+//! "#;
+//! let file = BoundModel::from_toml_str(text, "countdown.toml").unwrap();
+//! let registry = Registry::new()
+//!     .flow("count_down", |_: &mut u32| Step::Advanced { dt: 0.0 })
+//!     .reset("take_one", |x: &mut u32| *x -= 1)
+//!     .variable("left", |x: &u32| f64::from(*x))
+//!     .constant("start", 3.0);
+//! let mode = |id: &str| ["tick", "done"].into_iter().find(|q| *q == id);
+//! let h = file.build(&registry, mode).unwrap();
+//! let run = hybrid_automaton::Executor::new(&h).monitor(true).run("tick", 3, |x| *x);
+//! assert_eq!(run.termination, hybrid_automaton::Termination::Terminal("done"));
+//! assert_eq!(run.count("tick->tick"), Some(3));
+//! ```
+//!
+//! Every error names the file, the line and column and the field, as
+//! [`ModelFileError`] does for model files with expressions.
+
+mod build;
+mod raw;
+mod registry;
+
+pub use registry::{BindingKind, Registry};
+
+use super::{ModelFileError, Reader};
+use crate::automaton::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
+use raw::RawBound;
+use std::collections::{BTreeMap, BTreeSet};
+use toml::Spanned;
+
+/// A line and column (from 1) in the file.
+pub type At = (usize, usize);
+
+/// A bound model file, read and checked (every name it uses is declared in
+/// it); [`BoundModel::build`] binds it to Rust.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct BoundModel {
+    /// The automaton's name.
+    pub name: String,
+    /// Initial mode ids.
+    pub initial: Vec<String>,
+    /// Terminal mode ids (the modes without a flow).
+    pub terminal: Vec<String>,
+    /// The modes.
+    pub modes: Vec<BoundMode>,
+    /// The atoms.
+    pub atoms: Vec<BoundAtom>,
+    /// The edges.
+    pub edges: Vec<BoundEdge>,
+    /// The declared discrete variables.
+    pub variables: Vec<BoundVariable>,
+    /// The named resets.
+    pub resets: Vec<BoundReset>,
+    /// Declared variants (decreasing measures).
+    pub variants: Vec<Cover>,
+    /// Declared budgets (bounded traversals).
+    pub budgets: Vec<Cover>,
+    /// The holes of the model's source, decided.
+    pub decisions: Vec<Decision>,
+    /// The file, as named in errors.
+    pub file: String,
+    /// Each edge's guard with its `g(a,b)` references expanded, by label.
+    guards: BTreeMap<String, Guard>,
+}
+
+/// One `[[mode]]`.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct BoundMode {
+    /// Its id, as edges and the initial and terminal lists name it.
+    pub id: String,
+    /// A short name.
+    pub name: String,
+    /// What it does.
+    pub meaning: String,
+    /// The Rust flow; `None` for a terminal mode.
+    pub flow: Option<String>,
+    /// When the mode may keep flowing while no edge is enabled.
+    pub stay: Guard,
+    /// The most flow steps of one visit: a number or an expression over
+    /// the registry's constants.
+    pub dwell_budget: Option<String>,
+    pub(crate) at: At,
+    pub(crate) flow_at: Option<At>,
+    pub(crate) dwell_at: Option<At>,
+}
+
+/// One `[[atom]]`.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct BoundAtom {
+    /// The name guards use.
+    pub name: String,
+    /// Where it comes from (`eq. 6`).
+    pub reference: Option<String>,
+    /// What it means.
+    pub meaning: String,
+    /// For an atom over the declared variables, its comparison; `None` for
+    /// an atom bound to Rust.
+    pub over: Option<String>,
+    pub(crate) at: At,
+    pub(crate) over_at: Option<At>,
+}
+
+/// One `[[edge]]`.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct BoundEdge {
+    /// Source mode id.
+    pub source: String,
+    /// Target mode id.
+    pub target: String,
+    /// Where its guard comes from.
+    pub reference: Option<String>,
+    /// The guard as written.
+    pub guard: String,
+    /// The named reset (identity when `None`).
+    pub reset: Option<String>,
+    /// Priority among edges enabled together (larger wins).
+    pub priority: Option<i32>,
+    /// The update of the declared variables (`n := n - 1; m := k`).
+    pub update: Option<String>,
+    pub(crate) update_at: Option<At>,
+}
+
+impl BoundEdge {
+    /// The edge's label, `source->target`.
+    pub fn label(&self) -> String {
+        format!("{}->{}", self.source, self.target)
+    }
+}
+
+/// One `[[variable]]`: an integer counter kept by the state.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct BoundVariable {
+    /// Its name (bound to a reader).
+    pub name: String,
+    /// Least value: a number or an expression over the constants.
+    pub min: String,
+    /// Greatest value.
+    pub max: String,
+    /// Value at the start of a run.
+    pub initial: String,
+    /// What it counts.
+    pub meaning: String,
+    pub(crate) at: At,
+    pub(crate) bounds_at: [At; 3],
+}
+
+/// One `[[reset]]`.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct BoundReset {
+    /// Its name.
+    pub name: String,
+    /// Where it comes from.
+    pub reference: Option<String>,
+    /// What it does.
+    pub meaning: String,
+    pub(crate) at: At,
+}
+
+/// One `[[variant]]` or `[[budget]]`: what bounds the cycles through some
+/// edges.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Cover {
+    /// Its name (a measure's or budget's binding when it has no `measure`).
+    pub name: String,
+    /// The labels of the edges it covers.
+    pub edges: Vec<String>,
+    /// Why it holds.
+    pub meaning: String,
+    /// A variant's measure over the declared variables; `None` for a
+    /// measure bound to Rust (and for budgets).
+    pub measure: Option<String>,
+    /// The least decrease per traversal (default 1).
+    pub step: Option<f64>,
+    pub(crate) at: At,
+    pub(crate) measure_at: Option<At>,
+}
+
+/// One `[[decision]]`: a hole of the model's source and how it was filled,
+/// or an addition of the model's authors.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Decision {
+    /// What the source leaves open.
+    pub hole: String,
+    /// What was chosen.
+    pub choice: String,
+    /// Why, in one line.
+    pub reason: String,
+    /// The semantics it applies to (empty when the file does not say).
+    pub applies_to: Vec<String>,
+    /// `true` for something the source does not have, `false` for filling
+    /// a hole it leaves.
+    pub addition: bool,
+}
+
+impl BoundModel {
+    /// Reads and checks a bound model file's `text`; `file` names it in
+    /// errors.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<BoundModel, ModelFileError> {
+        let reader = Reader { file, text };
+        let raw: RawBound = toml::from_str(text).map_err(|e| ModelFileError {
+            file: file.to_string(),
+            at: e.span().map(|s| reader.line_col(s.start)),
+            field: String::new(),
+            message: e.message().trim().to_string(),
+        })?;
+        reader.bound(raw)
+    }
+
+    /// Every edge's guard with the `g(a,b)` references expanded, by label.
+    pub fn guards(&self) -> &BTreeMap<String, Guard> {
+        &self.guards
+    }
+}
+
+/// Atom names that begin with this are the placeholders of `g(a,b)`.
+const RESERVED: &str = "__";
+
+/// The most nodes an expanded guard may have: references copy the guards
+/// they name, so a chain of edges that each name the one before twice
+/// doubles at every edge.
+pub const MAX_EXPANDED_GUARD_NODES: usize = 10_000;
+
+impl Reader<'_> {
+    /// The place of the first character of the string at `s`.
+    fn at(&self, s: &Spanned<String>) -> At {
+        self.line_col(self.content_start(&s.span()))
+    }
+
+    fn bound(&self, raw: RawBound) -> Result<BoundModel, ModelFileError> {
+        let err = |s: &Spanned<String>, field: &str, message: String| {
+            self.error(self.content_start(&s.span()), field, message)
+        };
+        let mut mode_ids = BTreeSet::new();
+        for m in &raw.modes {
+            if !mode_ids.insert(m.id.get_ref().as_str()) {
+                return Err(err(
+                    &m.id,
+                    "mode: id",
+                    format!("mode `{}` declared twice", m.id.get_ref()),
+                ));
+            }
+        }
+        for (list, field) in [(&raw.initial, "initial"), (&raw.terminal, "terminal")] {
+            for q in list {
+                if !mode_ids.contains(q.get_ref().as_str()) {
+                    return Err(err(q, field, format!("unknown mode `{}`", q.get_ref())));
+                }
+            }
+        }
+        let terminal: BTreeSet<&str> = raw.terminal.iter().map(|q| q.get_ref().as_str()).collect();
+        for m in &raw.modes {
+            let id = m.id.get_ref();
+            let field = format!("mode {id}");
+            match (&m.flow, terminal.contains(id.as_str())) {
+                (Some(f), true) => {
+                    return Err(err(
+                        f,
+                        &format!("{field}: flow"),
+                        "a terminal mode has no flow".into(),
+                    ));
+                }
+                (None, false) => {
+                    return Err(err(
+                        &m.id,
+                        &field,
+                        "a mode without a flow must be listed as terminal".into(),
+                    ));
+                }
+                _ => {}
+            }
+            if let (Some(d), true) = (&m.dwell_budget, m.flow.is_none()) {
+                return Err(err(
+                    d,
+                    &format!("{field}: dwell_budget"),
+                    "a terminal mode does not flow".into(),
+                ));
+            }
+        }
+        let mut variables = BTreeSet::new();
+        for v in &raw.variables {
+            if !variables.insert(v.name.get_ref().as_str()) {
+                return Err(err(
+                    &v.name,
+                    "variable: name",
+                    format!("variable `{}` declared twice", v.name.get_ref()),
+                ));
+            }
+        }
+        let mut atoms = BTreeSet::new();
+        for a in &raw.atoms {
+            let name = a.name.get_ref();
+            if name.starts_with(RESERVED) {
+                return Err(err(
+                    &a.name,
+                    "atom: name",
+                    format!("atom names beginning with `{RESERVED}` are reserved"),
+                ));
+            }
+            if !is_identifier(name) {
+                return Err(err(
+                    &a.name,
+                    "atom: name",
+                    format!("`{name}` is not an identifier"),
+                ));
+            }
+            if !atoms.insert(name.as_str()) {
+                return Err(err(
+                    &a.name,
+                    "atom: name",
+                    format!("atom `{name}` declared twice"),
+                ));
+            }
+        }
+        let mut resets = BTreeSet::new();
+        for r in &raw.resets {
+            if !resets.insert(r.name.get_ref().as_str()) {
+                return Err(err(
+                    &r.name,
+                    "reset: name",
+                    format!("reset `{}` declared twice", r.name.get_ref()),
+                ));
+            }
+        }
+        let mut labels = BTreeSet::new();
+        for e in &raw.edges {
+            for q in [&e.source, &e.target] {
+                if !mode_ids.contains(q.get_ref().as_str()) {
+                    return Err(err(q, "edge", format!("unknown mode `{}`", q.get_ref())));
+                }
+            }
+            let label = format!("{}->{}", e.source.get_ref(), e.target.get_ref());
+            if !labels.insert(label.clone()) {
+                return Err(err(
+                    &e.source,
+                    &format!("edge {label}"),
+                    "declared twice".into(),
+                ));
+            }
+            if let Some(r) = e
+                .reset
+                .as_ref()
+                .filter(|r| !resets.contains(r.get_ref().as_str()))
+            {
+                return Err(err(
+                    r,
+                    &format!("edge {label}: reset"),
+                    format!("unknown reset `{}`", r.get_ref()),
+                ));
+            }
+        }
+        for (what, list) in [("variant", &raw.variants), ("budget", &raw.budgets)] {
+            for c in list {
+                for l in &c.edges {
+                    if !labels.contains(l.get_ref()) {
+                        return Err(err(
+                            l,
+                            &format!("{what} {}: edges", c.name.get_ref()),
+                            format!("unknown edge `{}`", l.get_ref()),
+                        ));
+                    }
+                }
+            }
+        }
+        let guards = self.guards(&raw, &atoms)?;
+        let mut modes = Vec::new();
+        for m in raw.modes {
+            let field = format!("mode {}: stay", m.id.get_ref());
+            let stay = match &m.stay {
+                None => Guard::True,
+                Some(s) => self.guard(s, &field, &atoms)?,
+            };
+            modes.push(BoundMode {
+                at: self.at(&m.id),
+                flow_at: m.flow.as_ref().map(|f| self.at(f)),
+                dwell_at: m.dwell_budget.as_ref().map(|d| self.at(d)),
+                id: m.id.into_inner(),
+                name: m.name,
+                meaning: m.meaning,
+                flow: m.flow.map(Spanned::into_inner),
+                stay,
+                dwell_budget: m.dwell_budget.map(Spanned::into_inner),
+            });
+        }
+        Ok(BoundModel {
+            name: raw.name.into_inner(),
+            initial: raw.initial.into_iter().map(Spanned::into_inner).collect(),
+            terminal: raw.terminal.into_iter().map(Spanned::into_inner).collect(),
+            modes,
+            atoms: raw
+                .atoms
+                .into_iter()
+                .map(|a| BoundAtom {
+                    at: self.at(&a.name),
+                    over_at: a.over.as_ref().map(|o| self.at(o)),
+                    name: a.name.into_inner(),
+                    reference: a.reference,
+                    meaning: a.meaning,
+                    over: a.over.map(Spanned::into_inner),
+                })
+                .collect(),
+            edges: raw
+                .edges
+                .into_iter()
+                .map(|e| BoundEdge {
+                    update_at: e.update.as_ref().map(|u| self.at(u)),
+                    source: e.source.into_inner(),
+                    target: e.target.into_inner(),
+                    reference: e.reference,
+                    guard: e.guard.into_inner(),
+                    reset: e.reset.map(Spanned::into_inner),
+                    priority: e.priority,
+                    update: e.update.map(Spanned::into_inner),
+                })
+                .collect(),
+            variables: raw
+                .variables
+                .into_iter()
+                .map(|v| BoundVariable {
+                    at: self.at(&v.name),
+                    bounds_at: [self.at(&v.min), self.at(&v.max), self.at(&v.initial)],
+                    name: v.name.into_inner(),
+                    min: v.min.into_inner(),
+                    max: v.max.into_inner(),
+                    initial: v.initial.into_inner(),
+                    meaning: v.meaning,
+                })
+                .collect(),
+            resets: raw
+                .resets
+                .into_iter()
+                .map(|r| BoundReset {
+                    at: self.at(&r.name),
+                    name: r.name.into_inner(),
+                    reference: r.reference,
+                    meaning: r.meaning,
+                })
+                .collect(),
+            variants: raw.variants.into_iter().map(|c| self.cover(c)).collect(),
+            budgets: raw.budgets.into_iter().map(|c| self.cover(c)).collect(),
+            decisions: raw
+                .decisions
+                .into_iter()
+                .map(|d| Decision {
+                    hole: d.hole,
+                    choice: d.choice,
+                    reason: d.reason,
+                    applies_to: d.applies_to,
+                    addition: d.addition,
+                })
+                .collect(),
+            file: self.file.to_string(),
+            guards,
+        })
+    }
+
+    fn cover(&self, c: raw::RawCover) -> Cover {
+        Cover {
+            at: self.at(&c.name),
+            measure_at: c.measure.as_ref().map(|m| self.at(m)),
+            name: c.name.into_inner(),
+            edges: c.edges.into_iter().map(Spanned::into_inner).collect(),
+            meaning: c.meaning,
+            measure: c.measure.map(Spanned::into_inner),
+            step: c.step,
+        }
+    }
+
+    /// A guard without references, every atom declared.
+    fn guard(
+        &self,
+        s: &Spanned<String>,
+        field: &str,
+        atoms: &BTreeSet<&str>,
+    ) -> Result<Guard, ModelFileError> {
+        let start = self.content_start(&s.span());
+        let g = Guard::parse(s.get_ref()).map_err(|e| self.guard_error(start, field, e))?;
+        self.declared(&g, s, field, atoms)?;
+        Ok(g)
+    }
+
+    fn declared(
+        &self,
+        g: &Guard,
+        s: &Spanned<String>,
+        field: &str,
+        atoms: &BTreeSet<&str>,
+    ) -> Result<(), ModelFileError> {
+        let start = self.content_start(&s.span());
+        match g
+            .atoms()
+            .into_iter()
+            .find(|a| !atoms.contains(a.as_str()) && !a.starts_with(RESERVED))
+        {
+            None => Ok(()),
+            Some(a) => {
+                let offset = find_word(s.get_ref(), &a).unwrap_or(0);
+                Err(self.error(start + offset, field, format!("unknown atom `{a}`")))
+            }
+        }
+    }
+
+    fn guard_error(&self, start: usize, field: &str, e: GuardParseError) -> ModelFileError {
+        let offset = match &e {
+            GuardParseError::UnexpectedChar { pos, .. }
+            | GuardParseError::Unexpected { pos, .. } => start + pos,
+            _ => start,
+        };
+        self.error(offset, field, strip_byte(&e.to_string()))
+    }
+
+    /// Every edge's guard, parsed with its `g(a,b)` references masked by
+    /// placeholders of the same length (so that positions hold), then
+    /// expanded.
+    fn guards(
+        &self,
+        raw: &RawBound,
+        atoms: &BTreeSet<&str>,
+    ) -> Result<BTreeMap<String, Guard>, ModelFileError> {
+        struct Parsed {
+            guard: Guard,
+            /// Placeholder -> (referenced label, byte offset in the file).
+            refs: BTreeMap<String, (String, usize)>,
+        }
+        let mut parsed: BTreeMap<String, Parsed> = BTreeMap::new();
+        let mut count = 0usize;
+        for e in &raw.edges {
+            let label = format!("{}->{}", e.source.get_ref(), e.target.get_ref());
+            let field = format!("edge {label}: guard");
+            let start = self.content_start(&e.guard.span());
+            let (masked, refs) = mask_references(e.guard.get_ref(), &mut count)
+                .map_err(|(pos, message)| self.error(start + pos, &field, message))?;
+            let guard =
+                Guard::parse(&masked).map_err(|err| self.guard_error(start, &field, err))?;
+            self.declared(&guard, &e.guard, &field, atoms)?;
+            let refs = refs
+                .into_iter()
+                .map(|(p, (l, pos))| (p, (l, start + pos)))
+                .collect();
+            parsed.insert(label, Parsed { guard, refs });
+        }
+        fn expand(
+            label: &str,
+            parsed: &BTreeMap<String, Parsed>,
+            done: &mut BTreeMap<String, Guard>,
+            stack: &mut Vec<String>,
+            reader: &Reader,
+        ) -> Result<Guard, ModelFileError> {
+            if let Some(g) = done.get(label) {
+                return Ok(g.clone());
+            }
+            let p = &parsed[label];
+            stack.push(label.to_string());
+            let mut failure = None;
+            let guard = substitute(&p.guard, &mut |name| {
+                let (referenced, at) = p.refs.get(name)?;
+                let field = format!("edge {label}: guard");
+                let result = if !parsed.contains_key(referenced) {
+                    Err(reader.error(*at, &field, format!("unknown edge `{referenced}` in g(..)")))
+                } else if stack.len() >= MAX_GUARD_DEPTH {
+                    Err(reader.error(
+                        *at,
+                        &field,
+                        format!("guard references nested deeper than {MAX_GUARD_DEPTH} edges"),
+                    ))
+                } else if stack.iter().any(|l| l == referenced) {
+                    Err(reader.error(
+                        *at,
+                        &field,
+                        format!("guards refer to each other in a cycle through `{referenced}`"),
+                    ))
+                } else {
+                    expand(referenced, parsed, done, stack, reader)
+                };
+                match result {
+                    Ok(g) => Some(g),
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        Some(Guard::False)
+                    }
+                }
+            });
+            stack.pop();
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            if nodes(&guard) > MAX_EXPANDED_GUARD_NODES {
+                let at = p.refs.values().map(|r| r.1).min().unwrap_or(0);
+                return Err(reader.error(
+                    at,
+                    &format!("edge {label}: guard"),
+                    format!("with its references expanded, the guard has more than {MAX_EXPANDED_GUARD_NODES} nodes"),
+                ));
+            }
+            done.insert(label.to_string(), guard.clone());
+            Ok(guard)
+        }
+        let mut done = BTreeMap::new();
+        for label in parsed.keys() {
+            expand(label, &parsed, &mut done, &mut Vec::new(), self)?;
+        }
+        Ok(done)
+    }
+}
+
+/// `text` with each `g(a,b)` replaced by a placeholder atom of the same
+/// byte length, and the placeholders with the labels `a->b` they stand for
+/// and their byte offsets in `text`.
+#[allow(clippy::type_complexity)]
+fn mask_references(
+    text: &str,
+    count: &mut usize,
+) -> Result<(String, BTreeMap<String, (String, usize)>), (usize, String)> {
+    let mut out = String::with_capacity(text.len());
+    let mut refs = BTreeMap::new();
+    let mut i = 0;
+    let bytes = text.as_bytes();
+    while i < text.len() {
+        let starts_word = i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_');
+        if starts_word && text[i..].starts_with("g(") {
+            let close = text[i..]
+                .find(')')
+                .ok_or((i, "unclosed `g(`".to_string()))?
+                + i;
+            let inner: String = text[i + 2..close]
+                .chars()
+                .filter(|c| !c.is_whitespace())
+                .collect();
+            let (s, t) = inner
+                .split_once(',')
+                .filter(|(s, t)| !s.is_empty() && !t.is_empty())
+                .ok_or((
+                    i,
+                    format!("`g({inner})` needs two modes, `g(source,target)`"),
+                ))?;
+            let len = close + 1 - i;
+            let mut placeholder = format!("{RESERVED}{}", base26(*count));
+            if placeholder.len() > len {
+                return Err((i, "too many guard references".to_string()));
+            }
+            while placeholder.len() < len {
+                placeholder.push('_');
+            }
+            *count += 1;
+            out.push_str(&placeholder);
+            refs.insert(placeholder, (format!("{s}->{t}"), i));
+            i = close + 1;
+        } else {
+            let ch = text[i..].chars().next().unwrap_or(' ');
+            out.push(ch);
+            i += ch.len_utf8();
+        }
+    }
+    Ok((out, refs))
+}
+
+/// `n` in four letters (a reference is at least six bytes, `g(a,b)`).
+fn base26(mut n: usize) -> String {
+    let mut s = String::new();
+    for _ in 0..4 {
+        s.push((b'a' + (n % 26) as u8) as char);
+        n /= 26;
+    }
+    if n > 0 {
+        s.push('x');
+    }
+    s
+}
+
+/// `g` with each atom for which `f` gives a guard replaced by it.
+fn substitute(g: &Guard, f: &mut dyn FnMut(&str) -> Option<Guard>) -> Guard {
+    match g {
+        Guard::True | Guard::False => g.clone(),
+        Guard::Atom(name) => f(name).unwrap_or_else(|| g.clone()),
+        Guard::Not(a) => Guard::Not(Box::new(substitute(a, f))),
+        Guard::And(a, b) => Guard::And(Box::new(substitute(a, f)), Box::new(substitute(b, f))),
+        Guard::Or(a, b) => Guard::Or(Box::new(substitute(a, f)), Box::new(substitute(b, f))),
+        Guard::Diff(a, b) => Guard::Diff(Box::new(substitute(a, f)), Box::new(substitute(b, f))),
+    }
+}
+
+/// The number of nodes of `g`, stopping once past the limit.
+fn nodes(g: &Guard) -> usize {
+    fn count(g: &Guard, n: &mut usize) {
+        *n += 1;
+        if *n > MAX_EXPANDED_GUARD_NODES {
+            return;
+        }
+        match g {
+            Guard::True | Guard::False | Guard::Atom(_) => {}
+            Guard::Not(a) => count(a, n),
+            Guard::And(a, b) | Guard::Or(a, b) | Guard::Diff(a, b) => {
+                count(a, n);
+                count(b, n);
+            }
+        }
+    }
+    let mut n = 0;
+    count(g, &mut n);
+    n
+}
+
+/// The byte offset of `word` as a whole identifier in `text`.
+fn find_word(text: &str, word: &str) -> Option<usize> {
+    let is_ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    text.match_indices(word).map(|(i, _)| i).find(|&i| {
+        let before = text[..i].chars().next_back().is_none_or(|c| !is_ident(c));
+        let after = text[i + word.len()..]
+            .chars()
+            .next()
+            .is_none_or(|c| !is_ident(c));
+        before && after
+    })
+}
+
+/// A guard parse error's message without its `at byte N` (the error's
+/// place says where).
+fn strip_byte(message: &str) -> String {
+    match message.find(" at byte ") {
+        Some(i) => {
+            let rest = &message[i + " at byte ".len()..];
+            let digits = rest
+                .find(|c: char| !c.is_ascii_digit())
+                .unwrap_or(rest.len());
+            format!("{}{}", &message[..i], &rest[digits..])
+        }
+        None => message.to_string(),
+    }
+}
