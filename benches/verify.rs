@@ -81,13 +81,13 @@ fn linear_model(modes: u32, per_mode: usize) -> HybridAutomaton<u32, [f64; 4]> {
                 Edge::new(&format!("{m}->next"), m, (m + 1) % modes)
                     .guard(gd("G#_0 & G#_1"))
                     .reset(Reset::affine(shrink.clone()))
-                    .priority(Some(2)),
+                    .priority(2),
             )
             .edge(
                 Edge::new(&format!("{m}->skip"), m, (m + 2) % modes)
                     .guard(gd("G#_2 & !G#_3"))
                     .reset(Reset::affine(shrink))
-                    .priority(Some(1)),
+                    .priority(1),
             )
             .edge(Edge::new(&format!("{m}->stop"), m, stop).guard(gd("G#_4 | G#_5")))
             .stay(m, gd("!(G#_6 & G#_7)"));

@@ -60,7 +60,7 @@ fn runs_without_trace_allocate_independently_of_their_length() {
         .edge(
             Edge::new("down", 0, 1)
                 .guard(Guard::atom("HIGH"))
-                .priority(Some(1)),
+                .priority(1),
         )
         .edge(Edge::new("up", 1, 0).guard(Guard::parse("LOW \\ LATE").unwrap()))
         .edge(Edge::new("rest", 1, 2).guard(Guard::parse("LOW & LATE").unwrap()))

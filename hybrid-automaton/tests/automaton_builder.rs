@@ -2,7 +2,7 @@
 //! random otherwise-valid models; a model that builds is valid.
 
 use hybrid_automaton::automaton::{
-    BuildError, Builder, Cmp, Edge, Guard, HybridAutomaton, Ode, Reset, Step,
+    BuildError, Builder, Cmp, Edge, Guard, HybridAutomaton, Ode, Step,
 };
 use hybrid_automaton_testkit::{atom_names, guard_expr};
 use proptest::prelude::*;
@@ -140,17 +140,16 @@ const DEFECTS: [Defect; 24] = [
 /// The model of `d` with `defect`, and whether the error is the expected one.
 fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
     use BuildError as E;
-    let id = Reset::identity;
     match defect {
         Defect::DuplicateMode => (valid(d).mode(0, flow), |e| {
             matches!(e, E::DuplicateMode { .. })
         }),
         Defect::UnknownTarget => (
-            valid(d).edge(Edge::new("x", 0, 200).reset(id())),
+            valid(d).edge(Edge::new("x", 0, 200)),
             |e| matches!(e, E::UnknownMode { place, .. } if place.contains("target")),
         ),
         Defect::UnknownSource => (
-            valid(d).edge(Edge::new("x", 200, 0).reset(id())),
+            valid(d).edge(Edge::new("x", 200, 0)),
             |e| matches!(e, E::UnknownMode { place, .. } if place.contains("source")),
         ),
         Defect::UnknownInitial => (valid(d).initial(200), |e| {
@@ -171,10 +170,10 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
             (with_edges(d, b), |e| matches!(e, E::NoInitialMode))
         }
         Defect::DuplicateLabel => (
-            valid(d).edge(Edge::new("e0", 0, 0).reset(id())),
+            valid(d).edge(Edge::new("e0", 0, 0)),
             |e| matches!(e, E::DuplicateLabel { label } if label == "e0"),
         ),
-        Defect::EmptyLabel => (valid(d).edge(Edge::new("", 0, 0).reset(id())), |e| {
+        Defect::EmptyLabel => (valid(d).edge(Edge::new("", 0, 0)), |e| {
             matches!(e, E::EmptyLabel { .. })
         }),
         Defect::EdgeOutOfTerminal => {
@@ -182,16 +181,12 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
                 Some(t) => (valid(d), t),
                 None => (valid(d).terminal(100), 100),
             };
-            (b.edge(Edge::new("out", t, 0).reset(id())), |e| {
+            (b.edge(Edge::new("out", t, 0)), |e| {
                 matches!(e, E::EdgeOutOfTerminal { .. })
             })
         }
         Defect::UnknownAtomInGuard => (
-            valid(d).edge(
-                Edge::new("x", 0, 0)
-                    .guard(Guard::atom("NOPE").and(Guard::atom("A0")))
-                    .reset(id()),
-            ),
+            valid(d).edge(Edge::new("x", 0, 0).guard(Guard::atom("NOPE").and(Guard::atom("A0")))),
             |e| e.to_string() == "unknown atom `NOPE` in guard of edge `x`",
         ),
         Defect::UnknownAtomInStay => (
@@ -278,10 +273,9 @@ fn broken(d: &Desc, defect: Defect) -> (B, fn(&BuildError) -> bool) {
             for _ in 0..300 {
                 g = g.not();
             }
-            (
-                valid(d).edge(Edge::new("deep", 0, 0).guard(g).reset(id())),
-                |e| matches!(e, E::GuardTooDeep { .. }),
-            )
+            (valid(d).edge(Edge::new("deep", 0, 0).guard(g)), |e| {
+                matches!(e, E::GuardTooDeep { .. })
+            })
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Graph checks: reachability, termination, livelocks resolved (or not) by
 //! variants and budgets, coverage; and the report's text and JSON.
 
-use hybrid_automaton::automaton::{Builder, Edge, Executor, Guard, HybridAutomaton, Reset, Step};
+use hybrid_automaton::automaton::{Builder, Edge, Executor, Guard, HybridAutomaton, Step};
 use hybrid_automaton::verify::{
     CheckKind, Report, Verdict, VerifyOptions, Witness, edge_coverage, livelocks, reachability,
     terminal_reachability, verify,
@@ -19,7 +19,6 @@ fn idle(_: &mut u32) -> Step {
 /// guards of eqs. 2, 8, 10, 12, 18-21 over opaque atoms. Only the graph
 /// and the guard algebra matter here.
 fn fig3() -> Builder<&'static str, u32> {
-    let id = Reset::identity;
     let mut b = HybridAutomaton::builder("fig. 3")
         .mode("q1", idle)
         .mode("q2", idle)
@@ -41,32 +40,16 @@ fn fig3() -> Builder<&'static str, u32> {
     {
         b = b.atom(a, Some(eq), a, move |x: &u32| x & (1 << bit) != 0);
     }
-    b.edge(
-        Edge::new("g12", "q1", "q2")
-            .guard(g("true \\ ((Q1 | Q2) \\ FAR) \\ FAR"))
-            .reset(id()),
-    )
-    .edge(
-        Edge::new("g13", "q1", "q3")
-            .guard(g("(Q1 | Q2) \\ FAR"))
-            .reset(id()),
-    )
-    .edge(Edge::new("g16", "q1", "q6").guard(g("FAR")).reset(id()))
-    .edge(Edge::new("g21", "q2", "q1").guard(g("BAD_J")).reset(id()))
-    .edge(
-        Edge::new("g23", "q2", "q3")
-            .guard(g("(Q1 | Q2) \\ FAR"))
-            .reset(id()),
-    )
-    .edge(
-        Edge::new("g24", "q2", "q4")
-            .guard(g("REACHED \\ ((Q1 | Q2) \\ FAR) \\ FAR"))
-            .reset(id()),
-    )
-    .edge(Edge::new("g26", "q2", "q6").guard(g("FAR")).reset(id()))
-    .edge(Edge::new("g31", "q3", "q1").guard(g("true")).reset(id()))
-    .edge(Edge::new("g42", "q4", "q2").guard(g("MORE")).reset(id()))
-    .edge(Edge::new("g45", "q4", "q5").guard(g("!MORE")).reset(id()))
+    b.edge(Edge::new("g12", "q1", "q2").guard(g("true \\ ((Q1 | Q2) \\ FAR) \\ FAR")))
+        .edge(Edge::new("g13", "q1", "q3").guard(g("(Q1 | Q2) \\ FAR")))
+        .edge(Edge::new("g16", "q1", "q6").guard(g("FAR")))
+        .edge(Edge::new("g21", "q2", "q1").guard(g("BAD_J")))
+        .edge(Edge::new("g23", "q2", "q3").guard(g("(Q1 | Q2) \\ FAR")))
+        .edge(Edge::new("g24", "q2", "q4").guard(g("REACHED \\ ((Q1 | Q2) \\ FAR) \\ FAR")))
+        .edge(Edge::new("g26", "q2", "q6").guard(g("FAR")))
+        .edge(Edge::new("g31", "q3", "q1").guard(g("true")))
+        .edge(Edge::new("g42", "q4", "q2").guard(g("MORE")))
+        .edge(Edge::new("g45", "q4", "q5").guard(g("!MORE")))
 }
 
 #[test]

@@ -340,7 +340,7 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
         .edge(
             Edge::new("q2->done", "q2", "done")
                 .guard(g("DONE"))
-                .priority(Some(1)),
+                .priority(1),
         )
         .stay("q1", Guard::False)
         .var(Var::int("n", 0, 2).initial(2), |s: &S| s.el as f64)

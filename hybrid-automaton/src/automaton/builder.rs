@@ -622,8 +622,8 @@ mod tests {
     #[test]
     fn outgoing_edges_are_sorted_by_priority() {
         let h = ok()
-            .edge(Edge::new("a", 0, 1).priority(Some(1)))
-            .edge(Edge::new("b", 0, 1).priority(Some(5)))
+            .edge(Edge::new("a", 0, 1).priority(1))
+            .edge(Edge::new("b", 0, 1).priority(5))
             .build()
             .unwrap();
         let order: Vec<_> = h.edges_from(0).map(|e| e.label).collect();

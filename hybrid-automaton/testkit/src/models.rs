@@ -1,9 +1,7 @@
 //! Small models shared by the tests of the termination checks and of the
 //! Promela export.
 
-use hybrid_automaton::automaton::{
-    Builder, Edge, Guard, HybridAutomaton, Measure, Reset, Step, Var,
-};
+use hybrid_automaton::automaton::{Builder, Edge, Guard, HybridAutomaton, Measure, Step, Var};
 
 fn g(s: &str) -> Guard {
     Guard::parse(s).expect("a valid guard")
@@ -38,7 +36,6 @@ pub fn fig3(estimations: bool, dwell: bool) -> Builder<&'static str, S> {
 
 /// [`fig3`], with or without the declared variants.
 pub fn fig3_with(estimations: bool, dwell: bool, variants: bool) -> Builder<&'static str, S> {
-    let id = Reset::identity;
     let mut b = HybridAutomaton::builder("fig. 3 with counters")
         .mode("q1", idle)
         .mode("q2", idle)
@@ -81,52 +78,24 @@ pub fn fig3_with(estimations: bool, dwell: bool, variants: bool) -> Builder<&'st
         "JACOBIAN_BAD"
     };
     b = b
-        .edge(Edge::new("q1->q6", "q1", "q6").guard(g(G16)).reset(id()))
-        .edge(
-            Edge::new("q1->q3", "q1", "q3")
-                .guard(g(&format!("(Q1 | Q2) \\ ({G16})")))
-                .reset(id()),
-        )
-        .edge(
-            Edge::new("q1->q2", "q1", "q2")
-                .guard(g(&format!("!(Q1 | Q2) \\ ({G16})")))
-                .reset(id()),
-        )
-        .edge(
-            Edge::new("q2->q6", "q2", "q6")
-                .guard(g(G16))
-                .reset(id())
-                .priority(Some(3)),
-        )
+        .edge(Edge::new("q1->q6", "q1", "q6").guard(g(G16)))
+        .edge(Edge::new("q1->q3", "q1", "q3").guard(g(&format!("(Q1 | Q2) \\ ({G16})"))))
+        .edge(Edge::new("q1->q2", "q1", "q2").guard(g(&format!("!(Q1 | Q2) \\ ({G16})"))))
+        .edge(Edge::new("q2->q6", "q2", "q6").guard(g(G16)).priority(3))
         .edge(
             Edge::new("q2->q3", "q2", "q3")
                 .guard(g(&format!("(Q1 | Q2) \\ ({G16})")))
-                .reset(id())
-                .priority(Some(2)),
+                .priority(2),
         )
         .edge(
             Edge::new("q2->q4", "q2", "q4")
                 .guard(g(&format!("REACHED \\ ({G16} | Q1 | Q2)")))
-                .reset(id())
-                .priority(Some(1)),
+                .priority(1),
         )
-        .edge(
-            Edge::new("q2->q1", "q2", "q1")
-                .guard(g(bad_j))
-                .reset(id())
-                .priority(Some(0)),
-        )
-        .edge(Edge::new("q3->q1", "q3", "q1").reset(id()))
-        .edge(
-            Edge::new("q4->q2", "q4", "q2")
-                .guard(g("TARGETS_LEFT"))
-                .reset(id()),
-        )
-        .edge(
-            Edge::new("q4->q5", "q4", "q5")
-                .guard(g("!TARGETS_LEFT"))
-                .reset(id()),
-        )
+        .edge(Edge::new("q2->q1", "q2", "q1").guard(g(bad_j)).priority(0))
+        .edge(Edge::new("q3->q1", "q3", "q1"))
+        .edge(Edge::new("q4->q2", "q4", "q2").guard(g("TARGETS_LEFT")))
+        .edge(Edge::new("q4->q5", "q4", "q5").guard(g("!TARGETS_LEFT")))
         .update(
             "q2->q4",
             "targets_left := targets_left - 1; bends_left := max_bends",

@@ -223,7 +223,7 @@ mod tests {
                 Edge::new("go", "a", "b")
                     .guard(Guard::parse("P \\ R").unwrap())
                     .reset(Reset::new("x := 0", |x: &mut f64| *x = 0.0))
-                    .priority(Some(2)),
+                    .priority(2),
             )
             .edge(Edge::new("loop", "a", "a").guard(Guard::atom("R")))
             .build()
