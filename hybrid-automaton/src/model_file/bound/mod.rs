@@ -298,16 +298,7 @@ impl Reader<'_> {
         let err = |s: &Spanned<String>, field: &str, message: String| {
             self.error(self.content_start(&s.span()), field, message)
         };
-        let mut mode_ids = BTreeSet::new();
-        for m in &raw.modes {
-            if !mode_ids.insert(m.id.get_ref().as_str()) {
-                return Err(err(
-                    &m.id,
-                    "mode: id",
-                    format!("mode `{}` declared twice", m.id.get_ref()),
-                ));
-            }
-        }
+        let mode_ids = self.unique(raw.modes.iter().map(|m| &m.id), "mode", "id")?;
         for (list, field) in [(&raw.initial, "initial"), (&raw.terminal, "terminal")] {
             for q in list {
                 if !mode_ids.contains(q.get_ref().as_str()) {
@@ -344,17 +335,8 @@ impl Reader<'_> {
                 ));
             }
         }
-        let mut variables = BTreeSet::new();
-        for v in &raw.variables {
-            if !variables.insert(v.name.get_ref().as_str()) {
-                return Err(err(
-                    &v.name,
-                    "variable: name",
-                    format!("variable `{}` declared twice", v.name.get_ref()),
-                ));
-            }
-        }
-        let mut atoms = BTreeSet::new();
+        self.unique(raw.variables.iter().map(|v| &v.name), "variable", "name")?;
+        let atoms = self.unique(raw.atoms.iter().map(|a| &a.name), "atom", "name")?;
         for a in &raw.atoms {
             let name = a.name.get_ref();
             if name.starts_with(RESERVED) {
@@ -371,24 +353,8 @@ impl Reader<'_> {
                     format!("`{name}` is not an identifier"),
                 ));
             }
-            if !atoms.insert(name.as_str()) {
-                return Err(err(
-                    &a.name,
-                    "atom: name",
-                    format!("atom `{name}` declared twice"),
-                ));
-            }
         }
-        let mut resets = BTreeSet::new();
-        for r in &raw.resets {
-            if !resets.insert(r.name.get_ref().as_str()) {
-                return Err(err(
-                    &r.name,
-                    "reset: name",
-                    format!("reset `{}` declared twice", r.name.get_ref()),
-                ));
-            }
-        }
+        let resets = self.unique(raw.resets.iter().map(|r| &r.name), "reset", "name")?;
         let mut labels = BTreeSet::new();
         for e in &raw.edges {
             for q in [&e.source, &e.target] {
@@ -531,6 +497,27 @@ impl Reader<'_> {
             measure: c.measure.map(Spanned::into_inner),
             step: c.step,
         }
+    }
+
+    /// The names of `items`, each declared once (`what` and `key` name the
+    /// field of an error).
+    fn unique<'r>(
+        &self,
+        items: impl Iterator<Item = &'r Spanned<String>>,
+        what: &str,
+        key: &str,
+    ) -> Result<BTreeSet<&'r str>, ModelFileError> {
+        let mut seen = BTreeSet::new();
+        for s in items {
+            if !seen.insert(s.get_ref().as_str()) {
+                return Err(self.error(
+                    self.content_start(&s.span()),
+                    &format!("{what}: {key}"),
+                    format!("{what} `{}` declared twice", s.get_ref()),
+                ));
+            }
+        }
+        Ok(seen)
     }
 
     /// A guard without references, every atom declared.
