@@ -23,7 +23,7 @@ use std::time::Duration;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use hybrid_robot::arm::{ArmConfig, Camera, DeformableArm};
-use hybrid_robot::automaton::{Guard, HybridAutomaton, Step};
+use hybrid_robot::automaton::{Guard, Step};
 use hybrid_robot::controller::{
     ControllerMode, ControllerParams, KfMode, KfState, Plant, build_automaton,
 };
@@ -61,13 +61,13 @@ fn atoms(st: &KfState) -> [bool; 5] {
     [st.far(), st.q1(), st.q2(), st.reached(), st.jacobian_bad()]
 }
 
-fn q2_guards(aut: &HybridAutomaton<KfMode, KfState>) -> Vec<Guard> {
+fn q2_guards(aut: &hybrid_robot::controller::KfAutomaton) -> Vec<Guard> {
     aut.edges_from(KfMode::Q2)
         .map(|e| e.guard().clone())
         .collect()
 }
 
-fn eval_all(aut: &HybridAutomaton<KfMode, KfState>, guards: &[Guard], st: &KfState) -> usize {
+fn eval_all(aut: &hybrid_robot::controller::KfAutomaton, guards: &[Guard], st: &KfState) -> usize {
     guards
         .iter()
         .filter(|g| aut.eval_guard(g, st) == Some(true))

@@ -236,9 +236,7 @@ pub fn run_scenario_monitored(
 /// The kinematic-free automaton, from the shipped spec or from `spec_file`,
 /// with the default parameters (for paths of 20 targets: that only sizes
 /// the re-estimation budget).
-fn automaton(
-    spec_file: Option<&Path>,
-) -> Result<crate::automaton::HybridAutomaton<controller::KfMode, controller::KfState>, AppError> {
+fn automaton(spec_file: Option<&Path>) -> Result<controller::KfAutomaton, AppError> {
     let spec = match spec_file {
         None => crate::controller::kinematic_free_spec().map_err(ControllerError::from)?,
         Some(file) => {

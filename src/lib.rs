@@ -52,7 +52,7 @@
 //! | [`solver`] | the one door to the convex solver (Clarabel): LPs and SOCPs in the crate's own types |
 //! | [`arm`] | the deformable manipulator: sphere chains (eq. 1), the 4-DOF arm of section IV, friction lock, camera |
 //! | [`bend`] | the bending operation (eq. 23) as a sequence of convex problems |
-//! | [`controller`] | the kinematic-free controller built from `spec/kinematic-free.toml` |
+//! | [`controller`] | the kinematic-free controller ([`controller::KfAutomaton`]), built from the bound model file `spec/kinematic-free.toml` and the Rust functions of its registry ([`controller::spec::registry`]) |
 //! | [`scenario`], [`output`], [`figures`] | scenario files, run files, SVG figures like Figs. 4 and 5 |
 //! | [`replay`] | `replay.html` (the run in 3-D, three.js inlined) and `run.mcap` (for Foxglove) |
 //! | [`campaign`] | thousands of seeded random paths in parallel, and controller comparisons |

@@ -8,9 +8,9 @@ use super::shard::Shard;
 use super::tally::Tally;
 use super::{CampaignError, RunEnd};
 use crate::arm::{ArmConfig, DeformableArm};
-use crate::automaton::{HybridAutomaton, TraceLevel};
+use crate::automaton::TraceLevel;
 use crate::controller::{
-    self, ControllerError, ControllerMode, ControllerParams, KfMode, KfState, RunConfig,
+    self, ControllerError, ControllerMode, ControllerParams, KfMode, RunConfig,
 };
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -196,7 +196,7 @@ impl CampaignSettings {
 
 /// Runs one path with one controller (no trace).
 pub fn run_path(
-    aut: &HybridAutomaton<KfMode, KfState>,
+    aut: &controller::KfAutomaton,
     settings: &CampaignSettings,
     start: Vector3<f64>,
     path: &RandomPath,
@@ -207,7 +207,7 @@ pub fn run_path(
 }
 
 fn run_one(
-    aut: &HybridAutomaton<KfMode, KfState>,
+    aut: &controller::KfAutomaton,
     settings: &CampaignSettings,
     path: &RandomPath,
     mode: ControllerMode,

@@ -55,7 +55,7 @@ pub struct ReachArgs {
     pub vars: Vec<String>,
     /// Where linear programs are used.
     pub lp: LpUse,
-    /// Output directory [default: `out/<model name>/`].
+    /// Output directory (default `out/<model name>/`).
     pub out: Option<PathBuf>,
     /// Print JSON.
     pub json: bool,

@@ -91,7 +91,7 @@ pub enum ScenarioError {
     },
     /// A value of the right type outside its allowed range, or values that
     /// contradict each other (also used for the messages of the arm's and
-    /// the controller's own `validate()`, see [`Source::invalid`]).
+    /// the controller's own `validate()`, see [`Source::invalid`](super::source::Source::invalid)).
     #[error("{at}: {}: {}", one_line(field), one_line(message))]
     Invalid {
         /// Where.

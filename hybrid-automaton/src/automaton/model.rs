@@ -166,7 +166,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     }
 
     /// The condition under which `q` may keep flowing (`true` unless
-    /// declared with [`Builder::stay`]); `None` for an unknown mode.
+    /// declared with [`Builder::stay`](super::Builder::stay)); `None` for an unknown mode.
     pub fn stay_guard(&self, q: Q) -> Option<&Guard> {
         self.mode_rec(q).map(|m| &m.stay)
     }

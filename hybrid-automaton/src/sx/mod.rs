@@ -7,7 +7,7 @@
 //! | [`component`] | the SX component model: base components (params, locations with invariant and flow, transitions with guard, assignment, label, `asap`), network components (binds with maps) |
 //! | `read` | XML to the component model (`roxmltree`, which keeps byte positions) |
 //! | [`flatten`] | the system component's binds instantiated and composed in parallel, with label synchronisation |
-//! | [`cfg`] | the `.cfg`: `system`, `initially`, `forbidden`, `time-horizon`, `sampling-time`, `iter-max`, `output-variables` |
+//! | [`cfg`](mod@cfg) | the `.cfg`: `system`, `initially`, `forbidden`, `time-horizon`, `sampling-time`, `iter-max`, `output-variables` |
 //! | `source` | byte offsets to line and column, through XML entities |
 //! | [`error`] | one error naming file, line, column and element |
 //!

@@ -117,7 +117,7 @@ fn quote(s: &str) -> String {
 
 impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// The discrete skeleton as a Promela model for spin (see
-    /// [`promela`](self) for what is written); default settings.
+    /// the module `export::promela` for what is written); default settings.
     pub fn to_promela(&self) -> Result<String, PromelaError> {
         self.to_promela_with(PromelaOptions::default())
     }
