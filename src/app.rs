@@ -982,6 +982,7 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
         let mut v = report.to_json();
         if let Some(o) = v.as_object_mut() {
             o.insert("ignored".to_string(), serde_json::json!(m.problem.ignored));
+            o.insert("decisions".to_string(), serde_json::json!(m.decisions));
         }
         let mut s = serde_json::to_string_pretty(&v)
             .map_err(|e| AppError::BadInput(format!("cannot print the report: {e}")))?;
@@ -999,8 +1000,20 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
                     .join(", ")
             ),
         };
+        let decisions: String = m
+            .decisions
+            .iter()
+            .map(|d| {
+                let addition = if d.addition {
+                    " (an addition of the model's authors)"
+                } else {
+                    ""
+                };
+                format!("decision: {}: {}{addition}\n", d.hole, d.choice)
+            })
+            .collect();
         format!(
-            "{}{}{search}{report}",
+            "{}{}{decisions}{search}{report}",
             sx_header(args, &m),
             atom_legend(&aut, &m)
         )

@@ -115,6 +115,24 @@ fn verify_decides_the_walkers_guards_and_says_it_is_meant_to_cycle() {
         "{}",
         r.stdout
     );
+    // The file's decisions are printed, ours marked as ours.
+    assert!(
+        r.stdout
+            .lines()
+            .any(|l| l.starts_with("decision: scuffing:")
+                && l.contains("theta < -0.01")
+                && l.ends_with("(an addition of the model's authors)")),
+        "{}",
+        r.stdout
+    );
+    let j = walker(Path::new(env!("CARGO_MANIFEST_DIR")), "verify", &["--json"]);
+    let additions: Vec<bool> = json(&j)["decisions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["addition"].as_bool().unwrap())
+        .collect();
+    assert_eq!(additions, [true, false], "{}", j.stdout);
 }
 
 #[test]

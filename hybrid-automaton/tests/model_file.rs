@@ -64,6 +64,41 @@ fn a_model_reads_into_the_system_it_describes() {
 }
 
 #[test]
+fn decisions_are_read_with_their_fields_and_checked_like_the_rest() {
+    let text = format!(
+        "{DOOR}\n[[decision]]\nhole = \"the door's speed\"\nchoice = \"0.5 per second\"\nreason = \"a slow door\"\naddition = true\n"
+    );
+    let m = model_file::parse("door.toml", &text, &[]).unwrap();
+    assert_eq!(m.decisions.len(), 1);
+    let d = &m.decisions[0];
+    assert_eq!(
+        (
+            d.hole.as_str(),
+            d.choice.as_str(),
+            d.reason.as_str(),
+            d.addition
+        ),
+        ("the door's speed", "0.5 per second", "a slow door", true)
+    );
+    assert!(d.applies_to.is_empty());
+    assert!(
+        model_file::parse("door.toml", DOOR, &[])
+            .unwrap()
+            .decisions
+            .is_empty()
+    );
+    // A decision without its reason is an error at its table.
+    let text = format!("{DOOR}\n[[decision]]\nhole = \"h\"\nchoice = \"c\"\n");
+    let e = err(&text);
+    assert!(e.message.contains("missing field `reason`"), "{e}");
+    assert_eq!(
+        e.at.map(|a| a.0),
+        Some(1 + DOOR.matches('\n').count() + 1),
+        "{e}"
+    );
+}
+
+#[test]
 fn an_override_replaces_a_parameter() {
     let m = model_file::parse("door.toml", DOOR, &[("speed".into(), 2.0)]).unwrap();
     let SxFlow::Ode(rates) = &m.system.modes[0].flow else {

@@ -51,6 +51,11 @@
 //! visit. A mode steps in discrete time with `map = ["x := e", ...]` and
 //! `period` instead of a `flow`. The verifier proves bounds, variants and livelocks from them
 //! (`spec/examples/counted_ball.toml`).
+//!
+//! A `[[decision]]` (`hole`, `choice`, `reason`, `applies_to`, `addition`)
+//! records a hole of the model's source and how the file fills it, or an
+//! addition of the file's authors (`addition = true`); they are kept on the
+//! model ([`SxModel::decisions`]) for reports to print.
 
 pub mod bound;
 mod raw;
@@ -97,6 +102,37 @@ impl fmt::Display for ModelFileError {
 }
 
 impl std::error::Error for ModelFileError {}
+
+/// One `[[decision]]` of a model file or a bound model file: a hole of
+/// the model's source (a paper) and how it was filled, or an addition of
+/// the model's authors.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[non_exhaustive]
+pub struct Decision {
+    /// What the source leaves open.
+    pub hole: String,
+    /// What was chosen.
+    pub choice: String,
+    /// Why, in one line.
+    pub reason: String,
+    /// The semantics it applies to (empty when the file does not say).
+    pub applies_to: Vec<String>,
+    /// `true` for something the source does not have, `false` for filling
+    /// a hole it leaves.
+    pub addition: bool,
+}
+
+impl From<raw::RawDecision> for Decision {
+    fn from(d: raw::RawDecision) -> Decision {
+        Decision {
+            hole: d.hole,
+            choice: d.choice,
+            reason: d.reason,
+            applies_to: d.applies_to,
+            addition: d.addition,
+        }
+    }
+}
 
 /// Reads the model file at `path`, with the parameters of `overrides`
 /// replacing the file's values (each must name a declared parameter).
@@ -622,6 +658,7 @@ impl Reader<'_> {
             }
         }
         let forbidden = self.regions(&raw.forbidden, "forbidden", &scope, &mode_of)?;
+        let raw_decisions = raw.decisions;
         let mut initial_modes: Vec<usize> = initial_regions
             .iter()
             .flat_map(|r| r.modes.clone())
@@ -661,7 +698,11 @@ impl Reader<'_> {
             output_variables: (0..n).collect(),
             ignored: Vec::new(),
         };
-        Ok(SxModel { system, problem })
+        Ok(SxModel {
+            system,
+            problem,
+            decisions: raw_decisions.into_iter().map(Decision::from).collect(),
+        })
     }
 
     /// Parses the expression in the string at `s` with `parse`, placing its

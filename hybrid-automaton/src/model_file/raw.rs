@@ -26,6 +26,8 @@ pub(crate) struct RawFile {
     pub(crate) initial: Vec<RawRegion>,
     #[serde(default)]
     pub(crate) forbidden: Vec<RawRegion>,
+    #[serde(default, rename = "decision")]
+    pub(crate) decisions: Vec<RawDecision>,
 }
 
 /// `[model]`.
@@ -132,4 +134,17 @@ pub(crate) struct RawVariant {
     pub(crate) step: Option<Spanned<f64>>,
     #[serde(default)]
     pub(crate) meaning: String,
+}
+
+/// `[[decision]]`, in model files and bound model files.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDecision {
+    pub(crate) hole: String,
+    pub(crate) choice: String,
+    pub(crate) reason: String,
+    #[serde(default)]
+    pub(crate) applies_to: Vec<String>,
+    #[serde(default)]
+    pub(crate) addition: bool,
 }

@@ -64,6 +64,9 @@ pub struct SxModel {
     /// The `.cfg`'s initial and forbidden sets, horizon, jump bound and
     /// output variables.
     pub problem: SxProblem,
+    /// A model file's `[[decision]]`s: the holes of its source it fills and
+    /// the additions of its authors (none in an SX import).
+    pub decisions: Vec<crate::model_file::Decision>,
 }
 
 impl SxModel {
@@ -165,7 +168,11 @@ impl SxModel {
             output_variables,
             ignored,
         };
-        Ok(SxModel { system, problem })
+        Ok(SxModel {
+            system,
+            problem,
+            decisions: Vec::new(),
+        })
     }
 
     /// Reads the SX file `xml` and, if given, the `.cfg` `cfg`, and

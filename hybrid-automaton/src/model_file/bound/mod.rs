@@ -82,7 +82,7 @@ mod registry;
 
 pub use registry::{BindingKind, Registry};
 
-use super::{ModelFileError, Reader};
+use super::{Decision, ModelFileError, Reader};
 use crate::automaton::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
 use raw::RawBound;
 use std::collections::{BTreeMap, BTreeSet};
@@ -240,24 +240,6 @@ pub struct Cover {
     pub step: Option<f64>,
     pub(crate) at: At,
     pub(crate) measure_at: Option<At>,
-}
-
-/// One `[[decision]]`: a hole of the model's source and how it was filled,
-/// or an addition of the model's authors.
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub struct Decision {
-    /// What the source leaves open.
-    pub hole: String,
-    /// What was chosen.
-    pub choice: String,
-    /// Why, in one line.
-    pub reason: String,
-    /// The semantics it applies to (empty when the file does not say).
-    pub applies_to: Vec<String>,
-    /// `true` for something the source does not have, `false` for filling
-    /// a hole it leaves.
-    pub addition: bool,
 }
 
 impl BoundModel {
@@ -471,17 +453,7 @@ impl Reader<'_> {
                 .collect(),
             variants: raw.variants.into_iter().map(|c| self.cover(c)).collect(),
             budgets: raw.budgets.into_iter().map(|c| self.cover(c)).collect(),
-            decisions: raw
-                .decisions
-                .into_iter()
-                .map(|d| Decision {
-                    hole: d.hole,
-                    choice: d.choice,
-                    reason: d.reason,
-                    applies_to: d.applies_to,
-                    addition: d.addition,
-                })
-                .collect(),
+            decisions: raw.decisions.into_iter().map(Decision::from).collect(),
             file: self.file.to_string(),
             guards,
         })

@@ -27,7 +27,7 @@ pub(crate) struct RawBound {
     #[serde(rename = "budget", default)]
     pub(crate) budgets: Vec<RawCover>,
     #[serde(rename = "decision", default)]
-    pub(crate) decisions: Vec<RawDecision>,
+    pub(crate) decisions: Vec<crate::model_file::raw::RawDecision>,
 }
 
 /// `[[mode]]`.
@@ -112,17 +112,4 @@ pub(crate) struct RawCover {
     pub(crate) measure: Option<Spanned<String>>,
     #[serde(default)]
     pub(crate) step: Option<f64>,
-}
-
-/// `[[decision]]`.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawDecision {
-    pub(crate) hole: String,
-    pub(crate) choice: String,
-    pub(crate) reason: String,
-    #[serde(default)]
-    pub(crate) applies_to: Vec<String>,
-    #[serde(default)]
-    pub(crate) addition: bool,
 }
