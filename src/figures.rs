@@ -17,6 +17,7 @@
 //! is drawn at least [`MIN_BAND_FRACTION`] of the axis wide. Points that are
 //! not finite are left out of every figure.
 
+use crate::controller::KfMode;
 use crate::controller::report::{BendRecord, PeriodRecord, RunReport};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -78,16 +79,15 @@ pub fn render(report: &RunReport) -> Result<Figures, FigureError> {
     })
 }
 
-/// The colour (RGB) and the legend name of a mode (`q1` ... `q6`).
-pub fn mode_style(mode: &str) -> ([u8; 3], &'static str) {
+/// The colour (RGB) and the legend name of a mode.
+pub fn mode_style(mode: KfMode) -> ([u8; 3], &'static str) {
     match mode {
-        "q1" => ([255, 187, 120], "q1 JEM (Jacobian estimation)"),
-        "q2" => ([174, 199, 232], "q2 DSM (differential motion)"),
-        "q3" => ([255, 152, 150], "q3 BOM (bending)"),
-        "q4" => ([152, 223, 138], "q4 target reached"),
-        "q5" => ([199, 199, 199], "q5 task accomplished"),
-        "q6" => ([127, 127, 127], "q6 infeasible"),
-        _ => ([220, 220, 220], "other mode"),
+        KfMode::Q1 => ([255, 187, 120], "q1 JEM (Jacobian estimation)"),
+        KfMode::Q2 => ([174, 199, 232], "q2 DSM (differential motion)"),
+        KfMode::Q3 => ([255, 152, 150], "q3 BOM (bending)"),
+        KfMode::Q4 => ([152, 223, 138], "q4 target reached"),
+        KfMode::Q5 => ([199, 199, 199], "q5 task accomplished"),
+        KfMode::Q6 => ([127, 127, 127], "q6 infeasible"),
     }
 }
 
@@ -142,7 +142,7 @@ fn track_segments(report: &RunReport) -> Vec<Vec<[f64; 3]>> {
         .trace
         .jumps
         .iter()
-        .filter(|j| j.from == "q3")
+        .filter(|j| j.from == KfMode::Q3)
         .map(|j| j.jump)
         .collect();
     let mut segments: Vec<Vec<[f64; 3]>> = vec![Vec::new()];
@@ -541,7 +541,7 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeBand {
     /// The mode.
-    pub mode: String,
+    pub mode: KfMode,
     /// First period of the band.
     pub start: f64,
     /// End of the band (the first period of the next band).
@@ -563,7 +563,7 @@ pub fn mode_bands(steps: &[PeriodRecord], min_width: f64) -> Vec<ModeBand> {
                     b.end = x;
                 }
                 bands.push(ModeBand {
-                    mode: s.mode.clone(),
+                    mode: s.mode,
                     start: x,
                     end: x,
                 });
@@ -600,11 +600,11 @@ pub fn error_figure(report: &RunReport) -> Result<String, FigureError> {
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .map_err(&e)?;
         let bands = mode_bands(steps, (xr.1 - xr.0) * MIN_BAND_FRACTION);
-        let mut modes: Vec<&str> = bands.iter().map(|b| b.mode.as_str()).collect();
+        let mut modes: Vec<KfMode> = bands.iter().map(|b| b.mode).collect();
         modes.sort_unstable();
         modes.dedup();
         for mode in &modes {
-            let ([r, g, b], name) = mode_style(mode);
+            let ([r, g, b], name) = mode_style(*mode);
             let colour = RGBColor(r, g, b);
             chart
                 .draw_series(bands.iter().filter(|b| b.mode == *mode).map(|b| {
@@ -657,7 +657,7 @@ mod tests {
         PeriodRecord {
             period,
             jump: 0,
-            mode: mode.into(),
+            mode: KfMode::from_id(mode).unwrap(),
             target: 1,
             joints: [0.0; 4],
             end_effector: [0.0; 3],
@@ -678,10 +678,7 @@ mod tests {
             step(9, "q2"),
         ];
         let b = mode_bands(&steps, 0.0);
-        let got: Vec<(&str, f64, f64)> = b
-            .iter()
-            .map(|b| (b.mode.as_str(), b.start, b.end))
-            .collect();
+        let got: Vec<(&str, f64, f64)> = b.iter().map(|b| (b.mode.id(), b.start, b.end)).collect();
         assert_eq!(
             got,
             vec![

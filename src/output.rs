@@ -99,7 +99,7 @@ pub fn trace_csv(trace: &TraceRecord) -> String {
         let mut cells: Vec<String> = vec![
             s.period.to_string(),
             s.jump.to_string(),
-            csv_cell(&s.mode),
+            s.mode.id().to_string(),
             s.target.to_string(),
         ];
         cells.extend(s.joints.iter().map(|v| format!("{v:?}")));
@@ -110,15 +110,6 @@ pub fn trace_csv(trace: &TraceRecord) -> String {
         out.push('\n');
     }
     out
-}
-
-/// A CSV cell, quoted when it holds a comma, a quote or a line break.
-fn csv_cell(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 /// `summary.json` as written (pretty JSON and a final newline); `run --json`
@@ -454,12 +445,5 @@ mod tests {
         let err = write_files(&dir, &files).unwrap_err();
         assert!(matches!(err, OutputError::NotAFile { .. }));
         assert_eq!(listing(&dir), vec!["b.txt"]);
-    }
-
-    #[test]
-    fn csv_cells_with_commas_are_quoted() {
-        assert_eq!(csv_cell("q2"), "q2");
-        assert_eq!(csv_cell("a,b"), "\"a,b\"");
-        assert_eq!(csv_cell("say \"x\""), "\"say \"\"x\"\"\"");
     }
 }

@@ -14,7 +14,7 @@ use hybrid_robot::campaign::{
     self, CampaignSettings, PathKind, generate_path, reference_control_periods,
 };
 use hybrid_robot::controller::report::RunReport;
-use hybrid_robot::controller::{ControllerMode, ControllerParams};
+use hybrid_robot::controller::{ControllerMode, ControllerParams, KfMode};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -70,9 +70,9 @@ fn bound_from_trace(report: &RunReport, step_cap: f64) -> u64 {
             Vector3::from(w[1].end_effector),
         );
         let moved = (b - a).norm();
-        match w[1].mode.as_str() {
-            "q2" => period_max = period_max.max(moved),
-            "q4" => {
+        match w[1].mode {
+            KfMode::Q2 => period_max = period_max.max(moved),
+            KfMode::Q4 => {
                 assert_eq!(moved, 0.0, "q4 does not move the arm");
                 let s = step_cap.max(period_max);
                 let left = (b - from).norm() - outside;

@@ -283,9 +283,9 @@ fn eq8s_q2_branch_never_fires_every_bend_entered_from_q1_is_caused_by_q1() {
             let report = &r.outcome.report;
             let mut bends = report.summary.bends.iter();
             for j in &report.trace.jumps {
-                if j.to == "q3" {
+                if j.to == KfMode::Q3 {
                     let b = bends.next().expect("every entry of q3 bends");
-                    if j.from == "q1" {
+                    if j.from == KfMode::Q1 {
                         from_q1 += 1;
                         assert_eq!(b.cause, BendCause::Q1, "{mode} on path {i}: {b:?}");
                     }

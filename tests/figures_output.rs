@@ -79,7 +79,7 @@ fn trace_csv_has_one_row_per_period_record_that_parses_back() {
         assert_eq!(c.len(), columns);
         assert_eq!(c[0].parse::<u64>().unwrap(), s.period);
         assert_eq!(c[1].parse::<u64>().unwrap(), s.jump);
-        assert_eq!(c[2], s.mode);
+        assert_eq!(c[2], s.mode.id());
         assert_eq!(c[3].parse::<usize>().unwrap(), s.target);
         for k in 0..4 {
             assert_eq!(c[4 + k].parse::<f64>().unwrap(), s.joints[k], "round trip");

@@ -4,6 +4,7 @@
 
 mod figures_support;
 
+use hybrid_robot::controller::KfMode;
 use hybrid_robot::controller::report::{RunReport, TraceRecord};
 use hybrid_robot::figures::{self, mode_bands, mode_style};
 
@@ -179,7 +180,7 @@ fn error_figure_shades_every_mode_run_and_plots_every_step() {
     let doc = parse(&svg);
     let t = texts(&doc);
     let bands = mode_bands(&r.trace.steps, 0.0);
-    for mode in ["q1", "q2", "q3", "q4"] {
+    for mode in [KfMode::Q1, KfMode::Q2, KfMode::Q3, KfMode::Q4] {
         let (colour, name) = mode_style(mode);
         assert!(t.iter().any(|s| s == name), "legend {name}");
         let fill = hex(colour);

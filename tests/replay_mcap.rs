@@ -162,9 +162,9 @@ fn the_log_reads_back_with_one_scene_per_step() {
     assert_eq!(seconds, (0..=periods).collect::<BTreeSet<u64>>());
     for ((t, m), s) in r.messages["/mode"].iter().zip(steps) {
         assert_eq!(t / 1_000_000_000, s.period);
-        assert_eq!(m["mode"], s.mode.as_str());
+        assert_eq!(m["mode"], s.mode.id());
         assert_eq!(m["period"], s.period);
-        let q: u64 = s.mode[1..].parse().unwrap();
+        let q: u64 = s.mode.id()[1..].parse().unwrap();
         assert_eq!(m["mode_index"], q);
     }
     for ((_, m), s) in r.messages["/error"].iter().zip(steps) {

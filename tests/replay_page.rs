@@ -9,7 +9,7 @@ use hybrid_robot::arm::LinkId;
 use hybrid_robot::controller::report::{PeriodRecord, RunReport};
 use hybrid_robot::replay::{Scene, page, render_page};
 use hybrid_robot::scenario::Scenario;
-use hybrid_robot::{RunConfig, run};
+use hybrid_robot::{KfMode, RunConfig, run};
 use nalgebra::Vector4;
 use serde_json::Value;
 use std::path::Path;
@@ -111,7 +111,7 @@ fn the_data_block_decodes_to_the_runs_steps() {
         assert_eq!(period[i] as u64, s.period, "step {i}");
         assert_eq!(jump[i] as u64, s.jump, "step {i}");
         assert_eq!(target[i] as usize, s.target, "step {i}");
-        assert_eq!(modes[mode[i] as usize - 1], s.mode, "step {i}");
+        assert_eq!(modes[mode[i] as usize - 1], s.mode.id(), "step {i}");
         assert!((error[i] as f64 - s.error_mm).abs() < 1e-4, "step {i}");
         for k in 0..4 {
             assert!((joints[4 * i + k] as f64 - s.joints[k]).abs() < 1e-6);
@@ -139,7 +139,7 @@ fn the_data_block_decodes_to_the_runs_steps() {
     assert!(!bends.is_empty(), "Type 2 bends");
     for (b, rec) in bends.iter().zip(&report.summary.bends) {
         let step = b["step"].as_u64().unwrap() as usize;
-        assert_eq!(steps[step].mode, "q3");
+        assert_eq!(steps[step].mode, KfMode::Q3);
         assert_eq!(steps[step].period, rec.period);
         assert_eq!(b["target"].as_u64(), Some(rec.target as u64));
     }
@@ -256,7 +256,7 @@ fn synthetic(steps: usize) -> RunReport {
             PeriodRecord {
                 period: i as u64,
                 jump: 1,
-                mode: "q2".into(),
+                mode: KfMode::Q2,
                 target: 1 + (i * 20) / steps,
                 joints: [0.5 * t, -0.5 + 0.3 * t, 0.8 - 0.2 * t, 0.3 * t],
                 end_effector: [-500.0 + 100.0 * t, 200.0 + 300.0 * t, 350.0],
@@ -308,15 +308,16 @@ fn an_empty_trace_gives_a_page_with_no_step() {
 }
 
 #[test]
-fn a_bad_mode_in_the_trace_is_refused_with_its_step() {
-    let (cfg, out) = type2();
-    let mut report = out.report;
-    report.trace.steps[3].mode = "q9".into();
-    let e = Scene::from_run(&cfg, &report).unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        "replay: step 3 of the trace has mode `q9`, not one of q1 ... q6"
-    );
+fn the_trace_names_its_modes_as_the_spec_does() {
+    let (_, out) = type2();
+    let step = serde_json::to_value(&out.report.trace.steps[0]).unwrap();
+    assert_eq!(step["mode"], "q1");
+    let jump = serde_json::to_value(&out.report.trace.jumps[0]).unwrap();
+    // The first target of Type 2 needs a bend.
+    assert_eq!((&jump["from"], &jump["to"]), (&"q1".into(), &"q3".into()));
+    // A mode that is not one of q1 ... q6 is no trace.
+    let bad = step.to_string().replace("\"q1\"", "\"q9\"");
+    assert!(serde_json::from_str::<PeriodRecord>(&bad).is_err());
 }
 
 #[test]

@@ -274,8 +274,8 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
                 period: jmp.t as u64,
                 jump: i as u64 + 1,
                 edge: jmp.edge.clone(),
-                from: jmp.from.id().to_string(),
-                to: jmp.to.id().to_string(),
+                from: jmp.from,
+                to: jmp.to,
                 before: jmp.before.with_mode(jmp.from, jmp.t, jmp.j),
                 after: jmp.after.with_mode(jmp.to, jmp.t, jmp.j),
             })
@@ -375,7 +375,7 @@ impl Snapshot {
         PeriodRecord {
             period: self.period,
             jump: j,
-            mode: mode.id().to_string(),
+            mode,
             target: self.target,
             joints: self.joints,
             end_effector: self.end_effector,

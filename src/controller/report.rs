@@ -44,8 +44,8 @@ pub struct PeriodRecord {
     pub period: u64,
     /// Jumps taken so far (hybrid time j).
     pub jump: u64,
-    /// The mode this step ran in (`q1` … `q6`).
-    pub mode: String,
+    /// The mode this step ran in (`q1` … `q6` in files).
+    pub mode: KfMode,
     /// The target being tracked, 1-based (0 once the path is done).
     pub target: usize,
     /// Joint values, rad.
@@ -68,9 +68,9 @@ pub struct JumpRecord {
     /// Edge label (e.g. `q2->q4`).
     pub edge: String,
     /// Source mode.
-    pub from: String,
+    pub from: KfMode,
     /// Target mode.
-    pub to: String,
+    pub to: KfMode,
     /// State before the reset.
     pub before: PeriodRecord,
     /// State after the reset.

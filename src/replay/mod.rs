@@ -42,14 +42,6 @@ pub enum ReplayError {
     /// The run's arm configuration is refused.
     #[error("replay: {0}")]
     Arm(#[from] ArmError),
-    /// A step of the trace names no mode of the automaton.
-    #[error("replay: step {step} of the trace has mode `{mode}`, not one of q1 ... q6")]
-    Mode {
-        /// The step, 0-based.
-        step: usize,
-        /// What it says.
-        mode: String,
-    },
     /// A step of the trace has a joint value that is not finite.
     #[error("replay: step {step} of the trace has a joint value that is not finite")]
     Joints {

@@ -151,10 +151,7 @@ impl Scene {
         let mut worst: (f64, Option<usize>) = (0.0, None);
         let mut target = 1;
         for (i, rec) in report.trace.steps.iter().enumerate() {
-            let mode = KfMode::from_id(&rec.mode).ok_or_else(|| ReplayError::Mode {
-                step: i,
-                mode: rec.mode.clone(),
-            })?;
+            let mode = rec.mode;
             let joints = Vector4::from(rec.joints);
             if !joints.iter().all(|v| v.is_finite()) {
                 return Err(ReplayError::Joints { step: i });

@@ -5,6 +5,7 @@
 
 #![allow(dead_code)]
 
+use hybrid_robot::controller::KfMode;
 use hybrid_robot::controller::report::{
     BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord,
 };
@@ -23,7 +24,7 @@ struct Sim {
     edges: BTreeMap<String, u64>,
     period: u64,
     jump: u64,
-    mode: &'static str,
+    mode: KfMode,
     target: usize,
     x: [f64; 3],
     goal: [f64; 3],
@@ -35,7 +36,7 @@ impl Sim {
         PeriodRecord {
             period: self.period,
             jump: self.jump,
-            mode: self.mode.to_string(),
+            mode: self.mode,
             target: self.target,
             joints: [
                 0.6 * (t / 90.0).sin(),
@@ -53,7 +54,7 @@ impl Sim {
         let r = self.record();
         self.steps.push(r);
     }
-    fn go(&mut self, to: &'static str) {
+    fn go(&mut self, to: KfMode) {
         let before = self.record();
         let from = self.mode;
         self.mode = to;
@@ -64,8 +65,8 @@ impl Sim {
             period: self.period,
             jump: self.jump,
             edge,
-            from: from.into(),
-            to: to.into(),
+            from,
+            to,
             before,
             after: self.record(),
         });
@@ -96,7 +97,7 @@ pub fn report(bends: bool) -> RunReport {
         edges: BTreeMap::new(),
         period: 0,
         jump: 0,
-        mode: "q1",
+        mode: KfMode::Q1,
         target: 1,
         x: [-300.0, 150.0, 200.0],
         goal: path[0],
@@ -104,7 +105,7 @@ pub fn report(bends: bool) -> RunReport {
     let mut bend_records = Vec::new();
     let bend_at = [1usize, 6, 9, 18];
     sim.estimate();
-    sim.go("q2");
+    sim.go(KfMode::Q2);
     let mut estimations = 1;
     for (k, goal) in path.iter().enumerate() {
         sim.target = k + 1;
@@ -118,11 +119,11 @@ pub fn report(bends: bool) -> RunReport {
             }
             if !bent && e < 60.0 {
                 // stall, then bend (q2 -> q3 -> q1 -> q2)
-                sim.go("q3");
+                sim.go(KfMode::Q3);
                 let before = sim.x;
                 sim.step(0);
                 sim.x = [sim.x[0] + 25.0, sim.x[1] - 30.0, sim.x[2] + 20.0];
-                sim.go("q1");
+                sim.go(KfMode::Q1);
                 bend_records.push(BendRecord {
                     target: k + 1,
                     cause: if k + 1 == 6 || k + 1 == 9 {
@@ -139,7 +140,7 @@ pub fn report(bends: bool) -> RunReport {
                 });
                 sim.estimate();
                 estimations += 1;
-                sim.go("q2");
+                sim.go(KfMode::Q2);
                 bent = true;
                 continue;
             }
@@ -157,9 +158,13 @@ pub fn report(bends: bool) -> RunReport {
             ];
             sim.step(1);
         }
-        sim.go("q4");
+        sim.go(KfMode::Q4);
         sim.step(0);
-        sim.go(if k + 1 == path.len() { "q5" } else { "q2" });
+        sim.go(if k + 1 == path.len() {
+            KfMode::Q5
+        } else {
+            KfMode::Q2
+        });
     }
     let steps = sim.steps;
     let summary = Summary {

@@ -629,7 +629,7 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
             jumps.len()
         ));
     }
-    let mut mode = KfMode::Q1.id().to_string();
+    let mut mode = KfMode::Q1;
     for (i, j) in jumps.iter().enumerate() {
         if j.from != mode || j.edge != format!("{}->{}", j.from, j.to) {
             return fail(format!(
@@ -638,9 +638,9 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
                 j.edge
             ));
         }
-        mode = j.to.clone();
+        mode = j.to;
     }
-    if mode != s.final_mode.id() {
+    if mode != s.final_mode {
         return fail(format!(
             "the jumps end in {mode}, the run in {}",
             s.final_mode
@@ -810,7 +810,7 @@ mod tests {
                 o.report.summary.final_mode = KfMode::Q6
             }),
             ("a broken jump chain", |o| {
-                o.report.trace.jumps[0].from = "q2".into()
+                o.report.trace.jumps[0].from = KfMode::Q2
             }),
         ];
         for (what, corrupt) in corruptions {
