@@ -409,6 +409,23 @@ fn structural_mistakes_are_errors_at_their_place() {
         "{}",
         error(&text)
     );
+    // A budget with a measure would be a variant that is not checked.
+    let text = format!(
+        "{DISPENSER}\n[[budget]]\nname = \"pours\"\nedges = [\"pour->fill\"]\nmeasure = \"cups_left\"\n"
+    );
+    let line = text.lines().count();
+    assert_eq!(
+        error(&text),
+        format!(
+            "dispenser.toml:{line}:12: budget pours: a budget counts traversals: `measure` and `step` belong to a variant"
+        )
+    );
+    let text = edit("measure = \"cups_left\"", "step = 2.0");
+    assert!(
+        error(&text).contains("variant cups_left: `step` needs a `measure` written in the file"),
+        "{}",
+        error(&text)
+    );
     // A mode id the caller's type does not have.
     let file = BoundModel::from_toml_str(DISPENSER, "dispenser.toml").unwrap();
     let only_fill = |id: &str| (id == "fill").then_some(M::Fill);

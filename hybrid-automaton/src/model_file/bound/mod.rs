@@ -73,6 +73,18 @@
 //! assert_eq!(run.count("tick->tick"), Some(3));
 //! ```
 //!
+//! | table | keys |
+//! |---|---|
+//! | top level | `name`, `initial` (mode ids), `terminal` (the modes without a flow) |
+//! | `[[mode]]` | `id`, `name`, `meaning`, `flow` (a registry flow), `stay` (a guard, default `true`), `dwell_budget` (a number or an expression over the constants) |
+//! | `[[atom]]` | `name`, `reference`, `meaning`, `over` (a comparison over the variables; without it, a registry atom) |
+//! | `[[edge]]` | `source`, `target` (its label is `source->target`), `reference`, `guard`, `reset` (a `[[reset]]`), `priority`, `update` (`n := n - 1; m := k`) |
+//! | `[[variable]]` | `name` (a registry reader), `min`, `max`, `initial` (numbers or expressions over the constants), `meaning` |
+//! | `[[reset]]` | `name` (a registry reset), `reference`, `meaning` |
+//! | `[[variant]]` | `name`, `edges`, `measure` (an affine expression over the variables; without it, a registry measure), `step`, `meaning` |
+//! | `[[budget]]` | `name` (a registry budget), `edges`, `meaning` |
+//! | `[[decision]]` | `hole`, `choice`, `reason`, `applies_to`, `addition` |
+//!
 //! Every error names the file, the line and column and the field, as
 //! [`ModelFileError`] does for model files with expressions.
 
@@ -375,6 +387,25 @@ impl Reader<'_> {
                         ));
                     }
                 }
+            }
+        }
+        for c in &raw.variants {
+            if c.measure.is_none() && c.step.is_some() {
+                return Err(err(
+                    &c.name,
+                    &format!("variant {}", c.name.get_ref()),
+                    "`step` needs a `measure` written in the file (a registry measure is checked by the monitor only)".into(),
+                ));
+            }
+        }
+        for c in &raw.budgets {
+            if c.measure.is_some() || c.step.is_some() {
+                let at = c.measure.as_ref().unwrap_or(&c.name);
+                return Err(err(
+                    at,
+                    &format!("budget {}", c.name.get_ref()),
+                    "a budget counts traversals: `measure` and `step` belong to a variant".into(),
+                ));
             }
         }
         let guards = self.guards(&raw, &atoms)?;
