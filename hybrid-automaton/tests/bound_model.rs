@@ -409,6 +409,52 @@ fn structural_mistakes_are_errors_at_their_place() {
         "{}",
         error(&text)
     );
+    // What the builder would refuse is refused at its place in the file.
+    let text = edit("initial = [\"fill\"]", "initial = []");
+    let (line, column) = place(&text, "[]");
+    assert_eq!(
+        error(&text),
+        format!(
+            "dispenser.toml:{line}:{column}: initial: no initial mode: a run starts in one of these"
+        )
+    );
+    let text = edit(
+        "source = \"pour\"\ntarget = \"done\"",
+        "source = \"done\"\ntarget = \"pour\"",
+    );
+    let (line, column) = place(&text, "done\"\ntarget");
+    assert_eq!(
+        error(&text),
+        format!(
+            "dispenser.toml:{line}:{column}: edge done->pour: leaves the terminal mode `done`: a run ends there"
+        )
+    );
+    let text = edit("edges = [\"pour->fill\"]", "edges = []");
+    let (line, column) = place(&text, "[]");
+    assert_eq!(
+        error(&text),
+        format!("dispenser.toml:{line}:{column}: variant cups_left: edges: lists no edge")
+    );
+    let text = edit("max = \"cups\"", "max = \"cups - 3\"");
+    let (line, column) = place(&text, "0\"\nmax");
+    assert_eq!(
+        error(&text),
+        format!("dispenser.toml:{line}:{column}: variable cups_left: the bounds [0, -1] are empty")
+    );
+    let text = edit("initial = \"cups\"", "initial = \"cups + 1\"");
+    let (line, column) = place(&text, "cups + 1");
+    assert_eq!(
+        error(&text),
+        format!(
+            "dispenser.toml:{line}:{column}: variable cups_left: the initial value 3 is outside the bounds [0, 2]"
+        )
+    );
+    let text = edit("max = \"cups\"", "max = \"cups / 4\"");
+    assert!(
+        error(&text).ends_with("variable cups_left: max: `cups / 4` is 0.5, not an integer"),
+        "{}",
+        error(&text)
+    );
     // A budget with a measure would be a variant that is not checked.
     let text = format!(
         "{DISPENSER}\n[[budget]]\nname = \"pours\"\nedges = [\"pour->fill\"]\nmeasure = \"cups_left\"\n"

@@ -38,13 +38,40 @@ impl BoundModel {
                 .or_else(|| constants(n))
         };
         for v in &self.variables {
-            for (text, at, what) in [
-                (&v.min, v.bounds_at[0], "min"),
-                (&v.max, v.bounds_at[1], "max"),
-                (&v.initial, v.bounds_at[2], "initial"),
-            ] {
+            let mut values = [0.0; 3];
+            for (k, (text, what)) in [(&v.min, "min"), (&v.max, "max"), (&v.initial, "initial")]
+                .into_iter()
+                .enumerate()
+            {
                 let field = format!("variable {}: {what}", v.name);
-                parse_affine(text, &constants).map_err(|e| self.expr_error(at, &field, e))?;
+                let at = v.bounds_at[k];
+                let x = parse_affine(text, &constants)
+                    .map_err(|e| self.expr_error(at, &field, e))?
+                    .constant;
+                if !(x.is_finite() && x.fract() == 0.0) {
+                    return Err(self.error(
+                        Some(at),
+                        &field,
+                        format!("`{text}` is {x}, not an integer"),
+                    ));
+                }
+                values[k] = x;
+            }
+            let [lo, hi, initial] = values;
+            let field = format!("variable {}", v.name);
+            if lo > hi {
+                return Err(self.error(
+                    Some(v.bounds_at[0]),
+                    &field,
+                    format!("the bounds [{lo}, {hi}] are empty"),
+                ));
+            }
+            if !(lo..=hi).contains(&initial) {
+                return Err(self.error(
+                    Some(v.bounds_at[2]),
+                    &field,
+                    format!("the initial value {initial} is outside the bounds [{lo}, {hi}]"),
+                ));
             }
             let read: ReadFn<X> = lookup(&registry.variables, &v.name)
                 .cloned()

@@ -293,7 +293,17 @@ impl Reader<'_> {
             self.error(self.content_start(&s.span()), field, message)
         };
         let mode_ids = self.unique(raw.modes.iter().map(|m| &m.id), "mode", "id")?;
-        for (list, field) in [(&raw.initial, "initial"), (&raw.terminal, "terminal")] {
+        if raw.initial.get_ref().is_empty() {
+            return Err(self.error(
+                raw.initial.span().start,
+                "initial",
+                "no initial mode: a run starts in one of these".into(),
+            ));
+        }
+        for (list, field) in [
+            (raw.initial.get_ref(), "initial"),
+            (&raw.terminal, "terminal"),
+        ] {
             for q in list {
                 if !mode_ids.contains(q.get_ref().as_str()) {
                     return Err(err(q, field, format!("unknown mode `{}`", q.get_ref())));
@@ -357,6 +367,16 @@ impl Reader<'_> {
                 }
             }
             let label = format!("{}->{}", e.source.get_ref(), e.target.get_ref());
+            if terminal.contains(e.source.get_ref().as_str()) {
+                return Err(err(
+                    &e.source,
+                    &format!("edge {label}"),
+                    format!(
+                        "leaves the terminal mode `{}`: a run ends there",
+                        e.source.get_ref()
+                    ),
+                ));
+            }
             if !labels.insert(label.clone()) {
                 return Err(err(
                     &e.source,
@@ -378,7 +398,14 @@ impl Reader<'_> {
         }
         for (what, list) in [("variant", &raw.variants), ("budget", &raw.budgets)] {
             for c in list {
-                for l in &c.edges {
+                if c.edges.get_ref().is_empty() {
+                    return Err(self.error(
+                        c.edges.span().start,
+                        &format!("{what} {}: edges", c.name.get_ref()),
+                        "lists no edge".into(),
+                    ));
+                }
+                for l in c.edges.get_ref() {
                     if !labels.contains(l.get_ref()) {
                         return Err(err(
                             l,
@@ -430,7 +457,12 @@ impl Reader<'_> {
         }
         Ok(BoundModel {
             name: raw.name.into_inner(),
-            initial: raw.initial.into_iter().map(Spanned::into_inner).collect(),
+            initial: raw
+                .initial
+                .into_inner()
+                .into_iter()
+                .map(Spanned::into_inner)
+                .collect(),
             terminal: raw.terminal.into_iter().map(Spanned::into_inner).collect(),
             modes,
             atoms: raw
@@ -495,7 +527,12 @@ impl Reader<'_> {
             at: self.at(&c.name),
             measure_at: c.measure.as_ref().map(|m| self.at(m)),
             name: c.name.into_inner(),
-            edges: c.edges.into_iter().map(Spanned::into_inner).collect(),
+            edges: c
+                .edges
+                .into_inner()
+                .into_iter()
+                .map(Spanned::into_inner)
+                .collect(),
             meaning: c.meaning,
             measure: c.measure.map(Spanned::into_inner),
             step: c.step,
@@ -578,6 +615,8 @@ impl Reader<'_> {
             guard: Guard,
             /// Placeholder -> (referenced label, byte offset in the file).
             refs: BTreeMap<String, (String, usize)>,
+            /// Byte offset of the guard's text in the file.
+            start: usize,
         }
         let mut parsed: BTreeMap<String, Parsed> = BTreeMap::new();
         let mut count = 0usize;
@@ -594,7 +633,7 @@ impl Reader<'_> {
                 .into_iter()
                 .map(|(p, (l, pos))| (p, (l, start + pos)))
                 .collect();
-            parsed.insert(label, Parsed { guard, refs });
+            parsed.insert(label, Parsed { guard, refs, start });
         }
         fn expand(
             label: &str,
@@ -641,8 +680,15 @@ impl Reader<'_> {
             if let Some(e) = failure {
                 return Err(e);
             }
+            if guard.depth() > MAX_GUARD_DEPTH {
+                return Err(reader.error(
+                    p.start,
+                    &format!("edge {label}: guard"),
+                    format!("with its references expanded, the guard is nested deeper than {MAX_GUARD_DEPTH} levels"),
+                ));
+            }
             if nodes(&guard) > MAX_EXPANDED_GUARD_NODES {
-                let at = p.refs.values().map(|r| r.1).min().unwrap_or(0);
+                let at = p.start;
                 return Err(reader.error(
                     at,
                     &format!("edge {label}: guard"),

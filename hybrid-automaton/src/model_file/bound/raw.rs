@@ -9,7 +9,7 @@ use toml::Spanned;
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawBound {
     pub(crate) name: Spanned<String>,
-    pub(crate) initial: Vec<Spanned<String>>,
+    pub(crate) initial: Spanned<Vec<Spanned<String>>>,
     #[serde(default)]
     pub(crate) terminal: Vec<Spanned<String>>,
     #[serde(rename = "mode")]
@@ -105,7 +105,7 @@ pub(crate) struct RawReset {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawCover {
     pub(crate) name: Spanned<String>,
-    pub(crate) edges: Vec<Spanned<String>>,
+    pub(crate) edges: Spanned<Vec<Spanned<String>>>,
     #[serde(default)]
     pub(crate) meaning: String,
     #[serde(default)]
