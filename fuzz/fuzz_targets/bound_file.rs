@@ -1,7 +1,8 @@
 //! Arbitrary bound model files, bound to the kinematic-free controller's
 //! registry. Every input is either refused with one error that names the
 //! file (and, for a mistake in the file, its line and column: what
-//! `hybrid-robot verify --spec` prints before exiting with 2) or built into
+//! `hybrid-robot verify --spec` prints before exiting with 2; only a binding
+//! the file does not use has no place) or built into
 //! an automaton that verifies without a panic.
 
 #![no_main]
@@ -34,6 +35,11 @@ fuzz_target!(|data: &[u8]| {
             assert!(
                 s.starts_with("fuzz.toml") && !s.contains('\n'),
                 "an error that does not name the file on one line: {s}"
+            );
+            // Only a fact about the registry has no place in the file.
+            assert!(
+                e.at.is_some() || e.field == "bindings",
+                "an error without its place: {s}"
             );
         }
     }
