@@ -4,7 +4,6 @@
 
 use super::KfState;
 use super::params::ControllerParams;
-use crate::automaton::Step;
 use hybrid_automaton::model_file::ModelFileError;
 use hybrid_automaton::{BoundModel, Registry};
 
@@ -33,7 +32,6 @@ pub const MAX_DSM_PERIODS_PER_VISIT: u64 = 2_000;
 /// `max_bends`, `max_estimations`, `max_dsm_periods`).
 pub fn registry(params: &ControllerParams, targets: usize) -> Registry<KfState> {
     let m = targets.max(1) as f64;
-    let flow = |f: fn(&mut KfState) -> Step| move |x: &mut KfState| f(x);
     Registry::new()
         .atom("FAR", KfState::far)
         .atom("Q1", KfState::q1)
@@ -41,10 +39,10 @@ pub fn registry(params: &ControllerParams, targets: usize) -> Registry<KfState> 
         .atom("REACHED", KfState::reached)
         .atom("JACOBIAN_BAD", KfState::jacobian_bad)
         .atom("NO_BEND_LEFT", KfState::no_bend_left)
-        .flow("jacobian_estimate", flow(KfState::jacobian_estimate))
-        .flow("differential_motion", flow(KfState::differential_motion))
-        .flow("bending_operation", flow(KfState::bending_operation))
-        .flow("target_reached", flow(KfState::target_reached))
+        .flow("jacobian_estimate", KfState::jacobian_estimate)
+        .flow("differential_motion", KfState::differential_motion)
+        .flow("bending_operation", KfState::bending_operation)
+        .flow("target_reached", KfState::target_reached)
         .reset("centre_blocked_joints", KfState::centre_blocked_joints)
         .reset("pop_target", KfState::pop_target)
         .reset("spend_estimation", KfState::spend_estimation)

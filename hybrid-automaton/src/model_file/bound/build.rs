@@ -8,7 +8,7 @@ use crate::automaton::{
     parse_assignments, parse_constraint,
 };
 use crate::model_file::ModelFileError;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 impl BoundModel {
     /// Binds the file's names to `registry` and builds the automaton; `mode`
@@ -76,8 +76,8 @@ impl BoundModel {
             let read: ReadFn<X> = lookup(&registry.variables, &v.name)
                 .cloned()
                 .ok_or_else(|| self.unbound(v.at, BindingKind::Variable, &v.name, registry))?;
-            let var = Var::int(&v.name, v.min.as_str(), v.max.as_str())
-                .initial(v.initial.as_str())
+            let var = Var::int(&v.name, lo, hi)
+                .initial(initial)
                 .meaning(&v.meaning);
             b = b.var(var, move |x: &X| read(x));
         }
@@ -95,17 +95,18 @@ impl BoundModel {
                 pred(x)
             });
         }
-        let mode_of = |id: &str, at: At| {
-            mode(id).ok_or_else(|| {
-                self.error(
-                    Some(at),
-                    "mode",
-                    format!("no mode of the automaton has the id `{id}`"),
-                )
-            })
-        };
+        // Every id the initial list and the edges name is a declared mode
+        // (the reader checked), so each is mapped here once.
+        let mut q_of: BTreeMap<&str, Q> = BTreeMap::new();
         for m in &self.modes {
-            let q = mode_of(&m.id, m.at)?;
+            let q = mode(&m.id).ok_or_else(|| {
+                self.error(
+                    Some(m.at),
+                    "mode",
+                    format!("no mode of the automaton has the id `{}`", m.id),
+                )
+            })?;
+            q_of.insert(&m.id, q);
             let (Some(flow), Some(flow_at)) = (&m.flow, m.flow_at) else {
                 b = b.terminal(q);
                 continue;
@@ -130,46 +131,26 @@ impl BoundModel {
             }
         }
         for q in &self.initial {
-            let at = self
-                .modes
-                .iter()
-                .find(|m| &m.id == q)
-                .map_or((1, 1), |m| m.at);
-            b = b.initial(mode_of(q, at)?);
+            b = b.initial(q_of[q.as_str()]);
         }
-        let reset_at = |name: &str| self.resets.iter().find(|r| r.name == name).map(|r| r.at);
+        let mut resets: BTreeMap<&str, Reset<X>> = BTreeMap::new();
+        for r in &self.resets {
+            let map = lookup(&registry.resets, &r.name)
+                .cloned()
+                .ok_or_else(|| self.unbound(r.at, BindingKind::Reset, &r.name, registry))?;
+            resets.insert(&r.name, Reset::new(&r.name, move |x: &mut X| map(x)));
+        }
         for e in &self.edges {
             let label = e.label();
-            let source_at = self
-                .modes
-                .iter()
-                .find(|m| m.id == e.source)
-                .map_or((1, 1), |m| m.at);
-            let target_at = self
-                .modes
-                .iter()
-                .find(|m| m.id == e.target)
-                .map_or((1, 1), |m| m.at);
-            let reset = match &e.reset {
-                None => Reset::identity(),
-                Some(name) => {
-                    let at = reset_at(name).unwrap_or((1, 1));
-                    let map = lookup(&registry.resets, name)
-                        .cloned()
-                        .ok_or_else(|| self.unbound(at, BindingKind::Reset, name, registry))?;
-                    Reset::new(name, move |x: &mut X| map(x))
-                }
-            };
-            let guard = self.guards()[&label].clone();
+            let reset = e
+                .reset
+                .as_ref()
+                .map_or_else(Reset::identity, |name| resets[name.as_str()].clone());
             b = b.edge(
-                Edge::new(
-                    &label,
-                    mode_of(&e.source, source_at)?,
-                    mode_of(&e.target, target_at)?,
-                )
-                .guard(guard)
-                .reset(reset)
-                .priority(e.priority),
+                Edge::new(&label, q_of[e.source.as_str()], q_of[e.target.as_str()])
+                    .guard(self.guards()[&label].clone())
+                    .reset(reset)
+                    .priority(e.priority),
             );
             if let (Some(update), Some(at)) = (&e.update, e.update_at) {
                 let field = format!("edge {label}: update");

@@ -288,10 +288,12 @@ impl Reader<'_> {
         self.line_col(self.content_start(&s.span()))
     }
 
+    /// An error placed at the first character of the string at `s`.
+    fn error_in(&self, s: &Spanned<String>, field: &str, message: String) -> ModelFileError {
+        self.error(self.content_start(&s.span()), field, message)
+    }
+
     fn bound(&self, raw: RawBound) -> Result<BoundModel, ModelFileError> {
-        let err = |s: &Spanned<String>, field: &str, message: String| {
-            self.error(self.content_start(&s.span()), field, message)
-        };
         let mode_ids = self.unique(raw.modes.iter().map(|m| &m.id), "mode", "id")?;
         if raw.initial.get_ref().is_empty() {
             return Err(self.error(
@@ -306,7 +308,7 @@ impl Reader<'_> {
         ] {
             for q in list {
                 if !mode_ids.contains(q.get_ref().as_str()) {
-                    return Err(err(q, field, format!("unknown mode `{}`", q.get_ref())));
+                    return Err(self.error_in(q, field, format!("unknown mode `{}`", q.get_ref())));
                 }
             }
         }
@@ -316,14 +318,14 @@ impl Reader<'_> {
             let field = format!("mode {id}");
             match (&m.flow, terminal.contains(id.as_str())) {
                 (Some(f), true) => {
-                    return Err(err(
+                    return Err(self.error_in(
                         f,
                         &format!("{field}: flow"),
                         "a terminal mode has no flow".into(),
                     ));
                 }
                 (None, false) => {
-                    return Err(err(
+                    return Err(self.error_in(
                         &m.id,
                         &field,
                         "a mode without a flow must be listed as terminal".into(),
@@ -332,7 +334,7 @@ impl Reader<'_> {
                 _ => {}
             }
             if let (Some(d), true) = (&m.dwell_budget, m.flow.is_none()) {
-                return Err(err(
+                return Err(self.error_in(
                     d,
                     &format!("{field}: dwell_budget"),
                     "a terminal mode does not flow".into(),
@@ -344,14 +346,14 @@ impl Reader<'_> {
         for a in &raw.atoms {
             let name = a.name.get_ref();
             if name.starts_with(RESERVED) {
-                return Err(err(
+                return Err(self.error_in(
                     &a.name,
                     "atom: name",
                     format!("atom names beginning with `{RESERVED}` are reserved"),
                 ));
             }
             if !is_identifier(name) {
-                return Err(err(
+                return Err(self.error_in(
                     &a.name,
                     "atom: name",
                     format!("`{name}` is not an identifier"),
@@ -363,12 +365,16 @@ impl Reader<'_> {
         for e in &raw.edges {
             for q in [&e.source, &e.target] {
                 if !mode_ids.contains(q.get_ref().as_str()) {
-                    return Err(err(q, "edge", format!("unknown mode `{}`", q.get_ref())));
+                    return Err(self.error_in(
+                        q,
+                        "edge",
+                        format!("unknown mode `{}`", q.get_ref()),
+                    ));
                 }
             }
             let label = format!("{}->{}", e.source.get_ref(), e.target.get_ref());
             if terminal.contains(e.source.get_ref().as_str()) {
-                return Err(err(
+                return Err(self.error_in(
                     &e.source,
                     &format!("edge {label}"),
                     format!(
@@ -378,7 +384,7 @@ impl Reader<'_> {
                 ));
             }
             if !labels.insert(label.clone()) {
-                return Err(err(
+                return Err(self.error_in(
                     &e.source,
                     &format!("edge {label}"),
                     "declared twice".into(),
@@ -389,7 +395,7 @@ impl Reader<'_> {
                 .as_ref()
                 .filter(|r| !resets.contains(r.get_ref().as_str()))
             {
-                return Err(err(
+                return Err(self.error_in(
                     r,
                     &format!("edge {label}: reset"),
                     format!("unknown reset `{}`", r.get_ref()),
@@ -407,7 +413,7 @@ impl Reader<'_> {
                 }
                 for l in c.edges.get_ref() {
                     if !labels.contains(l.get_ref()) {
-                        return Err(err(
+                        return Err(self.error_in(
                             l,
                             &format!("{what} {}: edges", c.name.get_ref()),
                             format!("unknown edge `{}`", l.get_ref()),
@@ -418,7 +424,7 @@ impl Reader<'_> {
         }
         for c in &raw.variants {
             if c.measure.is_none() && c.step.is_some() {
-                return Err(err(
+                return Err(self.error_in(
                     &c.name,
                     &format!("variant {}", c.name.get_ref()),
                     "`step` needs a `measure` written in the file (a registry measure is checked by the monitor only)".into(),
@@ -428,7 +434,7 @@ impl Reader<'_> {
         for c in &raw.budgets {
             if c.measure.is_some() || c.step.is_some() {
                 let at = c.measure.as_ref().unwrap_or(&c.name);
-                return Err(err(
+                return Err(self.error_in(
                     at,
                     &format!("budget {}", c.name.get_ref()),
                     "a budget counts traversals: `measure` and `step` belong to a variant".into(),
@@ -550,8 +556,8 @@ impl Reader<'_> {
         let mut seen = BTreeSet::new();
         for s in items {
             if !seen.insert(s.get_ref().as_str()) {
-                return Err(self.error(
-                    self.content_start(&s.span()),
+                return Err(self.error_in(
+                    s,
                     &format!("{what}: {key}"),
                     format!("{what} `{}` declared twice", s.get_ref()),
                 ));
@@ -647,11 +653,12 @@ impl Reader<'_> {
             }
             let p = &parsed[label];
             stack.push(label.to_string());
-            let mut failure = None;
             let guard = substitute(&p.guard, &mut |name| {
-                let (referenced, at) = p.refs.get(name)?;
+                let Some((referenced, at)) = p.refs.get(name) else {
+                    return Ok(None);
+                };
                 let field = format!("edge {label}: guard");
-                let result = if !parsed.contains_key(referenced) {
+                if !parsed.contains_key(referenced) {
                     Err(reader.error(*at, &field, format!("unknown edge `{referenced}` in g(..)")))
                 } else if stack.len() >= MAX_GUARD_DEPTH {
                     Err(reader.error(
@@ -666,20 +673,11 @@ impl Reader<'_> {
                         format!("guards refer to each other in a cycle through `{referenced}`"),
                     ))
                 } else {
-                    expand(referenced, parsed, done, stack, reader)
-                };
-                match result {
-                    Ok(g) => Some(g),
-                    Err(e) => {
-                        failure.get_or_insert(e);
-                        Some(Guard::False)
-                    }
+                    expand(referenced, parsed, done, stack, reader).map(Some)
                 }
             });
             stack.pop();
-            if let Some(e) = failure {
-                return Err(e);
-            }
+            let guard = guard?;
             if guard.depth() > MAX_GUARD_DEPTH {
                 return Err(reader.error(
                     p.start,
@@ -688,9 +686,8 @@ impl Reader<'_> {
                 ));
             }
             if nodes(&guard) > MAX_EXPANDED_GUARD_NODES {
-                let at = p.start;
                 return Err(reader.error(
-                    at,
+                    p.start,
                     &format!("edge {label}: guard"),
                     format!("with its references expanded, the guard has more than {MAX_EXPANDED_GUARD_NODES} nodes"),
                 ));
@@ -770,16 +767,21 @@ fn base26(mut n: usize) -> String {
     s
 }
 
-/// `g` with each atom for which `f` gives a guard replaced by it.
-fn substitute(g: &Guard, f: &mut dyn FnMut(&str) -> Option<Guard>) -> Guard {
-    match g {
+/// `g` with each atom for which `f` gives a guard replaced by it; the
+/// first error of `f` stops the substitution.
+fn substitute<E>(
+    g: &Guard,
+    f: &mut dyn FnMut(&str) -> Result<Option<Guard>, E>,
+) -> Result<Guard, E> {
+    let mut sub = |a: &Guard| substitute(a, f).map(Box::new);
+    Ok(match g {
         Guard::True | Guard::False => g.clone(),
-        Guard::Atom(name) => f(name).unwrap_or_else(|| g.clone()),
-        Guard::Not(a) => Guard::Not(Box::new(substitute(a, f))),
-        Guard::And(a, b) => Guard::And(Box::new(substitute(a, f)), Box::new(substitute(b, f))),
-        Guard::Or(a, b) => Guard::Or(Box::new(substitute(a, f)), Box::new(substitute(b, f))),
-        Guard::Diff(a, b) => Guard::Diff(Box::new(substitute(a, f)), Box::new(substitute(b, f))),
-    }
+        Guard::Atom(name) => f(name)?.unwrap_or_else(|| g.clone()),
+        Guard::Not(a) => Guard::Not(sub(a)?),
+        Guard::And(a, b) => Guard::And(sub(a)?, sub(b)?),
+        Guard::Or(a, b) => Guard::Or(sub(a)?, sub(b)?),
+        Guard::Diff(a, b) => Guard::Diff(sub(a)?, sub(b)?),
+    })
 }
 
 /// The number of nodes of `g`, stopping once past the limit.
