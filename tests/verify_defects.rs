@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! # expect-exit: 1            (required: 0 proved, 1 refuted, 5 unverified)
-//! # expect: [fail] zeno       (any number: a substring of verify's output)
+//! # expect: [FAIL] zeno       (any number: a substring of verify's output)
 //! # reject: [pass] zeno       (any number: a substring that must not appear)
 //! # args: --set n=3           (optional: more arguments to verify)
 //! # defect: yes | no          (required: whether the model hides a defect)
@@ -119,5 +119,11 @@ fn every_defect_model_gets_the_verdict_its_truth_demands() {
             ));
         }
     }
-    assert!(wrong.is_empty(), "{} of {} models:\n{}", wrong.len(), all.len(), wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "{} of {} models:\n{}",
+        wrong.len(),
+        all.len(),
+        wrong.join("\n")
+    );
 }

@@ -7,6 +7,7 @@
 //! | module | what it is |
 //! |---|---|
 //! | [`automaton`] | the generic `HybridAutomaton<Q, X>`: builder, guards over atoms, resets, flows, executor, traces, exports |
+//! | [`certificate`] | the trusted kernel: the verifier's questions in exact rationals, their certificates, and the float-free checker every proof passes through |
 //! | [`expr`] | the expression language of model files: parsing with spans, printing, compilation to an allocation-free evaluator, exact affine forms |
 //! | [`verify`] | graph checks (reachability, livelocks, coverage) and per-mode guard disjointness and exhaustiveness, symbolic, by LP and by concrete search |
 //! | [`model_file`] | model files: a hybrid automaton in TOML with expressions (variables, parameters, modes with flows and invariants, edges with guards and resets, initial and forbidden sets), read into the same system as an SX import; bound model files (`model_file::bound`), whose flows, atoms and resets are Rust functions of a [`Registry`] |
@@ -17,6 +18,7 @@
 #![deny(missing_docs)]
 
 pub mod automaton;
+pub mod certificate;
 pub mod expr;
 pub mod model_file;
 pub mod solver;
