@@ -11,7 +11,7 @@
 //! | [`import`] | affine models from an imported SpaceEx model (expressions recognised as affine exactly) |
 //! | `intersect`, `lp` | a zonotope cut by half-spaces: emptiness and support bounds by weak duality (eq. 9) |
 //! | `engine` | the analysis: flowpipes, jumps, clustering, verdict ([`analyse`]) |
-//! | [`simulate`] | concrete runs: RK4 with event location |
+//! | [`simulate`](mod@simulate) | concrete runs: RK4 with event location |
 //! | `counterexample` | the search for a run into the forbidden set |
 //! | [`report`] | what an analysis found |
 //!

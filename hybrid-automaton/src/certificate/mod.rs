@@ -3,8 +3,8 @@
 //!
 //! A [`Question`] is a conjunction of linear rows `Σ cᵢ·xᵢ (≤ | < | =) r`
 //! over named reals, some of them declared integers. The verifier answers
-//! it "a point exists" only with a [`Certificate::Point`] and "no point
-//! exists" only with a [`Certificate::Farkas`]; both are checked here, with
+//! it "a point exists" only with a `Certificate::Point` and "no point
+//! exists" only with a `Certificate::Farkas`; both are checked here, with
 //! no floating-point number on the path.
 
 use num_rational::BigRational;

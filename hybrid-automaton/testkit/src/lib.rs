@@ -1,6 +1,6 @@
 //! Strategies for guards, valuations, linear constraints and expression
 //! trees ([`expr`]): used by the
-//! tests of [`crate::automaton`] and [`crate::verify`], and by the fuzz
+//! tests of [`hybrid_automaton::automaton`] and [`hybrid_automaton::verify`], and by the fuzz
 //! target `guard_expr`; and [`spin`], a runner for the model checker.
 
 pub mod models;

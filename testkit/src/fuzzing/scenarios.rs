@@ -54,7 +54,7 @@ pub enum ScenarioVerdict {
 ///   controller parameters, an arm and a camera that validate) or is
 ///   rejected with a clean error naming the file and the field;
 /// - a valid scenario of at most [`MAX_RUN_TARGETS`] targets runs and passes
-///   the run checks of [`check_random_path`]. Its budget is the scenario's,
+///   the run checks of [`check_random_path`](super::paths::check_random_path). Its budget is the scenario's,
 ///   capped at the proportional default and at [`HARNESS_MAX_STEPS`] so
 ///   that one input stays cheap; a run stopped by that budget is accepted.
 pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
