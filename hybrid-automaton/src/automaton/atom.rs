@@ -152,6 +152,22 @@ impl LinearConstraint {
             Cmp::Eq => (l - self.b).abs() <= EQ_TOLERANCE * (1.0 + self.b.abs()),
         }
     }
+
+    /// The coefficients and right-hand side as exact rationals (each double
+    /// is the dyadic rational it holds); `None` when one is not finite.
+    pub fn exact(
+        &self,
+    ) -> Option<(
+        Vec<crate::certificate::Rational>,
+        crate::certificate::Rational,
+    )> {
+        let a = self
+            .a
+            .iter()
+            .map(|&v| crate::certificate::rational_of_f64(v))
+            .collect::<Option<Vec<_>>>()?;
+        Some((a, crate::certificate::rational_of_f64(self.b)?))
+    }
 }
 
 /// The names `x0 … x{n-1}` used when a model does not name its reals.

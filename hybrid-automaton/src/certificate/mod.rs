@@ -4,8 +4,17 @@
 //! A [`Question`] is a conjunction of linear rows `Σ cᵢ·xᵢ (≤ | < | =) r`
 //! over named reals, some of them declared integers. The verifier answers
 //! it "a point exists" only with a [`Certificate::Point`] and "no point
-//! exists" only with a [`Certificate::Farkas`]; both are checked here, with
-//! no floating-point number on the path.
+//! exists" only with a [`Certificate::Farkas`]; both are checked by
+//! [`check`] (in `check.rs`, with no floating-point number on the path).
+//!
+//! In JSON every rational is a string, `"1/3"` or `"-5"`, so that no
+//! reader rounds it.
+
+mod check;
+mod solve;
+
+pub use check::{CheckError, check};
+pub(crate) use solve::solve_with_defaults;
 
 use num_rational::BigRational;
 use serde::{Deserialize, Serialize};
@@ -29,10 +38,12 @@ pub enum Rel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     /// `(variable index, coefficient)`, each index at most once.
+    #[serde(with = "text::pairs")]
     pub coeffs: Vec<(usize, Rational)>,
     /// The comparison.
     pub rel: Rel,
     /// Right-hand side.
+    #[serde(with = "text::one")]
     pub rhs: Rational,
 }
 
@@ -45,4 +56,221 @@ pub struct Question {
     pub integer: Vec<bool>,
     /// The rows, all of which must hold.
     pub rows: Vec<Row>,
+}
+
+/// Evidence for an answer to a [`Question`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Certificate {
+    /// A point (one value per variable) at which every row holds exactly,
+    /// integers where declared: the question has a point.
+    Point(#[serde(with = "text::many")] Vec<Rational>),
+    /// One multiplier per row, `y ≥ 0` on `≤` and `<` rows and free on `=`
+    /// rows, with `yᵀA = 0` and either `yᵀb < 0`, or `yᵀb ≤ 0` and `y > 0`
+    /// on some `<` row (Motzkin's transposition theorem): the rows have no
+    /// real point, hence no integer one.
+    Farkas {
+        /// `y`, in the order of the rows.
+        #[serde(with = "text::many")]
+        multipliers: Vec<Rational>,
+    },
+}
+
+/// What was decided about a question.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Answer {
+    /// A point exists (certified by a [`Certificate::Point`]).
+    Sat,
+    /// No point exists (certified by a [`Certificate::Farkas`]).
+    Unsat,
+    /// Not decided: no certificate was found or none checked.
+    Unknown,
+}
+
+/// A question the verifier asked, its answer and the certificate the
+/// answer rests on (`None` exactly when the answer is
+/// [`Answer::Unknown`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Decided {
+    /// The question.
+    pub question: Question,
+    /// The answer.
+    pub answer: Answer,
+    /// The evidence, checked by [`check`] before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
+    /// Which check asked it and, for an unknown answer, why it stayed
+    /// unknown.
+    pub context: String,
+}
+
+/// The exact rational value of a finite `f64` (every double is a dyadic
+/// rational); `None` for NaN and infinities.
+pub fn rational_of_f64(v: f64) -> Option<Rational> {
+    Rational::from_float(v)
+}
+
+/// The double nearest to `r` (within one rounding of each of numerator and
+/// denominator and of their quotient: for display only, never for a
+/// decision).
+pub fn f64_of_rational(r: &Rational) -> f64 {
+    use num_traits::ToPrimitive;
+    r.to_f64().unwrap_or(f64::NAN)
+}
+
+/// Parses `"-5"`, `"1/3"` or a decimal such as `"0.1"`, `"-2.5e-8"`
+/// exactly.
+pub fn parse_rational(s: &str) -> Option<Rational> {
+    use num_bigint::BigInt;
+    let s = s.trim();
+    if let Some((n, d)) = s.split_once('/') {
+        let n: BigInt = n.trim().parse().ok()?;
+        let d: BigInt = d.trim().parse().ok()?;
+        if d == BigInt::from(0) {
+            return None;
+        }
+        return Some(Rational::new(n, d));
+    }
+    let (mantissa, exp) = match s.find(['e', 'E']) {
+        Some(i) => (&s[..i], s[i + 1..].parse::<i32>().ok()?),
+        None => (s, 0),
+    };
+    let (neg, digits) = match mantissa.strip_prefix('-') {
+        Some(m) => (true, m),
+        None => (false, mantissa.strip_prefix('+').unwrap_or(mantissa)),
+    };
+    let (int, frac) = digits.split_once('.').unwrap_or((digits, ""));
+    if int.is_empty() && frac.is_empty() {
+        return None;
+    }
+    if !int.chars().chain(frac.chars()).all(|c| c.is_ascii_digit()) {
+        return None;
+    }
+    let all = format!("{int}{frac}");
+    let n: BigInt = if all.is_empty() {
+        BigInt::from(0)
+    } else {
+        all.parse().ok()?
+    };
+    let scale = exp - i32::try_from(frac.len()).ok()?;
+    let ten = BigInt::from(10);
+    let p = num_traits::pow(ten, scale.unsigned_abs() as usize);
+    let mut r = if scale >= 0 {
+        Rational::from_integer(n * p)
+    } else {
+        Rational::new(n, p)
+    };
+    if neg {
+        r = -r;
+    }
+    Some(r)
+}
+
+/// Rationals in JSON as strings.
+mod text {
+    use super::{Rational, parse_rational};
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    fn parse<E: Error>(s: &str) -> Result<Rational, E> {
+        parse_rational(s).ok_or_else(|| E::custom(format!("`{s}` is not a rational number")))
+    }
+
+    pub mod one {
+        use super::*;
+        pub fn serialize<S: Serializer>(r: &Rational, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_str(&r.to_string())
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Rational, D::Error> {
+            parse(&String::deserialize(d)?)
+        }
+    }
+
+    pub mod many {
+        use super::*;
+        pub fn serialize<S: Serializer>(v: &[Rational], s: S) -> Result<S::Ok, S::Error> {
+            s.collect_seq(v.iter().map(|r| r.to_string()))
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Rational>, D::Error> {
+            Vec::<String>::deserialize(d)?
+                .iter()
+                .map(|s| parse(s))
+                .collect()
+        }
+    }
+
+    pub mod pairs {
+        use super::*;
+        pub fn serialize<S: Serializer>(v: &[(usize, Rational)], s: S) -> Result<S::Ok, S::Error> {
+            s.collect_seq(v.iter().map(|(i, r)| (i, r.to_string())))
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(
+            d: D,
+        ) -> Result<Vec<(usize, Rational)>, D::Error> {
+            Vec::<(usize, String)>::deserialize(d)?
+                .iter()
+                .map(|(i, s)| Ok((*i, parse(s)?)))
+                .collect()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(s: &str) -> Rational {
+        parse_rational(s).unwrap()
+    }
+
+    #[test]
+    fn decimals_parse_to_the_rational_written() {
+        assert_eq!(r("0.1"), Rational::new(1.into(), 10.into()));
+        assert_eq!(r("-5"), Rational::from_integer((-5).into()));
+        assert_eq!(r("1/3"), Rational::new(1.into(), 3.into()));
+        assert_eq!(r("5e-8"), Rational::new(1.into(), 20_000_000.into()));
+        assert_eq!(r("-2.5E2"), Rational::from_integer((-250).into()));
+        assert_eq!(r(".5"), Rational::new(1.into(), 2.into()));
+        for bad in ["", "x", "1/0", "1.2.3", "-", "e5", "1e"] {
+            assert_eq!(parse_rational(bad), None, "{bad}");
+        }
+        // fl(0.1) is not 1/10.
+        assert_ne!(rational_of_f64(0.1).unwrap(), r("0.1"));
+    }
+
+    #[test]
+    fn json_carries_rationals_as_strings() {
+        let d = Decided {
+            question: Question {
+                vars: vec!["x".into()],
+                integer: vec![false],
+                rows: vec![Row {
+                    coeffs: vec![(0, r("3"))],
+                    rel: Rel::Le,
+                    rhs: r("1"),
+                }],
+            },
+            answer: Answer::Sat,
+            certificate: Some(Certificate::Point(vec![r("1/3")])),
+            context: "test".into(),
+        };
+        let j = serde_json::to_value(&d).unwrap();
+        assert_eq!(j["certificate"], serde_json::json!({"point": ["1/3"]}));
+        assert_eq!(
+            j["question"]["rows"][0]["coeffs"],
+            serde_json::json!([[0, "3"]])
+        );
+        let back: Decided = serde_json::from_value(j).unwrap();
+        assert_eq!(back, d);
+        let f: Certificate =
+            serde_json::from_str(r#"{"farkas": {"multipliers": ["1", "-1/2"]}}"#).unwrap();
+        assert_eq!(
+            f,
+            Certificate::Farkas {
+                multipliers: vec![r("1"), r("-1/2")]
+            }
+        );
+        assert!(serde_json::from_str::<Certificate>(r#"{"point": [0.5]}"#).is_err());
+    }
 }

@@ -9,6 +9,7 @@ use super::lp::{LpResult, decide};
 use super::witness::{Point, Violation, literal_text, make_exact};
 use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Witness};
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
+use crate::certificate::Rational;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -305,7 +306,11 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
 
     /// The LP point of `cube` made exact on its linear literals, and the
     /// violation left if that failed.
-    pub(crate) fn exact_point(&self, cube: &Cube) -> Option<(Vec<f64>, Option<Violation>)> {
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn exact_point(
+        &self,
+        cube: &Cube,
+    ) -> Option<(Vec<f64>, Option<Violation>, Option<Vec<Rational>>)> {
         let LpResult::Feasible(p) = &cube.lp else {
             return None;
         };
@@ -318,7 +323,19 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             constraint: literal_text(lits[i].0, lits[i].1, self.aut.variables()),
             by,
         });
-        Some((e.point, violation))
+        Some((e.point, violation, e.rational))
+    }
+
+    /// The rational point `r` by variable name, for a witness.
+    pub(crate) fn rational_point(&self, r: &[Rational]) -> BTreeMap<String, String> {
+        let names = self.aut.variables();
+        r.iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let n = names.get(i).cloned().unwrap_or_else(|| format!("x{i}"));
+                (n, v.to_string())
+            })
+            .collect()
     }
 
     /// `true` when every atom of `f` is linear (image atoms included).
@@ -358,6 +375,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                     point: self.reals_of(&d.x).map(|p| self.point(&p)),
                     exact: true,
                     violation: None,
+                    rational: None,
                     concrete: Concrete::Found {
                         state: self.debug(&d.x),
                     },
@@ -372,25 +390,33 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                 point: None,
                 exact: true,
                 violation: None,
+                rational: None,
                 concrete: Concrete::Point,
             };
         }
         let mut inexact: Option<(Vec<f64>, Option<Violation>, &Cube)> = None;
         for cube in cubes.iter().take(CUBE_TRIALS) {
-            let Some((p, violation)) = self.exact_point(cube) else {
+            let Some((p, violation, rational)) = self.exact_point(cube) else {
                 continue;
             };
             if all_linear {
-                let at = |a: u32| self.linear(a).is_some_and(|c| c.holds(&p));
-                if main.eval(&mut |a| at(a)) {
-                    let lits: Vec<(u32, bool)> = atoms.iter().map(|&a| (a, at(a))).collect();
-                    return Realisation {
-                        assignment: self.assignment(&lits),
-                        point: Some(self.point(&p)),
-                        exact: true,
-                        violation: None,
-                        concrete: Concrete::Point,
+                // Exact only at a rational point, in exact arithmetic.
+                if let Some(r) = &rational {
+                    let at = |a: u32| {
+                        self.linear(a)
+                            .is_some_and(|c| super::lp::literal_holds_exactly(c, true, r))
                     };
+                    if main.eval(&mut |a| at(a)) {
+                        let lits: Vec<(u32, bool)> = atoms.iter().map(|&a| (a, at(a))).collect();
+                        return Realisation {
+                            assignment: self.assignment(&lits),
+                            point: Some(self.point(&p)),
+                            exact: true,
+                            violation: None,
+                            rational: Some(self.rational_point(r)),
+                            concrete: Concrete::Point,
+                        };
+                    }
                 }
                 let worse = |v: &Option<Violation>, w: &Option<Violation>| match (v, w) {
                     (Some(v), Some(w)) => v.by > w.by,
@@ -412,6 +438,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                             point: Some(self.point(&p)),
                             exact: true,
                             violation: None,
+                            rational: None,
                             concrete: Concrete::Found {
                                 state: self.debug(&y),
                             },
@@ -426,13 +453,14 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                 point: Some(self.point(&p)),
                 exact: false,
                 violation,
+                rational: None,
                 concrete: Concrete::Inexact,
             };
         }
         let first = cubes.first();
         let point = first
             .and_then(|c| self.exact_point(c))
-            .map(|(p, _)| self.point(&p));
+            .map(|(p, _, _)| self.point(&p));
         let concrete = if all_linear {
             // Only an undecided LP leaves a linear formula without a point.
             Concrete::Inexact
@@ -446,6 +474,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             point,
             exact: false,
             violation: None,
+            rational: None,
             concrete,
         }
     }

@@ -293,6 +293,7 @@ fn after_point<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32, y: &[f64]) 
 
 /// A refutation from the LP points of `cubes`, re-evaluated with the
 /// model's guard, invariants and reset; else the best inexact attempt.
+#[allow(clippy::result_large_err)] // called once per edge; the inexact attempt is the common answer
 fn refute_by_points<Q: Mode, X: 'static>(
     ctx: &Context<'_, Q, X>,
     e: u32,
@@ -314,8 +315,17 @@ fn refute_by_points<Q: Mode, X: 'static>(
         }
         let ex = make_exact(&lits, p);
         let p = ex.point;
-        let at_p = |a: u32| ctx.linear(a).is_some_and(|c| c.holds(&p));
-        let in_guard = taken.eval(&mut |a| at_p(a));
+        // In the guard and outside the target in exact arithmetic, at the
+        // rational point; the reset is then run on its doubles as well.
+        let rational = ex.rational;
+        let at_p = |a: u32| {
+            ctx.linear(a).is_some_and(|c| {
+                rational
+                    .as_ref()
+                    .is_some_and(|r| super::lp::literal_holds_exactly(c, true, r))
+            })
+        };
+        let in_guard = rational.is_some() && taken.eval(&mut |a| at_p(a));
         let (inside, y) = lands(aut, e, &p);
         let atoms: Vec<u32> = taken.atoms();
         let mut assignment: Vec<(u32, bool)> = atoms.iter().map(|&a| (a, at_p(a))).collect();
@@ -332,6 +342,7 @@ fn refute_by_points<Q: Mode, X: 'static>(
                     point: Some(ctx.point(&p)),
                     exact: true,
                     violation: None,
+                    rational: rational.as_deref().map(|r| ctx.rational_point(r)),
                     concrete: Concrete::Point,
                 },
                 after: after_point(ctx, e, &y),
@@ -348,6 +359,7 @@ fn refute_by_points<Q: Mode, X: 'static>(
                 point: Some(ctx.point(&p)),
                 exact: false,
                 violation,
+                rational: None,
                 concrete: Concrete::Inexact,
             });
         }
@@ -357,6 +369,7 @@ fn refute_by_points<Q: Mode, X: 'static>(
         point: None,
         exact: false,
         violation: None,
+        rational: None,
         concrete: Concrete::Inexact,
     }))
 }
@@ -436,6 +449,7 @@ fn refute_by_search<Q: Mode, X: 'static>(
                         point: ctx.reals_of(&x).map(|p| ctx.point(&p)),
                         exact: true,
                         violation: None,
+                        rational: None,
                         concrete: Concrete::Found {
                             state: ctx.debug(&x),
                         },

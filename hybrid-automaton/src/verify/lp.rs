@@ -1,123 +1,586 @@
-//! Deciding whether a conjunction of linear literals has a point, by linear
-//! programming through [`crate::solver::ConvexProblem`].
+//! Deciding whether a conjunction of linear literals has a point: a float
+//! LP through [`crate::solver::ConvexProblem`] searches, exact rational
+//! arithmetic decides.
 //!
-//! Each literal `a·x (op) b` or its negation is put in the form `r·x <= c`
-//! (non-strict), `r·x < c` (strict) or `r·x = c`, with `r = ±a/‖a‖` so that
-//! margins are Euclidean distances. The negation of `a·x == b` is the
-//! disjunction `a·x < b | a·x > b`; each branch is one LP. Three solves:
+//! Each literal `a·x (op) b` or its negation becomes an exact row of a
+//! [`Question`] (`≤`, `<` or `=`, with the literal's coefficients as exact
+//! rationals); the negation of `a·x == b` is the disjunction
+//! `a·x < b | a·x > b`, each branch its own question. The float search on
+//! the rows normalised to `r = ±a/‖a‖` runs up to three solves:
 //!
-//! 1. maximise the margin `s <= 1` of the strict rows (`r·x + s <= c`) with
-//!    the other rows exact. Infeasible: no point. `s* <= tolerance`: the
-//!    strict rows cannot hold together, so no point either (regions thinner
-//!    than the tolerance count as empty).
+//! 1. maximise the margin `s <= 1` of the strict rows (`r·x + s <= c`)
+//!    with the other rows exact; its dual (or the solver's infeasibility
+//!    ray) points at the rows whose combination is contradictory.
 //! 2. with the strict rows held at margin `s*/2`, maximise the margin
-//!    `t <= 1` of the non-strict rows, so that the witness lies inside them
-//!    where they have an interior.
-//! 3. with both margins halved, find the point of least norm: a unique,
-//!    moderate witness.
+//!    `t <= 1` of the non-strict rows, for a point inside them;
+//! 3. with both margins halved, the point of least norm.
+//!
+//! Then the answer is made exact. "A point": one of the float points,
+//! taken as the rational it is and, if it misses a row, projected exactly
+//! onto the affine hull of the closed rows active there, is checked
+//! against every row. "No point": the multipliers on the rows the dual
+//! supports are solved for exactly (`yᵀA = 0`, the free ones keeping the
+//! dual's values) and checked as Farkas or Motzkin multipliers. Only an
+//! answer whose certificate passes [`certificate::check`] is returned as
+//! feasible or infeasible; anything else is [`LpResult::Undecided`] with
+//! its reason. The `hint` a caller passes only orders the search (below
+//! it, multipliers are tried first); no number decides.
 
 use crate::automaton::{Cmp, LinearConstraint};
+use crate::certificate::{
+    self, Answer, Certificate, Decided, Question, Rational, Rel, Row as XRow, f64_of_rational,
+    rational_of_f64, solve_with_defaults,
+};
 use crate::solver::{ConvexProblem, SolveStatus};
+use num_traits::{Signed, Zero};
+use std::cell::RefCell;
 
 /// What the LP said about a conjunction of literals.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum LpResult {
-    /// A point satisfying every literal.
+    /// A point satisfying every literal, certified exactly; these are the
+    /// doubles nearest to the rational point (see [`Decision::point`]).
     Feasible(Vec<f64>),
-    /// No point.
+    /// No point, certified by checked multipliers.
     Infeasible,
-    /// The solver did not decide (numerical trouble); treated as possibly
-    /// feasible by the checks.
+    /// Not decided (numerical trouble, or no certificate checked); treated
+    /// as possibly feasible by the checks.
     Undecided(String),
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Kind {
-    NonStrict,
-    Strict,
-    Equal,
+/// [`LpResult`] with the exact data it rests on.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Decision {
+    /// The result.
+    pub(crate) result: LpResult,
+    /// For a feasible result, the rational point that was checked.
+    pub(crate) point: Option<Vec<Rational>>,
 }
 
-#[derive(Debug, Clone)]
-struct Row {
-    r: Vec<(usize, f64)>,
-    c: f64,
-    kind: Kind,
+thread_local! {
+    static COLLECT: RefCell<Option<Collector>> = const { RefCell::new(None) };
 }
 
-/// `±a/‖a‖ · x (kind) ±b/‖a‖`.
-fn row(a: &[f64], b: f64, negate: bool, kind: Kind) -> Row {
-    let norm = a.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let sign = if negate { -1.0 } else { 1.0 };
-    Row {
-        r: a.iter()
-            .enumerate()
-            .filter(|(_, v)| **v != 0.0)
-            .map(|(i, v)| (i, sign * v / norm))
-            .collect(),
-        c: sign * b / norm,
-        kind,
+struct Collector {
+    names: Vec<String>,
+    context: String,
+    decided: Vec<Decided>,
+}
+
+/// Starts recording every question decided on this thread, its reals
+/// named by `names`.
+pub(crate) fn collect_start(names: &[String]) {
+    COLLECT.with(|c| {
+        *c.borrow_mut() = Some(Collector {
+            names: names.to_vec(),
+            context: String::new(),
+            decided: Vec::new(),
+        })
+    });
+}
+
+/// Names the check that asks the questions from now on.
+pub(crate) fn collect_context(context: &str) {
+    COLLECT.with(|c| {
+        if let Some(c) = c.borrow_mut().as_mut() {
+            c.context = context.to_string();
+        }
+    });
+}
+
+/// Stops recording and returns what was recorded.
+pub(crate) fn collect_take() -> Vec<Decided> {
+    COLLECT.with(|c| c.borrow_mut().take().map(|c| c.decided).unwrap_or_default())
+}
+
+fn record(question: &Question, answer: Answer, certificate: Option<Certificate>, why: &str) {
+    COLLECT.with(|c| {
+        if let Some(c) = c.borrow_mut().as_mut() {
+            let mut q = question.clone();
+            for (i, v) in q.vars.iter_mut().enumerate() {
+                if let Some(n) = c.names.get(i) {
+                    v.clone_from(n);
+                }
+            }
+            let context = if why.is_empty() {
+                c.context.clone()
+            } else {
+                format!("{}: {why}", c.context)
+            };
+            c.decided.push(Decided {
+                question: q,
+                answer,
+                certificate,
+                context,
+            });
+        }
+    });
+}
+
+/// The exact coefficients and right-hand side of `c`: the decimals the
+/// model wrote where it kept them, else the doubles' exact values.
+fn exact_of(c: &LinearConstraint) -> Option<(Vec<Rational>, Rational)> {
+    c.exact()
+}
+
+fn xrow(a: &[Rational], b: &Rational, negate: bool, rel: Rel) -> XRow {
+    let coeffs = a
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| !v.is_zero())
+        .map(|(i, v)| (i, if negate { -v.clone() } else { v.clone() }))
+        .collect();
+    XRow {
+        coeffs,
+        rel,
+        rhs: if negate { -b.clone() } else { b.clone() },
     }
 }
 
-/// The rows of literal `c` (or of its negation when `value` is false);
-/// `Err` with the two branches for a negated equality.
-fn rows_of(c: &LinearConstraint, value: bool) -> Result<Row, [Row; 2]> {
-    use Kind::*;
-    let (a, b) = (&c.a, c.b);
-    Ok(match (c.cmp, value) {
-        (Cmp::Le, true) | (Cmp::Gt, false) => row(a, b, false, NonStrict),
-        (Cmp::Lt, true) | (Cmp::Ge, false) => row(a, b, false, Strict),
-        (Cmp::Ge, true) | (Cmp::Lt, false) => row(a, b, true, NonStrict),
-        (Cmp::Gt, true) | (Cmp::Le, false) => row(a, b, true, Strict),
-        (Cmp::Eq, true) => row(a, b, false, Equal),
-        (Cmp::Eq, false) => return Err([row(a, b, false, Strict), row(a, b, true, Strict)]),
-    })
+/// The exact row of literal `(c, value)`; `Err` with the two branches of
+/// a negated equality. `None` when a coefficient is not finite.
+#[allow(clippy::type_complexity)]
+fn exact_rows_of(c: &LinearConstraint, value: bool) -> Option<Result<XRow, [XRow; 2]>> {
+    let (a, b) = exact_of(c)?;
+    Some(Ok(match (c.cmp, value) {
+        (Cmp::Le, true) | (Cmp::Gt, false) => xrow(&a, &b, false, Rel::Le),
+        (Cmp::Lt, true) | (Cmp::Ge, false) => xrow(&a, &b, false, Rel::Lt),
+        (Cmp::Ge, true) | (Cmp::Lt, false) => xrow(&a, &b, true, Rel::Le),
+        (Cmp::Gt, true) | (Cmp::Le, false) => xrow(&a, &b, true, Rel::Lt),
+        (Cmp::Eq, true) => xrow(&a, &b, false, Rel::Eq),
+        (Cmp::Eq, false) => {
+            return Some(Err([
+                xrow(&a, &b, false, Rel::Lt),
+                xrow(&a, &b, true, Rel::Lt),
+            ]));
+        }
+    }))
+}
+
+/// Whether literal `(c, want)` holds at the rational point `x`, exactly.
+pub(crate) fn literal_holds_exactly(c: &LinearConstraint, want: bool, x: &[Rational]) -> bool {
+    let Some((a, b)) = exact_of(c) else {
+        return false;
+    };
+    if x.len() != a.len() {
+        return false;
+    }
+    let l: Rational = a.iter().zip(x).map(|(a, x)| a * x).sum();
+    let v = match c.cmp {
+        Cmp::Le => l <= b,
+        Cmp::Lt => l < b,
+        Cmp::Ge => l >= b,
+        Cmp::Gt => l > b,
+        Cmp::Eq => l == b,
+    };
+    v == want
+}
+
+fn question(dim: usize, rows: Vec<XRow>) -> Question {
+    Question {
+        vars: (0..dim).map(|i| format!("x{i}")).collect(),
+        integer: vec![false; dim],
+        rows,
+    }
 }
 
 /// Decides the conjunction of `literals` (constraint, required truth value)
-/// over `dim` reals.
-pub(crate) fn decide(
+/// over `dim` reals; `hint` only orders the search.
+pub(crate) fn decide(dim: usize, literals: &[(&LinearConstraint, bool)], hint: f64) -> LpResult {
+    decide_exact(dim, literals, hint).result
+}
+
+/// [`decide`], with the rational point of a feasible answer.
+pub(crate) fn decide_exact(
     dim: usize,
     literals: &[(&LinearConstraint, bool)],
-    tolerance: f64,
-) -> LpResult {
+    hint: f64,
+) -> Decision {
+    let undecided = |why: String| Decision {
+        result: LpResult::Undecided(why),
+        point: None,
+    };
     let mut fixed = Vec::new();
     let mut splits = Vec::new();
     for &(c, v) in literals {
-        // A literal without a non-zero coefficient (the image of a
-        // constraint through a reset that forgets its variables) is a
-        // constant: decided by evaluating it anywhere.
-        if c.a.iter().all(|&a| a == 0.0) {
-            if c.holds(&vec![0.0; c.a.len()]) != v {
-                return LpResult::Infeasible;
-            }
-            continue;
+        if c.a.len() != dim {
+            return undecided(format!(
+                "a constraint over {} reals in a question over {dim}",
+                c.a.len()
+            ));
         }
-        match rows_of(c, v) {
-            Ok(r) => fixed.push(r),
-            Err(branches) => splits.push(branches),
+        match exact_rows_of(c, v) {
+            Some(Ok(r)) => fixed.push(r),
+            Some(Err(branches)) => splits.push(branches),
+            None => return undecided("a coefficient is not finite".into()),
         }
     }
-    // 2^k branches for k negated equalities; beyond 16 the rest are
-    // dropped, which can only make the answer more permissive.
+    // 2^k branches for k negated equalities; beyond 16 the rest are left
+    // out of the questions (a subset with no point proves the whole has
+    // none), and a point found is checked against them.
     let k = splits.len().min(16);
-    let mut undecided = None;
+    let mut why_undecided = None;
     for pick in 0u32..(1u32 << k) {
         let mut rows = fixed.clone();
         for (i, branches) in splits.iter().enumerate().take(k) {
             rows.push(branches[((pick >> i) & 1) as usize].clone());
         }
-        match decide_rows(dim, &rows, tolerance) {
-            LpResult::Feasible(x) => return LpResult::Feasible(x),
-            LpResult::Infeasible => {}
-            LpResult::Undecided(why) => undecided = Some(why),
+        let q = question(dim, rows);
+        let (answer, cert, why) = decide_question(&q, hint);
+        record(&q, answer, cert.clone(), &why);
+        match (answer, cert) {
+            (Answer::Sat, Some(Certificate::Point(x))) => {
+                if literals
+                    .iter()
+                    .all(|&(c, v)| literal_holds_exactly(c, v, &x))
+                {
+                    return Decision {
+                        result: LpResult::Feasible(x.iter().map(f64_of_rational).collect()),
+                        point: Some(x),
+                    };
+                }
+                why_undecided =
+                    Some("a point was found for the first 16 negated equalities only".into());
+            }
+            (Answer::Unsat, _) => {}
+            _ => why_undecided = Some(why),
         }
     }
-    match undecided {
-        Some(why) => LpResult::Undecided(why),
-        None => LpResult::Infeasible,
+    match why_undecided {
+        Some(why) => undecided(why),
+        None => Decision {
+            result: LpResult::Infeasible,
+            point: None,
+        },
     }
+}
+
+/// A rational point near the double point `p` at which every literal
+/// holds exactly, if `p` or its exact projection onto the closed literals
+/// active there is one.
+pub(crate) fn exact_point_near(
+    literals: &[(&LinearConstraint, bool)],
+    p: &[f64],
+) -> Option<Vec<Rational>> {
+    let mut rows = Vec::new();
+    for &(c, v) in literals {
+        if c.a.len() != p.len() {
+            return None;
+        }
+        if let Ok(r) = exact_rows_of(c, v)? {
+            rows.push(r);
+        }
+    }
+    let q = question(p.len(), rows);
+    let x = point_near(&q, p)?;
+    literals
+        .iter()
+        .all(|&(c, v)| literal_holds_exactly(c, v, &x))
+        .then_some(x)
+}
+
+/// A row of the float search: `r·x (kind) c` with `r` normalised, and the
+/// index of the question's row it stands for.
+#[derive(Debug, Clone)]
+struct Row {
+    r: Vec<(usize, f64)>,
+    c: f64,
+    rel: Rel,
+    /// `‖a‖` of the exact row, to turn the search's multipliers back.
+    norm: f64,
+    of: usize,
+}
+
+fn float_rows(q: &Question) -> Vec<Row> {
+    q.rows
+        .iter()
+        .enumerate()
+        .filter(|(_, row)| !row.coeffs.is_empty())
+        .map(|(of, row)| {
+            let a: Vec<(usize, f64)> = row
+                .coeffs
+                .iter()
+                .map(|(i, v)| (*i, f64_of_rational(v)))
+                .collect();
+            let norm = a.iter().map(|(_, v)| v * v).sum::<f64>().sqrt();
+            Row {
+                r: a.iter().map(|&(i, v)| (i, v / norm)).collect(),
+                c: f64_of_rational(&row.rhs) / norm,
+                rel: row.rel,
+                norm,
+                of,
+            }
+        })
+        .collect()
+}
+
+/// Answers `q` with a checked certificate, or says why not.
+fn decide_question(q: &Question, hint: f64) -> (Answer, Option<Certificate>, String) {
+    let checked = |c: Certificate| match certificate::check(q, &c) {
+        Ok(a) => Some((a, Some(c), String::new())),
+        Err(_) => None,
+    };
+    // A row without a coefficient is a constant: one multiplier on it
+    // proves it false.
+    for (i, row) in q.rows.iter().enumerate() {
+        if !row.coeffs.is_empty() {
+            continue;
+        }
+        let false_here = match row.rel {
+            Rel::Le => row.rhs.is_negative(),
+            Rel::Lt => !row.rhs.is_positive(),
+            Rel::Eq => !row.rhs.is_zero(),
+        };
+        if false_here {
+            let mut y = vec![Rational::zero(); q.rows.len()];
+            y[i] = if row.rel == Rel::Eq && row.rhs.is_positive() {
+                -Rational::from_integer(1.into())
+            } else {
+                Rational::from_integer(1.into())
+            };
+            if let Some(r) = checked(Certificate::Farkas { multipliers: y }) {
+                return r;
+            }
+        }
+    }
+    let rows = float_rows(q);
+    let dim = q.vars.len();
+    if rows.is_empty() {
+        let zero = vec![Rational::zero(); dim];
+        return checked(Certificate::Point(zero)).unwrap_or((
+            Answer::Unknown,
+            None,
+            "constant rows that do not hold at 0 and no multipliers".into(),
+        ));
+    }
+    match search(q, &rows, hint) {
+        Ok(Some(c)) => checked(c).unwrap_or((
+            Answer::Unknown,
+            None,
+            "the certificate built did not check".into(),
+        )),
+        Ok(None) => (
+            Answer::Unknown,
+            None,
+            "no certificate found: neither a rational point nor multipliers checked".into(),
+        ),
+        Err(why) => (Answer::Unknown, None, why),
+    }
+}
+
+/// The float search, then the exact certificates; `Ok(None)` when none
+/// checked.
+fn search(q: &Question, rows: &[Row], hint: f64) -> Result<Option<Certificate>, String> {
+    let dim = q.vars.len();
+    let has_strict = rows.iter().any(|r| r.rel == Rel::Lt);
+    let farkas = |duals: &[f64]| {
+        let est: Vec<(usize, f64)> = rows
+            .iter()
+            .zip(duals.iter().skip(1))
+            .map(|(r, d)| (r.of, d / r.norm))
+            .collect();
+        farkas_near(q, &est)
+    };
+    // Phase 1: margin of the strict rows.
+    let one = max_margin(dim, rows, Margin::Variable(dim), Margin::Fixed(0.0))?;
+    match one.status {
+        SolveStatus::Infeasible => return Ok(farkas(&one.duals).map(farkas_cert)),
+        st if !st.is_solved() => return Err(format!("the search's phase 1 ended {st:?}")),
+        _ => {}
+    }
+    let s = one.x.get(dim).copied().unwrap_or(f64::NAN);
+    // A margin at or below the hint (or NaN): multipliers first.
+    let small = s.partial_cmp(&hint) != Some(std::cmp::Ordering::Greater);
+    if has_strict
+        && small
+        && let Some(y) = farkas(&one.duals)
+    {
+        return Ok(Some(farkas_cert(y)));
+    }
+    let mut candidates = vec![one.x.clone()];
+    let m1 = if has_strict && s > 0.0 {
+        s.min(1.0) / 2.0
+    } else {
+        0.0
+    };
+    // Phase 2: margin of the non-strict rows.
+    let mut m2 = 0.0;
+    if let Ok(two) = max_margin(dim, rows, Margin::Fixed(m1), Margin::Variable(dim))
+        && two.status.is_solved()
+    {
+        let t = two.x.get(dim).copied().unwrap_or(0.0);
+        if t > 0.0 {
+            m2 = t.min(1.0) / 2.0;
+        }
+        candidates.push(two.x);
+    }
+    // Phase 3: the point of least norm with both margins.
+    let mut p = ConvexProblem::new(dim);
+    for i in 0..dim {
+        p.add_quadratic(i, i, 2.0).map_err(|e| e.to_string())?;
+    }
+    add_rows(&mut p, rows, Margin::Fixed(m1), Margin::Fixed(m2))?;
+    if let Ok(sol) = p.solve()
+        && sol.status.is_solved()
+    {
+        candidates.push(sol.x);
+    }
+    for mut x in candidates.into_iter().rev() {
+        x.truncate(dim);
+        if let Some(x) = point_near(q, &x) {
+            return Ok(Some(Certificate::Point(x)));
+        }
+    }
+    if has_strict && !small {
+        return Ok(None);
+    }
+    Ok(farkas(&one.duals).map(farkas_cert))
+}
+
+fn farkas_cert(multipliers: Vec<Rational>) -> Certificate {
+    Certificate::Farkas { multipliers }
+}
+
+/// Exact multipliers near the search's estimates `est` (question row,
+/// value): on the rows with a clearly non-zero estimate, `yᵀA = 0` is
+/// solved exactly, the largest estimates kept as they are and the smaller
+/// ones solved for; a row that comes out with the wrong sign is dropped
+/// and the solve repeated, and several cut-offs for "clearly non-zero" are
+/// tried. Returns multipliers that [`certificate::check`] accepts.
+fn farkas_near(q: &Question, est: &[(usize, f64)]) -> Option<Vec<Rational>> {
+    let scale = est.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+    if !(scale.is_finite() && scale > 0.0) {
+        return None;
+    }
+    for cut in [1e-6, 1e-4, 1e-9, 1e-2] {
+        let mut support: Vec<(usize, f64)> = est
+            .iter()
+            .filter(|e| e.1.abs() > cut * scale)
+            .map(|&(i, v)| (i, v / scale))
+            .collect();
+        // Smallest first: the first columns become the pivots, solved for.
+        support.sort_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+        if let Some(y) = farkas_on(q, support) {
+            return Some(y);
+        }
+    }
+    None
+}
+
+fn farkas_on(q: &Question, mut support: Vec<(usize, f64)>) -> Option<Vec<Rational>> {
+    for _ in 0..=q.rows.len() {
+        if support.is_empty() {
+            return None;
+        }
+        let dim = q.vars.len();
+        let mut m = vec![vec![Rational::zero(); support.len()]; dim];
+        for (j, &(i, _)) in support.iter().enumerate() {
+            for (v, c) in &q.rows[i].coeffs {
+                m[*v][j] = c.clone();
+            }
+        }
+        let defaults: Vec<Rational> = support
+            .iter()
+            .map(|&(_, v)| rational_of_f64(v).unwrap_or_else(Rational::zero))
+            .collect();
+        let zeros = vec![Rational::zero(); dim];
+        let y_s = solve_with_defaults(&m, &zeros, &defaults)?;
+        let mut y = vec![Rational::zero(); q.rows.len()];
+        for (&(i, _), v) in support.iter().zip(&y_s) {
+            y[i] = v.clone();
+        }
+        let cert = Certificate::Farkas { multipliers: y };
+        match certificate::check(q, &cert) {
+            Ok(_) => {
+                let Certificate::Farkas { multipliers } = cert else {
+                    unreachable!()
+                };
+                return Some(multipliers);
+            }
+            Err(certificate::CheckError::NegativeMultiplier { row }) => {
+                support.retain(|e| e.0 != row);
+            }
+            // Drop the smallest estimate and try again.
+            Err(_) => {
+                support.remove(0);
+            }
+        }
+    }
+    None
+}
+
+/// A rational point at which every row of `q` holds: the double point `p`
+/// taken exactly or, failing that, projected exactly (orthogonally) onto
+/// the closed rows within a widening band of it, equalities always.
+fn point_near(q: &Question, p: &[f64]) -> Option<Vec<Rational>> {
+    let x: Vec<Rational> = p
+        .iter()
+        .map(|&v| rational_of_f64(v))
+        .collect::<Option<_>>()?;
+    if x.len() != q.vars.len() {
+        return None;
+    }
+    let holds = |x: &[Rational]| certificate::check(q, &Certificate::Point(x.to_vec())).is_ok();
+    if holds(&x) {
+        return Some(x);
+    }
+    let rows = float_rows(q);
+    let mut tried: Option<Vec<usize>> = None;
+    for band in [1e-12, 1e-9, 1e-6, 1e-3] {
+        let active: Vec<usize> = rows
+            .iter()
+            .filter(|r| {
+                let d = r.r.iter().map(|&(i, v)| v * p[i]).sum::<f64>() - r.c;
+                r.rel == Rel::Eq || (r.rel == Rel::Le && d.abs() <= band * (1.0 + r.c.abs()))
+            })
+            .map(|r| r.of)
+            .collect();
+        if active.is_empty() || tried.as_ref() == Some(&active) {
+            continue;
+        }
+        if let Some(y) = project(q, &active, &x)
+            && holds(&y)
+        {
+            return Some(y);
+        }
+        tried = Some(active);
+    }
+    None
+}
+
+/// The orthogonal projection of `x` onto `{y : a_i·y = b_i, i ∈ active}`,
+/// exactly: `y = x + Aᵀλ` with `(A Aᵀ) λ = b - A x`.
+fn project(q: &Question, active: &[usize], x: &[Rational]) -> Option<Vec<Rational>> {
+    let n = x.len();
+    let dense: Vec<Vec<Rational>> = active
+        .iter()
+        .map(|&i| {
+            let mut r = vec![Rational::zero(); n];
+            for (v, c) in &q.rows[i].coeffs {
+                r[*v] = c.clone();
+            }
+            r
+        })
+        .collect();
+    let dot =
+        |a: &[Rational], b: &[Rational]| -> Rational { a.iter().zip(b).map(|(a, b)| a * b).sum() };
+    let gram: Vec<Vec<Rational>> = dense
+        .iter()
+        .map(|a| dense.iter().map(|b| dot(a, b)).collect())
+        .collect();
+    let resid: Vec<Rational> = active
+        .iter()
+        .zip(&dense)
+        .map(|(&i, a)| &q.rows[i].rhs - dot(a, x))
+        .collect();
+    let lambda = solve_with_defaults(&gram, &resid, &vec![Rational::zero(); active.len()])?;
+    let mut y = x.to_vec();
+    for (a, l) in dense.iter().zip(&lambda) {
+        for (yi, ai) in y.iter_mut().zip(a) {
+            *yi += ai * l;
+        }
+    }
+    Some(y)
 }
 
 /// Adds `rows` to `p`, with `margin` variable index or fixed margins.
@@ -128,10 +591,10 @@ fn add_rows(
     non_strict: Margin,
 ) -> Result<(), String> {
     for row in rows {
-        let margin = match row.kind {
-            Kind::Strict => strict,
-            Kind::NonStrict => non_strict,
-            Kind::Equal => {
+        let margin = match row.rel {
+            Rel::Lt => strict,
+            Rel::Le => non_strict,
+            Rel::Eq => {
                 p.equal(&row.r, row.c).map_err(|e| e.to_string())?;
                 continue;
             }
@@ -156,70 +619,21 @@ enum Margin {
     Fixed(f64),
 }
 
-/// Maximises a margin variable (index `dim`, capped at 1) over the rows.
+/// Maximises a margin variable (index `dim`, capped at 1) over the rows;
+/// the duals are the cap's, then one per row.
 fn max_margin(
     dim: usize,
     rows: &[Row],
     strict: Margin,
     non_strict: Margin,
-) -> Result<(SolveStatus, f64, Vec<f64>), String> {
+) -> Result<crate::solver::Solution, String> {
     let mut p = ConvexProblem::new(dim + 1);
     p.add_linear(dim, -1.0).map_err(|e| e.to_string())?;
     p.less_equal(&[(dim, 1.0)], 1.0)
         .map_err(|e| e.to_string())?;
     add_rows(&mut p, rows, strict, non_strict)?;
-    let s = p.solve().map_err(|e| e.to_string())?;
-    let margin = s.x.get(dim).copied().unwrap_or(f64::NAN);
-    Ok((s.status, margin, s.x))
+    p.solve().map_err(|e| e.to_string())
 }
-
-fn decide_rows(dim: usize, rows: &[Row], tolerance: f64) -> LpResult {
-    match try_decide_rows(dim, rows, tolerance) {
-        Ok(r) => r,
-        Err(e) => LpResult::Undecided(e),
-    }
-}
-
-fn try_decide_rows(dim: usize, rows: &[Row], tolerance: f64) -> Result<LpResult, String> {
-    let has_strict = rows.iter().any(|r| r.kind == Kind::Strict);
-    // Phase 1: margin of the strict rows.
-    let (status, s, mut best) = max_margin(dim, rows, Margin::Variable(dim), Margin::Fixed(0.0))?;
-    match status {
-        SolveStatus::Infeasible => return Ok(LpResult::Infeasible),
-        st if !st.is_solved() => return Ok(LpResult::Undecided(format!("phase 1: {st:?}"))),
-        _ => {}
-    }
-    // `s` may be NaN on a bad solve: only a margin clearly above the
-    // tolerance counts.
-    if has_strict && s.partial_cmp(&tolerance) != Some(std::cmp::Ordering::Greater) {
-        return Ok(LpResult::Infeasible);
-    }
-    let m1 = if has_strict { s.min(1.0) / 2.0 } else { 0.0 };
-    // Phase 2: margin of the non-strict rows.
-    let mut m2 = 0.0;
-    if let Ok((st, t, x)) = max_margin(dim, rows, Margin::Fixed(m1), Margin::Variable(dim))
-        && st.is_solved()
-    {
-        if t > tolerance {
-            m2 = t.min(1.0) / 2.0;
-        }
-        best = x;
-    }
-    // Phase 3: the point of least norm with both margins.
-    let mut p = ConvexProblem::new(dim);
-    for i in 0..dim {
-        p.add_quadratic(i, i, 2.0).map_err(|e| e.to_string())?;
-    }
-    add_rows(&mut p, rows, Margin::Fixed(m1), Margin::Fixed(m2))?;
-    if let Ok(sol) = p.solve()
-        && sol.status.is_solved()
-    {
-        best = sol.x;
-    }
-    best.truncate(dim);
-    Ok(LpResult::Feasible(best))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -274,5 +688,101 @@ mod tests {
         let x = point(decide(2, &[(&far, true)], 1e-7));
         assert!(far.holds(&x), "{x:?}");
         assert!(x[0] + x[1] < 1e5 + 10.0, "least norm keeps it close: {x:?}");
+    }
+
+    fn exactly(r: Decision) -> Vec<Rational> {
+        match r.point {
+            Some(x) => x,
+            None => panic!("expected an exact point, got {:?}", r.result),
+        }
+    }
+
+    #[test]
+    fn a_strict_region_thinner_than_the_hint_has_a_checked_point() {
+        // 0 < x < 5e-8: not empty, however thin.
+        let pos = c(vec![1.0], Cmp::Gt, 0.0);
+        let thin = c(vec![1.0], Cmp::Lt, 5e-8);
+        let lits = [(&pos, true), (&thin, true)];
+        let x = exactly(decide_exact(1, &lits, 1e-7));
+        assert!(
+            lits.iter().all(|&(c, v)| literal_holds_exactly(c, v, &x)),
+            "{x:?}"
+        );
+    }
+
+    #[test]
+    fn touching_and_apart_sets_are_refuted_by_multipliers() {
+        collect_start(&["x".to_string()]);
+        collect_context("test");
+        let pos = c(vec![1.0], Cmp::Gt, 0.0);
+        let nonpos = c(vec![1.0], Cmp::Le, 0.0);
+        assert_eq!(
+            decide(1, &[(&pos, true), (&nonpos, true)], 1e-7),
+            LpResult::Infeasible
+        );
+        // 3x >= 1 and x <= fl(1/3): fl(1/3) < 1/3, so no point, although
+        // 3 * fl(1/3) rounds to 1 in doubles.
+        let three = c(vec![3.0], Cmp::Ge, 1.0);
+        let third = c(vec![1.0], Cmp::Le, 1.0 / 3.0);
+        assert!(three.holds(&[1.0 / 3.0]) && third.holds(&[1.0 / 3.0]));
+        assert_eq!(
+            decide(1, &[(&three, true), (&third, true)], 1e-7),
+            LpResult::Infeasible
+        );
+        let asked = collect_take();
+        assert_eq!(asked.len(), 2);
+        for d in &asked {
+            assert_eq!(d.answer, Answer::Unsat);
+            let cert = d.certificate.as_ref().expect("a certificate");
+            assert_eq!(certificate::check(&d.question, cert), Ok(Answer::Unsat));
+            assert_eq!(d.question.vars, vec!["x".to_string()]);
+        }
+    }
+
+    #[test]
+    fn a_face_point_is_exact_in_rationals() {
+        // x + y >= 1, x <= 1/3 as a double... with x = y/2: the point
+        // (1/3, 2/3) in exact arithmetic; the doubles nearest miss it.
+        let sum = c(vec![1.0, 1.0], Cmp::Ge, 1.0);
+        let half = c(vec![2.0, -1.0], Cmp::Eq, 0.0);
+        let lo = c(vec![1.0, 1.0], Cmp::Le, 1.0);
+        let lits = [(&sum, true), (&half, true), (&lo, true)];
+        let x = exactly(decide_exact(2, &lits, 1e-7));
+        let third = Rational::new(1.into(), 3.into());
+        assert_eq!(
+            x,
+            vec![third.clone(), &third * Rational::from_integer(2.into())]
+        );
+    }
+
+    #[test]
+    fn a_thin_equality_gap_is_found_and_a_closed_one_refuted() {
+        // x == 5e-8 negated, with 0 <= x <= 5e-8: x in [0, 5e-8).
+        let eq = c(vec![1.0], Cmp::Eq, 5e-8);
+        let lo = c(vec![1.0], Cmp::Ge, 0.0);
+        let hi = c(vec![1.0], Cmp::Le, 5e-8);
+        let x = exactly(decide_exact(
+            1,
+            &[(&eq, false), (&lo, true), (&hi, true)],
+            1e-7,
+        ));
+        assert!(literal_holds_exactly(&eq, false, &x));
+        // 5e-8 <= x <= 5e-8 and x != 5e-8: empty.
+        let ge = c(vec![1.0], Cmp::Ge, 5e-8);
+        assert_eq!(
+            decide(1, &[(&eq, false), (&ge, true), (&hi, true)], 1e-7),
+            LpResult::Infeasible
+        );
+    }
+
+    #[test]
+    fn multipliers_ignore_the_small_duals_of_inactive_rows() {
+        let a = c(vec![1.0, 0.0], Cmp::Le, 2.0);
+        let b = c(vec![1.0, 0.0], Cmp::Ge, 1.0);
+        let d = c(vec![1.0, 0.0], Cmp::Lt, 1.0);
+        assert_eq!(
+            decide(2, &[(&a, true), (&b, true), (&d, true)], 1e-7),
+            LpResult::Infeasible
+        );
     }
 }

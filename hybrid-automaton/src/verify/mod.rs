@@ -330,6 +330,11 @@ pub struct Realisation {
     /// For an inexact LP point: the constraint it misses by most.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub violation: Option<Violation>,
+    /// For an exact LP point: the rational point at which every linear
+    /// literal was checked in exact arithmetic (`point` holds its nearest
+    /// doubles), by variable name, each value a string such as `"1/3"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rational: Option<BTreeMap<String, String>>,
     /// Whether a concrete state realises the assignment.
     pub concrete: Concrete,
 }
@@ -663,6 +668,11 @@ pub struct Report {
     pub checks: Vec<Check>,
     /// How every run ends.
     pub termination: TerminationReport,
+    /// Every question decided, with its answer and certificate, when
+    /// [`VerifyOptions::collect_questions`] asked for them (not part of the
+    /// serialised report).
+    #[serde(skip)]
+    pub questions: Vec<crate::certificate::Decided>,
 }
 
 impl Report {
@@ -742,11 +752,10 @@ pub struct VerifyConfig {
     pub max_atoms: usize,
     /// Most gap or counterexample witnesses listed per check.
     pub max_witnesses: usize,
-    /// Strict inequalities must hold with more than this margin (a
-    /// Euclidean distance in the units of the state, constraints being
-    /// normalised) for the LP to call them satisfiable: sets thinner than
-    /// this count as empty. Witness points are still re-evaluated without
-    /// any tolerance (see the module docs).
+    /// A hint to the float search only: when the largest margin of the
+    /// strict rows is at or below it, multipliers proving "no point" are
+    /// looked for before points. It decides nothing: every answer rests on
+    /// a certificate checked in exact arithmetic (see the module docs).
     pub lp_tolerance: f64,
     /// Seed of the concrete search.
     pub seed: u64,
@@ -778,6 +787,7 @@ pub struct VerifyOptions<X> {
     pub(crate) debug: Option<fn(&X) -> String>,
     pub(crate) clone: Option<fn(&X) -> X>,
     pub(crate) coverage: Option<BTreeMap<String, u64>>,
+    pub(crate) collect: bool,
 }
 
 impl<X> Default for VerifyOptions<X> {
@@ -788,6 +798,7 @@ impl<X> Default for VerifyOptions<X> {
             debug: None,
             clone: None,
             coverage: None,
+            collect: false,
         }
     }
 }
@@ -826,6 +837,14 @@ impl<X: 'static> VerifyOptions<X> {
         self
     }
 
+    /// Keeps every question the exact decision procedure was asked, with
+    /// its answer and certificate, in [`Report::questions`] (off by
+    /// default: a model asks thousands).
+    pub fn collect_questions(mut self, on: bool) -> Self {
+        self.collect = on;
+        self
+    }
+
     /// Adds the edge counts of one run (`Run::edge_counts`) to the coverage
     /// check; with none added, coverage is not checked.
     pub fn coverage<'c>(
@@ -846,7 +865,11 @@ impl<X: 'static> VerifyOptions<X> {
 /// unverified unless that relation is proved; the termination checks use
 /// proved relations only.
 pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOptions<X>) -> Report {
+    if opts.collect {
+        lp::collect_start(aut.variables());
+    }
     let ctx = guards::Context::new(aut, opts);
+    lp::collect_context("relations");
     let relations = guards::relations_in(&ctx);
     let proved: Vec<usize> = (0..aut.relations.len())
         .filter(|&r| relations.get(r).is_some_and(|c| c.verdict.is_proved()))
@@ -856,18 +879,22 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         terminal_reachability(aut),
         terminal_absorbing(aut),
     ];
+    lp::collect_context("termination");
     let analysis = termination::analyse(aut, proved.clone(), &opts.config);
     checks.extend(analysis.checks);
     for q in aut.modes().filter(|&q| !aut.is_terminal(q)) {
-        for mut c in [
-            guards::disjointness_in(&ctx, q),
-            guards::exhaustiveness_in(&ctx, q),
-        ] {
+        lp::collect_context(&format!("disjointness of mode `{q}`"));
+        let disjoint = guards::disjointness_in(&ctx, q);
+        lp::collect_context(&format!("exhaustiveness of mode `{q}`"));
+        let exhaustive = guards::exhaustiveness_in(&ctx, q);
+        for mut c in [disjoint, exhaustive] {
             rest_on_relations(&mut c, aut, &proved);
             checks.push(c);
         }
     }
+    lp::collect_context("dead edges");
     checks.extend(dead::dead_edges_in(&ctx));
+    lp::collect_context("jump consistency");
     for mut c in jumps::jumps_in(&ctx) {
         rest_on_relations(&mut c, aut, &proved);
         checks.push(c);
@@ -881,6 +908,11 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         notes: notes(aut, &opts.config),
         checks,
         termination: analysis.report,
+        questions: if opts.collect {
+            lp::collect_take()
+        } else {
+            Vec::new()
+        },
     }
 }
 

@@ -1,17 +1,18 @@
-//! Witness points: named, re-evaluated, and made exact where rounding
-//! alone kept them off their set.
+//! Witness points: named, re-checked in exact arithmetic, and made exact
+//! where rounding alone kept them off their set.
 //!
-//! An LP solver returns a point that satisfies its constraints up to its own
-//! tolerance (about 1e-8): on a face of lower dimension (the segment where
-//! two closed half-spaces meet) it is often a few 1e-10 outside one of them.
-//! [`make_exact`] moves such a point onto the active constraints (an
-//! orthogonal projection onto their intersection) and then steps single
-//! coordinates by units in the last place until every literal holds as
-//! [`LinearConstraint::holds`] evaluates it, the evaluation the model's
-//! guards and invariants use. What still fails is reported with its
-//! largest violation, never printed as exact.
+//! An LP solver returns a point that satisfies its constraints only up to
+//! its own accuracy: on a face of lower dimension (the segment where two
+//! closed half-spaces meet) it is often just outside one of them, and the
+//! doubles nearest a rational face point (`x + y >= 1` at thirds) miss it.
+//! [`make_exact`] takes the point as the rational it is and, where it
+//! misses, projects it exactly onto the closed literals active there; a
+//! witness is exact only when every literal holds at that rational point
+//! in exact arithmetic. What still fails is reported with its largest
+//! violation, never printed as exact.
 
 use crate::automaton::{Cmp, LinearConstraint};
+use crate::certificate::{Rational, f64_of_rational, rational_of_f64};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
@@ -240,16 +241,56 @@ fn polish_one(lits: &[(&LinearConstraint, bool)], i: usize, p: &mut Vec<f64>) ->
 pub(crate) struct Exact {
     /// The point, moved where that helped.
     pub point: Vec<f64>,
-    /// `None` when every literal holds at `point`; else the index of the
-    /// literal missed by most and by how much.
+    /// `None` when every literal holds exactly at [`Exact::rational`];
+    /// else the index of a literal missed and by how much (as the doubles
+    /// see it: 0 when only exact arithmetic sees the miss).
     pub worst: Option<(usize, f64)>,
+    /// The rational point at which every literal was checked to hold in
+    /// exact arithmetic; `point` is its nearest doubles, moved by units in
+    /// the last place where that makes the model's evaluation in doubles
+    /// agree too.
+    pub rational: Option<Vec<Rational>>,
 }
 
-/// Moves the LP point `p` so that every literal holds as evaluated: first
-/// onto the closed literals it nearly meets with equality, then by single
-/// units in the last place. Returns the point and, if some literal still
-/// fails, the worst one.
+/// The rational point near `p` at which every literal holds exactly
+/// (`p` itself, or `p` projected exactly onto the closed literals active
+/// there), with its nearest doubles; else the doubles' own best effort
+/// (onto the closed literals they nearly meet, then by single units in the
+/// last place) with the literal missed by most.
 pub(crate) fn make_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exact {
+    // The doubles shown: the rational's nearest, moved (as below) until the
+    // model's own evaluation in doubles agrees where that is possible.
+    let shown = |r: &[Rational]| {
+        let f: Vec<f64> = r.iter().map(f64_of_rational).collect();
+        let e = make_float_exact(lits, f.clone());
+        if e.worst.is_none() { e.point } else { f }
+    };
+    if let Some(r) = super::lp::exact_point_near(lits, &p) {
+        return Exact {
+            point: shown(&r),
+            worst: None,
+            rational: Some(r),
+        };
+    }
+    let mut e = make_float_exact(lits, p);
+    if let Some(r) = super::lp::exact_point_near(lits, &e.point) {
+        e.point = shown(&r);
+        e.worst = None;
+        e.rational = Some(r);
+    } else if e.worst.is_none() {
+        // The doubles see every literal hold; exact arithmetic does not.
+        let x: Option<Vec<Rational>> = e.point.iter().map(|&v| rational_of_f64(v)).collect();
+        let missed = x.and_then(|x| {
+            lits.iter()
+                .position(|&(c, w)| !super::lp::literal_holds_exactly(c, w, &x))
+        });
+        e.worst = Some((missed.unwrap_or(0), 0.0));
+    }
+    e
+}
+
+/// [`make_exact`] in doubles only: the model's own evaluation.
+fn make_float_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exact {
     let worst = |p: &[f64]| {
         lits.iter()
             .enumerate()
@@ -262,6 +303,7 @@ pub(crate) fn make_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exa
         return Exact {
             point: p,
             worst: None,
+            rational: None,
         };
     }
     let mut best = p.clone();
@@ -286,7 +328,11 @@ pub(crate) fn make_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exa
         }
     }
     let worst = worst(&best);
-    Exact { point: best, worst }
+    Exact {
+        point: best,
+        worst,
+        rational: None,
+    }
 }
 
 /// The text of literal `(c, want)` with the model's names (`!(x <= 1)`
@@ -319,6 +365,11 @@ mod tests {
         let e = make_exact(&lits, off);
         assert_eq!(e.worst, None, "{:?}", e.point);
         assert_eq!(le.lhs(&e.point), 1.0);
+        let r = e.rational.expect("a rational point");
+        assert!(
+            lits.iter()
+                .all(|&(c, w)| super::super::lp::literal_holds_exactly(c, w, &r))
+        );
         for (c, w) in lits {
             assert!(literal_holds(c, w, &e.point));
         }
@@ -340,5 +391,29 @@ mod tests {
         let j = serde_json::to_value(&p).unwrap();
         assert_eq!(j, serde_json::json!({"x": -100.0, "t": 120.0}));
         assert_eq!(p.get("t"), Some(120.0));
+    }
+
+    #[test]
+    fn a_point_the_doubles_accept_but_exact_arithmetic_refuses_is_not_exact() {
+        // 3x >= 1 and x <= fl(1/3): 3 * fl(1/3) rounds to 1, yet fl(1/3) < 1/3.
+        let three = c(vec![3.0], Cmp::Ge, 1.0);
+        let third = c(vec![1.0], Cmp::Le, 1.0 / 3.0);
+        let lits = [(&three, true), (&third, true)];
+        assert!(literal_holds(&three, true, &[1.0 / 3.0]));
+        let e = make_exact(&lits, vec![1.0 / 3.0]);
+        assert!(e.rational.is_none());
+        assert!(e.worst.is_some());
+    }
+
+    #[test]
+    fn the_thirds_face_point_is_exact_as_a_rational() {
+        // x + y >= 1 and x + y <= 1 from the doubles nearest (1/3, 2/3).
+        let ge = c(vec![1.0, 1.0], Cmp::Ge, 1.0);
+        let le = c(vec![1.0, 1.0], Cmp::Le, 1.0);
+        let lits = [(&ge, true), (&le, true)];
+        let e = make_exact(&lits, vec![1.0 / 3.0, 2.0 / 3.0]);
+        let r = e.rational.expect("exact");
+        let sum = &r[0] + &r[1];
+        assert_eq!(sum, Rational::from_integer(1.into()));
     }
 }
