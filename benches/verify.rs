@@ -6,7 +6,11 @@
 //! - a generated linear model of 50 modes with 12 linear atoms each over
 //!   four named reals (4 atoms in each mode's invariant, 8 in its guards and
 //!   stay condition), three edges per mode with affine resets: every check
-//!   is decided by the search and its LPs, jumps included.
+//!   is decided by the search and its LPs, jumps included;
+//! - one mode with 40 linear atoms in its two guards (the twin of
+//!   `tests/defects/forty_atoms_disjoint.toml`): their disjointness is
+//!   decided (asserted before measuring), where the search once stopped at
+//!   16 atoms.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -95,6 +99,51 @@ fn linear_model(modes: u32, per_mode: usize) -> HybridAutomaton<u32, [f64; 4]> {
     b.build().expect("the generated model builds")
 }
 
+/// One mode whose two guards have 20 linear atoms each over `x, y` (a box
+/// and 16 redundant half-planes): `x in [0, 10]` against `x in [11, 15]`,
+/// so the guards are disjoint and the LP's infeasible core is two atoms.
+fn forty_atoms() -> HybridAutomaton<&'static str, [f64; 2]> {
+    let mut b = HybridAutomaton::builder("forty atoms")
+        .variables(&["x", "y"])
+        .mode("idle", |_: &mut [f64; 2]| Step::Advanced { dt: 1.0 })
+        .terminal("a")
+        .terminal("b")
+        .initial("idle")
+        .stay("idle", Guard::True);
+    let mut a_atoms = vec![
+        (vec![1.0, 0.0], Cmp::Ge, 0.0),
+        (vec![1.0, 0.0], Cmp::Le, 10.0),
+        (vec![0.0, 1.0], Cmp::Ge, 0.0),
+        (vec![0.0, 1.0], Cmp::Le, 10.0),
+    ];
+    let mut b_atoms = vec![
+        (vec![1.0, 0.0], Cmp::Ge, 11.0),
+        (vec![1.0, 0.0], Cmp::Le, 15.0),
+        (vec![0.0, 1.0], Cmp::Ge, 5.0),
+        (vec![0.0, 1.0], Cmp::Le, 15.0),
+    ];
+    for k in 1..=16 {
+        a_atoms.push((vec![1.0, 1.0], Cmp::Le, 20.0 + f64::from(k)));
+        b_atoms.push((vec![1.0, -1.0], Cmp::Le, 10.0 + f64::from(k)));
+    }
+    let mut guards = Vec::new();
+    for (prefix, atoms) in [("A", a_atoms), ("B", b_atoms)] {
+        let mut names = Vec::new();
+        for (k, (a, cmp, rhs)) in atoms.into_iter().enumerate() {
+            let name = format!("{prefix}{k}");
+            b = b.linear_atom(&name, None, a, cmp, rhs);
+            names.push(name);
+        }
+        guards.push(Guard::parse(&names.join(" & ")).unwrap());
+    }
+    let gb = guards.pop().unwrap();
+    let ga = guards.pop().unwrap();
+    b.edge(Edge::new("to_a", "idle", "a").guard(ga))
+        .edge(Edge::new("to_b", "idle", "b").guard(gb))
+        .build()
+        .expect("the forty-atom model builds")
+}
+
 fn bench_verify(c: &mut Criterion) {
     let spec =
         hybrid_robot::controller::kinematic_free_spec().expect("spec/kinematic-free.toml loads");
@@ -133,6 +182,15 @@ fn bench_verify(c: &mut Criterion) {
     let (exact, all) = points.fold((0, 0), |(e, n), r| (e + usize::from(r.exact), n + 1));
     println!("  {exact} of {all} witness points exact");
 
+    let forty = forty_atoms();
+    let check = verify::disjointness(&forty, "idle", &lopts);
+    println!("disjointness of `{}`: {check}", forty.name());
+    assert_eq!(
+        check.verdict,
+        verify::Verdict::Pass,
+        "the forty-atom guards are decided disjoint"
+    );
+
     let mut group = c.benchmark_group("verify");
     group
         .warm_up_time(Duration::from_secs(1))
@@ -143,6 +201,9 @@ fn bench_verify(c: &mut Criterion) {
     });
     group.bench_function("linear ring (50 modes x 12 linear atoms)", |b| {
         b.iter(|| verify::verify(black_box(&linear), &lopts).checks.len())
+    });
+    group.bench_function("disjointness of 40 linear atoms in one mode", |b| {
+        b.iter(|| verify::disjointness(black_box(&forty), "idle", &lopts).verdict)
     });
     group.finish();
 }

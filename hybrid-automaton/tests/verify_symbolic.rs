@@ -158,5 +158,6 @@ fn relations_prune_assignments() {
     );
     let c = disjointness(&h, 0, &VerifyOptions::new());
     assert_eq!(c.verdict, Verdict::Pass);
-    assert!(c.summary.contains("1 cut by relations"), "{}", c.summary);
+    // The pass rests on the relation: it is what excluded the overlap.
+    assert_eq!(c.rests_on, vec!["r".to_string()], "{c}");
 }

@@ -1,21 +1,16 @@
-//! The search behind every guard check: which truth assignments of atoms
-//! make a formula true, with the linear literals decided by LP along the
-//! way.
+//! The questions every guard check asks and the cases they have: formulas
+//! over atoms, and the cubes that [`super::sat`] finds for them.
 //!
 //! A formula is a conjunction of compiled guards, each wanted true or
-//! false (`I(q) ∧ g_i ∧ g_j`, `I(q) ∧ ¬S(q) ∧ ¬g_1 ∧ …`). The search
-//! assigns the atoms one at a time, depth first, evaluates the formula in
-//! three values (Kleene) on the partial assignment, and cuts a branch as
-//! soon as the formula is false there, a declared relation is, or the LP
-//! finds no point for the linear literals assigned so far. Where the
-//! formula is already true the partial assignment is a *cube*: every
-//! completion of it satisfies the formula. So the cost follows the cubes
-//! and the dead ends, not the `2^n` assignments.
+//! false (`I(q) ∧ g_i ∧ g_j`, `I(q) ∧ ¬S(q) ∧ ¬g_1 ∧ …`). A *cube* is a
+//! partial assignment of its atoms on which it is already true under
+//! three-valued (Kleene) evaluation: every completion of it satisfies the
+//! formula, and its linear literals have a common point.
 
 use super::guards::Context;
 use super::lp::LpResult;
 use crate::automaton::{Expr, Mode};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
 /// One conjunct: `expr` wanted `want`, its atom ids shifted by `offset`
 /// (non-zero for the image of the target's atoms through a reset).
@@ -141,13 +136,15 @@ pub(crate) struct Cube {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Found {
     pub(crate) cubes: Vec<Cube>,
-    /// The search stopped at its limit of cubes: there may be more.
+    /// The search stopped at its limit of cubes with another case left.
     pub(crate) truncated: bool,
-    /// Partial assignments visited.
-    pub(crate) nodes: u64,
-    /// Branches cut by a relation.
-    pub(crate) by_relations: u64,
-    /// Branches cut by the LP.
+    /// Calls of the SAT solver (one per case, and one per atom fixed while
+    /// a case is made a cube).
+    pub(crate) solves: u64,
+    /// Full assignments the SAT solver proposed, each checked by the LP on
+    /// its linear literals.
+    pub(crate) checked: u64,
+    /// Of those, the ones the LP ruled out (each learnt as a clause).
     pub(crate) by_lp: u64,
     /// Atoms searched.
     pub(crate) atoms: usize,
@@ -157,101 +154,23 @@ impl Found {
     /// The tallies, for a check's summary.
     pub(crate) fn text(&self) -> String {
         format!(
-            "{} partial assignments of {} atoms searched, {} cut by relations, {} by the LP",
-            self.nodes, self.atoms, self.by_relations, self.by_lp
+            "{} assignments of {} atoms found by the SAT solver, {} ruled out by the LP",
+            self.checked, self.atoms, self.by_lp
         )
     }
 
     /// Adds another search's tallies to these.
     pub(crate) fn absorb(&mut self, other: &Found) {
-        self.nodes += other.nodes;
-        self.by_relations += other.by_relations;
+        self.solves += other.solves;
+        self.checked += other.checked;
         self.by_lp += other.by_lp;
         self.atoms = self.atoms.max(other.atoms);
     }
 }
 
-struct Dfs<'s, 'a, 'e, Q, X> {
-    ctx: &'s Context<'a, Q, X>,
-    main: &'s Formula<'e>,
-    relations: &'s Formula<'e>,
-    order: Vec<u32>,
-    position: HashMap<u32, usize>,
-    value: Vec<Option<bool>>,
-    limit: usize,
-    found: Found,
-}
-
-impl<Q: Mode, X: 'static> Dfs<'_, '_, '_, Q, X> {
-    fn lookup(&self, a: u32) -> Option<bool> {
-        self.position.get(&a).and_then(|&p| self.value[p])
-    }
-
-    fn linear_key(&self) -> Vec<(u32, bool)> {
-        let mut key: Vec<(u32, bool)> = self
-            .order
-            .iter()
-            .zip(&self.value)
-            .filter_map(|(&a, v)| v.map(|v| (a, v)))
-            .filter(|&(a, _)| self.ctx.linear(a).is_some())
-            .collect();
-        key.sort_unstable();
-        key
-    }
-
-    fn go(&mut self, depth: usize) {
-        if self.found.cubes.len() >= self.limit {
-            self.found.truncated = true;
-            return;
-        }
-        self.found.nodes += 1;
-        let main = self.main.eval3(&mut |a| self.lookup(a));
-        if main == Some(false) {
-            return;
-        }
-        if self.relations.eval3(&mut |a| self.lookup(a)) == Some(false) {
-            self.found.by_relations += 1;
-            return;
-        }
-        let just_linear = depth > 0 && self.ctx.linear(self.order[depth - 1]).is_some();
-        let rel = self.relations.eval3(&mut |a| self.lookup(a));
-        if just_linear || (main == Some(true) && rel == Some(true)) {
-            let key = self.linear_key();
-            let lp = self.ctx.lp_key(&key);
-            if matches!(lp, LpResult::Infeasible) {
-                self.found.by_lp += 1;
-                return;
-            }
-            if main == Some(true) && rel == Some(true) {
-                let lits = self
-                    .order
-                    .iter()
-                    .zip(&self.value)
-                    .filter_map(|(&a, v)| v.map(|v| (a, v)))
-                    .collect();
-                self.found.cubes.push(Cube { lits, lp });
-                return;
-            }
-        }
-        if depth == self.order.len() {
-            // Every atom assigned and still undecided cannot happen (the
-            // formula only reads these atoms); guard against it anyway.
-            return;
-        }
-        for v in [true, false] {
-            self.value[depth] = Some(v);
-            self.go(depth + 1);
-            self.value[depth] = None;
-            if self.found.truncated {
-                return;
-            }
-        }
-    }
-}
-
 /// The cubes of `main ∧ relations` (up to `limit`), atoms assigned in
 /// first-mention order (`main`'s first, so that the invariant, listed
-/// first, cuts early).
+/// first, is decided first).
 pub(crate) fn search<Q: Mode, X: 'static>(
     ctx: &Context<'_, Q, X>,
     main: &Formula<'_>,
@@ -270,31 +189,15 @@ pub(crate) fn search_with<Q: Mode, X: 'static>(
     limit: usize,
     assume_relations: bool,
 ) -> Found {
-    let mut order = main.atoms();
-    for a in relations.atoms() {
-        if !order.contains(&a) {
-            order.push(a);
-        }
-    }
-    let position = order.iter().enumerate().map(|(p, &a)| (a, p)).collect();
-    let n = order.len();
-    let mut dfs = Dfs {
-        ctx,
-        main,
-        relations,
-        order,
-        position,
-        value: vec![None; n],
-        limit: limit.max(1),
-        found: Found {
-            atoms: n,
-            ..Found::default()
-        },
-    };
     // Contradictory declared relations leave no case, but only for a
     // search that assumes them (a relation is checked without them).
-    if !assume_relations || ctx.relations_satisfiable() != Some(false) {
-        dfs.go(0);
+    if assume_relations && ctx.relations_satisfiable() == Some(false) {
+        let mut atoms: BTreeSet<u32> = main.atoms().into_iter().collect();
+        atoms.extend(relations.atoms());
+        return Found {
+            atoms: atoms.len(),
+            ..Found::default()
+        };
     }
-    dfs.found
+    super::sat::search(ctx, main, relations, limit)
 }

@@ -138,7 +138,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
     }
 
     pub(crate) fn max_atoms(&self) -> usize {
-        self.opts.config.max_atoms.min(40)
+        self.opts.config.max_atoms
     }
 
     pub(crate) fn searched(&self) -> bool {

@@ -38,10 +38,12 @@
 //!
 //! # How the state checks decide
 //!
-//! Each question is a formula over atoms, searched depth first over truth
-//! assignments with the declared relations linked to its atoms, cutting a
-//! branch as soon as the formula, a relation, or the LP on the linear
-//! literals assigned so far rules it out. The linear literals are decided
+//! Each question is a formula over atoms, with the declared relations
+//! linked to its atoms, Tseitin-encoded for a CDCL SAT solver; every full
+//! truth assignment it proposes has its linear literals decided by the LP,
+//! and an infeasible core of them is learnt as a clause. The cases found
+//! are reported as cubes (partial assignments on which the formula is
+//! already true). The linear literals are decided
 //! by an LP up to [`VerifyConfig::lp_tolerance`] (default `1e-7`, a
 //! Euclidean distance in the units of the state, each constraint being
 //! normalised): a strict inequality counts as satisfiable only with a
@@ -87,9 +89,9 @@
 //! (directly or through other relations). Linear atoms of unrelated
 //! relations still constrain the same reals, which the pruning does not
 //! see: that can only add witnesses, never hide one. The cost follows the
-//! cubes and dead ends of the search (at most exponential in the atoms of
-//! one formula, capped by [`VerifyConfig::max_atoms`]), with one small LP
-//! per distinct set of linear literals met.
+//! assignments the SAT solver proposes and the LPs that refute them (a few
+//! per learnt clause), not the `2^n` assignments; a formula of more than
+//! [`VerifyConfig::max_atoms`] atoms is left unverified, and says so.
 //!
 //! ```
 //! use hybrid_automaton::automaton::*;
@@ -122,6 +124,7 @@ mod graph;
 mod guards;
 mod jumps;
 mod lp;
+mod sat;
 mod skeleton;
 mod termination;
 mod witness;
@@ -737,8 +740,11 @@ impl fmt::Display for Report {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct VerifyConfig {
-    /// Most atoms one check's formula may mention (its search is at worst
-    /// exponential in them); beyond, the check is [`Verdict::Unverified`].
+    /// Most atoms one check's formula may mention; beyond, the check is
+    /// [`Verdict::Unverified`] and says so. The SAT search has no blow-up
+    /// in the atoms alone, so the default (4096) is a guard against
+    /// runaway models, not a working limit. The termination analysis
+    /// enumerates a mode's assignments, for at most 16 atoms.
     pub max_atoms: usize,
     /// Most gap or counterexample witnesses listed per check.
     pub max_witnesses: usize,
@@ -758,7 +764,7 @@ pub struct VerifyConfig {
 impl Default for VerifyConfig {
     fn default() -> Self {
         VerifyConfig {
-            max_atoms: 16,
+            max_atoms: 4096,
             max_witnesses: 8,
             lp_tolerance: 1e-7,
             seed: 0x5eed,

@@ -22,6 +22,11 @@ use crate::automaton::{
 use crate::solver::{ConvexProblem, SolveStatus};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 
+/// Most atoms of one mode whose assignments the skeleton enumerates (each
+/// of the `2^n`, with an LP on its linear literals); a mode with more
+/// counts every edge, staying and blocking as possible.
+const SKELETON_ATOMS: usize = 16;
+
 /// A conjunction of literals over atoms defined on the variables.
 pub(crate) type Lits = Vec<(u32, bool)>;
 
@@ -274,7 +279,7 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
         s.modes = aut
             .graph
             .node_indices()
-            .map(|n| s.cases(n, max_atoms.min(20), lp_tolerance))
+            .map(|n| s.cases(n, max_atoms.min(SKELETON_ATOMS), lp_tolerance))
             .collect();
         s.region = s.infer_regions();
         s
