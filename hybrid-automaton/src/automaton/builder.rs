@@ -34,6 +34,7 @@ impl<Q: Mode, X: 'static> HybridAutomaton<Q, X> {
             variables: None,
             invariants: Vec::new(),
             ending: Ending::Terminal,
+            time: super::invariant::TimeDecl::default(),
             discrete: DiscreteDecl::default(),
         }
     }
@@ -112,6 +113,7 @@ pub struct Builder<Q, X> {
     pub(crate) variables: Option<Vec<String>>,
     pub(crate) invariants: Vec<(Q, Guard)>,
     pub(crate) ending: Ending,
+    pub(crate) time: super::invariant::TimeDecl<Q>,
     pub(crate) discrete: DiscreteDecl<Q, X>,
 }
 
@@ -269,6 +271,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             variables,
             invariants,
             ending,
+            time,
             discrete,
         } = self;
         ending.check()?;
@@ -577,6 +580,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             dimension: dimension.map(|(n, _)| n),
             variables,
             ending,
+            time,
             discrete,
         })
     }

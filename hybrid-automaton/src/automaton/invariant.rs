@@ -58,7 +58,43 @@ impl fmt::Display for Ending {
     }
 }
 
+/// What a model declares about time and stops: cycles taken with no time
+/// passing that are intended, and modes whose stop (no edge enabled and
+/// the flow unable to continue) is a declared ending of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeDecl<Q> {
+    /// Zero-time cycles are intended (a model of instantaneous chatter):
+    /// the Zeno check then passes them, saying so.
+    pub zeno_intended: bool,
+    /// Modes where a run may stop with no edge enabled as a declared ending.
+    pub stop_endings: Vec<Q>,
+}
+
+impl<Q> Default for TimeDecl<Q> {
+    fn default() -> Self {
+        TimeDecl {
+            zeno_intended: false,
+            stop_endings: Vec::new(),
+        }
+    }
+}
+
 impl<Q: Mode, X: 'static> Builder<Q, X> {
+    /// Declares that cycles of edges taken with no time passing are intended:
+    /// the verifier's Zeno check passes them, saying so, instead of failing.
+    pub fn zeno_intended(mut self) -> Self {
+        self.time.zeno_intended = true;
+        self
+    }
+
+    /// Declares that a run may stop in `q` with no edge enabled and its flow
+    /// unable to continue, as an ending of the run: the deadlock check of `q`
+    /// then passes, and the termination statement lists the stop.
+    pub fn stop_ending(mut self, q: Q) -> Self {
+        self.time.stop_endings.push(q);
+        self
+    }
+
     /// The invariant of `q`; default `true`, at most one per mode.
     ///
     /// The **invariant** `I(q)` of a mode is the set its state is in while the
@@ -126,5 +162,17 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// How the model's runs are meant to end.
     pub fn ending(&self) -> Ending {
         self.ending
+    }
+
+    /// `true` when zero-time cycles are declared intended
+    /// ([`Builder::zeno_intended`]).
+    pub fn zeno_intended(&self) -> bool {
+        self.time.zeno_intended
+    }
+
+    /// `true` when a stop in `q` is a declared ending
+    /// ([`Builder::stop_ending`]).
+    pub fn stop_is_ending(&self, q: Q) -> bool {
+        self.time.stop_endings.contains(&q)
     }
 }

@@ -65,7 +65,7 @@ pub use exec::{Budget, Executor, Jump, Run, Sample, Termination, Trace, TraceLev
 pub use export::{PromelaError, PromelaOptions};
 pub use flow::{Flow, Ode, Reset, Step, VectorField};
 pub use guard::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
-pub use invariant::Ending;
+pub use invariant::{Ending, TimeDecl};
 pub use model::{EdgeId, EdgeView, HybridAutomaton, Mode};
 pub use records::FlowKind;
 

@@ -116,6 +116,8 @@ pub struct HybridAutomaton<Q, X> {
     pub(crate) variables: Vec<String>,
     /// How runs are meant to end.
     pub(crate) ending: Ending,
+    /// Declared intended zero-time cycles and stops that end a run.
+    pub(crate) time: super::invariant::TimeDecl<Q>,
     /// Declared variables, their updates, dwell bounds, affine flows.
     pub(crate) discrete: super::discrete::Discrete<X>,
 }

@@ -56,6 +56,12 @@
 //! records a hole of the model's source and how the file fills it, or an
 //! addition of the file's authors (`addition = true`); they are kept on the
 //! model ([`SxModel::decisions`]) for reports to print.
+//!
+//! Time and stops: `[model] zeno = "intended"` declares that cycles of
+//! edges taken with no time passing are meant (the verifier's Zeno check
+//! fails them otherwise), and a mode's `stop = "ending"` declares that a run
+//! may stop there with no edge enabled and its flow unable to continue, as
+//! an ending (the deadlock check fails such a stop otherwise).
 
 pub mod bound;
 mod raw;
@@ -357,6 +363,15 @@ impl Reader<'_> {
                     format!("max {max} is below min {min}"),
                 ));
             }
+            for (v, at, key) in [(min, &d.min, "min"), (max, &d.max, "max")] {
+                if integer && v.is_finite() && v.fract() != 0.0 {
+                    return Err(self.error(
+                        at.span().start,
+                        &format!("{f}: {key}"),
+                        format!("{key} {v} is not an integer, and `{name}` is an integer counter"),
+                    ));
+                }
+            }
             if !(min..=max).contains(&initial) || (integer && initial.fract() != 0.0) {
                 return Err(self.error(
                     d.initial.span().start,
@@ -379,6 +394,7 @@ impl Reader<'_> {
         // Modes.
         let mut modes: Vec<SxMode> = Vec::new();
         let mut terminal = Vec::new();
+        let mut stop_endings = Vec::new();
         for m in &raw.modes {
             let name = m.name.get_ref();
             let f = format!("mode {name}");
@@ -455,6 +471,24 @@ impl Reader<'_> {
             if m.terminal {
                 terminal.push(modes.len());
             }
+            match m.stop.as_ref().map(|s| (s.get_ref().as_str(), s)) {
+                None => {}
+                Some(("ending", s)) if m.terminal => {
+                    return Err(self.error(
+                        s.span().start,
+                        &format!("{f}: stop"),
+                        "a terminal mode always ends a run: `stop = \"ending\"` is for a mode with a flow".into(),
+                    ));
+                }
+                Some(("ending", _)) => stop_endings.push(modes.len()),
+                Some((other, s)) => {
+                    return Err(self.error(
+                        s.span().start,
+                        &format!("{f}: stop"),
+                        format!("`{other}` is not a kind of stop (the one kind is `ending`)"),
+                    ));
+                }
+            }
             if let Some(b) = &m.dwell_budget
                 && *b.get_ref() == 0
             {
@@ -517,7 +551,14 @@ impl Reader<'_> {
                 None => Expr::new(ExprKind::Bool(true)),
             };
             let mut reset = self.reset(&e.reset, &format!("{f}: reset"), &scope, false)?;
-            reset.extend(self.reset(&e.update, &format!("{f}: update"), &scope, true)?);
+            let ints: Vec<usize> = discrete
+                .iter()
+                .filter(|d| d.integer)
+                .map(|d| d.index)
+                .collect();
+            let update = self.reset(&e.update, &format!("{f}: update"), &scope, true)?;
+            self.integral_updates(&e.update, &update, &ints, &format!("{f}: update"), &scope)?;
+            reset.extend(update);
             reset.sort_by_key(|(i, _)| *i);
             edges.push(SxEdge {
                 name: name.clone(),
@@ -627,6 +668,17 @@ impl Reader<'_> {
                     .into(),
             ));
         }
+        let zeno_intended = match raw.model.zeno.as_ref().map(|s| (s.get_ref().as_str(), s)) {
+            None | Some(("refused", _)) => false,
+            Some(("intended", _)) => true,
+            Some((other, s)) => {
+                return Err(self.error(
+                    s.span().start,
+                    &field("zeno"),
+                    format!("`{other}` is not a Zeno declaration (intended or refused)"),
+                ));
+            }
+        };
         for (key, v) in [("horizon", &raw.model.horizon), ("step", &raw.model.step)] {
             if let Some(v) = v
                 && !(v.get_ref().is_finite() && *v.get_ref() > 0.0)
@@ -681,6 +733,10 @@ impl Reader<'_> {
             jumps_need_target_invariant: false,
             discrete,
             variants,
+            time: crate::automaton::TimeDecl {
+                zeno_intended,
+                stop_endings,
+            },
         };
         let problem = SxProblem {
             initial: if initial_regions.is_empty() {
@@ -865,6 +921,57 @@ impl Reader<'_> {
         }
         out.sort_by_key(|(i, _)| *i);
         Ok(out)
+    }
+
+    /// `Err` unless each update of an integer counter keeps it integral: its
+    /// coefficients on integer counters and its constant are integers, and
+    /// it reads no real-valued counter. Reason: a fractional update gives a
+    /// counter values the verifier's integer reasoning says it never has.
+    fn integral_updates(
+        &self,
+        list: &[Spanned<String>],
+        update: &[(usize, Expr)],
+        ints: &[usize],
+        field: &str,
+        scope: &Scope,
+    ) -> Result<(), ModelFileError> {
+        let names = Names::new(&scope.variables);
+        for (i, value) in update {
+            if !ints.contains(i) {
+                continue;
+            }
+            let Ok(Some(a)) = crate::expr::Affine::of(value, &names, scope.variables.len()) else {
+                continue;
+            };
+            let bad = a.constant.fract() != 0.0
+                || a.coeffs
+                    .iter()
+                    .enumerate()
+                    .any(|(j, &c)| c != 0.0 && (!ints.contains(&j) || c.fract() != 0.0));
+            if !bad {
+                continue;
+            }
+            let target = &scope.variables[*i];
+            // The assignment's place: the list entry that assigns the target.
+            let s = list
+                .iter()
+                .find(|s| {
+                    s.get_ref()
+                        .split(":=")
+                        .next()
+                        .is_some_and(|l| l.trim() == target)
+                })
+                .unwrap_or(&list[0]);
+            let (a, start) = self.assignment(s, field)?;
+            return Err(self.error(
+                start + a.value.span.start,
+                field,
+                format!(
+                    "`{target}` is an integer counter: its update `{value}` must have integer coefficients on integer counters and an integer constant"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// `Err` unless `e` (bound) reads discrete variables only and is

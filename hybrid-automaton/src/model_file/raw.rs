@@ -44,6 +44,8 @@ pub(crate) struct RawModel {
     pub(crate) step: Option<Spanned<f64>>,
     #[serde(default)]
     pub(crate) max_jumps: Option<Spanned<u64>>,
+    #[serde(default)]
+    pub(crate) zeno: Option<Spanned<String>>,
 }
 
 /// `[[mode]]`.
@@ -63,6 +65,8 @@ pub(crate) struct RawMode {
     pub(crate) terminal: bool,
     #[serde(default)]
     pub(crate) dwell_budget: Option<Spanned<u64>>,
+    #[serde(default)]
+    pub(crate) stop: Option<Spanned<String>>,
 }
 
 /// `[[edge]]`.

@@ -193,6 +193,9 @@ impl SxSystem {
             Ending::Forever => b.runs_forever(),
             Ending::Horizon { time } => b.horizon(time),
         };
+        if self.time.zeno_intended {
+            b = b.zeno_intended();
+        }
         // The discrete variables, read from their slots of the state, with
         // the constants their bounds were written with already folded in.
         for d in &self.discrete {
@@ -286,12 +289,29 @@ impl SxSystem {
                 }
                 SxFlow::Ode(rates) => {
                     let programs = compiled(rates, &names, &m.name)?;
-                    let ode = Ode::new(step, move |x: &[f64], dx: &mut [f64]| {
+                    let mut ode = Ode::new(step, move |x: &[f64], dx: &mut [f64]| {
                         for (d, p) in dx.iter_mut().zip(&programs) {
                             *d = p.eval(x);
                         }
                     })
                     .event_tolerance(event_tolerance);
+                    // The verifier reads an affine ODE (dwell, deadlock, time
+                    // progress); the run evaluates the same rates compiled.
+                    let affine: Option<Vec<crate::expr::Affine>> = rates
+                        .iter()
+                        .map(|r| crate::expr::Affine::of(r, &names, n).ok().flatten())
+                        .collect();
+                    if let Some(rows) = affine
+                        && rows.len() == n
+                    {
+                        let (a, c): (Vec<Vec<f64>>, Vec<f64>) =
+                            rows.into_iter().map(|r| (r.coeffs, r.constant)).unzip();
+                        ode.affine = Some(crate::automaton::AffineFlow {
+                            a,
+                            b: c,
+                            continuous: true,
+                        });
+                    }
                     b.ode_mode(*id, ode)
                 }
             };
@@ -307,6 +327,9 @@ impl SxSystem {
         }
         for &i in &self.initial {
             b = b.initial(ids[i]);
+        }
+        for &i in &self.time.stop_endings {
+            b = b.stop_ending(ids[i]);
         }
 
         for (name, holds) in relations {

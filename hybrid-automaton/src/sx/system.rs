@@ -54,6 +54,9 @@ pub struct SxSystem {
     pub discrete: Vec<SxDiscrete>,
     /// Declared variants over the discrete variables. An SX import has none.
     pub variants: Vec<SxVariant>,
+    /// Declared intended zero-time cycles and stops that end a run, by mode
+    /// index. An SX import declares none.
+    pub time: crate::automaton::TimeDecl<usize>,
 }
 
 /// A discrete variable: the variable at `index`, its kind, bounds and
@@ -227,6 +230,7 @@ pub(crate) fn build(cx: &Context) -> Result<(SxSystem, Vec<Option<usize>>), SxEr
             jumps_need_target_invariant: true,
             discrete: Vec::new(),
             variants: Vec::new(),
+            time: Default::default(),
         },
         var_map,
     ))
