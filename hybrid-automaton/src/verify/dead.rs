@@ -1,12 +1,15 @@
 //! Dead edges and vacuous atoms: an edge whose guard cannot hold within its
 //! source invariant can never be taken, and an atom of a guard that is
 //! constant within the invariant says nothing there. Both are model bugs
-//! as often as not.
+//! as often as not. An edge is taken where its guard holds and no edge of
+//! higher priority out of the same mode is enabled, so an edge that higher
+//! guards shadow everywhere is dead too.
 
 use super::cubes::Formula;
 use super::guards::{Context, inexact_note, mode_guards, too_many};
 use super::{Check, CheckKind, Verdict, Witness};
 use crate::automaton::{Expr, Mode};
+use petgraph::visit::EdgeRef;
 use std::collections::BTreeSet;
 
 /// One check per edge, in declaration order: [`Verdict::Fail`] when the
@@ -26,7 +29,31 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
             continue;
         };
         let within = mg.within();
-        let main = Formula::new().and(mg.invariant, true).and(&rec.expr, true);
+        // Taken means enabled with no edge of higher priority enabled: the
+        // executor takes the higher one.
+        let higher: Vec<u32> = aut
+            .graph
+            .edges(aut.node_of[&source])
+            .map(|r| r.id().index() as u32)
+            .filter(|&o| o != e && aut.edge_rec(o).priority > rec.priority)
+            .collect();
+        let main = higher.iter().fold(
+            Formula::new().and(mg.invariant, true).and(&rec.expr, true),
+            |f, &o| f.and(&aut.edge_rec(o).expr, false),
+        );
+        let shadow = if higher.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " with no edge of higher priority ({}) enabled",
+                higher
+                    .iter()
+                    .map(|&o| aut.edge_rec(o).label.clone())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        let within = format!("{within}{shadow}");
         let atoms = main.atoms().len();
         if atoms > ctx.max_atoms() {
             out.push(too_many(
@@ -66,7 +93,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
                 let other = Formula::new().and(mg.invariant, true).and(single, !value);
                 if ctx.cubes(&other, 1).cubes.is_empty() {
                     let name = ctx.name(a);
-                    vacuous.push(format!("`{name}` is always {value}{within}"));
+                    vacuous.push(format!("`{name}` is always {value}{}", mg.within()));
                     witnesses.push(Witness::Vacuous {
                         edges: edges.clone(),
                         atom: name,

@@ -28,10 +28,22 @@
 //!   two guards overlap when `I(q) ∧ g_i ∧ g_j` has a state, and a gap is a
 //!   state of `I(q) ∧ ¬S(q) ∧ ¬g_1 ∧ …`.
 //! - **Dead edges** ([`dead_edges`]): a guard that cannot hold within its
-//!   source invariant; atoms of a guard that are constant there are listed.
+//!   source invariant with no guard of higher priority out of the same mode
+//!   holding (the executor takes that one); atoms of a guard that are
+//!   constant there are listed.
 //! - **Jump consistency** ([`jump_consistency`]): every state of
 //!   `g ∧ I(source)` is mapped by the reset into `I(target)`; a failure
 //!   gives the state before and after the jump.
+//! - **Time** (`zeno`, `deadlock`, `time progress`; see `docs/design/verify.md`):
+//!   no simple cycle can be taken for ever with no time passing (unless
+//!   declared intended, [`Builder::zeno_intended`](crate::automaton::Builder::zeno_intended));
+//!   no mode's flow must leave where it can flow with no edge enabled
+//!   (unless the stop is declared an ending,
+//!   [`Builder::stop_ending`](crate::automaton::Builder::stop_ending)); and,
+//!   for a model that runs to a horizon, time diverges on every run (else
+//!   the statement does not name the horizon). Decided by LP on affine
+//!   resets and flows and linear atoms, integer counters by branch and
+//!   bound; opaque parts are unverified.
 //! - **Relations** ([`relations`]): each declared relation is itself checked
 //!   (by LP where its atoms are linear, by the concrete search otherwise),
 //!   since a false relation would make the guard verdicts unsound.
@@ -120,10 +132,12 @@ mod cubes;
 mod dead;
 mod graph;
 mod guards;
+mod integer;
 mod jumps;
 mod lp;
 mod skeleton;
 mod termination;
+mod time;
 mod witness;
 
 use crate::automaton::{HybridAutomaton, Mode};
@@ -251,6 +265,12 @@ pub enum CheckKind {
     DeadEdge,
     /// Every edge was taken by some run.
     Coverage,
+    /// No cycle of edges can be taken for ever with no time passing.
+    Zeno,
+    /// No state where the flow must leave the mode with no edge enabled.
+    Deadlock,
+    /// Time diverges on every run (needed for a horizon to end each run).
+    TimeProgress,
 }
 
 impl fmt::Display for CheckKind {
@@ -269,6 +289,9 @@ impl fmt::Display for CheckKind {
             CheckKind::JumpConsistency => "jump consistency",
             CheckKind::DeadEdge => "dead edge",
             CheckKind::Coverage => "edge coverage",
+            CheckKind::Zeno => "zeno",
+            CheckKind::Deadlock => "deadlock",
+            CheckKind::TimeProgress => "time progress",
         })
     }
 }
@@ -469,6 +492,24 @@ pub enum Witness {
         /// The variables on the cycle, by name.
         at: BTreeMap<String, f64>,
     },
+    /// A cycle taken for ever at one instant: the state it starts from and
+    /// comes back to.
+    Zeno {
+        /// The cycle's edges, in order.
+        edges: Vec<String>,
+        /// The state, by variable name.
+        point: Point,
+    },
+    /// A state where the flow of a mode leaves where it can flow with no
+    /// edge enabled.
+    Deadlock {
+        /// The mode.
+        mode: String,
+        /// Its outgoing edges (none enabled there).
+        edges: Vec<String>,
+        /// The state, by variable name.
+        point: Point,
+    },
     /// A mode that can stay: the atoms where it does, and how it is reached.
     Stay {
         /// The mode.
@@ -570,6 +611,20 @@ impl fmt::Display for Witness {
                 prefix.join(" "),
                 cycle.join(" "),
                 values(at)
+            ),
+            Witness::Zeno { edges, point } => write!(
+                f,
+                "from {point}, {} again and again at one instant",
+                edges.join(" ")
+            ),
+            Witness::Deadlock { mode, edges, point } => write!(
+                f,
+                "{mode} stops at {point}: its flow leaves with none of {} enabled",
+                if edges.is_empty() {
+                    "its edges (it has none)".to_string()
+                } else {
+                    edges.join(", ")
+                }
             ),
             Witness::Stay {
                 mode,
@@ -868,6 +923,14 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         }
     }
     checks.extend(dead::dead_edges_in(&ctx));
+    let bounded = time::bounded_edges(aut, &checks);
+    checks.push(time::zeno(&ctx, &bounded));
+    checks.extend(time::deadlocks(&ctx));
+    if matches!(aut.ending(), crate::automaton::Ending::Horizon { .. }) {
+        checks.push(time::time_progress(&ctx, &bounded));
+    }
+    let mut termination = analysis.report;
+    time::amend_statement(aut, &mut termination, &checks);
     for mut c in jumps::jumps_in(&ctx) {
         rest_on_relations(&mut c, aut, &proved);
         checks.push(c);
@@ -880,7 +943,7 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         automaton: aut.name().to_string(),
         notes: notes(aut, &opts.config),
         checks,
-        termination: analysis.report,
+        termination,
     }
 }
 

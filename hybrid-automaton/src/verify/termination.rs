@@ -121,7 +121,7 @@ pub(crate) fn analyse<Q: Mode, X>(
     let dwell_proofs: Vec<Option<Check>> = aut
         .graph
         .node_indices()
-        .map(|n| dwell_measure(&sk, n))
+        .map(|n| dwell_measure(&sk, n).or_else(|| dwell_by_flow(&sk, n)))
         .collect();
     let mut bounded = sk.budgeted();
     for (n, p) in dwell_proofs.iter().enumerate() {
@@ -1003,6 +1003,106 @@ fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
     ))
 }
 
+/// A visit of node `n` proved finite from its affine ODE, with no measure
+/// declared: a real whose rate is a non-zero constant in the mode is a
+/// ranking function when it is bounded, in the direction it moves, on every
+/// polyhedron where the mode stays (so the flow reaches a guard, or leaves,
+/// within a time the bound gives). `None` when no such real is found.
+fn dwell_by_flow<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Check> {
+    let aut = sk.aut;
+    if !matches!(aut.discrete.dwell[n.index()], Dwell::Undeclared) {
+        return None;
+    }
+    let flow = aut.discrete.flows[n.index()].as_ref()?;
+    if !flow.continuous {
+        return None;
+    }
+    let m = &sk.modes[n.index()];
+    if !m.exact {
+        return None;
+    }
+    let live = live_stays(sk, n.index());
+    if live.is_empty() {
+        return None;
+    }
+    let dim = flow.b.len();
+    'var: for j in 0..dim {
+        let rate = flow.b[j];
+        if rate == 0.0 || !rate.is_finite() || flow.a[j].iter().any(|&v| v != 0.0) {
+            continue;
+        }
+        let sign = rate.signum();
+        let mut far = f64::NEG_INFINITY;
+        for &k in &live {
+            for linear in &m.stay_linear[k] {
+                let mut p = ConvexProblem::new(dim);
+                let mut build = || -> Result<(), crate::solver::SolverError> {
+                    for &(a, v) in linear {
+                        if let crate::automaton::AtomSem::Linear(lc) = &aut.atoms[a as usize].sem {
+                            let row: Vec<(usize, f64)> =
+                                lc.a.iter()
+                                    .copied()
+                                    .enumerate()
+                                    .filter(|t| t.1 != 0.0)
+                                    .collect();
+                            let neg: Vec<(usize, f64)> =
+                                row.iter().map(|&(i, x)| (i, -x)).collect();
+                            use crate::automaton::Cmp::*;
+                            match (lc.cmp, v) {
+                                (Le | Lt, true) | (Ge | Gt, false) => {
+                                    p.less_equal(&row, lc.b)?;
+                                }
+                                (Ge | Gt, true) | (Le | Lt, false) => {
+                                    p.less_equal(&neg, -lc.b)?;
+                                }
+                                (Eq, true) => {
+                                    p.equal(&row, lc.b)?;
+                                }
+                                (Eq, false) => {}
+                            }
+                        }
+                    }
+                    // Minimise -sign·x_j: the farthest the real gets.
+                    p.add_linear(j, -sign)?;
+                    Ok(())
+                };
+                if build().is_err() {
+                    continue 'var;
+                }
+                let Ok(s) = p.solve() else {
+                    continue 'var;
+                };
+                match s.status {
+                    SolveStatus::Infeasible => {}
+                    st if st.is_solved() => far = far.max(-s.objective),
+                    _ => continue 'var,
+                }
+            }
+        }
+        let name = aut
+            .variables
+            .get(j)
+            .cloned()
+            .unwrap_or_else(|| format!("x{j}"));
+        let bound = sign * far;
+        let (dir, cmp) = if sign > 0.0 {
+            ("increases", "at most")
+        } else {
+            ("decreases", "at least")
+        };
+        return Some(check(
+            CheckKind::Dwell,
+            format!("mode `{}`", aut.graph[n].q),
+            Verdict::ResolvedByVariant,
+            format!(
+                "`{name}` {dir} at the constant rate {} and is {cmp} {bound} wherever the mode stays: each visit lasts a bounded time",
+                rate.abs()
+            ),
+        ));
+    }
+    None
+}
+
 /// Whether and how long node `n` can stay.
 fn dwell<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, n: NodeIndex, proof: Option<Check>) -> Check {
     let sk = ctx.sk;
@@ -1046,7 +1146,11 @@ fn dwell<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, n: NodeIndex, proof: Option<Check>
                 return p;
             }
         }
-        Dwell::Undeclared => {}
+        Dwell::Undeclared => {
+            if let Some(p) = proof {
+                return p;
+            }
+        }
     }
     if !m.exact {
         return check(
