@@ -416,7 +416,10 @@ fn a_declared_counter_proves_that_the_counted_ball_stops() {
         "[pass] variant, variant `bounces_left`: `bounces_left` decreases by at least 1 on bounce",
         "[resolved by variant] livelock, {fly}: every cycle is bounded: `bounces_left` on bounce",
         "[resolved by budget] dwell, mode `fly`",
-        "termination [pass]: every run ends in rest, the step budget of fly",
+        // The stop with no edge enabled that the skeleton saw is shown not
+        // to happen (the counter is an integer, the exit at x = 0 tangent).
+        "[pass] deadlock, mode `fly`",
+        "termination [pass]: every run ends in rest or the step budget of fly\n",
     ] {
         assert!(r.stdout.contains(line), "{line}\n{}", r.stdout);
     }
