@@ -123,6 +123,7 @@ mod guards;
 mod jumps;
 mod lp;
 mod skeleton;
+pub mod smtlib;
 mod termination;
 mod witness;
 

@@ -1,0 +1,688 @@
+//! Every decided [`Question`] written as an SMT-LIB 2 script with the answer
+//! the verifier gave, for an outside judge (z3 in CI) to decide again.
+//!
+//! The script declares every variable of the question (`Real`, or `Int`
+//! where the question declares an integer), asserts every row and ends in
+//! `(check-sat)`; `(set-info :status sat|unsat)` carries the verifier's
+//! answer. The logic is `QF_LRA` over reals only, `QF_LIA` over integers
+//! only and `QF_LIRA` when both occur. Constants are exact: `(/ 1 3)`,
+//! `(- 5)`; over integers a row is first multiplied by the least common
+//! multiple of its denominators (a positive factor, so the same set), since
+//! `QF_LIA` has no division; in `QF_LIRA` real constants are decimals
+//! (`2.0`, `(/ 1.0 3.0)`) and integers enter a row as `(to_real n)`, so that
+//! every term is well sorted without relying on a solver's coercions.
+//!
+//! Names: a name that is an SMT-LIB simple symbol is written as it is;
+//! another one is quoted (`|x'|`); a name that no symbol can spell
+//! (empty, with `|` or `\`, a reserved word or a symbol of the arithmetic
+//! theories, starting with `@` or `.`) is replaced by a sanitised one, and a
+//! comment gives the original. Distinct variables always get distinct
+//! symbols.
+
+use crate::certificate::{Question, Rational, Rel};
+use num_bigint::BigInt;
+use num_traits::{One, Signed, Zero};
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+/// The SMT-LIB logic of `q`: `QF_LRA`, `QF_LIA` or `QF_LIRA`.
+pub fn logic(q: &Question) -> &'static str {
+    let ints = (0..q.vars.len()).filter(|&i| is_integer(q, i)).count();
+    match (ints, q.vars.len() - ints) {
+        (0, _) => "QF_LRA",
+        (_, 0) => "QF_LIA",
+        _ => "QF_LIRA",
+    }
+}
+
+fn is_integer(q: &Question, i: usize) -> bool {
+    q.integer.get(i).copied().unwrap_or(false)
+}
+
+/// Words that a variable's symbol must not be: SMT-LIB's reserved words and
+/// commands, and the function symbols of the Core, Ints, Reals and
+/// Reals_Ints theories (quoting does not help: `|abs|` is the symbol `abs`).
+const TAKEN: &[&str] = &[
+    "!",
+    "_",
+    "as",
+    "BINARY",
+    "DECIMAL",
+    "exists",
+    "forall",
+    "HEXADECIMAL",
+    "let",
+    "match",
+    "NUMERAL",
+    "par",
+    "STRING",
+    "assert",
+    "check-sat",
+    "check-sat-assuming",
+    "declare-const",
+    "declare-datatype",
+    "declare-datatypes",
+    "declare-fun",
+    "declare-sort",
+    "define-fun",
+    "define-fun-rec",
+    "define-funs-rec",
+    "define-sort",
+    "echo",
+    "exit",
+    "get-assertions",
+    "get-assignment",
+    "get-info",
+    "get-model",
+    "get-option",
+    "get-proof",
+    "get-unsat-assumptions",
+    "get-unsat-core",
+    "get-value",
+    "pop",
+    "push",
+    "reset",
+    "reset-assertions",
+    "set-info",
+    "set-logic",
+    "set-option",
+    "true",
+    "false",
+    "not",
+    "and",
+    "or",
+    "xor",
+    "=>",
+    "=",
+    "distinct",
+    "ite",
+    "+",
+    "-",
+    "*",
+    "/",
+    "div",
+    "mod",
+    "abs",
+    "<",
+    "<=",
+    ">",
+    ">=",
+    "to_real",
+    "to_int",
+    "is_int",
+    "Int",
+    "Real",
+    "Bool",
+];
+
+/// Characters a simple symbol may hold besides letters and digits.
+const SYMBOL_PUNCTUATION: &str = "~!@$%^&*_-+=<>.?/";
+
+fn is_simple_symbol(s: &str) -> bool {
+    !s.is_empty()
+        && !s.starts_with(|c: char| c.is_ascii_digit())
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || SYMBOL_PUNCTUATION.contains(c))
+}
+
+/// Whether `s` can be written quoted: printable ASCII or space, no `|` or
+/// `\`.
+fn is_quotable(s: &str) -> bool {
+    s.chars()
+        .all(|c| (c == ' ' || c.is_ascii_graphic()) && c != '|' && c != '\\')
+}
+
+/// The symbol `name` is declared as, and whether it differs from the name
+/// (up to quotes).
+fn symbol_of(name: &str) -> (String, bool) {
+    let usable = !name.is_empty()
+        && !TAKEN.contains(&name)
+        && !name.starts_with(['@', '.'])
+        && is_quotable(name);
+    if usable {
+        return if is_simple_symbol(name) {
+            (name.to_string(), false)
+        } else {
+            (format!("|{name}|"), false)
+        };
+    }
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || SYMBOL_PUNCTUATION.contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    s.insert_str(0, "v_");
+    (s, true)
+}
+
+/// One symbol per variable of `q`, all distinct; `true` where the symbol is
+/// not the variable's name.
+pub fn symbols(q: &Question) -> Vec<(String, bool)> {
+    let mut used = BTreeSet::new();
+    q.vars
+        .iter()
+        .map(|name| {
+            let (base, mut renamed) = symbol_of(name);
+            let mut sym = base.clone();
+            let mut k = 1;
+            // Quoted and simple spellings of one symbol are the same symbol.
+            while !used.insert(sym.trim_matches('|').to_string()) {
+                renamed = true;
+                sym = match base.strip_suffix('|') {
+                    Some(b) => format!("{b}!{k}|"),
+                    None => format!("{base}!{k}"),
+                };
+                k += 1;
+            }
+            (sym, renamed)
+        })
+        .collect()
+}
+
+/// An integer numeral, `(- 5)` when negative; `5.0` in the decimal form.
+fn integer(n: &BigInt, decimal: bool) -> String {
+    let dot = if decimal { ".0" } else { "" };
+    if n.is_negative() {
+        format!("(- {}{dot})", -n)
+    } else {
+        format!("{n}{dot}")
+    }
+}
+
+/// An exact rational constant: `3`, `(- 5)`, `(/ 1 3)`, `(- (/ 1 3))`; in
+/// the decimal form `3.0`, `(/ 1.0 3.0)`.
+pub fn constant(r: &Rational, decimal: bool) -> String {
+    if r.denom().is_one() {
+        return integer(r.numer(), decimal);
+    }
+    let dot = if decimal { ".0" } else { "" };
+    let frac = format!("(/ {}{dot} {}{dot})", r.numer().abs(), r.denom());
+    if r.is_negative() {
+        format!("(- {frac})")
+    } else {
+        frac
+    }
+}
+
+fn lcm(a: &BigInt, b: &BigInt) -> BigInt {
+    let g = gcd(a, b);
+    (a / &g) * b
+}
+
+fn gcd(a: &BigInt, b: &BigInt) -> BigInt {
+    let (mut a, mut b) = (a.abs(), b.abs());
+    while !b.is_zero() {
+        let r = &a % &b;
+        a = b;
+        b = r;
+    }
+    a
+}
+
+/// The whole script for `q`, answered `sat` (a point exists) or not, with
+/// each line of `comment` as a leading `;` comment.
+pub fn script(q: &Question, sat: bool, comment: &str) -> String {
+    let logic = logic(q);
+    let syms = symbols(q);
+    let mut s = String::new();
+    for line in comment.lines() {
+        let _ = writeln!(s, "; {line}");
+    }
+    let _ = writeln!(s, "(set-info :smt-lib-version 2.6)");
+    let _ = writeln!(s, "(set-logic {logic})");
+    let status = if sat { "sat" } else { "unsat" };
+    let _ = writeln!(s, "(set-info :status {status})");
+    for (i, (sym, renamed)) in syms.iter().enumerate() {
+        let int = is_integer(q, i);
+        if *renamed {
+            let _ = writeln!(s, "; {sym} is the variable {:?}", q.vars[i]);
+        }
+        let sort = if int { "Int" } else { "Real" };
+        let _ = writeln!(s, "(declare-fun {sym} () {sort})");
+    }
+    for row in &q.rows {
+        let _ = writeln!(s, "(assert {})", row_text(q, &syms, logic, row));
+    }
+    let _ = writeln!(s, "(check-sat)");
+    let _ = writeln!(s, "(exit)");
+    s
+}
+
+fn row_text(
+    q: &Question,
+    syms: &[(String, bool)],
+    logic: &str,
+    row: &crate::certificate::Row,
+) -> String {
+    let (coeffs, rhs) = if logic == "QF_LIA" {
+        // No division over the integers: clear the denominators.
+        let l = row
+            .coeffs
+            .iter()
+            .map(|(_, c)| c.denom().clone())
+            .fold(row.rhs.denom().clone(), |a, b| lcm(&a, &b));
+        let l = Rational::from_integer(l);
+        (
+            row.coeffs
+                .iter()
+                .map(|(i, c)| (*i, c * &l))
+                .collect::<Vec<_>>(),
+            &row.rhs * &l,
+        )
+    } else {
+        (row.coeffs.clone(), row.rhs.clone())
+    };
+    let decimal = logic == "QF_LIRA";
+    let terms: Vec<String> = coeffs
+        .iter()
+        .filter(|(_, c)| !c.is_zero())
+        .map(|(i, c)| {
+            let var = if decimal && is_integer(q, *i) {
+                format!("(to_real {})", syms[*i].0)
+            } else {
+                syms[*i].0.clone()
+            };
+            if c.is_one() {
+                var
+            } else if (-c).is_one() {
+                format!("(- {var})")
+            } else {
+                format!("(* {} {var})", constant(c, decimal))
+            }
+        })
+        .collect();
+    let lhs = match terms.len() {
+        0 => constant(&Rational::zero(), decimal),
+        1 => terms[0].clone(),
+        _ => format!("(+ {})", terms.join(" ")),
+    };
+    let op = match row.rel {
+        Rel::Le => "<=",
+        Rel::Lt => "<",
+        Rel::Eq => "=",
+    };
+    format!("({op} {lhs} {})", constant(&rhs, decimal))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::certificate::Row;
+
+    fn r(n: i64, d: i64) -> Rational {
+        Rational::new(n.into(), d.into())
+    }
+
+    fn row(coeffs: &[(usize, Rational)], rel: Rel, rhs: Rational) -> Row {
+        Row {
+            coeffs: coeffs.to_vec(),
+            rel,
+            rhs,
+        }
+    }
+
+    fn reals(names: &[&str], rows: Vec<Row>) -> Question {
+        Question {
+            vars: names.iter().map(|s| s.to_string()).collect(),
+            integer: vec![false; names.len()],
+            rows,
+        }
+    }
+
+    #[test]
+    fn strict_and_thirds_over_reals() {
+        // x + 2y < 1/3, -x <= -5.
+        let q = reals(
+            &["x", "y"],
+            vec![
+                row(&[(0, r(1, 1)), (1, r(2, 1))], Rel::Lt, r(1, 3)),
+                row(&[(0, r(-1, 1))], Rel::Le, r(-5, 1)),
+            ],
+        );
+        assert_eq!(
+            script(&q, true, "disjointness, mode `a`\nliterals: A, B"),
+            "; disjointness, mode `a`\n\
+             ; literals: A, B\n\
+             (set-info :smt-lib-version 2.6)\n\
+             (set-logic QF_LRA)\n\
+             (set-info :status sat)\n\
+             (declare-fun x () Real)\n\
+             (declare-fun y () Real)\n\
+             (assert (< (+ x (* 2 y)) (/ 1 3)))\n\
+             (assert (<= (- x) (- 5)))\n\
+             (check-sat)\n\
+             (exit)\n"
+        );
+    }
+
+    #[test]
+    fn equality_and_negative_thirds() {
+        let q = reals(
+            &["t"],
+            vec![
+                row(&[(0, r(-2, 3))], Rel::Eq, r(-7, 3)),
+                row(&[], Rel::Le, r(0, 1)),
+            ],
+        );
+        assert_eq!(
+            script(&q, false, ""),
+            "(set-info :smt-lib-version 2.6)\n\
+             (set-logic QF_LRA)\n\
+             (set-info :status unsat)\n\
+             (declare-fun t () Real)\n\
+             (assert (= (* (- (/ 2 3)) t) (- (/ 7 3))))\n\
+             (assert (<= 0 0))\n\
+             (check-sat)\n\
+             (exit)\n"
+        );
+    }
+
+    #[test]
+    fn integers_clear_denominators() {
+        // n/2 + m/3 <= 5/4 over integers: 6n + 4m <= 15.
+        let q = Question {
+            vars: vec!["n".into(), "m".into()],
+            integer: vec![true, true],
+            rows: vec![
+                row(&[(0, r(1, 2)), (1, r(1, 3))], Rel::Le, r(5, 4)),
+                row(&[(0, r(1, 1))], Rel::Lt, r(-1, 1)),
+            ],
+        };
+        assert_eq!(logic(&q), "QF_LIA");
+        assert_eq!(
+            script(&q, true, ""),
+            "(set-info :smt-lib-version 2.6)\n\
+             (set-logic QF_LIA)\n\
+             (set-info :status sat)\n\
+             (declare-fun n () Int)\n\
+             (declare-fun m () Int)\n\
+             (assert (<= (+ (* 6 n) (* 4 m)) 15))\n\
+             (assert (< n (- 1)))\n\
+             (check-sat)\n\
+             (exit)\n"
+        );
+    }
+
+    #[test]
+    fn mixed_integers_and_reals_are_well_sorted() {
+        let q = Question {
+            vars: vec!["x".into(), "k".into()],
+            integer: vec![false, true],
+            rows: vec![row(&[(0, r(1, 3)), (1, r(-1, 1))], Rel::Lt, r(2, 1))],
+        };
+        assert_eq!(
+            script(&q, false, ""),
+            "(set-info :smt-lib-version 2.6)\n\
+             (set-logic QF_LIRA)\n\
+             (set-info :status unsat)\n\
+             (declare-fun x () Real)\n\
+             (declare-fun k () Int)\n\
+             (assert (< (+ (* (/ 1.0 3.0) x) (- (to_real k))) 2.0))\n\
+             (check-sat)\n\
+             (exit)\n"
+        );
+    }
+
+    #[test]
+    fn names_are_quoted_or_replaced() {
+        let q = reals(
+            &["x'", "tank.level", "abs", "a|b", "v_abs", "2x", ""],
+            vec![],
+        );
+        let syms: Vec<String> = symbols(&q).into_iter().map(|(s, _)| s).collect();
+        assert_eq!(
+            syms,
+            [
+                "|x'|",
+                "tank.level",
+                "v_abs",
+                "v_a_b",
+                "v_abs!1",
+                "|2x|",
+                "v_"
+            ]
+        );
+        let text = script(&q, true, "");
+        assert!(text.contains("; v_abs is the variable \"abs\"\n"), "{text}");
+        assert!(text.contains("(declare-fun |x'| () Real)\n"), "{text}");
+        assert!(!text.contains("; |x'| is"), "{text}");
+    }
+
+    /// A reader for the scripts [`script`] writes (not for SMT-LIB at
+    /// large): the status, the declarations and the asserted rows.
+    mod reader {
+        use super::*;
+
+        #[derive(Debug, Clone)]
+        pub enum Sexp {
+            Atom(String),
+            List(Vec<Sexp>),
+        }
+
+        pub fn parse(text: &str) -> Vec<Sexp> {
+            let mut tokens = Vec::new();
+            let mut chars = text.chars().peekable();
+            while let Some(c) = chars.next() {
+                match c {
+                    ';' => {
+                        for c in chars.by_ref() {
+                            if c == '\n' {
+                                break;
+                            }
+                        }
+                    }
+                    '(' | ')' => tokens.push(c.to_string()),
+                    '|' => {
+                        let mut t = String::from("|");
+                        for c in chars.by_ref() {
+                            t.push(c);
+                            if c == '|' {
+                                break;
+                            }
+                        }
+                        tokens.push(t);
+                    }
+                    c if c.is_whitespace() => {}
+                    c => {
+                        let mut t = c.to_string();
+                        while let Some(&n) = chars.peek() {
+                            if n.is_whitespace() || n == '(' || n == ')' {
+                                break;
+                            }
+                            t.push(n);
+                            chars.next();
+                        }
+                        tokens.push(t);
+                    }
+                }
+            }
+            let mut stack: Vec<Vec<Sexp>> = vec![Vec::new()];
+            for t in tokens {
+                match t.as_str() {
+                    "(" => stack.push(Vec::new()),
+                    ")" => {
+                        let list = stack.pop().expect("balanced");
+                        stack.last_mut().expect("balanced").push(Sexp::List(list));
+                    }
+                    _ => stack.last_mut().unwrap().push(Sexp::Atom(t)),
+                }
+            }
+            assert_eq!(stack.len(), 1, "unbalanced parentheses");
+            stack.pop().unwrap()
+        }
+
+        fn constant(e: &Sexp) -> Option<Rational> {
+            match e {
+                Sexp::Atom(a) => {
+                    let digits = a.strip_suffix(".0").unwrap_or(a);
+                    digits.parse::<BigInt>().ok().map(Rational::from_integer)
+                }
+                Sexp::List(l) => match l.as_slice() {
+                    [Sexp::Atom(op), x] if op == "-" => constant(x).map(|v| -v),
+                    [Sexp::Atom(op), a, b] if op == "/" => Some(constant(a)? / constant(b)?),
+                    _ => None,
+                },
+            }
+        }
+
+        /// `(coefficient, symbol)` of one term.
+        fn term(e: &Sexp) -> (Rational, String) {
+            match e {
+                Sexp::Atom(a) => (Rational::one(), a.clone()),
+                Sexp::List(l) => match l.as_slice() {
+                    [Sexp::Atom(op), x] if op == "to_real" => term(x),
+                    [Sexp::Atom(op), x] if op == "-" => {
+                        let (c, v) = term(x);
+                        (-c, v)
+                    }
+                    [Sexp::Atom(op), c, x] if op == "*" => {
+                        let (k, v) = term(x);
+                        (constant(c).expect("a constant factor") * k, v)
+                    }
+                    _ => panic!("not a term: {e:?}"),
+                },
+            }
+        }
+
+        pub struct Read {
+            pub logic: String,
+            pub status: String,
+            pub symbols: Vec<String>,
+            pub integer: Vec<bool>,
+            pub rows: Vec<Row>,
+        }
+
+        pub fn read(text: &str) -> Read {
+            let mut out = Read {
+                logic: String::new(),
+                status: String::new(),
+                symbols: Vec::new(),
+                integer: Vec::new(),
+                rows: Vec::new(),
+            };
+            let atom = |e: &Sexp| match e {
+                Sexp::Atom(a) => a.clone(),
+                Sexp::List(_) => panic!("expected an atom: {e:?}"),
+            };
+            for cmd in parse(text) {
+                let Sexp::List(l) = cmd else {
+                    panic!("a command outside parentheses")
+                };
+                match atom(&l[0]).as_str() {
+                    "set-logic" => out.logic = atom(&l[1]),
+                    "set-info" if atom(&l[1]) == ":status" => out.status = atom(&l[2]),
+                    "declare-fun" => {
+                        out.symbols.push(atom(&l[1]));
+                        out.integer.push(atom(&l[3]) == "Int");
+                    }
+                    "assert" => {
+                        let Sexp::List(cmp) = &l[1] else {
+                            panic!("an assertion that is not a comparison")
+                        };
+                        let rel = match atom(&cmp[0]).as_str() {
+                            "<=" => Rel::Le,
+                            "<" => Rel::Lt,
+                            "=" => Rel::Eq,
+                            other => panic!("unexpected relation {other}"),
+                        };
+                        let terms: Vec<Sexp> = match &cmp[1] {
+                            Sexp::List(s) if matches!(&s[0], Sexp::Atom(p) if p == "+") => {
+                                s[1..].to_vec()
+                            }
+                            e if constant(e).is_some_and(|c| c.is_zero()) => Vec::new(),
+                            e => vec![e.clone()],
+                        };
+                        let coeffs = terms
+                            .iter()
+                            .map(|t| {
+                                let (c, v) = term(t);
+                                let i = out.symbols.iter().position(|s| *s == v);
+                                (i.expect("a declared symbol"), c)
+                            })
+                            .collect();
+                        let rhs = constant(&cmp[2]).expect("a constant right-hand side");
+                        out.rows.push(Row { coeffs, rel, rhs });
+                    }
+                    _ => {}
+                }
+            }
+            out
+        }
+    }
+
+    /// Each row read back is the row written, multiplied by one positive
+    /// factor (1 except over the integers).
+    fn assert_reads_back(q: &Question, sat: bool) {
+        let text = script(q, sat, "subject\nliterals");
+        let back = reader::read(&text);
+        assert_eq!(back.logic, logic(q), "{text}");
+        assert_eq!(back.status, if sat { "sat" } else { "unsat" });
+        assert_eq!(back.integer, q.integer, "{text}");
+        let syms: Vec<String> = symbols(q).into_iter().map(|(s, _)| s).collect();
+        assert_eq!(back.symbols, syms);
+        assert_eq!(back.rows.len(), q.rows.len(), "{text}");
+        for (got, want) in back.rows.iter().zip(&q.rows) {
+            let nonzero: Vec<&(usize, Rational)> =
+                want.coeffs.iter().filter(|(_, c)| !c.is_zero()).collect();
+            assert_eq!(got.rel, want.rel, "{text}");
+            assert_eq!(got.coeffs.len(), nonzero.len(), "{text}");
+            let factor = match nonzero.first() {
+                Some((_, c)) => &got.coeffs[0].1 / c,
+                None if want.rhs.is_zero() => Rational::one(),
+                None => &got.rhs / &want.rhs,
+            };
+            assert!(factor.is_positive(), "{text}");
+            if logic(q) != "QF_LIA" {
+                assert!(factor.is_one(), "{text}");
+            }
+            for ((gi, gc), (wi, wc)) in got.coeffs.iter().zip(&nonzero) {
+                assert_eq!((gi, gc), (wi, &(wc * &factor)), "{text}");
+            }
+            assert_eq!(got.rhs, &want.rhs * &factor, "{text}");
+        }
+    }
+
+    #[test]
+    fn scripts_read_back_into_the_same_rows() {
+        let thirds = reals(
+            &["x", "y", "z"],
+            vec![
+                row(&[(0, r(1, 3)), (2, r(-2, 7))], Rel::Lt, r(-1, 3)),
+                row(&[(1, r(5, 1)), (0, r(0, 1))], Rel::Eq, r(0, 1)),
+                row(&[], Rel::Le, r(3, 2)),
+                row(&[(2, r(-1, 1))], Rel::Le, r(10, 1)),
+            ],
+        );
+        assert_reads_back(&thirds, true);
+        assert_reads_back(&thirds, false);
+        let quoted = reals(
+            &["x'", "true", "a b"],
+            vec![row(
+                &[(0, r(1, 1)), (1, r(1, 1)), (2, r(-1, 1))],
+                Rel::Lt,
+                r(1, 1),
+            )],
+        );
+        assert_reads_back(&quoted, true);
+        let ints = Question {
+            vars: vec!["n".into(), "m".into()],
+            integer: vec![true, true],
+            rows: vec![
+                row(&[(0, r(1, 2)), (1, r(-1, 3))], Rel::Le, r(5, 4)),
+                row(&[(1, r(3, 1))], Rel::Eq, r(-3, 5)),
+            ],
+        };
+        assert_reads_back(&ints, false);
+        let mixed = Question {
+            vars: vec!["x".into(), "k".into()],
+            integer: vec![false, true],
+            rows: vec![row(&[(0, r(-4, 3)), (1, r(2, 1))], Rel::Lt, r(-7, 2))],
+        };
+        assert_reads_back(&mixed, true);
+    }
+}
