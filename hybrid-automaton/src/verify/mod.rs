@@ -139,6 +139,7 @@ mod jumps;
 mod lp;
 mod sat;
 mod skeleton;
+pub mod smtlib;
 mod termination;
 mod time;
 mod witness;
