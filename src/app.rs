@@ -17,6 +17,7 @@ use crate::replay::{self, ReplayError};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::verify::{self, VerifyOptions};
 use nalgebra::{Vector3, Vector4};
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -471,6 +472,12 @@ fn campaign_outcome(report: &CampaignReport, json: bool) -> Result<Outcome, AppE
 
 /// `campaign merge`: combines the JSON reports of every shard of one
 /// campaign into the one an unsharded run gives.
+///
+/// Refuses (naming the file, or the shard whose report is absent) a file
+/// that does not read or parse, two files of one shard, files of different
+/// splits, a shard report that covers fewer or more paths than its slice
+/// (a partial report), and a shard set with a shard missing: a merged
+/// report is printed only when every shard is there exactly once.
 pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError> {
     if files.is_empty() {
         return Err(AppError::BadInput(
@@ -478,6 +485,8 @@ pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError
         ));
     }
     let mut reports = Vec::with_capacity(files.len());
+    let mut by_shard: BTreeMap<u64, &PathBuf> = BTreeMap::new();
+    let mut split: Option<(campaign::Shard, &PathBuf)> = None;
     for f in files {
         let text = std::fs::read_to_string(f).map_err(|e| {
             AppError::BadInput(format!("{}: cannot read the report: {e}", f.display()))
@@ -489,7 +498,60 @@ pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError
                 hybrid_automaton::text::one_line(&e.to_string())
             ))
         })?;
+        let shard = r.header.shard.unwrap_or_default();
+        match split {
+            None => split = Some((shard, f)),
+            Some((s0, f0)) if s0.count != shard.count => {
+                return Err(AppError::BadInput(format!(
+                    "{}: shard {shard} of a split in {}, but {} is shard {s0} of a split in {}",
+                    f.display(),
+                    shard.count,
+                    f0.display(),
+                    s0.count
+                )));
+            }
+            Some(_) => {}
+        }
+        if let Some(other) = by_shard.insert(shard.index, f) {
+            return Err(AppError::BadInput(format!(
+                "{}: shard {shard} is also {}: give each shard once",
+                f.display(),
+                other.display()
+            )));
+        }
+        let slice = shard.range(r.header.paths);
+        let expected = slice.end - slice.start;
+        if r.header.paths_run != expected {
+            return Err(AppError::BadInput(format!(
+                "{}: shard {shard} is partial: it covers {} paths, its slice has {expected}",
+                f.display(),
+                r.header.paths_run
+            )));
+        }
+        if let Some((m, t)) = r.controllers.iter().find(|(_, t)| t.paths != expected) {
+            return Err(AppError::BadInput(format!(
+                "{}: shard {shard} is partial: controller {} ran {} paths, its slice has {expected}",
+                f.display(),
+                m.name(),
+                t.paths
+            )));
+        }
         reports.push(r);
+    }
+    if let Some((s0, _)) = split {
+        let missing: Vec<String> = (1..=s0.count)
+            .filter(|k| !by_shard.contains_key(k))
+            .map(|k| format!("{k}/{}", s0.count))
+            .collect();
+        if !missing.is_empty() {
+            return Err(AppError::BadInput(format!(
+                "campaign merge: shard {} missing (no report of it among the {} files given); \
+                 run it again with --shard and merge all {} reports",
+                missing.join(", "),
+                files.len(),
+                s0.count
+            )));
+        }
     }
     campaign_outcome(&CampaignReport::merge(&reports)?, json)
 }
