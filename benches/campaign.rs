@@ -11,14 +11,22 @@
 //!
 //! Paths per second is 1000 divided by the time per iteration. Each
 //! campaign's outcome is printed once before the measurements.
+//!
+//! Group `merge`: `campaign merge --json` (`app::campaign_merge`: read,
+//! parse and check every shard file, merge, print the JSON report) over
+//! the 8, 64 and 512 shard reports of one campaign of 2,048 paths of 20
+//! targets (seed 1, default controller), written once to a temporary
+//! directory; the merged report is checked against the unsharded one
+//! before it is measured.
 
 use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use hybrid_robot::app;
 use hybrid_robot::arm::DeformableArm;
 use hybrid_robot::campaign::{
-    CampaignReport, CampaignSettings, PathKind, PathResult, generate_path, kind_of, run_campaign,
-    run_path,
+    CampaignReport, CampaignSettings, PathKind, PathResult, Shard, generate_path, kind_of,
+    run_campaign, run_path,
 };
 use hybrid_robot::controller::{ControllerMode, KfMode, build_automaton};
 use rayon::prelude::*;
@@ -129,5 +137,64 @@ fn bench_campaign(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_campaign);
+/// Paths of the campaign whose shards the `merge` group merges.
+const MERGE_PATHS: u64 = 2048;
+
+fn bench_merge(c: &mut Criterion) {
+    let whole = campaign(&CampaignSettings {
+        paths: MERGE_PATHS,
+        jobs: Some(1),
+        ..settings(ControllerMode::Default)
+    });
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let mut group = c.benchmark_group("merge");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
+    for count in [8u64, 64, 512] {
+        let files: Vec<std::path::PathBuf> = (1..=count)
+            .map(|index| {
+                let r = campaign(&CampaignSettings {
+                    paths: MERGE_PATHS,
+                    jobs: Some(1),
+                    shard: Shard { index, count },
+                    ..settings(ControllerMode::Default)
+                });
+                let f = dir.path().join(format!("{count}-shard-{index}.json"));
+                std::fs::write(&f, serde_json::to_string_pretty(&r).expect("JSON"))
+                    .expect("the shard file is written");
+                f
+            })
+            .collect();
+        let bytes: u64 = files
+            .iter()
+            .map(|f| std::fs::metadata(f).expect("written").len())
+            .sum();
+        let merged = app::campaign_merge(&files, true).expect("the shards merge");
+        let merged: CampaignReport = serde_json::from_str(&merged.stdout).expect("a report");
+        assert_eq!(
+            merged.controllers.keys().collect::<Vec<_>>(),
+            whole.controllers.keys().collect::<Vec<_>>()
+        );
+        assert_eq!(merged.header.paths_run, whole.header.paths_run);
+        assert_eq!(merged.unexpected, whole.unexpected);
+        assert_eq!(merged.edges_never_taken, whole.edges_never_taken);
+        println!(
+            "merge: {count} shard files of a {MERGE_PATHS}-path campaign, {:.1} KiB in all",
+            bytes as f64 / 1024.0
+        );
+        group.bench_function(format!("campaign merge {count} shard files"), |b| {
+            b.iter(|| {
+                app::campaign_merge(&files, true)
+                    .expect("the shards merge")
+                    .stdout
+                    .len()
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_campaign, bench_merge);
 criterion_main!(benches);
