@@ -25,8 +25,8 @@
 #
 # A failure drill: with HYBRID_ROBOT_SLURM_KILL_TASK=K in the task's
 # environment (sbatch --export=ALL,HYBRID_ROBOT_SLURM_KILL_TASK=K), task K
-# kills its campaign process with SIGKILL while it runs and fails as a
-# killed task does.
+# kills its campaign process with SIGKILL as soon as it started it, and
+# fails as a killed task does.
 #SBATCH --job-name=hr-campaign
 #SBATCH --ntasks=1
 set -euo pipefail

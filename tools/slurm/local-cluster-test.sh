@@ -12,7 +12,8 @@
 # 2. submits it through tools/slurm/submit.sh as an array of 8 shards and
 #    the merge that depends on it, waits (time limit), and checks that
 #    merged.json equals the unsharded report but for wall times;
-# 3. submits it again with task 3 killed (SIGKILL while it runs): checks
+# 3. submits it again with task 3 killed (SIGKILL to its campaign process
+#    right after its start): checks
 #    that the task failed, that Slurm cancelled the merge that depended on
 #    it, that the merge run by hand refuses with exit 2 naming shard 3/8 and
 #    writes nothing, and that re-running shard 3 alone (`submit.sh rerun`,
@@ -176,7 +177,14 @@ same "$out/merged.json" "$tmp/whole.json" || { say "merged report differs from t
 last=$(cat "$out"/.time-* | awk 'BEGIN { m = 0 } { if ($3 > m) m = $3 } END { printf "%.6f", m }')
 array_s=$(jq -n "$last - $submitted")
 ratio=$(jq -n "$single / $array_s" | xargs printf %.2f)
-say "array of $SHARDS: $paths paths in $(printf %.2f "$array_s") s from submission; merged.json equals the unsharded report"
+# Each task's own rate (its paths over its run, process start included) on
+# the one CPU Slurm gave it, and the time Slurm added around the tasks.
+per_task=$(for k in $(seq "$SHARDS"); do
+    read -r _ a b <"$out/.time-$k"
+    echo "$(jq ".header.paths_run / ($b - $a)" "$out/shard-$k.json")"
+done | awk '{ s += $1 } END { printf "%.0f", s / NR }')
+busy=$(cat "$out"/.time-* | awk '{ s += $3 - $2 } END { printf "%.2f", s }')
+say "array of $SHARDS: $paths paths in $(printf %.2f "$array_s") s from submission (tasks busy $busy s in all on 2 CPUs, $per_task paths/s per task on 1 CPU); merged.json equals the unsharded report"
 
 # 3. Task 3 killed, the merge refused, shard 3 re-run, the merge again.
 out="$tmp/killed"
