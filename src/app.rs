@@ -545,10 +545,11 @@ pub fn campaign_merge(files: &[PathBuf], json: bool) -> Result<Outcome, AppError
             .collect();
         if !missing.is_empty() {
             return Err(AppError::BadInput(format!(
-                "campaign merge: shard {} missing (no report of it among the {} files given); \
-                 run it again with --shard and merge all {} reports",
+                "campaign merge: shard {} missing ({} of {} shard reports given); \
+                 run it again with --shard and merge all {}",
                 missing.join(", "),
-                files.len(),
+                by_shard.len(),
+                s0.count,
                 s0.count
             )));
         }

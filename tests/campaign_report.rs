@@ -292,10 +292,13 @@ fn merge_refuses_reports_that_do_not_make_one_campaign() {
     }
     fs::write(d.join("junk.json"), "{\"x\": 1}").unwrap();
     for (files, message) in [
-        (&["a.json"][..], "error: merge: shards missing: 2/2\n"),
+        (
+            &["a.json"][..],
+            "error: campaign merge: shard 2/2 missing (1 of 2 shard reports given); run it again with --shard and merge all 2\n",
+        ),
         (
             &["a.json", "a.json", "b.json"],
-            "error: merge: shard 1/2 is given twice\n",
+            "error: a.json: shard 1/2 is also a.json: give each shard once\n",
         ),
         (
             &["a.json", "other.json"],
