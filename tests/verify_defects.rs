@@ -64,8 +64,9 @@ fn header(file: &Path) -> Expectation {
     }
     e.exit = exit.unwrap_or_else(|| panic!("{}: no `# expect-exit:` line", file.display()));
     e.defect = defect.unwrap_or_else(|| panic!("{}: no `# defect:` line", file.display()));
+    let contradicts = if e.defect { e.exit == 0 } else { e.exit == 1 };
     assert!(
-        !(e.defect && e.exit == 0) && !(!e.defect && e.exit == 1),
+        !contradicts,
         "{}: a model with defect: {} cannot expect exit {}",
         file.display(),
         if e.defect { "yes" } else { "no" },
