@@ -42,11 +42,12 @@
 //! assignments with the declared relations linked to its atoms, cutting a
 //! branch as soon as the formula, a relation, or the LP on the linear
 //! literals assigned so far rules it out. The linear literals are decided
-//! by an LP up to [`VerifyConfig::lp_tolerance`] (default `1e-7`, a
-//! Euclidean distance in the units of the state, each constraint being
-//! normalised): a strict inequality counts as satisfiable only with a
-//! margin above it, so a set thinner than the tolerance counts as empty,
-//! and a pass means "no state with that margin", not more. For opaque
+//! exactly: a float LP searches, and an answer stands only with a
+//! certificate checked in rational arithmetic by
+//! [`certificate::check`](crate::certificate::check) (a rational point for
+//! "a state", Farkas or Motzkin multipliers for "none"), so a strict set
+//! however thin is not empty; a literal set without a checked certificate
+//! is undecided and the check resting on it unverified. For opaque
 //! atoms a concrete search over states drawn from the `proptest` strategies
 //! given to [`VerifyOptions::search`] looks for a state realising each
 //! symbolic witness. Jumps through an affine reset into a linear invariant
@@ -56,13 +57,12 @@
 //!
 //! # Witnesses
 //!
-//! Every point printed has been re-evaluated with the model's own atom
-//! evaluation ([`LinearConstraint::holds`](crate::automaton::LinearConstraint::holds)
-//! and the opaque predicates) before it is stored. An LP point is first
-//! moved onto the constraints it nearly meets with equality (projected on
-//! their intersection) and then by single units in the last place until it
-//! satisfies every constraint as evaluated ([`Realisation::exact`]); one
-//! that still misses is marked `exact: false` with its largest
+//! Every point printed has been re-evaluated before it is stored. An LP
+//! point is exact ([`Realisation::exact`]) only when every linear literal
+//! holds at a rational point in exact arithmetic (the LP point taken
+//! exactly, or projected exactly onto the closed literals active there);
+//! [`Realisation::rational`] holds that point, `point` its nearest doubles.
+//! One that still misses is marked `exact: false` with its largest
 //! [`Violation`], and the check's summary says so. Points print and
 //! serialise by variable name (`x = -100, t = 120`; in JSON an object keyed
 //! by name), with Rust's shortest round-trip formatting, so the printed
@@ -72,16 +72,18 @@
 //!
 //! - [`Verdict::Fail`]: refuted, with a witness. For linear formulas the
 //!   witness is an exact point; a linear overlap, gap or jump that the LP
-//!   sees within its tolerance but that no exact point shows is
+//!   suggests but that no checked rational point shows is
 //!   [`Verdict::Unverified`] instead. For opaque atoms, a symbolic overlap
 //!   or gap that the search did not realise is still a failure (only a
 //!   relation can rule it out), and its witness says `exact: false`.
-//! - [`Verdict::Pass`]: no witness exists (up to the LP tolerance above);
+//! - [`Verdict::Pass`]: no witness exists (each linear question answered
+//!   with checked multipliers);
 //!   for dead edges, the guard was shown to hold at a re-evaluated state.
 //! - [`Verdict::ResolvedByPriority`]: guards overlap only between edges of
 //!   different priorities; the executor takes the higher one.
 //! - [`Verdict::Unverified`]: neither shown (opaque resets or atoms the
-//!   search could not decide, a tolerance-only LP result, too many atoms).
+//!   search could not decide, a linear question without a checked
+//!   certificate, too many atoms).
 //!
 //! Relations prune a search when they share atoms with its formula
 //! (directly or through other relations). Linear atoms of unrelated
@@ -282,8 +284,8 @@ pub enum Concrete {
     /// model evaluates it.
     Point,
     /// Every atom involved is linear, but no point was found that satisfies
-    /// them all as evaluated: the LP saw the set only within its tolerance
-    /// (a set thinner than the tolerance, or an undecided solve).
+    /// them all in exact arithmetic: the LP's word was not backed by a
+    /// checked certificate (an undecided question).
     Inexact,
     /// A state drawn from the search strategies realises it (`Debug` text).
     Found {
@@ -966,7 +968,7 @@ pub fn dead_edges<Q: Mode, X: 'static>(
 }
 
 /// What the checks can see in `aut`: printed at the head of the report.
-fn notes<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, config: &VerifyConfig) -> Vec<String> {
+fn notes<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, _config: &VerifyConfig) -> Vec<String> {
     use crate::automaton::AtomKind;
     let total = aut.atoms.len();
     let linear = aut
@@ -981,11 +983,10 @@ fn notes<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, config: &VerifyConfig) -> Vec<
         ));
     } else if linear > 0 {
         out.push(format!(
-            "{linear} of {total} atoms are linear over ({}): decided by LP, strict inequalities \
-             counting only with a margin above {:e} (lp_tolerance); every point printed is \
-             re-evaluated and marked exact or not",
+            "{linear} of {total} atoms are linear over ({}): searched by LP and decided only by \
+             a certificate checked in exact arithmetic (a rational point, or Farkas \
+             multipliers); a point printed is exact only when so checked",
             aut.variables().join(", "),
-            config.lp_tolerance
         ));
     }
     let flowing: Vec<Q> = aut.modes().collect();
