@@ -265,13 +265,22 @@ pub const VERIFY_CASES: u32 = 2_000;
 /// [`Status::VerifyFailed`] when a check fails.
 ///
 /// Concrete search: [`VERIFY_CASES`] controller states per witness.
-pub fn verify(json: bool, spec_file: Option<&Path>) -> Result<Outcome, AppError> {
+pub fn verify(
+    json: bool,
+    spec_file: Option<&Path>,
+    certificates: Option<&Path>,
+) -> Result<Outcome, AppError> {
     let aut = automaton(spec_file)?;
     // The opaque atoms' symbolic witnesses are searched for concrete states
     // (and the relations, if any, for counterexamples) over drawn controller
     // states; the search is seeded, so the report is reproducible.
-    let opts = VerifyOptions::new().search(crate::controller::sampling::kf_state(), VERIFY_CASES);
+    let opts = VerifyOptions::new()
+        .search(crate::controller::sampling::kf_state(), VERIFY_CASES)
+        .collect_questions(certificates.is_some());
     let report = verify::verify(&aut, &opts);
+    if let Some(dir) = certificates {
+        write_certificates(dir, &report.questions)?;
+    }
     let stdout = if json {
         let mut s = serde_json::to_string_pretty(&report.to_json())
             .map_err(|e| AppError::BadInput(format!("cannot print the report: {e}")))?;
@@ -287,6 +296,96 @@ pub fn verify(json: bool, spec_file: Option<&Path>) -> Result<Outcome, AppError>
             crate::verify::Standing::Proved => Status::Ok,
             crate::verify::Standing::Failed => Status::VerifyFailed,
             crate::verify::Standing::Unverified => Status::VerifyUnverified,
+        },
+    })
+}
+
+// ------------------------------------------------------------ certificates
+
+/// Writes each question `verify` decided (answered sat or unsat) into
+/// `dir` as `q00001.json` …, with its answer and certificate, all files or
+/// none; returns how many.
+pub fn write_certificates(
+    dir: &Path,
+    decided: &[hybrid_automaton::certificate::Decided],
+) -> Result<usize, AppError> {
+    use hybrid_automaton::certificate::Answer;
+    let mut files = Vec::new();
+    for d in decided.iter().filter(|d| d.answer != Answer::Unknown) {
+        let mut text = serde_json::to_vec_pretty(d)
+            .map_err(|e| AppError::BadInput(format!("cannot write a certificate: {e}")))?;
+        text.push(b'\n');
+        files.push((format!("q{:05}.json", files.len() + 1), text));
+    }
+    let borrowed: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, c)| (n.as_str(), c.as_slice()))
+        .collect();
+    crate::output::write_files(dir, &borrowed)?;
+    Ok(files.len())
+}
+
+/// `check-certificates DIR`: re-checks every `*.json` file of `dir` with
+/// the float-free checker; [`Status::VerifyFailed`] when one fails, a
+/// [`AppError::BadInput`] naming the file when one cannot be read.
+pub fn check_certificates(dir: &Path) -> Result<Outcome, AppError> {
+    use hybrid_automaton::certificate::{Answer, Decided, check};
+    let entries = std::fs::read_dir(dir).map_err(|e| {
+        AppError::BadInput(format!("{}: cannot read the directory: {e}", dir.display()))
+    })?;
+    let mut paths = Vec::new();
+    for e in entries {
+        let e = e.map_err(|e| AppError::BadInput(format!("{}: {e}", dir.display())))?;
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "json") {
+            paths.push(p);
+        }
+    }
+    paths.sort();
+    let mut failed = Vec::new();
+    for p in &paths {
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| AppError::BadInput(format!("{}: cannot read: {e}", p.display())))?;
+        let d: Decided = serde_json::from_str(&text).map_err(|e| {
+            AppError::BadInput(format!(
+                "{}:{}: not a certificate: {e}",
+                p.display(),
+                e.line()
+            ))
+        })?;
+        let verdict = match &d.certificate {
+            None => Err("no certificate".to_string()),
+            Some(c) => match check(&d.question, c) {
+                Ok(a) if a == d.answer => Ok(()),
+                Ok(a) => Err(format!(
+                    "the certificate shows {a:?}, the file says {:?}",
+                    d.answer
+                )),
+                Err(e) => Err(e.to_string()),
+            },
+        };
+        if d.answer == Answer::Unknown {
+            failed.push(format!("{}: answer unknown", p.display()));
+        } else if let Err(why) = verdict {
+            failed.push(format!("{}: {why}", p.display()));
+        }
+    }
+    let mut stdout = String::new();
+    for f in &failed {
+        stdout.push_str(&format!("FAILED {f}\n"));
+    }
+    stdout.push_str(&format!(
+        "{} certificates checked, {} failed\n",
+        paths.len(),
+        failed.len()
+    ));
+    Ok(Outcome {
+        stdout,
+        stderr: None,
+        status: if failed.is_empty() {
+            Status::Ok
+        } else {
+            Status::VerifyFailed
         },
     })
 }
@@ -953,7 +1052,11 @@ fn sx_header(args: &SxArgs, m: &hybrid_automaton::sx::SxModel) -> String {
 }
 
 /// `verify FILE.xml`: the verifier's report on the imported automaton.
-pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
+pub fn verify_sx(
+    args: &SxArgs,
+    json: bool,
+    certificates: Option<&Path>,
+) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
     let step = hybrid_automaton::sx::simulate::step_of(&m);
     let (aut, _) = m
@@ -977,7 +1080,11 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
             b.iter().map(|&(lo, hi)| lo..=hi).collect();
         opts = opts.search(ranges, VERIFY_CASES);
     }
+    let opts = opts.collect_questions(certificates.is_some());
     let report = verify::verify(&aut, &opts);
+    if let Some(dir) = certificates {
+        write_certificates(dir, &report.questions)?;
+    }
     let stdout = if json {
         let mut v = report.to_json();
         if let Some(o) = v.as_object_mut() {

@@ -95,6 +95,21 @@ enum Command {
         /// resets as spec/kinematic-free.toml) instead of the shipped one.
         #[arg(long, value_name = "FILE", hide = true)]
         spec: Option<PathBuf>,
+        /// Also write every question the exact decision procedure answered
+        /// (sat or unsat) into DIR, one JSON file each with its answer and
+        /// certificate (check them with `check-certificates DIR`).
+        #[arg(long, value_name = "DIR")]
+        certificates: Option<PathBuf>,
+    },
+    /// Re-check every certificate file (`*.json`) in DIR with the float-free
+    /// checker.
+    ///
+    /// Prints `N certificates checked, M failed`; exit 0 when all pass, 1
+    /// when one fails, 2 when a file cannot be read.
+    CheckCertificates {
+        /// The directory `verify --certificates DIR` wrote.
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
     },
     /// Run many random paths in parallel and report success rates.
     ///
@@ -371,9 +386,20 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             cfg,
             system,
             json,
+            certificates,
             ..
-        } => app::verify_sx(&sx_args(xml, cfg, system, set)?, json),
-        Command::Verify { json, spec, .. } => app::verify(json, spec.as_deref()),
+        } => app::verify_sx(
+            &sx_args(xml, cfg, system, set)?,
+            json,
+            certificates.as_deref(),
+        ),
+        Command::Verify {
+            json,
+            spec,
+            certificates,
+            ..
+        } => app::verify(json, spec.as_deref(), certificates.as_deref()),
+        Command::CheckCertificates { dir } => app::check_certificates(&dir),
         Command::Campaign(c) => match (c.merge, c.flags.replay, c.flags.kind) {
             (Some(CampaignSub::Merge { files, json }), _, _) => app::campaign_merge(&files, json),
             (None, Some(seed), Some(kind)) => app::campaign_replay(&ReplayArgs {

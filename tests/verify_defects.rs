@@ -127,3 +127,87 @@ fn every_defect_model_gets_the_verdict_its_truth_demands() {
         wrong.join("\n")
     );
 }
+
+#[test]
+fn every_defect_models_certificates_check() {
+    let all = fixtures();
+    let mut wrong = Vec::new();
+    let mut written = 0;
+    for (i, e) in all.iter().enumerate() {
+        let dir = std::env::temp_dir().join(format!(
+            "hybrid-robot-defect-certs-{}-{i}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        let file = e.file.to_str().unwrap();
+        let mut args = vec!["verify", file, "--certificates", dir.to_str().unwrap()];
+        args.extend(e.args.iter().map(String::as_str));
+        let ran = hybrid_robot_here(&args);
+        let name = e.file.file_name().unwrap().to_string_lossy().to_string();
+        if ran.code != Some(e.exit) {
+            wrong.push(format!(
+                "{name}: verify --certificates exit {:?}: {}",
+                ran.code, ran.stderr
+            ));
+            continue;
+        }
+        let n = std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0);
+        written += n;
+        let checked = hybrid_robot_here(&["check-certificates", dir.to_str().unwrap()]);
+        let want = format!("{n} certificates checked, 0 failed");
+        if checked.code != Some(0) || !checked.stdout.contains(&want) {
+            wrong.push(format!(
+                "{name}: check-certificates exit {:?}, expected `{want}`:\n{}{}",
+                checked.code, checked.stdout, checked.stderr
+            ));
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    assert!(written > 0, "no fixture wrote a certificate");
+}
+
+#[test]
+fn a_tampered_certificate_is_caught_and_a_broken_file_named() {
+    let dir = std::env::temp_dir().join(format!("hybrid-robot-tampered-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let model =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/defects/thin_overlap_control.toml");
+    let ran = hybrid_robot_here(&[
+        "verify",
+        model.to_str().unwrap(),
+        "--certificates",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(ran.code, Some(0), "{}{}", ran.stdout, ran.stderr);
+    // Turn one "no point" certificate's multipliers into zeros: no longer a proof.
+    let mut tampered = false;
+    for f in std::fs::read_dir(&dir).unwrap() {
+        let p = f.unwrap().path();
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        if let Some(m) = v["certificate"]["farkas"]["multipliers"].as_array_mut() {
+            for y in m.iter_mut() {
+                *y = serde_json::json!("0");
+            }
+            std::fs::write(&p, serde_json::to_string(&v).unwrap()).unwrap();
+            tampered = true;
+            break;
+        }
+    }
+    assert!(tampered, "no Farkas certificate to tamper with");
+    let checked = hybrid_robot_here(&["check-certificates", dir.to_str().unwrap()]);
+    assert_eq!(checked.code, Some(1), "{}", checked.stdout);
+    assert!(checked.stdout.contains(", 1 failed"), "{}", checked.stdout);
+    // An unreadable file: exit 2, naming it.
+    let bad = dir.join("zz_broken.json");
+    std::fs::write(&bad, "{ not json").unwrap();
+    let checked = hybrid_robot_here(&["check-certificates", dir.to_str().unwrap()]);
+    assert_eq!(checked.code, Some(2), "{}", checked.stdout);
+    assert!(
+        checked.stderr.contains("zz_broken.json"),
+        "{}",
+        checked.stderr
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
