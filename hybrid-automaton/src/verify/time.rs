@@ -371,16 +371,19 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
             &all_ints,
             ctx.opts.config.lp_tolerance,
         ) {
-            let x0 = p[..d].to_vec();
-            if confirm_forever(ctx, cycle, &x0, d) {
-                return Zero::Forever(x0);
-            }
-            // The LP point may sit a rounding off a face: try it made exact.
-            let exact = make_exact(&with_fix, p);
-            if exact.worst.is_none() {
-                let x0 = exact.point[..d].to_vec();
-                if confirm_forever(ctx, cycle, &x0, d) {
-                    return Zero::Forever(x0);
+            // The LP point may sit a rounding off the fixed point: run the
+            // cycle from it a few times and keep a state that comes back
+            // exactly.
+            // It may also sit a rounding off a face: try it made exact too.
+            let exact = make_exact(&with_fix, p.clone());
+            for start in [p, exact.point] {
+                let mut x = start[..d].to_vec();
+                for _ in 0..4 {
+                    match run_cycle(ctx, cycle, &x, d) {
+                        Some(y) if y == x => return Zero::Forever(x),
+                        Some(y) => x = y,
+                        None => break,
+                    }
                 }
             }
             why = "the LP sees the cycle return to its state at one instant, but the model's evaluation does not confirm it".into();
@@ -395,15 +398,15 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
     }
 }
 
-/// Runs the cycle from `x0` on floats with the model's own evaluation:
-/// each edge is one of the highest-priority enabled ones, each target
-/// invariant holds after the reset, and the state comes back to `x0`.
-fn confirm_forever<Q: Mode, X: 'static>(
+/// Runs the cycle from `x0` on floats with the model's own evaluation: the
+/// state after it, when each edge is one of the highest-priority enabled
+/// ones and each invariant holds; `None` when the cycle cannot be taken.
+fn run_cycle<Q: Mode, X: 'static>(
     ctx: &Context<'_, Q, X>,
     cycle: &[u32],
     x0: &[f64],
     d: usize,
-) -> bool {
+) -> Option<Vec<f64>> {
     let aut = ctx.aut;
     let holds = |e: &Expr, x: &[f64]| -> Option<bool> {
         eval3(e, &mut |a| linear(aut, a).map(|c| c.holds(x)))
@@ -413,25 +416,25 @@ fn confirm_forever<Q: Mode, X: 'static>(
         let (s, t) = ends(aut, e);
         let src = &aut.graph[NodeIndex::new(s)];
         if holds(&src.invariant_expr, &x) != Some(true) {
-            return false;
+            return None;
         }
         let rec = aut.edge_rec(e);
         if holds(&rec.expr, &x) != Some(true) {
-            return false;
+            return None;
         }
         for &o in &src.out {
             let other = aut.edge_rec(o);
             if o != e && other.priority > rec.priority && holds(&other.expr, &x) != Some(false) {
-                return false;
+                return None;
             }
         }
         let Some(rows) = reset_rows(aut, e, d) else {
-            return false;
+            return None;
         };
         let mut y = vec![0.0; d];
         for (j, row) in rows.iter().enumerate() {
             let Some((r, off)) = row else {
-                return false;
+                return None;
             };
             y[j] = r.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>() + off;
         }
@@ -442,10 +445,10 @@ fn confirm_forever<Q: Mode, X: 'static>(
         x = y;
         let tgt = &aut.graph[NodeIndex::new(t)];
         if holds(&tgt.invariant_expr, &x) != Some(true) {
-            return false;
+            return None;
         }
     }
-    x == x0
+    Some(x)
 }
 
 /// The Zeno check over every simple cycle.
