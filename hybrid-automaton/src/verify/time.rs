@@ -53,6 +53,13 @@ const MAX_CUBES: usize = 4096;
 /// Most nodes of one deadlock search.
 const MAX_NODES: usize = 20_000;
 
+/// One affine row of a reset, `(coefficients, offset)`, or `None` when the
+/// row is not known as affine data.
+type Row = Option<(Vec<f64>, f64)>;
+
+/// A deadlock point and the constraints it satisfies.
+type Found = Option<(Vec<f64>, Vec<LinearConstraint>)>;
+
 /// A cube: literals `(atom, value)`.
 type Cube = Vec<(u32, bool)>;
 
@@ -152,7 +159,7 @@ fn reset_rows<Q: Mode, X>(
     aut: &crate::automaton::HybridAutomaton<Q, X>,
     e: u32,
     d: usize,
-) -> Option<Vec<Option<(Vec<f64>, f64)>>> {
+) -> Option<Vec<Row>> {
     let r = &aut.edge_rec(e).reset;
     if r.is_identity() {
         return Some(
@@ -181,10 +188,10 @@ fn reset_rows<Q: Mode, X>(
     )
 }
 
-fn linear<'a, Q: Mode, X>(
-    aut: &'a crate::automaton::HybridAutomaton<Q, X>,
+fn linear<Q: Mode, X>(
+    aut: &crate::automaton::HybridAutomaton<Q, X>,
     a: u32,
-) -> Option<&'a LinearConstraint> {
+) -> Option<&LinearConstraint> {
     match &aut.atoms[a as usize].sem {
         AtomSem::Linear(c) => Some(c),
         AtomSem::Opaque(_) => None,
@@ -428,9 +435,7 @@ fn run_cycle<Q: Mode, X: 'static>(
                 return None;
             }
         }
-        let Some(rows) = reset_rows(aut, e, d) else {
-            return None;
-        };
+        let rows = reset_rows(aut, e, d)?;
         let mut y = vec![0.0; d];
         for (j, row) in rows.iter().enumerate() {
             let Some((r, off)) = row else {
@@ -926,7 +931,7 @@ fn map_deadlock<Q: Mode, X: 'static>(
     guards: &[&Expr],
     flow: &AffineFlow,
     ints: &[usize],
-) -> (Option<(Vec<f64>, Vec<LinearConstraint>)>, Option<String>) {
+) -> (Found, Option<String>) {
     let aut = ctx.aut;
     let dim = flow.b.len();
     let mut before = vec![match dnf(region, true) {
@@ -1108,7 +1113,7 @@ fn pair_takes_time<Q: Mode, X: 'static>(
     };
     'var: for j in 0..d {
         let rate = flow.b[j];
-        if !(rate > 0.0) || flow.a[j].iter().any(|&v| v != 0.0) {
+        if rate.is_nan() || rate <= 0.0 || flow.a[j].iter().any(|&v| v != 0.0) {
             continue;
         }
         let Some(Some((r, c))) = rows.get(j) else {
