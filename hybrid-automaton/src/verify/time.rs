@@ -1360,7 +1360,9 @@ mod tests {
         let Some(Witness::Deadlock { point, .. }) = d.witnesses.first() else {
             panic!("no witness: {d}");
         };
-        assert_eq!(point.get("x0"), Some(10.0));
+        // On the boundary x = 10 as the model evaluates `==`, inside `x <= 10`.
+        let x = point.get("x0").unwrap();
+        assert!(x <= 10.0 && (x - 10.0).abs() <= EQ_TOLERANCE * 11.0, "{x}");
         assert_eq!(r.termination.verdict, Verdict::Fail);
     }
 
