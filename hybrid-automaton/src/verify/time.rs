@@ -53,6 +53,13 @@ const MAX_CUBES: usize = 4096;
 /// Most nodes of one deadlock search.
 const MAX_NODES: usize = 20_000;
 
+/// One affine row of a reset, `(coefficients, offset)`, or `None` when the
+/// row is not known as affine data.
+type Row = Option<(Vec<f64>, f64)>;
+
+/// A deadlock point and the constraints it satisfies.
+type Found = Option<(Vec<f64>, Vec<LinearConstraint>)>;
+
 /// A cube: literals `(atom, value)`.
 type Cube = Vec<(u32, bool)>;
 
@@ -152,7 +159,7 @@ fn reset_rows<Q: Mode, X>(
     aut: &crate::automaton::HybridAutomaton<Q, X>,
     e: u32,
     d: usize,
-) -> Option<Vec<Option<(Vec<f64>, f64)>>> {
+) -> Option<Vec<Row>> {
     let r = &aut.edge_rec(e).reset;
     if r.is_identity() {
         return Some(
@@ -181,10 +188,10 @@ fn reset_rows<Q: Mode, X>(
     )
 }
 
-fn linear<'a, Q: Mode, X>(
-    aut: &'a crate::automaton::HybridAutomaton<Q, X>,
+fn linear<Q: Mode, X>(
+    aut: &crate::automaton::HybridAutomaton<Q, X>,
     a: u32,
-) -> Option<&'a LinearConstraint> {
+) -> Option<&LinearConstraint> {
     match &aut.atoms[a as usize].sem {
         AtomSem::Linear(c) => Some(c),
         AtomSem::Opaque(_) => None,
@@ -371,16 +378,19 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
             &all_ints,
             ctx.opts.config.lp_tolerance,
         ) {
-            let x0 = p[..d].to_vec();
-            if confirm_forever(ctx, cycle, &x0, d) {
-                return Zero::Forever(x0);
-            }
-            // The LP point may sit a rounding off a face: try it made exact.
-            let exact = make_exact(&with_fix, p);
-            if exact.worst.is_none() {
-                let x0 = exact.point[..d].to_vec();
-                if confirm_forever(ctx, cycle, &x0, d) {
-                    return Zero::Forever(x0);
+            // The LP point may sit a rounding off the fixed point: run the
+            // cycle from it a few times and keep a state that comes back
+            // exactly.
+            // It may also sit a rounding off a face: try it made exact too.
+            let exact = make_exact(&with_fix, p.clone());
+            for start in [p, exact.point] {
+                let mut x = start[..d].to_vec();
+                for _ in 0..4 {
+                    match run_cycle(ctx, cycle, &x, d) {
+                        Some(y) if y == x => return Zero::Forever(x),
+                        Some(y) => x = y,
+                        None => break,
+                    }
                 }
             }
             why = "the LP sees the cycle return to its state at one instant, but the model's evaluation does not confirm it".into();
@@ -395,15 +405,15 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
     }
 }
 
-/// Runs the cycle from `x0` on floats with the model's own evaluation:
-/// each edge is one of the highest-priority enabled ones, each target
-/// invariant holds after the reset, and the state comes back to `x0`.
-fn confirm_forever<Q: Mode, X: 'static>(
+/// Runs the cycle from `x0` on floats with the model's own evaluation: the
+/// state after it, when each edge is one of the highest-priority enabled
+/// ones and each invariant holds; `None` when the cycle cannot be taken.
+fn run_cycle<Q: Mode, X: 'static>(
     ctx: &Context<'_, Q, X>,
     cycle: &[u32],
     x0: &[f64],
     d: usize,
-) -> bool {
+) -> Option<Vec<f64>> {
     let aut = ctx.aut;
     let holds = |e: &Expr, x: &[f64]| -> Option<bool> {
         eval3(e, &mut |a| linear(aut, a).map(|c| c.holds(x)))
@@ -413,25 +423,23 @@ fn confirm_forever<Q: Mode, X: 'static>(
         let (s, t) = ends(aut, e);
         let src = &aut.graph[NodeIndex::new(s)];
         if holds(&src.invariant_expr, &x) != Some(true) {
-            return false;
+            return None;
         }
         let rec = aut.edge_rec(e);
         if holds(&rec.expr, &x) != Some(true) {
-            return false;
+            return None;
         }
         for &o in &src.out {
             let other = aut.edge_rec(o);
             if o != e && other.priority > rec.priority && holds(&other.expr, &x) != Some(false) {
-                return false;
+                return None;
             }
         }
-        let Some(rows) = reset_rows(aut, e, d) else {
-            return false;
-        };
+        let rows = reset_rows(aut, e, d)?;
         let mut y = vec![0.0; d];
         for (j, row) in rows.iter().enumerate() {
             let Some((r, off)) = row else {
-                return false;
+                return None;
             };
             y[j] = r.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>() + off;
         }
@@ -442,10 +450,10 @@ fn confirm_forever<Q: Mode, X: 'static>(
         x = y;
         let tgt = &aut.graph[NodeIndex::new(t)];
         if holds(&tgt.invariant_expr, &x) != Some(true) {
-            return false;
+            return None;
         }
     }
-    x == x0
+    Some(x)
 }
 
 /// The Zeno check over every simple cycle.
@@ -923,7 +931,7 @@ fn map_deadlock<Q: Mode, X: 'static>(
     guards: &[&Expr],
     flow: &AffineFlow,
     ints: &[usize],
-) -> (Option<(Vec<f64>, Vec<LinearConstraint>)>, Option<String>) {
+) -> (Found, Option<String>) {
     let aut = ctx.aut;
     let dim = flow.b.len();
     let mut before = vec![match dnf(region, true) {
@@ -1105,7 +1113,7 @@ fn pair_takes_time<Q: Mode, X: 'static>(
     };
     'var: for j in 0..d {
         let rate = flow.b[j];
-        if !(rate > 0.0) || flow.a[j].iter().any(|&v| v != 0.0) {
+        if rate.is_nan() || rate <= 0.0 || flow.a[j].iter().any(|&v| v != 0.0) {
             continue;
         }
         let Some(Some((r, c))) = rows.get(j) else {
@@ -1352,7 +1360,9 @@ mod tests {
         let Some(Witness::Deadlock { point, .. }) = d.witnesses.first() else {
             panic!("no witness: {d}");
         };
-        assert_eq!(point.get("x0"), Some(10.0));
+        // On the boundary x = 10 as the model evaluates `==`, inside `x <= 10`.
+        let x = point.get("x0").unwrap();
+        assert!(x <= 10.0 && (x - 10.0).abs() <= EQ_TOLERANCE * 11.0, "{x}");
         assert_eq!(r.termination.verdict, Verdict::Fail);
     }
 
