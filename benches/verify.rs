@@ -183,7 +183,8 @@ fn bench_verify(c: &mut Criterion) {
     println!("  {exact} of {all} witness points exact");
 
     let forty = forty_atoms();
-    let check = verify::disjointness(&forty, "idle", &lopts);
+    let fopts = VerifyOptions::new();
+    let check = verify::disjointness(&forty, "idle", &fopts);
     println!("disjointness of `{}`: {check}", forty.name());
     assert_eq!(
         check.verdict,
@@ -202,8 +203,25 @@ fn bench_verify(c: &mut Criterion) {
     group.bench_function("linear ring (50 modes x 12 linear atoms)", |b| {
         b.iter(|| verify::verify(black_box(&linear), &lopts).checks.len())
     });
+    // The guard checks alone (each call builds its own context), apart from
+    // the termination analysis that `verify` also runs.
+    group.bench_function(
+        "linear ring guard checks only (disjointness, exhaustiveness, dead edges, jumps)",
+        |b| {
+            b.iter(|| {
+                let aut = black_box(&linear);
+                let mut n = 0;
+                for m in 0..50 {
+                    n += usize::from(verify::disjointness(aut, m, &lopts).verdict.is_failed());
+                    n += usize::from(verify::exhaustiveness(aut, m, &lopts).verdict.is_failed());
+                }
+                n + verify::dead_edges(aut, &lopts).len()
+                    + verify::jump_consistency(aut, &lopts).len()
+            })
+        },
+    );
     group.bench_function("disjointness of 40 linear atoms in one mode", |b| {
-        b.iter(|| verify::disjointness(black_box(&forty), "idle", &lopts).verdict)
+        b.iter(|| verify::disjointness(black_box(&forty), "idle", &fopts).verdict)
     });
     group.finish();
 }

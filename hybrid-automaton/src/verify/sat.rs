@@ -129,12 +129,21 @@ impl Encoding {
     }
 }
 
-/// The LP as the theory: every full assignment's linear literals must have
-/// a common point.
-struct Lp<'c, 'a, Q, X> {
+/// The LP as the theory, on the cases the search reports: of a full
+/// assignment, the shortest prefix (in the atoms' order) on which the
+/// formula is Kleene-true must have linear literals with a common point.
+/// That is the case found (every completion of it satisfies the formula),
+/// and its prefixes are shared by many assignments, so the LP is asked far
+/// less often than of each full assignment.
+struct Lp<'c, 'a, 'f, Q, X> {
     ctx: &'c Context<'a, Q, X>,
-    /// Atom of each boolean that stands for a linear one.
-    linear: Vec<Option<u32>>,
+    main: &'f Formula<'f>,
+    relations: &'f Formula<'f>,
+    order: &'f [u32],
+    position: &'f HashMap<u32, usize>,
+    value: Vec<Option<bool>>,
+    /// Atom of each boolean that stands for one.
+    atom: Vec<Option<u32>>,
     /// Booleans of the atoms, to write learnt clauses.
     var: HashMap<u32, Var>,
     levels: usize,
@@ -145,18 +154,48 @@ struct Lp<'c, 'a, Q, X> {
     clause: Vec<Lit>,
 }
 
-impl<Q: Mode, X: 'static> Theory for Lp<'_, '_, Q, X> {
+impl<Q: Mode, X: 'static> Lp<'_, '_, '_, Q, X> {
+    /// The length of the shortest prefix of `value` (in the atoms' order)
+    /// on which the formula is Kleene-true (all of it at worst).
+    fn cube_length(&self, value: &mut [Option<bool>]) -> usize {
+        let full: Vec<Option<bool>> = value.to_vec();
+        value.iter_mut().for_each(|v| *v = None);
+        for depth in 0..=self.order.len() {
+            if depth > 0 {
+                value[depth - 1] = full[depth - 1];
+            }
+            let at = |a: u32| self.position.get(&a).and_then(|&p| value[p]);
+            if self.main.eval3(&mut |a| at(a)) == Some(true)
+                && self.relations.eval3(&mut |a| at(a)) == Some(true)
+            {
+                return depth;
+            }
+        }
+        self.order.len()
+    }
+}
+
+impl<Q: Mode, X: 'static> Theory for Lp<'_, '_, '_, Q, X> {
     fn final_check(&mut self, acts: &mut TheoryArg) {
-        let mut key: Vec<(u32, bool)> = acts
-            .model()
+        let mut value = std::mem::take(&mut self.value);
+        value.clear();
+        value.resize(self.order.len(), None);
+        for l in acts.model() {
+            if let Some(Some(a)) = self.atom.get(l.var().idx() as usize)
+                && let Some(&p) = self.position.get(a)
+            {
+                value[p] = Some(l.sign());
+            }
+        }
+        let k = self.cube_length(&mut value);
+        let mut key: Vec<(u32, bool)> = self.order[..k]
             .iter()
-            .filter_map(|l| {
-                let a = (*self.linear.get(l.var().idx() as usize)?)?;
-                Some((a, l.sign()))
-            })
+            .zip(&value)
+            .filter_map(|(&a, v)| Some((a, (*v)?)))
+            .filter(|&(a, _)| self.ctx.linear(a).is_some())
             .collect();
+        self.value = value;
         key.sort_unstable();
-        key.dedup();
         self.checked += 1;
         if !matches!(self.ctx.lp_key(&key), LpResult::Infeasible) {
             return;
@@ -258,14 +297,14 @@ pub(crate) fn search<Q: Mode, X: 'static>(
         let l = enc.encode(p.expr, p.offset);
         enc.clause(&[if p.want { l } else { !l }]);
     }
-    let linear = enc
-        .atom
-        .iter()
-        .map(|a| a.filter(|&a| ctx.linear(a).is_some()))
-        .collect();
     let mut th = Lp {
         ctx,
-        linear,
+        main,
+        relations,
+        order: &order,
+        position: &position,
+        value: Vec::new(),
+        atom: enc.atom.clone(),
         var: enc.var.clone(),
         levels: 0,
         checked: 0,
@@ -277,7 +316,7 @@ pub(crate) fn search<Q: Mode, X: 'static>(
         ..Found::default()
     };
     let limit = limit.max(1);
-    let mut solve = |enc: &mut Encoding, th: &mut Lp<'_, '_, Q, X>, assume: &[Lit]| {
+    let mut solve = |enc: &mut Encoding, th: &mut Lp<'_, '_, '_, Q, X>, assume: &[Lit]| {
         found.solves += 1;
         enc.solver.solve_limited_th(th, assume) == lbool::TRUE
     };
