@@ -6,10 +6,12 @@
 //! false, and the declared relations linked to its atoms) is Tseitin
 //! encoded: one boolean per atom, one per compound subformula, three
 //! clauses per connective. Opaque atoms are free booleans (their concrete
-//! search happens afterwards, on the cases found). Each full assignment the
-//! solver proposes has its linear literals decided by [`lp_key`]: where
-//! they have no common point, an infeasible core of them ([`core`]) is
-//! learnt as a clause, so that no later assignment repeats it.
+//! search happens afterwards, on the cases found). Of each full assignment
+//! the solver proposes, the case it stands for (its shortest prefix on
+//! which the formula is Kleene-true) has its linear literals decided by
+//! [`lp_key`]: where they have no common point, an infeasible core of them
+//! ([`core`]) is learnt as a clause, so that no later assignment repeats
+//! it.
 //!
 //! A case is reported as a *cube*, as the depth-first search before it
 //! did: the shortest prefix (in the atoms' first-mention order) of the
