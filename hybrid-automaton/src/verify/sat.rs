@@ -229,6 +229,9 @@ impl<Q: Mode, X: 'static> Theory for Lp<'_, '_, '_, Q, X> {
     }
 }
 
+/// The LP's verdict on a sorted set of linear literals.
+pub(crate) type LpOf<'l> = dyn FnMut(&[(u32, bool)]) -> LpResult + 'l;
+
 /// An infeasible core of `lits` (sorted, all linear, infeasible together):
 /// a subset the LP also finds infeasible, irreducible when the LP is
 /// monotone on subsets. By progression: the shortest infeasible prefix is
@@ -237,10 +240,7 @@ impl<Q: Mode, X: 'static> Theory for Lp<'_, '_, '_, Q, X> {
 /// `|core| · log2 |lits|` LPs. A certificate of infeasibility (Farkas
 /// multipliers) names its support directly and can replace this where the
 /// LP gives one.
-pub(crate) fn core(
-    lits: &[(u32, bool)],
-    lp: &mut dyn FnMut(&[(u32, bool)]) -> LpResult,
-) -> Vec<(u32, bool)> {
+pub(crate) fn core(lits: &[(u32, bool)], lp: &mut LpOf<'_>) -> Vec<(u32, bool)> {
     let mut infeasible = |s: &[(u32, bool)]| {
         let mut k = s.to_vec();
         k.sort_unstable();
