@@ -3,7 +3,7 @@
 //! its continuation over a parameter (see `hybrid_analysis::cycle`).
 
 use crate::app::{AppError, Outcome, Status, SxArgs, fix_initial, load_sx};
-use hybrid_analysis::cycle::{self, CycleSettings, Orbit, Sweep};
+use hybrid_analysis::cycle::{self, CycleSettings, Orbit, Sweep, SweepPoint};
 use hybrid_automaton::sx::SxModel;
 use hybrid_automaton::sx::simulate::horizon_of;
 use std::fmt::Write as _;
@@ -28,6 +28,15 @@ pub struct CycleArgs {
     /// Continue the orbit over a parameter, e.g. slope=0.009:0.02:0.001.
     #[arg(long, value_name = "NAME=FROM:TO:STEP", value_parser = parse_sweep)]
     pub sweep: Option<SweepArg>,
+    /// Restart the continuation every M grid points from the start of point
+    /// 0 (so that shards can run independently) [default: never restart].
+    #[arg(long, value_name = "M", requires = "sweep", value_parser = clap::value_parser!(u64).range(1..))]
+    pub segment: Option<u64>,
+    /// Compute only the K-th (1-based) of N contiguous runs of segments of
+    /// the sweep and print its shard report (needs --json; N > 1 needs
+    /// --segment); `cycle merge` combines the N reports.
+    #[arg(long, value_name = "K/N", requires = "sweep")]
+    pub shard: Option<crate::campaign::Shard>,
     /// Print JSON: {"state": {...}, "period", "multipliers": [[re, im], ...], "stable"}
     /// (with --sweep: {"points": [...], "stability_lost_at"}).
     #[arg(long)]
@@ -157,10 +166,62 @@ pub fn cycle(args: &CycleArgs) -> Result<Outcome, AppError> {
         set.push((sw.name.clone(), v));
         load_sx(&model_args(args, set))
     };
-    let result = cycle::sweep(&model_at, &x0, &values, &settings, STABILITY_TOLERANCE)?;
+    let segment = args.segment.map(|m| m as usize);
+    let shard = args.shard.unwrap_or_default();
+    if args.shard.is_some() && !args.json {
+        return Err(AppError::BadInput(
+            "--shard: a shard report is JSON: add --json".into(),
+        ));
+    }
+    let range = match segment {
+        None if shard.count > 1 => {
+            return Err(AppError::BadInput(format!(
+                "--shard {shard}: a sharded sweep needs --segment M (the continuation must restart where a shard starts)"
+            )));
+        }
+        None => 0..values.len(),
+        Some(m) => {
+            let segments = values.len().div_ceil(m) as u64;
+            if shard.count > segments {
+                return Err(AppError::BadInput(format!(
+                    "--shard {shard}: the sweep has {} points in {segments} segments of {m}: N must be at most {segments}",
+                    values.len()
+                )));
+            }
+            shard_points(values.len(), m, shard)
+        }
+    };
+    let result = match segment {
+        None => cycle::sweep(&model_at, &x0, &values, &settings, STABILITY_TOLERANCE)?,
+        Some(m) => segmented_sweep(&model_at, &x0, &values, m, range.clone(), &settings)?,
+    };
     let stdout = if args.json {
-        let mut s = serde_json::to_string_pretty(&sweep_json(&vars, &sw.name, &result))
-            .map_err(|e| AppError::BadInput(e.to_string()))?;
+        let mut report = sweep_json(&vars, &sw.name, &result);
+        if let Some(m) = segment {
+            report["segment"] = serde_json::json!(m);
+        }
+        if args.shard.is_some() {
+            report["shard"] = serde_json::json!({
+                "index": shard.index,
+                "count": shard.count,
+                "first": range.start,
+                "points": range.len(),
+                "total": values.len(),
+            });
+            report["sweep"] = serde_json::json!({
+                "model": args.model.display().to_string(),
+                "edge": args.edge,
+                "set": args.set,
+                "init": args.init,
+                "parameter": sw.name,
+                "from": sw.from,
+                "to": sw.to,
+                "step": sw.step,
+                "segment": segment,
+            });
+        }
+        let mut s =
+            serde_json::to_string_pretty(&report).map_err(|e| AppError::BadInput(e.to_string()))?;
         s.push('\n');
         s
     } else {
@@ -293,4 +354,251 @@ fn sweep_text(model: &str, edge: &str, vars: &[String], name: &str, sw: &Sweep) 
         }
     }
     s
+}
+
+/// The grid points of shard `shard` of a sweep of `total` points in
+/// segments of `m`: a contiguous run of whole segments (shard K of N takes
+/// segments `S(K-1)/N .. SK/N` of the `S = ceil(total/m)`).
+pub fn shard_points(
+    total: usize,
+    m: usize,
+    shard: crate::campaign::Shard,
+) -> std::ops::Range<usize> {
+    let segments = total.div_ceil(m) as u64;
+    let seg = |k: u64| (segments * k / shard.count) as usize;
+    let start = (seg(shard.index - 1) * m).min(total);
+    let end = (seg(shard.index) * m).min(total);
+    start..end
+}
+
+/// The continuation over `values[range]`, restarted from `x0` at every
+/// multiple of `m` (each point's Newton otherwise starts from the previous
+/// orbit), with the first loss of stability between a point of `range` and
+/// the next one bisected as `cycle::sweep` does. When the last point of
+/// `range` is stable and no loss was found before, the next grid point
+/// (the start of the next shard, so from `x0`) is computed too, to decide
+/// and bisect a loss that straddles two shards: the shard holding the left
+/// point does it.
+fn segmented_sweep(
+    model_at: &dyn Fn(f64) -> Result<SxModel, AppError>,
+    x0: &[f64],
+    values: &[f64],
+    m: usize,
+    range: std::ops::Range<usize>,
+    settings: &CycleSettings,
+) -> Result<Sweep, AppError> {
+    let mut points: Vec<SweepPoint> = Vec::new();
+    let mut guess = x0.to_vec();
+    for i in range.clone() {
+        if i % m == 0 {
+            guess = x0.to_vec();
+        }
+        let v = values[i];
+        let orbit = cycle::find(&model_at(v)?, &guess, settings);
+        if let Ok(o) = &orbit {
+            guess = o.state.clone();
+        }
+        points.push(SweepPoint { value: v, orbit });
+    }
+    let mut stability_lost_at = None;
+    for i in 0..points.len() {
+        let a = &points[i];
+        let Ok(stable_orbit) = &a.orbit else { continue };
+        if !stable_orbit.stable {
+            continue;
+        }
+        let next_stable = match points.get(i + 1) {
+            Some(b) => matches!(&b.orbit, Ok(o) if o.stable),
+            None if range.end < values.len() => {
+                // The next shard's first point, a segment start: from x0.
+                let b = cycle::find(&model_at(values[range.end])?, x0, settings);
+                matches!(b, Ok(o) if o.stable)
+            }
+            None => true,
+        };
+        if next_stable {
+            continue;
+        }
+        let hi = values.get(range.start + i + 1).copied().unwrap_or(a.value);
+        stability_lost_at = Some(bisect(
+            model_at,
+            a.value,
+            hi,
+            &stable_orbit.state,
+            settings,
+        )?);
+        break;
+    }
+    Ok(Sweep {
+        points,
+        stability_lost_at,
+    })
+}
+
+/// The loss of stability between `lo` (stable, orbit through `from`) and
+/// `hi` (unstable or no orbit), by bisection to `STABILITY_TOLERANCE`, each
+/// Newton started from the last stable orbit (as `cycle::sweep`).
+fn bisect(
+    model_at: &dyn Fn(f64) -> Result<SxModel, AppError>,
+    mut lo: f64,
+    mut hi: f64,
+    from: &[f64],
+    settings: &CycleSettings,
+) -> Result<f64, AppError> {
+    let mut from = from.to_vec();
+    while (hi - lo).abs() > STABILITY_TOLERANCE {
+        let mid = 0.5 * (lo + hi);
+        match cycle::find(&model_at(mid)?, &from, settings) {
+            Ok(o) if o.stable => {
+                lo = mid;
+                from = o.state;
+            }
+            _ => hi = mid,
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// A shard report of `cycle --sweep ... --shard K/N --json`.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShardReport {
+    parameter: String,
+    points: Vec<serde_json::Value>,
+    stability_lost_at: Option<f64>,
+    tolerance: f64,
+    segment: Option<u64>,
+    shard: ShardInfo,
+    sweep: serde_json::Value,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShardInfo {
+    index: u64,
+    count: u64,
+    first: usize,
+    points: usize,
+    total: usize,
+}
+
+/// `cycle merge FILE...`: the shard reports of one sweep combined into the
+/// report the unsharded `cycle --sweep ... [--segment M] --json` prints.
+/// Refuses (naming the shard and its file) a file that is not a shard
+/// report, a shard given twice, a shard of another sweep or split, a shard
+/// whose points do not cover its slice, and a missing shard.
+pub fn merge(files: &[PathBuf]) -> Result<Outcome, AppError> {
+    use crate::campaign::Shard;
+    use std::collections::BTreeMap;
+    let bad = |f: &PathBuf, what: String| AppError::BadInput(format!("{}: {what}", f.display()));
+    let mut shards: BTreeMap<u64, (&PathBuf, ShardReport)> = BTreeMap::new();
+    let mut first: Option<(&PathBuf, serde_json::Value, u64)> = None;
+    for f in files {
+        let text = std::fs::read_to_string(f)
+            .map_err(|e| bad(f, format!("cannot read the shard report: {e}")))?;
+        let r: ShardReport = serde_json::from_str(&text).map_err(|e| {
+            bad(
+                f,
+                format!(
+                    "not a shard report (from `cycle --sweep ... --shard K/N --json`): {}",
+                    hybrid_automaton::text::one_line(&e.to_string())
+                ),
+            )
+        })?;
+        let shard = Shard {
+            index: r.shard.index,
+            count: r.shard.count,
+        };
+        if shard.index == 0 || shard.index > shard.count {
+            return Err(bad(f, format!("shard {shard}: need 1 <= K <= N")));
+        }
+        match &first {
+            None => first = Some((f, r.sweep.clone(), shard.count)),
+            Some((f0, sweep0, count0)) => {
+                if *sweep0 != r.sweep {
+                    return Err(bad(
+                        f,
+                        format!(
+                            "shard {shard} is of another sweep than {} ({} vs {})",
+                            f0.display(),
+                            r.sweep,
+                            sweep0
+                        ),
+                    ));
+                }
+                if *count0 != shard.count {
+                    return Err(bad(
+                        f,
+                        format!(
+                            "shard {shard} of a split in {}, but {} is of a split in {count0}",
+                            shard.count,
+                            f0.display()
+                        ),
+                    ));
+                }
+            }
+        }
+        let m = r.segment.unwrap_or(r.shard.total as u64).max(1) as usize;
+        let slice = shard_points(r.shard.total, m, shard);
+        if r.shard.first != slice.start
+            || r.shard.points != slice.len()
+            || r.points.len() != slice.len()
+            || !r
+                .points
+                .iter()
+                .all(|p| p.get(&r.parameter).is_some_and(|v| v.is_f64()))
+        {
+            return Err(bad(
+                f,
+                format!(
+                    "shard {shard} is corrupt: it has {} points, its slice {}..{} of {} has {}",
+                    r.points.len(),
+                    slice.start,
+                    slice.end,
+                    r.shard.total,
+                    slice.len()
+                ),
+            ));
+        }
+        if let Some((other, _)) = shards.get(&shard.index) {
+            return Err(bad(
+                f,
+                format!(
+                    "shard {shard} is also {}: give each shard once",
+                    other.display()
+                ),
+            ));
+        }
+        shards.insert(shard.index, (f, r));
+    }
+    let Some((_, _, count)) = first else {
+        return Err(AppError::BadInput(
+            "cycle merge needs at least one shard report".into(),
+        ));
+    };
+    if let Some(k) = (1..=count).find(|k| !shards.contains_key(k)) {
+        return Err(AppError::BadInput(format!(
+            "shard {k}/{count} missing: given {} shard reports of {count}",
+            shards.len()
+        )));
+    }
+    let reports: Vec<ShardReport> = shards.into_values().map(|(_, r)| r).collect();
+    let head = &reports[0];
+    let mut report = serde_json::json!({
+        "parameter": head.parameter,
+        "points": reports.iter().flat_map(|r| r.points.iter().cloned()).collect::<Vec<_>>(),
+        "stability_lost_at": reports.iter().find_map(|r| r.stability_lost_at),
+        "tolerance": head.tolerance,
+    });
+    if let Some(m) = head.segment {
+        report["segment"] = serde_json::json!(m);
+    }
+    let mut s =
+        serde_json::to_string_pretty(&report).map_err(|e| AppError::BadInput(e.to_string()))?;
+    s.push('\n');
+    Ok(Outcome {
+        stdout: s,
+        stderr: None,
+        status: Status::Ok,
+    })
 }

@@ -262,12 +262,37 @@ enum Command {
     /// and whether the orbit is stable (all inside the unit circle). With
     /// --sweep, the orbit is continued over a parameter and the first value
     /// where it loses stability is located by bisection to 1e-5.
-    Cycle(hybrid_robot::limit_cycle::CycleArgs),
+    ///
+    /// `cycle merge FILE...` combines the shard reports of
+    /// `--sweep ... --segment M --shard K/N --json` into the report of the
+    /// unsharded sweep.
+    #[command(subcommand_negates_reqs = true)]
+    Cycle(CycleCommand),
     /// The default arm as a URDF document (metres, radians).
     Urdf {
         /// Write to FILE instead of standard output.
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Args)]
+#[command(subcommand_negates_reqs = true)]
+struct CycleCommand {
+    #[command(subcommand)]
+    merge: Option<CycleSub>,
+    #[command(flatten)]
+    args: Option<hybrid_robot::limit_cycle::CycleArgs>,
+}
+
+#[derive(Debug, Subcommand)]
+enum CycleSub {
+    /// Combine the shard reports of a sweep into the JSON report the
+    /// unsharded sweep (with the same --segment) prints.
+    Merge {
+        /// The shard reports (from `cycle --sweep ... --shard K/N --json`).
+        #[arg(required = true, value_name = "FILE")]
+        files: Vec<PathBuf>,
     },
 }
 
@@ -442,7 +467,13 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
         Command::Info { json } => app::info(json),
         Command::Fk { joints, json } => app::fk(joints, json),
         Command::Urdf { out } => app::urdf(out.as_deref()),
-        Command::Cycle(args) => hybrid_robot::limit_cycle::cycle(&args),
+        Command::Cycle(c) => match c.merge {
+            Some(CycleSub::Merge { files }) => hybrid_robot::limit_cycle::merge(&files),
+            None => match c.args {
+                Some(args) => hybrid_robot::limit_cycle::cycle(&args),
+                None => Err(AppError::BadInput("cycle: give MODEL --edge LABEL".into())),
+            },
+        },
         Command::Reach {
             model,
             cfg,
