@@ -22,6 +22,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
         let rec = aut.edge_rec(e);
         let (source, _) = aut.edge_ends(e);
         let subject = format!("edge `{}`", rec.label);
+        ctx.about(CheckKind::DeadEdge, &subject);
         let Some(mg) = mode_guards(aut, source) else {
             continue;
         };

@@ -36,6 +36,10 @@ pub(crate) struct Context<'a, Q, X> {
     /// Whether the relations can all hold together (`None`: not decided
     /// yet, or too many linked atoms to tell; see `satisfiable_state`).
     satisfiable: Cell<Option<Option<bool>>>,
+    /// The check now asking (for [`super::Decided::context`]).
+    asking: RefCell<String>,
+    /// The questions decided so far, when collected.
+    questions: RefCell<Vec<super::Decided>>,
 }
 
 /// Most drawn states combined with one LP point.
@@ -72,6 +76,8 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             lp_cache: RefCell::new(HashMap::new()),
             images,
             satisfiable: Cell::new(None),
+            asking: RefCell::new(String::new()),
+            questions: RefCell::new(Vec::new()),
         }
     }
 
@@ -169,6 +175,16 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
         }
     }
 
+    /// Names the check whose questions follow.
+    pub(crate) fn about(&self, kind: CheckKind, subject: &str) {
+        *self.asking.borrow_mut() = format!("{kind}, {subject}");
+    }
+
+    /// The questions collected (see [`VerifyOptions::collect_questions`]).
+    pub(crate) fn take_questions(&self) -> Vec<super::Decided> {
+        std::mem::take(&mut *self.questions.borrow_mut())
+    }
+
     /// The LP verdict on the literals `key` (sorted, all linear).
     pub(crate) fn lp_key(&self, key: &[(u32, bool)]) -> LpResult {
         if key.is_empty() {
@@ -183,6 +199,28 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             .collect();
         let dim = self.aut.dimension.unwrap_or(0);
         let r = decide(dim, &literals, self.opts.config.lp_tolerance);
+        if self.opts.collect {
+            let literal_names: Vec<String> = key
+                .iter()
+                .filter(|&&(a, _)| self.linear(a).is_some())
+                .map(|&(a, v)| format!("{}{}", if v { "" } else { "!" }, self.name(a)))
+                .collect();
+            let context = format!("{}: {}", self.asking.borrow(), literal_names.join(", "));
+            let names = if self.aut.variables().len() == dim {
+                self.aut.variables().to_vec()
+            } else {
+                (0..dim).map(|i| format!("x{i}")).collect()
+            };
+            self.questions.borrow_mut().extend(
+                super::lp::questions(&names, &literals, &r).into_iter().map(
+                    |(question, answer)| super::Decided {
+                        question,
+                        answer,
+                        context: context.clone(),
+                    },
+                ),
+            );
+        }
         self.lp_cache.borrow_mut().insert(key.to_vec(), r.clone());
         r
     }
@@ -735,6 +773,7 @@ pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<
     let mut out = Vec::new();
     for r in &ctx.aut.relations {
         let subject = format!("`{}` ({})", r.name, r.holds);
+        ctx.about(CheckKind::Relation, &subject);
         let main = Formula::new().and(&r.expr, false);
         let atoms = main.atoms().len();
         if atoms > ctx.max_atoms() {

@@ -96,7 +96,11 @@ fn check(subject: &str, verdict: Verdict, summary: String, witnesses: Vec<Witnes
 /// One jump-consistency check per edge, in declaration order.
 pub(crate) fn jumps_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Check> {
     (0..ctx.aut.graph.edge_count() as u32)
-        .map(|e| jump_in(ctx, e))
+        .map(|e| {
+            let label = &ctx.aut.edge_rec(e).label;
+            ctx.about(CheckKind::JumpConsistency, &format!("edge `{label}`"));
+            jump_in(ctx, e)
+        })
         .collect()
 }
 

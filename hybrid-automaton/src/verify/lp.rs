@@ -16,7 +16,9 @@
 //! 3. with both margins halved, find the point of least norm: a unique,
 //!    moderate witness.
 
+use super::Answer;
 use crate::automaton::{Cmp, LinearConstraint};
+use crate::certificate::{self, Question, Rational, Rel};
 use crate::solver::{ConvexProblem, SolveStatus};
 
 /// What the LP said about a conjunction of literals.
@@ -117,6 +119,95 @@ pub(crate) fn decide(
     match undecided {
         Some(why) => LpResult::Undecided(why),
         None => LpResult::Infeasible,
+    }
+}
+
+/// The exact row of literal `c` with truth `value` (`Err` with both
+/// branches of a negated equality), over each double's exact value; `None`
+/// for a number that is not finite.
+fn exact_rows(
+    c: &LinearConstraint,
+    value: bool,
+) -> Option<Result<certificate::Row, [certificate::Row; 2]>> {
+    let row = |negate: bool, rel: Rel| -> Option<certificate::Row> {
+        let sign = if negate { -1.0 } else { 1.0 };
+        let coeffs =
+            c.a.iter()
+                .enumerate()
+                .filter(|(_, v)| **v != 0.0)
+                .map(|(i, v)| Rational::from_float(sign * v).map(|r| (i, r)))
+                .collect::<Option<Vec<_>>>()?;
+        Some(certificate::Row {
+            coeffs,
+            rel,
+            rhs: Rational::from_float(sign * c.b)?,
+        })
+    };
+    Some(Ok(match (c.cmp, value) {
+        (Cmp::Le, true) | (Cmp::Gt, false) => row(false, Rel::Le)?,
+        (Cmp::Lt, true) | (Cmp::Ge, false) => row(false, Rel::Lt)?,
+        (Cmp::Ge, true) | (Cmp::Lt, false) => row(true, Rel::Le)?,
+        (Cmp::Gt, true) | (Cmp::Le, false) => row(true, Rel::Lt)?,
+        (Cmp::Eq, true) => row(false, Rel::Eq)?,
+        (Cmp::Eq, false) => return Some(Err([row(false, Rel::Lt)?, row(true, Rel::Lt)?])),
+    }))
+}
+
+/// Most negated equalities in one conjunction whose branches are written
+/// as questions of their own (`2^k` of them when no point exists).
+const MAX_SPLITS: usize = 4;
+
+/// The questions [`decide`] answered with `result` on `literals`, over the
+/// reals `names`, each a conjunction of exact rows: one when there is a
+/// point (a negated equality takes the side the point is on), one per
+/// branch of the negated equalities when there is none (each without a
+/// point). Empty when a number is not finite or there are more than
+/// [`MAX_SPLITS`] negated equalities.
+pub(crate) fn questions(
+    names: &[String],
+    literals: &[(&LinearConstraint, bool)],
+    result: &LpResult,
+) -> Vec<(Question, Answer)> {
+    let mut fixed = Vec::new();
+    let mut splits = Vec::new();
+    for &(c, v) in literals {
+        match exact_rows(c, v) {
+            None => return Vec::new(),
+            Some(Ok(r)) => fixed.push(r),
+            Some(Err(branches)) => splits.push((c, branches)),
+        }
+    }
+    if splits.len() > MAX_SPLITS {
+        return Vec::new();
+    }
+    let question = |rows| Question {
+        vars: names.to_vec(),
+        integer: vec![false; names.len()],
+        rows,
+    };
+    match result {
+        LpResult::Feasible(x) => {
+            let mut rows = fixed;
+            for (c, [below, above]) in splits {
+                rows.push(if c.lhs(x) < c.b { below } else { above });
+            }
+            vec![(question(rows), Answer::Sat)]
+        }
+        LpResult::Infeasible | LpResult::Undecided(_) => {
+            let answer = match result {
+                LpResult::Infeasible => Answer::Unsat,
+                _ => Answer::Unknown,
+            };
+            (0u32..(1 << splits.len()))
+                .map(|pick| {
+                    let mut rows = fixed.clone();
+                    for (i, (_, branches)) in splits.iter().enumerate() {
+                        rows.push(branches[((pick >> i) & 1) as usize].clone());
+                    }
+                    (question(rows), answer)
+                })
+                .collect()
+        }
     }
 }
 

@@ -664,6 +664,36 @@ pub struct Report {
     pub checks: Vec<Check>,
     /// How every run ends.
     pub termination: TerminationReport,
+    /// Every question the LP decided, when asked for with
+    /// [`VerifyOptions::collect_questions`] (empty otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub questions: Vec<Decided>,
+}
+
+/// The verifier's answer to one [`Question`](crate::certificate::Question).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Answer {
+    /// A point satisfies every row.
+    Sat,
+    /// No point does.
+    Unsat,
+    /// The solver did not decide.
+    Unknown,
+}
+
+/// One question the verifier asked the LP, and what it answered.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Decided {
+    /// The conjunction of rows, with the literals' numbers as exact
+    /// rationals (each double's exact value).
+    pub question: crate::certificate::Question,
+    /// The answer the check went on with.
+    pub answer: Answer,
+    /// The check that first asked it and the literals (atom names, `!`
+    /// for a negation).
+    pub context: String,
 }
 
 impl Report {
@@ -779,6 +809,7 @@ pub struct VerifyOptions<X> {
     pub(crate) debug: Option<fn(&X) -> String>,
     pub(crate) clone: Option<fn(&X) -> X>,
     pub(crate) coverage: Option<BTreeMap<String, u64>>,
+    pub(crate) collect: bool,
 }
 
 impl<X> Default for VerifyOptions<X> {
@@ -789,6 +820,7 @@ impl<X> Default for VerifyOptions<X> {
             debug: None,
             clone: None,
             coverage: None,
+            collect: false,
         }
     }
 }
@@ -827,6 +859,13 @@ impl<X: 'static> VerifyOptions<X> {
         self
     }
 
+    /// Whether to keep every question the LP decides in
+    /// [`Report::questions`] (off by default: a model asks thousands).
+    pub fn collect_questions(mut self, on: bool) -> Self {
+        self.collect = on;
+        self
+    }
+
     /// Adds the edge counts of one run (`Run::edge_counts`) to the coverage
     /// check; with none added, coverage is not checked.
     pub fn coverage<'c>(
@@ -860,10 +899,11 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
     let analysis = termination::analyse(aut, proved.clone(), &opts.config);
     checks.extend(analysis.checks);
     for q in aut.modes().filter(|&q| !aut.is_terminal(q)) {
-        for mut c in [
-            guards::disjointness_in(&ctx, q),
-            guards::exhaustiveness_in(&ctx, q),
-        ] {
+        ctx.about(CheckKind::Disjointness, &format!("mode `{q}`"));
+        let disjoint = guards::disjointness_in(&ctx, q);
+        ctx.about(CheckKind::Exhaustiveness, &format!("mode `{q}`"));
+        let exhaustive = guards::exhaustiveness_in(&ctx, q);
+        for mut c in [disjoint, exhaustive] {
             rest_on_relations(&mut c, aut, &proved);
             checks.push(c);
         }
@@ -882,6 +922,7 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         notes: notes(aut, &opts.config),
         checks,
         termination: analysis.report,
+        questions: ctx.take_questions(),
     }
 }
 

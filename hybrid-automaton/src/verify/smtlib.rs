@@ -685,4 +685,76 @@ mod tests {
         };
         assert_reads_back(&mixed, true);
     }
+
+    /// The questions a verification collects are the LP's conjunctions
+    /// with their answers, and their scripts say so exactly.
+    #[test]
+    fn verify_collects_its_questions_with_their_answers() {
+        use crate::automaton::{Cmp, Edge, Guard, HybridAutomaton, Step};
+        use crate::verify::{self, Answer, VerifyOptions};
+        // Three guards out of `idle`: x <= 2 and x >= 1 overlap; x <= 2 and
+        // x > 3 do not.
+        let h: HybridAutomaton<&str, [f64; 1]> = HybridAutomaton::builder("overlap")
+            .variables(&["x"])
+            .mode("idle", |_: &mut [f64; 1]| Step::Advanced { dt: 1.0 })
+            .terminal("a")
+            .terminal("b")
+            .initial("idle")
+            .linear_atom("BELOW_2", None, vec![1.0], Cmp::Le, 2.0)
+            .linear_atom("ABOVE_1", None, vec![1.0], Cmp::Ge, 1.0)
+            .linear_atom("ABOVE_3", None, vec![1.0], Cmp::Gt, 3.0)
+            .edge(Edge::new("to_a", "idle", "a").guard(Guard::atom("BELOW_2")))
+            .edge(Edge::new("to_b", "idle", "b").guard(Guard::atom("ABOVE_1")))
+            .edge(Edge::new("far", "idle", "b").guard(Guard::atom("ABOVE_3")))
+            .build()
+            .unwrap();
+        let off = verify::verify(&h, &VerifyOptions::new());
+        assert!(off.questions.is_empty());
+        let report = verify::verify(&h, &VerifyOptions::new().collect_questions(true));
+        let overlap = Question {
+            vars: vec!["x".into()],
+            integer: vec![false],
+            rows: vec![
+                row(&[(0, r(1, 1))], Rel::Le, r(2, 1)),
+                row(&[(0, r(-1, 1))], Rel::Le, r(-1, 1)),
+            ],
+        };
+        let found = report
+            .questions
+            .iter()
+            .find(|d| d.question == overlap)
+            .unwrap_or_else(|| panic!("{:#?}", report.questions));
+        assert_eq!(found.answer, Answer::Sat);
+        assert!(
+            found.context.starts_with("disjointness, mode `idle`: "),
+            "{}",
+            found.context
+        );
+        // x <= 2 and x > 3: no point.
+        let gap = Question {
+            vars: vec!["x".into()],
+            integer: vec![false],
+            rows: vec![
+                row(&[(0, r(1, 1))], Rel::Le, r(2, 1)),
+                row(&[(0, r(-1, 1))], Rel::Lt, r(-3, 1)),
+            ],
+        };
+        let found = report
+            .questions
+            .iter()
+            .find(|d| d.question == gap)
+            .unwrap_or_else(|| panic!("{:#?}", report.questions));
+        assert_eq!(found.answer, Answer::Unsat);
+        assert_eq!(
+            script(&found.question, false, ""),
+            "(set-info :smt-lib-version 2.6)\n\
+             (set-logic QF_LRA)\n\
+             (set-info :status unsat)\n\
+             (declare-fun x () Real)\n\
+             (assert (<= x 2))\n\
+             (assert (< (- x) (- 3)))\n\
+             (check-sat)\n\
+             (exit)\n"
+        );
+    }
 }
