@@ -264,14 +264,25 @@ pub const VERIFY_CASES: u32 = 2_000;
 /// the automaton of another spec file with the same names, `spec_file`);
 /// [`Status::VerifyFailed`] when a check fails.
 ///
-/// Concrete search: [`VERIFY_CASES`] controller states per witness.
-pub fn verify(json: bool, spec_file: Option<&Path>) -> Result<Outcome, AppError> {
+/// Concrete search: [`VERIFY_CASES`] controller states per witness. With
+/// `smtlib`, every decided question is written there (see [`write_smtlib`]).
+pub fn verify(
+    json: bool,
+    spec_file: Option<&Path>,
+    smtlib: Option<&Path>,
+) -> Result<Outcome, AppError> {
     let aut = automaton(spec_file)?;
     // The opaque atoms' symbolic witnesses are searched for concrete states
     // (and the relations, if any, for counterexamples) over drawn controller
     // states; the search is seeded, so the report is reproducible.
-    let opts = VerifyOptions::new().search(crate::controller::sampling::kf_state(), VERIFY_CASES);
-    let report = verify::verify(&aut, &opts);
+    let opts = VerifyOptions::new()
+        .search(crate::controller::sampling::kf_state(), VERIFY_CASES)
+        .collect_questions(smtlib.is_some());
+    let mut report = verify::verify(&aut, &opts);
+    let stderr = match smtlib {
+        Some(dir) => Some(write_smtlib(dir, &mut report)?),
+        None => None,
+    };
     let stdout = if json {
         let mut s = serde_json::to_string_pretty(&report.to_json())
             .map_err(|e| AppError::BadInput(format!("cannot print the report: {e}")))?;
@@ -282,13 +293,82 @@ pub fn verify(json: bool, spec_file: Option<&Path>) -> Result<Outcome, AppError>
     };
     Ok(Outcome {
         stdout,
-        stderr: None,
+        stderr,
         status: match report.standing() {
             crate::verify::Standing::Proved => Status::Ok,
             crate::verify::Standing::Failed => Status::VerifyFailed,
             crate::verify::Standing::Unverified => Status::VerifyUnverified,
         },
     })
+}
+
+/// Writes every question of `report` that the verifier decided (sat or
+/// unsat; an undecided one has no answer to judge) into `dir` as
+/// `question-NNNN.smt2`, numbered from 1, with its check and literals in a
+/// comment; all files or none (see [`crate::output::write_files`]). Files
+/// `question-*.smt2` of an earlier run beyond the new count are removed, so
+/// the directory holds one run's questions. The questions are taken out of
+/// the report, so that its text and JSON stay as without `--smtlib`.
+/// Returns the line for stderr.
+pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, AppError> {
+    use hybrid_automaton::verify::{Answer, smtlib};
+    let mut files = Vec::new();
+    let (mut sat, mut unsat, mut unknown) = (0, 0, 0);
+    for d in std::mem::take(&mut report.questions) {
+        let is_sat = match d.answer {
+            Answer::Sat => true,
+            Answer::Unsat => false,
+            Answer::Unknown => {
+                unknown += 1;
+                continue;
+            }
+        };
+        if is_sat {
+            sat += 1;
+        } else {
+            unsat += 1;
+        }
+        let n = files.len() + 1;
+        let comment = format!(
+            "question {n} of verify on `{}`\n{}",
+            report.automaton, d.context
+        );
+        files.push((
+            format!("question-{n:04}.smt2"),
+            smtlib::script(&d.question, is_sat, &comment).into_bytes(),
+        ));
+    }
+    let borrowed: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, c)| (n.as_str(), c.as_slice()))
+        .collect();
+    crate::output::write_files(dir, &borrowed)?;
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            let stale = name
+                .strip_prefix("question-")
+                .and_then(|r| r.strip_suffix(".smt2"))
+                .and_then(|n| n.parse::<usize>().ok())
+                .is_some_and(|n| n > files.len());
+            if stale {
+                std::fs::remove_file(entry.path()).map_err(|e| {
+                    AppError::BadInput(format!("cannot remove {}: {e}", entry.path().display()))
+                })?;
+            }
+        }
+    }
+    let undecided = if unknown > 0 {
+        format!("; {unknown} undecided not written")
+    } else {
+        String::new()
+    };
+    Ok(format!(
+        "smtlib: {} questions written to {} ({sat} sat, {unsat} unsat){undecided}\n",
+        files.len(),
+        dir.display()
+    ))
 }
 
 // ------------------------------------------------------------------ campaign
@@ -952,8 +1032,10 @@ fn sx_header(args: &SxArgs, m: &hybrid_automaton::sx::SxModel) -> String {
     s
 }
 
-/// `verify FILE.xml`: the verifier's report on the imported automaton.
-pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
+/// `verify FILE.xml`: the verifier's report on the imported automaton;
+/// with `smtlib`, every decided question is written there (see
+/// [`write_smtlib`]).
+pub fn verify_sx(args: &SxArgs, json: bool, smtlib: Option<&Path>) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
     let step = hybrid_automaton::sx::simulate::step_of(&m);
     let (aut, _) = m
@@ -977,7 +1059,11 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
             b.iter().map(|&(lo, hi)| lo..=hi).collect();
         opts = opts.search(ranges, VERIFY_CASES);
     }
-    let report = verify::verify(&aut, &opts);
+    let mut report = verify::verify(&aut, &opts.collect_questions(smtlib.is_some()));
+    let stderr = match smtlib {
+        Some(dir) => Some(write_smtlib(dir, &mut report)?),
+        None => None,
+    };
     let stdout = if json {
         let mut v = report.to_json();
         if let Some(o) = v.as_object_mut() {
@@ -1020,7 +1106,7 @@ pub fn verify_sx(args: &SxArgs, json: bool) -> Result<Outcome, AppError> {
     };
     Ok(Outcome {
         stdout,
-        stderr: None,
+        stderr,
         status: match report.standing() {
             crate::verify::Standing::Proved => Status::Ok,
             crate::verify::Standing::Failed => Status::VerifyFailed,

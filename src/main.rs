@@ -95,6 +95,12 @@ enum Command {
         /// resets as spec/kinematic-free.toml) instead of the shipped one.
         #[arg(long, value_name = "FILE", hide = true)]
         spec: Option<PathBuf>,
+        /// Write every question the LP decided as an SMT-LIB 2 file
+        /// (DIR/question-NNNN.smt2, with the verifier's answer as its
+        /// `:status`) for an outside solver to judge; the count goes to
+        /// stderr.
+        #[arg(long, value_name = "DIR")]
+        smtlib: Option<PathBuf>,
     },
     /// Run many random paths in parallel and report success rates.
     ///
@@ -371,9 +377,12 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             cfg,
             system,
             json,
+            smtlib,
             ..
-        } => app::verify_sx(&sx_args(xml, cfg, system, set)?, json),
-        Command::Verify { json, spec, .. } => app::verify(json, spec.as_deref()),
+        } => app::verify_sx(&sx_args(xml, cfg, system, set)?, json, smtlib.as_deref()),
+        Command::Verify {
+            json, spec, smtlib, ..
+        } => app::verify(json, spec.as_deref(), smtlib.as_deref()),
         Command::Campaign(c) => match (c.merge, c.flags.replay, c.flags.kind) {
             (Some(CampaignSub::Merge { files, json }), _, _) => app::campaign_merge(&files, json),
             (None, Some(seed), Some(kind)) => app::campaign_replay(&ReplayArgs {
