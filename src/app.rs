@@ -311,7 +311,8 @@ pub fn verify(
 /// the report, so that its text and JSON stay as without `--smtlib`.
 /// Returns the line for stderr.
 pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, AppError> {
-    use hybrid_automaton::verify::{Answer, smtlib};
+    use hybrid_automaton::certificate::Answer;
+    use hybrid_automaton::verify::smtlib;
     let mut files = Vec::new();
     let (mut sat, mut unsat, mut unknown) = (0, 0, 0);
     for d in std::mem::take(&mut report.questions) {

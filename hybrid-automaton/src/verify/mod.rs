@@ -331,6 +331,11 @@ pub struct Realisation {
     /// For an inexact LP point: the constraint it misses by most.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub violation: Option<Violation>,
+    /// For an exact LP point: the rational point at which every linear
+    /// literal was checked in exact arithmetic (`point` holds its nearest
+    /// doubles), by variable name, each value a string such as `"1/3"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rational: Option<BTreeMap<String, String>>,
     /// Whether a concrete state realises the assignment.
     pub concrete: Concrete,
 }
@@ -664,36 +669,11 @@ pub struct Report {
     pub checks: Vec<Check>,
     /// How every run ends.
     pub termination: TerminationReport,
-    /// Every question the LP decided, when asked for with
-    /// [`VerifyOptions::collect_questions`] (empty otherwise).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub questions: Vec<Decided>,
-}
-
-/// The verifier's answer to one [`Question`](crate::certificate::Question).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Answer {
-    /// A point satisfies every row.
-    Sat,
-    /// No point does.
-    Unsat,
-    /// The solver did not decide.
-    Unknown,
-}
-
-/// One question the verifier asked the LP, and what it answered.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Decided {
-    /// The conjunction of rows, with the literals' numbers as exact
-    /// rationals (each double's exact value).
-    pub question: crate::certificate::Question,
-    /// The answer the check went on with.
-    pub answer: Answer,
-    /// The check that first asked it and the literals (atom names, `!`
-    /// for a negation).
-    pub context: String,
+    /// Every question decided, with its answer and certificate, when
+    /// [`VerifyOptions::collect_questions`] asked for them (not part of the
+    /// serialised report).
+    #[serde(skip)]
+    pub questions: Vec<crate::certificate::Decided>,
 }
 
 impl Report {
@@ -773,11 +753,10 @@ pub struct VerifyConfig {
     pub max_atoms: usize,
     /// Most gap or counterexample witnesses listed per check.
     pub max_witnesses: usize,
-    /// Strict inequalities must hold with more than this margin (a
-    /// Euclidean distance in the units of the state, constraints being
-    /// normalised) for the LP to call them satisfiable: sets thinner than
-    /// this count as empty. Witness points are still re-evaluated without
-    /// any tolerance (see the module docs).
+    /// A hint to the float search only: when the largest margin of the
+    /// strict rows is at or below it, multipliers proving "no point" are
+    /// looked for before points. It decides nothing: every answer rests on
+    /// a certificate checked in exact arithmetic (see the module docs).
     pub lp_tolerance: f64,
     /// Seed of the concrete search.
     pub seed: u64,
@@ -859,8 +838,9 @@ impl<X: 'static> VerifyOptions<X> {
         self
     }
 
-    /// Whether to keep every question the LP decides in
-    /// [`Report::questions`] (off by default: a model asks thousands).
+    /// Keeps every question the exact decision procedure was asked, with
+    /// its answer and certificate, in [`Report::questions`] (off by
+    /// default: a model asks thousands).
     pub fn collect_questions(mut self, on: bool) -> Self {
         self.collect = on;
         self
@@ -886,7 +866,11 @@ impl<X: 'static> VerifyOptions<X> {
 /// unverified unless that relation is proved; the termination checks use
 /// proved relations only.
 pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOptions<X>) -> Report {
+    if opts.collect {
+        lp::collect_start(aut.variables());
+    }
     let ctx = guards::Context::new(aut, opts);
+    lp::collect_context("relations");
     let relations = guards::relations_in(&ctx);
     let proved: Vec<usize> = (0..aut.relations.len())
         .filter(|&r| relations.get(r).is_some_and(|c| c.verdict.is_proved()))
@@ -896,19 +880,22 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         terminal_reachability(aut),
         terminal_absorbing(aut),
     ];
+    lp::collect_context("termination");
     let analysis = termination::analyse(aut, proved.clone(), &opts.config);
     checks.extend(analysis.checks);
     for q in aut.modes().filter(|&q| !aut.is_terminal(q)) {
-        ctx.about(CheckKind::Disjointness, &format!("mode `{q}`"));
+        lp::collect_context(&format!("disjointness of mode `{q}`"));
         let disjoint = guards::disjointness_in(&ctx, q);
-        ctx.about(CheckKind::Exhaustiveness, &format!("mode `{q}`"));
+        lp::collect_context(&format!("exhaustiveness of mode `{q}`"));
         let exhaustive = guards::exhaustiveness_in(&ctx, q);
         for mut c in [disjoint, exhaustive] {
             rest_on_relations(&mut c, aut, &proved);
             checks.push(c);
         }
     }
+    lp::collect_context("dead edges");
     checks.extend(dead::dead_edges_in(&ctx));
+    lp::collect_context("jump consistency");
     for mut c in jumps::jumps_in(&ctx) {
         rest_on_relations(&mut c, aut, &proved);
         checks.push(c);
@@ -922,7 +909,11 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         notes: notes(aut, &opts.config),
         checks,
         termination: analysis.report,
-        questions: ctx.take_questions(),
+        questions: if opts.collect {
+            lp::collect_take()
+        } else {
+            Vec::new()
+        },
     }
 }
 

@@ -691,7 +691,8 @@ mod tests {
     #[test]
     fn verify_collects_its_questions_with_their_answers() {
         use crate::automaton::{Cmp, Edge, Guard, HybridAutomaton, Step};
-        use crate::verify::{self, Answer, VerifyOptions};
+        use crate::certificate::Answer;
+        use crate::verify::{self, VerifyOptions};
         // Three guards out of `idle`: x <= 2 and x >= 1 overlap; x <= 2 and
         // x > 3 do not.
         let h: HybridAutomaton<&str, [f64; 1]> = HybridAutomaton::builder("overlap")
@@ -726,7 +727,7 @@ mod tests {
             .unwrap_or_else(|| panic!("{:#?}", report.questions));
         assert_eq!(found.answer, Answer::Sat);
         assert!(
-            found.context.starts_with("disjointness, mode `idle`: "),
+            found.context.starts_with("disjointness of mode `idle`"),
             "{}",
             found.context
         );
