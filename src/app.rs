@@ -265,11 +265,14 @@ pub const VERIFY_CASES: u32 = 2_000;
 /// the automaton of another spec file with the same names, `spec_file`);
 /// [`Status::VerifyFailed`] when a check fails.
 ///
-/// Concrete search: [`VERIFY_CASES`] controller states per witness.
+/// Concrete search: [`VERIFY_CASES`] controller states per witness. With
+/// `certificates` or `smtlib`, every decided question is written there (see
+/// [`write_evidence`]).
 pub fn verify(
     json: bool,
     spec_file: Option<&Path>,
     certificates: Option<&Path>,
+    smtlib: Option<&Path>,
 ) -> Result<Outcome, AppError> {
     let aut = automaton(spec_file)?;
     // The opaque atoms' symbolic witnesses are searched for concrete states
@@ -277,11 +280,9 @@ pub fn verify(
     // states; the search is seeded, so the report is reproducible.
     let opts = VerifyOptions::new()
         .search(crate::controller::sampling::kf_state(), VERIFY_CASES)
-        .collect_questions(certificates.is_some());
-    let report = verify::verify(&aut, &opts);
-    if let Some(dir) = certificates {
-        write_certificates(dir, &report.questions)?;
-    }
+        .collect_questions(certificates.is_some() || smtlib.is_some());
+    let mut report = verify::verify(&aut, &opts);
+    let stderr = write_evidence(&mut report, certificates, smtlib)?;
     let stdout = if json {
         let mut s = serde_json::to_string_pretty(&report.to_json())
             .map_err(|e| AppError::BadInput(format!("cannot print the report: {e}")))?;
@@ -292,13 +293,34 @@ pub fn verify(
     };
     Ok(Outcome {
         stdout,
-        stderr: None,
+        stderr,
         status: match report.standing() {
             crate::verify::Standing::Proved => Status::Ok,
             crate::verify::Standing::Failed => Status::VerifyFailed,
             crate::verify::Standing::Unverified => Status::VerifyUnverified,
         },
     })
+}
+
+/// Writes the questions `verify` decided: as certificates (JSON) into
+/// `certificates` and as SMT-LIB scripts into `smtlib`, each all files or
+/// none; the questions are then taken out of the report, so that its text
+/// and JSON stay as without either option. Returns the lines for stderr.
+pub fn write_evidence(
+    report: &mut verify::Report,
+    certificates: Option<&Path>,
+    smtlib: Option<&Path>,
+) -> Result<Option<String>, AppError> {
+    if let Some(dir) = certificates {
+        write_certificates(dir, &report.questions)?;
+    }
+    match smtlib {
+        Some(dir) => Ok(Some(write_smtlib(dir, report)?)),
+        None => {
+            report.questions.clear();
+            Ok(None)
+        }
+    }
 }
 
 // ------------------------------------------------------------ certificates
@@ -389,6 +411,76 @@ pub fn check_certificates(dir: &Path) -> Result<Outcome, AppError> {
             Status::VerifyFailed
         },
     })
+}
+
+/// Writes every question of `report` that the verifier decided (sat or
+/// unsat; an undecided one has no answer to judge) into `dir` as
+/// `question-NNNN.smt2`, numbered from 1, with its check and literals in a
+/// comment; all files or none (see [`crate::output::write_files`]). Files
+/// `question-*.smt2` of an earlier run beyond the new count are removed, so
+/// the directory holds one run's questions. The questions are taken out of
+/// the report, so that its text and JSON stay as without `--smtlib`.
+/// Returns the line for stderr.
+pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, AppError> {
+    use hybrid_automaton::certificate::Answer;
+    use hybrid_automaton::verify::smtlib;
+    let mut files = Vec::new();
+    let (mut sat, mut unsat, mut unknown) = (0, 0, 0);
+    for d in std::mem::take(&mut report.questions) {
+        let is_sat = match d.answer {
+            Answer::Sat => true,
+            Answer::Unsat => false,
+            Answer::Unknown => {
+                unknown += 1;
+                continue;
+            }
+        };
+        if is_sat {
+            sat += 1;
+        } else {
+            unsat += 1;
+        }
+        let n = files.len() + 1;
+        let comment = format!(
+            "question {n} of verify on `{}`\n{}",
+            report.automaton, d.context
+        );
+        files.push((
+            format!("question-{n:04}.smt2"),
+            smtlib::script(&d.question, is_sat, &comment).into_bytes(),
+        ));
+    }
+    let borrowed: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, c)| (n.as_str(), c.as_slice()))
+        .collect();
+    crate::output::write_files(dir, &borrowed)?;
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            let stale = name
+                .strip_prefix("question-")
+                .and_then(|r| r.strip_suffix(".smt2"))
+                .and_then(|n| n.parse::<usize>().ok())
+                .is_some_and(|n| n > files.len());
+            if stale {
+                std::fs::remove_file(entry.path()).map_err(|e| {
+                    AppError::BadInput(format!("cannot remove {}: {e}", entry.path().display()))
+                })?;
+            }
+        }
+    }
+    let undecided = if unknown > 0 {
+        format!("; {unknown} undecided not written")
+    } else {
+        String::new()
+    };
+    Ok(format!(
+        "smtlib: {} questions written to {} ({sat} sat, {unsat} unsat){undecided}\n",
+        files.len(),
+        dir.display()
+    ))
 }
 
 // ------------------------------------------------------------------ campaign
@@ -1114,11 +1206,14 @@ fn sx_header(args: &SxArgs, m: &hybrid_automaton::sx::SxModel) -> String {
     s
 }
 
-/// `verify FILE.xml`: the verifier's report on the imported automaton.
+/// `verify FILE.xml`: the verifier's report on the imported automaton;
+/// with `certificates` or `smtlib`, every decided question is written there
+/// (see [`write_evidence`]).
 pub fn verify_sx(
     args: &SxArgs,
     json: bool,
     certificates: Option<&Path>,
+    smtlib: Option<&Path>,
 ) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
     let step = hybrid_automaton::sx::simulate::step_of(&m);
@@ -1143,11 +1238,9 @@ pub fn verify_sx(
             b.iter().map(|&(lo, hi)| lo..=hi).collect();
         opts = opts.search(ranges, VERIFY_CASES);
     }
-    let opts = opts.collect_questions(certificates.is_some());
-    let report = verify::verify(&aut, &opts);
-    if let Some(dir) = certificates {
-        write_certificates(dir, &report.questions)?;
-    }
+    let opts = opts.collect_questions(certificates.is_some() || smtlib.is_some());
+    let mut report = verify::verify(&aut, &opts);
+    let stderr = write_evidence(&mut report, certificates, smtlib)?;
     let stdout = if json {
         let mut v = report.to_json();
         if let Some(o) = v.as_object_mut() {
@@ -1190,7 +1283,7 @@ pub fn verify_sx(
     };
     Ok(Outcome {
         stdout,
-        stderr: None,
+        stderr,
         status: match report.standing() {
             crate::verify::Standing::Proved => Status::Ok,
             crate::verify::Standing::Failed => Status::VerifyFailed,

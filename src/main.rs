@@ -100,6 +100,12 @@ enum Command {
         /// certificate (check them with `check-certificates DIR`).
         #[arg(long, value_name = "DIR")]
         certificates: Option<PathBuf>,
+        /// Write every question the LP decided as an SMT-LIB 2 file
+        /// (DIR/question-NNNN.smt2, with the verifier's answer as its
+        /// `:status`) for an outside solver to judge; the count goes to
+        /// stderr.
+        #[arg(long, value_name = "DIR")]
+        smtlib: Option<PathBuf>,
     },
     /// Re-check every certificate file (`*.json`) in DIR with the float-free
     /// checker.
@@ -412,18 +418,26 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             system,
             json,
             certificates,
+            smtlib,
             ..
         } => app::verify_sx(
             &sx_args(xml, cfg, system, set)?,
             json,
             certificates.as_deref(),
+            smtlib.as_deref(),
         ),
         Command::Verify {
             json,
             spec,
             certificates,
+            smtlib,
             ..
-        } => app::verify(json, spec.as_deref(), certificates.as_deref()),
+        } => app::verify(
+            json,
+            spec.as_deref(),
+            certificates.as_deref(),
+            smtlib.as_deref(),
+        ),
         Command::CheckCertificates { dir } => app::check_certificates(&dir),
         Command::Campaign(c) => match (c.merge, c.flags.replay, c.flags.kind) {
             (Some(CampaignSub::Merge { files, json }), _, _) => app::campaign_merge(&files, json),
