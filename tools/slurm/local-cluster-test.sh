@@ -17,7 +17,12 @@
 #    that the task failed, that Slurm cancelled the merge that depended on
 #    it, that the merge run by hand refuses with exit 2 naming shard 3/8 and
 #    writes nothing, and that re-running shard 3 alone (`submit.sh rerun`,
-#    sbatch --array=3) lets the merge succeed with the unsharded report.
+#    sbatch --array=3) lets the merge succeed with the unsharded report;
+# 4. runs a parameter study unsharded (`cycle spec/walker.toml --sweep
+#    slope=0.009:0.017:0.001 --segment 2 --json`: 9 grid points in 5
+#    segments), submits it as an array of 4 shards and its merge
+#    (`submit.sh sweep`) and checks that merged.json equals the unsharded
+#    report byte for byte.
 #
 # It stops the daemons it started by their pids, on failure too, and
 # removes the temporary directory. Its last line is the summary: the shard
@@ -28,6 +33,8 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 here="$root/tools/slurm"
 SHARDS=8
+SWEEP_SHARDS=4
+SWEEP=(spec/walker.toml --edge heel_strike --sweep slope=0.009:0.017:0.001 --segment 2)
 CAMPAIGN=(--paths "${SLURM_TEST_PATHS:-24000}" --targets 20 --seed 1)
 LIMIT=${SLURM_TEST_LIMIT:-150} # seconds a submission may take
 
@@ -205,4 +212,14 @@ wait_gone "$array" "$merge"
 [[ "$(state "$merge")" == COMPLETED ]] || { say "merge after the re-run: $(state "$merge")" >&2; exit 1; }
 same "$out/merged.json" "$tmp/whole.json" || { say "merged report after the re-run differs" >&2; exit 1; }
 
-echo "slurm: $SHARDS shards of a $paths-path campaign on a local Slurm node of 2 CPUs; merged equals unsharded (but for wall times): yes; killed shard 3/8: merge refused (exit 2), re-run alone, then equal: yes; throughput ratio $ratio ($(jq -n "$paths / $array_s" | xargs printf %.0f) paths/s across the array vs $(jq -n "$paths / $single" | xargs printf %.0f) in one process)"
+# 4. A sweep: unsharded, then an array of shards and its merge.
+(cd "$root" && "$bin" cycle "${SWEEP[@]}" --json) >"$tmp/sweep.json"
+out="$tmp/sweep"
+read -r array merge < <(cd "$root" && submit sweep "$bin" "$out" "$SWEEP_SHARDS" "$root/${SWEEP[0]}" "${SWEEP[@]:1}")
+wait_gone "$array" "$merge"
+[[ "$(state "$merge")" == COMPLETED ]] || { say "sweep merge job $merge: $(state "$merge")" >&2; cat "$out"/logs/hr-sweep*.out >&2; exit 1; }
+cmp -s "$out/merged.json" "$tmp/sweep.json" || { say "merged sweep differs from the unsharded one" >&2; exit 1; }
+sweep_points=$(jq '.points | length' "$tmp/sweep.json")
+say "sweep of $sweep_points points as $SWEEP_SHARDS shards: merged.json equals the unsharded report byte for byte (stability lost at slope = $(jq .stability_lost_at "$tmp/sweep.json"))"
+
+echo "slurm: $SHARDS shards of a $paths-path campaign on a local Slurm node of 2 CPUs; merged equals unsharded (but for wall times): yes; killed shard 3/8: merge refused (exit 2), re-run alone, then equal: yes; throughput ratio $ratio ($(jq -n "$paths / $array_s" | xargs printf %.0f) paths/s across the array vs $(jq -n "$paths / $single" | xargs printf %.0f) in one process); sweep of $sweep_points points as $SWEEP_SHARDS shards: merged equals unsharded byte for byte: yes"

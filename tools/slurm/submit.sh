@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
-# Submits a sharded campaign to Slurm: a job array of its N shards and the
-# merge that runs when every shard succeeded.
+# Submits a sharded campaign or `cycle --sweep` to Slurm: a job array of
+# its N shards and the merge that runs when every shard succeeded.
 #
 #   tools/slurm/submit.sh campaign BIN OUT N [CAMPAIGN FLAGS...]
 #   tools/slurm/submit.sh rerun BIN OUT N K    # shard K again, then the merge
+#   tools/slurm/submit.sh sweep BIN OUT N MODEL --edge LABEL --sweep NAME=A:B:STEP --segment M [CYCLE FLAGS...]
 #
 # BIN: the hybrid-robot binary (a path the nodes see); OUT: the output
 # directory (shared by the nodes); N: the shard count. `campaign` runs
 #   sbatch --array=1-N --output=OUT/logs/%x-%A_%a.out campaign-shard.sbatch BIN OUT N FLAGS...
 #   sbatch --dependency=afterok:ARRAY --output=OUT/logs/%x-%j.out campaign-merge.sbatch BIN OUT N
 # and keeps FLAGS in OUT/campaign.flags, which `rerun` reads, so a re-run
-# shard is a shard of the same campaign. Options for both jobs (partition,
+# shard is a shard of the same campaign. `sweep` does the same with
+# sweep-shard.sbatch and sweep-merge.sbatch, MODEL and its flags kept in
+# OUT/sweep.flags (`rerun` re-runs a sweep's shard when OUT holds a sweep). Options for both jobs (partition,
 # time limit, --cpus-per-task for the shards) come from sbatch's input
 # variables: SBATCH_PARTITION, SBATCH_TIMELIMIT, SBATCH_CPUS_PER_TASK, ...
 # Prints `submitted: array ARRAY (...), merge MERGE (...)`; the merged
@@ -19,7 +22,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 
 usage() {
-    sed -n '5,6p' "$0" | sed 's/^#   /usage: /' >&2
+    sed -n '5,7p' "$0" | sed 's/^#   /usage: /' >&2
     exit 2
 }
 (($# >= 4)) || usage
@@ -32,9 +35,11 @@ out=$(cd "$out" && pwd)
 bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
 
 case "$what" in
-campaign)
-    printf '%s\n' "$@" >"$out/campaign.flags.tmp"
-    mv "$out/campaign.flags.tmp" "$out/campaign.flags"
+campaign | sweep)
+    (($# >= 1)) || [[ "$what" == campaign ]] || usage
+    printf '%s\n' "$@" >"$out/$what.flags.tmp"
+    mv "$out/$what.flags.tmp" "$out/$what.flags"
+    kind=$what
     tasks="1-$n"
     flags=("$@")
     ;;
@@ -42,17 +47,24 @@ rerun)
     (($# == 1)) || usage
     k=$1
     [[ "$k" =~ ^[0-9]+$ ]] && ((k >= 1 && k <= n)) || { echo "submit: K must be in 1..$n, not \`$k\`" >&2; exit 2; }
-    [[ -f "$out/campaign.flags" ]] || { echo "submit: $out/campaign.flags: no campaign was submitted to $out" >&2; exit 2; }
-    mapfile -t flags <"$out/campaign.flags"
+    if [[ -f "$out/sweep.flags" ]]; then
+        kind=sweep
+    elif [[ -f "$out/campaign.flags" ]]; then
+        kind=campaign
+    else
+        echo "submit: $out/campaign.flags: no campaign or sweep was submitted to $out" >&2
+        exit 2
+    fi
+    mapfile -t flags <"$out/$kind.flags"
     tasks="$k"
     ;;
 *) usage ;;
 esac
 
 array=$(sbatch --parsable --array="$tasks" --output="$out/logs/%x-%A_%a.out" \
-    "$here/campaign-shard.sbatch" "$bin" "$out" "$n" "${flags[@]}")
+    "$here/$kind-shard.sbatch" "$bin" "$out" "$n" "${flags[@]}")
 array=${array%%;*}
 merge=$(sbatch --parsable --dependency="afterok:$array" --output="$out/logs/%x-%j.out" \
-    "$here/campaign-merge.sbatch" "$bin" "$out" "$n")
+    "$here/$kind-merge.sbatch" "$bin" "$out" "$n")
 merge=${merge%%;*}
 echo "submitted: array $array (tasks $tasks of $n), merge $merge (after every task succeeded; writes $out/merged.json)"
