@@ -4,7 +4,7 @@
     python3 tools/random_models.py SEED COUNT OUTDIR
 
 Writes COUNT model files OUTDIR/random-SEED-NNN.toml (COUNT >= 1), the same
-files for the same seed: 1-3 variables, 2-4 modes (sometimes one terminal),
+files for the same seed: 1-2 variables, 2-3 modes (sometimes one terminal),
 linear guards over small integer, decimal and thirds-like constants (1/3 as
 0.3333333333333333, the shortest form of the double), strict and non-strict
 comparisons and equalities, invariants, affine resets `x := a*x + c`, and
@@ -57,18 +57,18 @@ def conjunction(rng, vars_, lo, hi):
 
 
 def guard(rng, vars_):
-    g = conjunction(rng, vars_, 1, 3)
+    g = conjunction(rng, vars_, 1, 2)
     if rng.random() < 0.15:
-        g = f"({g}) | ({conjunction(rng, vars_, 1, 2)})"
+        g = f"({g}) | ({conjunction(rng, vars_, 1, 1)})"
     if rng.random() < 0.1:
         g = f"!({g})"
     return g
 
 
 def model(rng, seed, index):
-    n_vars = rng.randint(1, 3)
+    n_vars = rng.randint(1, 2)
     vars_ = NAMES[:n_vars]
-    n_modes = rng.randint(2, 4)
+    n_modes = rng.randint(2, 3)
     modes = [f"m{i}" for i in range(n_modes)]
     terminal = modes[-1] if rng.random() < 0.3 else None
     live = [m for m in modes if m != terminal]
@@ -99,9 +99,9 @@ def model(rng, seed, index):
                     flows.append(f"{v}' = {linear(rng, vars_)} + {const(rng, False)}")
             out.append("flow = [" + ", ".join(f'"{f}"' for f in flows) + "]")
             if rng.random() < 0.6:
-                out.append(f'invariant = "{conjunction(rng, vars_, 1, 2)}"')
+                out.append(f'invariant = "{conjunction(rng, vars_, 1, 1)}"')
         out.append("")
-    n_edges = rng.randint(n_modes - 1, 2 * n_modes)
+    n_edges = rng.randint(n_modes - 1, n_modes + 1)
     for e in range(n_edges):
         src = rng.choice(live)
         dst = rng.choice(modes)
