@@ -163,9 +163,11 @@ fn thermostat_overlap_is_found_when_the_lp_cannot_refute_it() {
     assert!(v[0] >= 22.0 && v[1] >= 60.0, "{p:?}");
 }
 
-/// The `N` of a check summary's "N by the LP".
+/// The `N` of a check summary's "N ruled out by the LP".
 fn cut_by_lp(summary: &str) -> usize {
-    let (before, _) = summary.split_once(" by the LP").expect("an LP count");
+    let (before, _) = summary
+        .split_once(" ruled out by the LP")
+        .expect("an LP count");
     before
         .rsplit(' ')
         .next()

@@ -152,6 +152,10 @@ fn every_defect_models_certificates_check() {
             ));
             continue;
         }
+        if ran.code == Some(2) {
+            // A refused file asks no question.
+            continue;
+        }
         let n = std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0);
         written += n;
         let checked = hybrid_robot_here(&["check-certificates", dir.to_str().unwrap()]);

@@ -264,16 +264,25 @@ fn a_model_meant_to_run_forever_has_intended_cycles() {
     let l = report.of_kind(CheckKind::Livelock).next().unwrap();
     assert_eq!(l.verdict, Verdict::Pass, "{l}");
     assert!(l.summary.contains("cycles intended"), "{l}");
-    // The guard and jump checks all hold (the dwell check, which asks what
-    // bounds a visit of `falling`, is another matter: it has no flow to read).
+    // The guard and jump checks all hold (the dwell and deadlock checks ask
+    // where the flow goes, and this flow is a Rust function they cannot read).
     assert!(
         report
             .checks
             .iter()
-            .filter(|c| c.kind != CheckKind::Dwell)
+            .filter(|c| !matches!(
+                c.kind,
+                CheckKind::Dwell | CheckKind::Deadlock | CheckKind::Zeno
+            ))
             .all(|c| c.verdict.is_proved()),
         "{report}"
     );
+    // "Runs forever" says cycles are meant, not that time may stop: at
+    // y = 0, v = 0 the bounce's guard holds again right after `v := -0.8 v`,
+    // the classic Zeno state of a bouncing ball.
+    let z = report.of_kind(CheckKind::Zeno).next().unwrap();
+    assert_eq!(z.verdict, Verdict::Fail, "{z}");
+    assert!(z.summary.contains("no time passing"), "{z}");
 }
 
 #[test]

@@ -276,9 +276,10 @@ fn a_dwell_measure_is_proved_from_an_affine_flow() {
         "mode `wait`",
     );
     assert_eq!(d.verdict, Verdict::Unverified, "{d}");
-    // Nothing declared: a possible livelock inside the mode.
+    // Nothing declared: the flow's constant rate, bounded where the mode
+    // stays, proves each visit ends.
     let d = of(&timer(affine(), None), CheckKind::Dwell, "mode `wait`");
-    assert_eq!(d.verdict, Verdict::Fail, "{d}");
+    assert_eq!(d.verdict, Verdict::ResolvedByVariant, "{d}");
 }
 
 #[test]
@@ -374,9 +375,13 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
     let r = verify(&h, &VerifyOptions::new());
     // Every check is proved but the dead-edge checks of guards over opaque
     // atoms: with no search strategy no state shows that such an edge can
-    // be taken (`true` needs none).
+    // be taken (`true` needs none); and the time checks, which cannot read
+    // a state of opaque reals.
     for c in &r.checks {
-        if c.kind == CheckKind::DeadEdge {
+        if matches!(
+            c.kind,
+            CheckKind::DeadEdge | CheckKind::Zeno | CheckKind::Deadlock
+        ) {
             assert_ne!(c.verdict, Verdict::Fail, "{c}");
         } else {
             assert!(c.verdict.is_proved(), "{c}");
@@ -385,7 +390,7 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
     assert_eq!(
         r.checks
             .iter()
-            .filter(|c| c.verdict == Verdict::Unverified)
+            .filter(|c| c.kind == CheckKind::DeadEdge && c.verdict == Verdict::Unverified)
             .count(),
         2,
         "{r}"
