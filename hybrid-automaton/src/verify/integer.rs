@@ -2,10 +2,12 @@
 //! on top of [`lp::decide`].
 //!
 //! A conjunction of linear literals over reals some of which are integers
-//! has a point when the LP relaxation has one whose integer coordinates are
-//! integral (checked by rounding them and re-evaluating every literal with
-//! [`LinearConstraint::holds`]); otherwise the first fractional coordinate
-//! `v` splits the question into `x_i <= floor(v)` and `x_i >= ceil(v)`.
+//! has a point when, with every integer coordinate held at an integer by
+//! the branch's bounds, the exact decision of [`lp::decide`] finds one;
+//! nothing is rounded. A branch splits on its first integer coordinate not
+//! held: at a fractional value `v` into `x_i <= floor(v)` and
+//! `x_i >= ceil(v)`; at a value `r` the float point shows as integral into
+//! `x_i = r`, `x_i <= r - 1` and `x_i >= r + 1`.
 //! An infeasible relaxation closes a branch. Reason: the relaxation alone
 //! gives a counter values no run has (`n = 0.5` between `n <= 0` and
 //! `n >= 1`), which made states between two guards look reachable.
@@ -59,47 +61,39 @@ pub(crate) fn decide(
             LpResult::Infeasible => {}
             LpResult::Undecided(why) => undecided = Some(why),
             LpResult::Feasible(x) => {
-                let fractional = ints
-                    .iter()
-                    .copied()
-                    .find(|&i| (x[i] - x[i].round()).abs() > 1e-9);
-                match fractional {
-                    None => {
-                        let mut y = x.clone();
-                        for &i in ints {
-                            y[i] = y[i].round();
-                        }
-                        if all.iter().all(|(c, v)| c.holds(&y) == *v) {
-                            return LpResult::Feasible(y);
-                        }
-                        // Rounding broke a literal: split on the first
-                        // integer coordinate not yet pinned.
-                        let free = ints.iter().copied().find(|&i| {
-                            !(extra.iter().any(|&(j, u, v)| j == i && u && v == y[i])
-                                && extra.iter().any(|&(j, u, v)| j == i && !u && v == y[i]))
-                        });
-                        match free {
-                            Some(i) => {
-                                let mut pin = extra.clone();
-                                pin.push((i, true, y[i]));
-                                pin.push((i, false, y[i]));
-                                stack.push(pin);
-                            }
-                            None => undecided = Some(
-                                "an integral point of the relaxation misses a literal as evaluated"
-                                    .into(),
-                            ),
-                        }
-                    }
-                    Some(i) => {
-                        let mut down = extra.clone();
-                        down.push((i, true, x[i].floor()));
-                        let mut up = extra;
-                        up.push((i, false, x[i].ceil()));
-                        stack.push(up);
-                        stack.push(down);
-                    }
+                let pinned = |i: usize| {
+                    let le = extra.iter().find(|&&(j, u, _)| j == i && u).map(|t| t.2);
+                    let ge = extra.iter().find(|&&(j, u, _)| j == i && !u).map(|t| t.2);
+                    le.is_some() && le == ge
+                };
+                let Some(i) = ints.iter().copied().find(|&i| !pinned(i)) else {
+                    // Every integer coordinate is held at an integer by the
+                    // branch's own bounds, and the exact decision found a
+                    // point: an integral point, with nothing rounded.
+                    return LpResult::Feasible(x);
+                };
+                // Which split to take is the float point's hint; every split
+                // covers all the integers of the branch.
+                let v = x[i];
+                let r = v.round();
+                let mut below = extra.clone();
+                let mut above = extra.clone();
+                if (v - r).abs() > 1e-9 {
+                    below.push((i, true, v.floor()));
+                    above.push((i, false, v.ceil()));
+                } else {
+                    below.push((i, true, r - 1.0));
+                    above.push((i, false, r + 1.0));
+                    let mut pin = extra;
+                    pin.push((i, true, r));
+                    pin.push((i, false, r));
+                    stack.push(below);
+                    stack.push(above);
+                    stack.push(pin);
+                    continue;
                 }
+                stack.push(above);
+                stack.push(below);
             }
         }
     }

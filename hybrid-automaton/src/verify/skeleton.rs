@@ -63,6 +63,8 @@ pub(crate) struct Skeleton<'a, Q, X> {
     /// The relations used (proved ones), by index.
     pub(crate) relations: Vec<usize>,
     pub(crate) max_states: usize,
+    /// Where the LP's search starts (never what decides).
+    pub(crate) lp_tolerance: f64,
 }
 
 /// A polyhedron over the variables: a box and half-spaces `h(v) <= 0`
@@ -275,6 +277,7 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
             region: Vec::new(),
             relations,
             max_states,
+            lp_tolerance,
         };
         s.modes = aut
             .graph

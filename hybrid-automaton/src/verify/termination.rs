@@ -1032,53 +1032,50 @@ fn dwell_by_flow<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
             continue;
         }
         let sign = rate.signum();
+        // The float LP only proposes how far the real gets on the closure
+        // of each polyhedron; the bound stands only when the exact decision
+        // shows no state of the polyhedron beyond it.
         let mut far = f64::NEG_INFINITY;
         for &k in &live {
             for linear in &m.stay_linear[k] {
-                let mut p = ConvexProblem::new(dim);
-                let mut build = || -> Result<(), crate::solver::SolverError> {
-                    for &(a, v) in linear {
-                        if let crate::automaton::AtomSem::Linear(lc) = &aut.atoms[a as usize].sem {
-                            let row: Vec<(usize, f64)> =
-                                lc.a.iter()
-                                    .copied()
-                                    .enumerate()
-                                    .filter(|t| t.1 != 0.0)
-                                    .collect();
-                            let neg: Vec<(usize, f64)> =
-                                row.iter().map(|&(i, x)| (i, -x)).collect();
-                            use crate::automaton::Cmp::*;
-                            match (lc.cmp, v) {
-                                (Le | Lt, true) | (Ge | Gt, false) => {
-                                    p.less_equal(&row, lc.b)?;
-                                }
-                                (Ge | Gt, true) | (Le | Lt, false) => {
-                                    p.less_equal(&neg, -lc.b)?;
-                                }
-                                (Eq, true) => {
-                                    p.equal(&row, lc.b)?;
-                                }
-                                (Eq, false) => {}
-                            }
-                        }
-                    }
-                    // Minimise -sign·x_j: the farthest the real gets.
-                    p.add_linear(j, -sign)?;
-                    Ok(())
-                };
-                if build().is_err() {
-                    continue 'var;
-                }
-                let Ok(s) = p.solve() else {
+                let Some(lits) = linear_literals(aut, linear) else {
                     continue 'var;
                 };
-                match s.status {
-                    SolveStatus::Infeasible => {}
-                    st if st.is_solved() => far = far.max(-s.objective),
-                    _ => continue 'var,
+                let mut obj = vec![0.0; dim];
+                obj[j] = -sign;
+                match maximum(dim, &lits, &obj) {
+                    Some(Some(v)) => far = far.max(v),
+                    Some(None) => {}
+                    None => continue 'var,
                 }
             }
         }
+        if !far.is_finite() {
+            continue 'var;
+        }
+        let proposed = round_up(far);
+        let mut unit = vec![0.0; dim];
+        unit[j] = sign;
+        let beyond = crate::automaton::LinearConstraint {
+            a: unit,
+            cmp: crate::automaton::Cmp::Gt,
+            b: proposed,
+        };
+        for &k in &live {
+            for linear in &m.stay_linear[k] {
+                let Some(mut lits) = linear_literals(aut, linear) else {
+                    continue 'var;
+                };
+                lits.push((&beyond, true));
+                if !matches!(
+                    super::lp::decide(dim, &lits, sk.lp_tolerance),
+                    super::lp::LpResult::Infeasible
+                ) {
+                    continue 'var;
+                }
+            }
+        }
+        let far = proposed;
         let name = aut
             .variables
             .get(j)
@@ -1101,6 +1098,77 @@ fn dwell_by_flow<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
         ));
     }
     None
+}
+
+/// The linear literals `(constraint, value)` of a stay polyhedron, or
+/// `None` when one of its atoms is not linear.
+fn linear_literals<'a, Q: Mode, X>(
+    aut: &'a HybridAutomaton<Q, X>,
+    linear: &[(u32, bool)],
+) -> Option<Vec<(&'a crate::automaton::LinearConstraint, bool)>> {
+    linear
+        .iter()
+        .map(|&(a, v)| match &aut.atoms[a as usize].sem {
+            crate::automaton::AtomSem::Linear(lc) => Some((lc, v)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The float LP's `max -obj·x` over the closure of `lits` (a search, never
+/// a proof): `Some(None)` when it is empty, `None` when the solver fails.
+fn maximum(
+    dim: usize,
+    lits: &[(&crate::automaton::LinearConstraint, bool)],
+    obj: &[f64],
+) -> Option<Option<f64>> {
+    let mut p = ConvexProblem::new(dim);
+    let mut build = || -> Result<(), crate::solver::SolverError> {
+        for &(lc, v) in lits {
+            let row: Vec<(usize, f64)> =
+                lc.a.iter()
+                    .copied()
+                    .enumerate()
+                    .filter(|t| t.1 != 0.0)
+                    .collect();
+            let neg: Vec<(usize, f64)> = row.iter().map(|&(i, x)| (i, -x)).collect();
+            use crate::automaton::Cmp::*;
+            match (lc.cmp, v) {
+                (Le | Lt, true) | (Ge | Gt, false) => {
+                    p.less_equal(&row, lc.b)?;
+                }
+                (Ge | Gt, true) | (Le | Lt, false) => {
+                    p.less_equal(&neg, -lc.b)?;
+                }
+                (Eq, true) => {
+                    p.equal(&row, lc.b)?;
+                }
+                (Eq, false) => {}
+            }
+        }
+        for (i, &o) in obj.iter().enumerate() {
+            p.add_linear(i, o)?;
+        }
+        Ok(())
+    };
+    build().ok()?;
+    let s = p.solve().ok()?;
+    match s.status {
+        SolveStatus::Infeasible => Some(None),
+        st if st.is_solved() => Some(Some(-s.objective)),
+        _ => None,
+    }
+}
+
+/// `v` rounded up to six significant digits: a bound to propose to the
+/// exact decision, short to print and clear of the float optimum's error.
+fn round_up(v: f64) -> f64 {
+    if v == 0.0 {
+        return 0.0;
+    }
+    let inv = 10f64.powi(5 - v.abs().log10().floor() as i32);
+    let r = (v * inv).ceil() / inv;
+    if r >= v { r } else { v }
 }
 
 /// Whether and how long node `n` can stay.
