@@ -153,8 +153,11 @@ impl LinearConstraint {
         }
     }
 
-    /// The coefficients and right-hand side as exact rationals (each double
-    /// is the dyadic rational it holds); `None` when one is not finite.
+    /// The coefficients and right-hand side as exact rationals, each read
+    /// as the decimal the model wrote
+    /// ([`rational_of_decimal`](crate::certificate::rational_of_decimal):
+    /// the shortest decimal that rounds to the double); `None` when one is
+    /// not finite.
     pub fn exact(
         &self,
     ) -> Option<(
@@ -164,9 +167,9 @@ impl LinearConstraint {
         let a = self
             .a
             .iter()
-            .map(|&v| crate::certificate::rational_of_f64(v))
+            .map(|&v| crate::certificate::rational_of_decimal(v))
             .collect::<Option<Vec<_>>>()?;
-        Some((a, crate::certificate::rational_of_f64(self.b)?))
+        Some((a, crate::certificate::rational_of_decimal(self.b)?))
     }
 }
 

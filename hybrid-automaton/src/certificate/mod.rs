@@ -111,6 +111,23 @@ pub fn rational_of_f64(v: f64) -> Option<Rational> {
     Rational::from_float(v)
 }
 
+/// The shortest decimal that rounds to the finite `v` (what `{v:e}`
+/// prints), as an exact rational; `None` for NaN and infinities.
+///
+/// This is how the verifier reads a model's constants. A decimal written
+/// with at most 15 significant digits is the only decimal of that length
+/// in its double's rounding interval, so it comes back exactly as written:
+/// `0.1` is read as `1/10`, not as the double's dyadic value
+/// `0.1000000000000000055511151231257827…`. A constant that is no such
+/// decimal (`1/3` folded to a double, `pi`) is read as the shortest decimal
+/// of its double, within half an ulp of it.
+pub fn rational_of_decimal(v: f64) -> Option<Rational> {
+    if !v.is_finite() {
+        return None;
+    }
+    parse_rational(&format!("{v:e}"))
+}
+
 /// The double nearest to `r` (within one rounding of each of numerator and
 /// denominator and of their quotient: for display only, never for a
 /// decision).
@@ -237,6 +254,41 @@ mod tests {
         }
         // fl(0.1) is not 1/10.
         assert_ne!(rational_of_f64(0.1).unwrap(), r("0.1"));
+    }
+
+    #[test]
+    fn a_double_is_read_as_the_decimal_written() {
+        assert_eq!(rational_of_decimal(0.1).unwrap(), r("1/10"));
+        assert_eq!(rational_of_decimal(-2.5e-8).unwrap(), r("-25/1000000000"));
+        assert_eq!(rational_of_decimal(0.0).unwrap(), r("0"));
+        assert_eq!(rational_of_decimal(1e300).unwrap(), r("1e300"));
+        // 1/3 is no decimal: its double's shortest decimal.
+        assert_eq!(
+            rational_of_decimal(1.0 / 3.0).unwrap(),
+            r("0.3333333333333333")
+        );
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert_eq!(rational_of_decimal(bad), None);
+        }
+        // Every decimal of at most 15 significant digits comes back as
+        // written, over many magnitudes (a fixed pseudo-random sample).
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..20_000 {
+            let digits = 1 + (next() % 15) as u32;
+            let mantissa = next() % 10u64.pow(digits);
+            let exp = (next() % 80) as i32 - 40;
+            let text = format!("{mantissa}e{exp}");
+            let v: f64 = text.parse().unwrap();
+            assert_eq!(rational_of_decimal(v).unwrap(), r(&text), "{text}");
+            // And the nearest double of the rational is the double.
+            assert_eq!(f64_of_rational(&r(&text)), v, "{text}");
+        }
     }
 
     #[test]

@@ -5,8 +5,18 @@
 use super::ast::{BinOp, Expr, ExprKind};
 use super::compile::{CompileError, Scope, Slot, resolve};
 use crate::automaton::LinearConstraint;
+use crate::certificate::{Rational, f64_of_rational, rational_of_decimal};
+use num_traits::{One, Zero};
 
 /// An affine form `coeffs · x + constant` over the reals of the state.
+///
+/// The form is folded in exact rationals, each number read as the decimal
+/// written ([`rational_of_decimal`]), and rounded to the nearest doubles
+/// once at the end: `0.1 * x + 0.2 * x` has the coefficient of `0.3`, not
+/// `0.30000000000000004`. Reason: the verifier reads a constraint's doubles
+/// back as their shortest decimals, which gives the exact value of the
+/// written expression whenever that value is a decimal of at most 15
+/// significant digits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Affine {
     /// One coefficient per state slot.
@@ -15,20 +25,33 @@ pub struct Affine {
     pub constant: f64,
 }
 
-impl Affine {
-    fn constant(n: usize, k: f64) -> Affine {
-        Affine {
-            coeffs: vec![0.0; n],
+/// [`Affine`] before rounding.
+#[derive(Clone)]
+struct Exact {
+    coeffs: Vec<Rational>,
+    constant: Rational,
+}
+
+impl Exact {
+    fn constant(n: usize, k: Rational) -> Exact {
+        Exact {
+            coeffs: vec![Rational::zero(); n],
             constant: k,
         }
     }
 
-    /// `true` when every coefficient is zero.
-    pub fn is_constant(&self) -> bool {
-        self.coeffs.iter().all(|&c| c == 0.0)
+    fn of_f64(n: usize, v: f64) -> Option<Exact> {
+        Some(Exact::constant(n, rational_of_decimal(v)?))
     }
 
-    fn scaled(mut self, k: f64) -> Affine {
+    fn constant_value(&self) -> Option<&Rational> {
+        self.coeffs
+            .iter()
+            .all(Zero::is_zero)
+            .then_some(&self.constant)
+    }
+
+    fn scaled(mut self, k: &Rational) -> Exact {
         for c in &mut self.coeffs {
             *c *= k;
         }
@@ -36,60 +59,79 @@ impl Affine {
         self
     }
 
-    fn divided(mut self, k: f64) -> Affine {
-        for c in &mut self.coeffs {
-            *c /= k;
-        }
-        self.constant /= k;
-        self
-    }
-
-    fn plus(mut self, o: &Affine, sign: f64) -> Affine {
+    fn plus(mut self, o: &Exact, negate: bool) -> Exact {
         for (c, d) in self.coeffs.iter_mut().zip(&o.coeffs) {
-            *c += sign * d;
+            if negate {
+                *c -= d;
+            } else {
+                *c += d;
+            }
         }
-        self.constant += sign * o.constant;
+        if negate {
+            self.constant -= &o.constant;
+        } else {
+            self.constant += &o.constant;
+        }
         self
     }
 
-    /// The affine form of the real expression `e` over `n` state slots, or
-    /// `None` when `e` is not affine in the variables (a product of two
-    /// variable terms, a variable inside a non-linear function, a slot
-    /// `>= n`). Parameters and `pi` are constants; a sub-expression without
-    /// variables is evaluated. `Err` for an unknown name.
-    pub fn of(e: &Expr, scope: &dyn Scope, n: usize) -> Result<Option<Affine>, CompileError> {
-        let a = |x: &Expr| Affine::of(x, scope, n);
-        let constant_of = |x: &Affine| x.is_constant().then_some(x.constant);
+    fn rounded(&self) -> Affine {
+        Affine {
+            coeffs: self.coeffs.iter().map(f64_of_rational).collect(),
+            constant: f64_of_rational(&self.constant),
+        }
+    }
+
+    /// `e` folded exactly; `None` when it is not affine (or a constant is
+    /// not finite).
+    fn of(e: &Expr, scope: &dyn Scope, n: usize) -> Result<Option<Exact>, CompileError> {
+        let a = |x: &Expr| Exact::of(x, scope, n);
         Ok(match &e.kind {
-            ExprKind::Num(v) => Some(Affine::constant(n, *v)),
+            ExprKind::Num(v) => Exact::of_f64(n, *v),
             ExprKind::Name(name) => match resolve(scope, name, e.span)? {
-                Slot::Const(v) => Some(Affine::constant(n, v)),
+                Slot::Const(v) => Exact::of_f64(n, v),
                 Slot::Var(i) if i < n => {
-                    let mut f = Affine::constant(n, 0.0);
-                    f.coeffs[i] = 1.0;
+                    let mut f = Exact::constant(n, Rational::zero());
+                    f.coeffs[i] = Rational::one();
                     Some(f)
                 }
                 Slot::Var(_) => None,
             },
-            ExprKind::Neg(x) => a(x)?.map(|f| f.scaled(-1.0)),
+            ExprKind::Neg(x) => a(x)?.map(|f| f.scaled(&-Rational::one())),
             ExprKind::Binary(op, x, y) => {
                 let (Some(fx), Some(fy)) = (a(x)?, a(y)?) else {
                     return Ok(None);
                 };
                 match op {
-                    BinOp::Add => Some(fx.plus(&fy, 1.0)),
-                    BinOp::Sub => Some(fx.plus(&fy, -1.0)),
-                    BinOp::Mul => match (constant_of(&fx), constant_of(&fy)) {
-                        (Some(k), _) => Some(fy.scaled(k)),
-                        (_, Some(k)) => Some(fx.scaled(k)),
+                    BinOp::Add => Some(fx.plus(&fy, false)),
+                    BinOp::Sub => Some(fx.plus(&fy, true)),
+                    BinOp::Mul => match (fx.constant_value(), fy.constant_value()) {
+                        (Some(k), _) => {
+                            let k = k.clone();
+                            Some(fy.scaled(&k))
+                        }
+                        (_, Some(k)) => {
+                            let k = k.clone();
+                            Some(fx.scaled(&k))
+                        }
                         _ => None,
                     },
-                    BinOp::Div => constant_of(&fy)
-                        .filter(|k| *k != 0.0 && k.is_finite())
-                        .map(|k| fx.divided(k)),
-                    BinOp::Pow => match (constant_of(&fx), constant_of(&fy)) {
-                        (Some(b), Some(p)) => Some(Affine::constant(n, b.powf(p))),
-                        (None, Some(1.0)) => Some(fx),
+                    BinOp::Div => match fy.constant_value() {
+                        Some(k) if !k.is_zero() => {
+                            let k = k.recip();
+                            Some(fx.scaled(&k))
+                        }
+                        _ => None,
+                    },
+                    BinOp::Pow => match (fx.constant_value(), fy.constant_value()) {
+                        (Some(b), Some(p)) => match small_integer(p) {
+                            // An integer power of a rational is exact.
+                            Some(p) if !(b.is_zero() && p < 0) => {
+                                Some(Exact::constant(n, num_traits::pow::Pow::pow(b, p)))
+                            }
+                            _ => Exact::of_f64(n, f64_of_rational(b).powf(f64_of_rational(p))),
+                        },
+                        (None, Some(p)) if p.is_one() => Some(fx),
                         _ => None,
                     },
                 }
@@ -97,17 +139,19 @@ impl Affine {
             ExprKind::Call(f, args) => {
                 let mut ks = Vec::with_capacity(args.len());
                 for x in args {
-                    match a(x)?.as_ref().and_then(constant_of) {
-                        Some(k) => ks.push(k),
+                    match a(x)?.as_ref().and_then(Exact::constant_value) {
+                        Some(k) => ks.push(f64_of_rational(k)),
                         None => return Ok(None),
                     }
                 }
+                // Functions are evaluated on doubles; the result is read as
+                // its shortest decimal.
                 let v = if ks.len() == 1 {
                     f.apply1(ks[0])
                 } else {
                     ks[1..].iter().fold(ks[0], |acc, &k| f.apply2(acc, k))
                 };
-                Some(Affine::constant(n, v))
+                Exact::of_f64(n, v)
             }
             ExprKind::Bool(_)
             | ExprKind::Primed(_)
@@ -119,6 +163,31 @@ impl Affine {
             | ExprKind::Atom(_)
             | ExprKind::GuardRef { .. } => None,
         })
+    }
+}
+
+/// `p` as an `i32` of magnitude at most 64, when it is one.
+fn small_integer(p: &Rational) -> Option<i32> {
+    use num_traits::ToPrimitive;
+    if !p.is_integer() {
+        return None;
+    }
+    p.to_integer().to_i32().filter(|p| p.abs() <= 64)
+}
+
+impl Affine {
+    /// `true` when every coefficient is zero.
+    pub fn is_constant(&self) -> bool {
+        self.coeffs.iter().all(|&c| c == 0.0)
+    }
+
+    /// The affine form of the real expression `e` over `n` state slots, or
+    /// `None` when `e` is not affine in the variables (a product of two
+    /// variable terms, a variable inside a non-linear function, a slot
+    /// `>= n`). Parameters and `pi` are constants; a sub-expression without
+    /// variables is evaluated. `Err` for an unknown name.
+    pub fn of(e: &Expr, scope: &dyn Scope, n: usize) -> Result<Option<Affine>, CompileError> {
+        Ok(Exact::of(e, scope, n)?.map(|f| f.rounded()))
     }
 }
 
@@ -143,10 +212,10 @@ impl AffineComparison {
         let ExprKind::Compare(cmp, l, r) = &e.kind else {
             return Ok(None);
         };
-        let (Some(fl), Some(fr)) = (Affine::of(l, scope, n)?, Affine::of(r, scope, n)?) else {
+        let (Some(fl), Some(fr)) = (Exact::of(l, scope, n)?, Exact::of(r, scope, n)?) else {
             return Ok(None);
         };
-        let d = fl.plus(&fr, -1.0);
+        let d = fl.plus(&fr, true).rounded();
         if !d.constant.is_finite() || d.coeffs.iter().any(|c| !c.is_finite()) {
             return Ok(None);
         }

@@ -236,6 +236,19 @@ fn affine_forms_are_exact() {
             b: 0.25,
         }))
     });
+    // Folded in exact decimals, rounded once: 0.1 + 0.2 is 0.3 here (in
+    // doubles it is 0.30000000000000004), and the verifier reads 3/10 back.
+    let Some(AffineComparison::Linear(c)) = lin("0.1*theta + 0.2*theta - 0.7 <= 0.3 - 1.1*phi")
+    else {
+        panic!("linear")
+    };
+    assert_eq!((c.a.clone(), c.b), (vec![0.3, 1.1], 1.0));
+    let (a, b) = c.exact().unwrap();
+    let r = |s: &str| crate::certificate::parse_rational(s).unwrap();
+    assert_eq!((a, b), (vec![r("3/10"), r("11/10")], r("1")));
+    // In doubles 0.1 * 3 is 0.30000000000000004.
+    assert_eq!(lin("3 * theta <= 0.1 * 3"), lin("3 * theta <= 0.3"));
+    assert_eq!(lin("2^-2 * theta <= 0"), lin("0.25 * theta <= 0"));
     assert_eq!(lin("slope > 0"), Some(AffineComparison::Constant(true)));
     assert_eq!(
         lin("theta - theta > 0"),

@@ -58,28 +58,49 @@ pub(crate) fn image_constraints<Q: Mode, X>(
                 {
                     continue;
                 }
-                Some((map, _)) => {
-                    let dim = c.a.len();
-                    let a: Vec<f64> = (0..dim)
-                        .map(|j| {
-                            c.a.iter()
-                                .zip(map.rows())
-                                .map(|(ai, row)| ai * row.get(j).copied().unwrap_or(0.0))
-                                .sum()
-                        })
-                        .collect();
-                    let shift: f64 = c.a.iter().zip(map.offset()).map(|(a, o)| a * o).sum();
-                    LinearConstraint {
-                        a,
-                        cmp: c.cmp,
-                        b: c.b - shift,
-                    }
-                }
+                Some((map, _)) => match pulled_back(c, map.rows(), map.offset()) {
+                    Some(image) => image,
+                    None => continue,
+                },
             };
             out.insert(image_offset(n, e) + a, image);
         }
     }
     out
+}
+
+/// `c` at the image `M x + o` of `x`: `(a M) x cmp b - a·o`, composed in
+/// exact rationals from the decimals of `c`, `M` and `o`, and rounded to
+/// the nearest doubles once. Reason: composing in doubles moves a written
+/// `x + 0.1 <= 0.3` to `x <= 0.19999999999999998`, not the `0.2` it is.
+/// `None` when an entry is not finite.
+fn pulled_back(
+    c: &LinearConstraint,
+    rows: &[Vec<f64>],
+    offset: &[f64],
+) -> Option<LinearConstraint> {
+    use crate::certificate::{Rational, f64_of_rational, rational_of_decimal};
+    use num_traits::Zero;
+    let (a, b) = c.exact()?;
+    let dim = c.a.len();
+    let mut composed = vec![Rational::zero(); dim];
+    let mut shift = Rational::zero();
+    for (ai, (row, o)) in a.iter().zip(rows.iter().zip(offset)) {
+        if ai.is_zero() {
+            continue;
+        }
+        for (j, m) in row.iter().enumerate().take(dim) {
+            if *m != 0.0 {
+                composed[j] += ai * rational_of_decimal(*m)?;
+            }
+        }
+        shift += ai * rational_of_decimal(*o)?;
+    }
+    Some(LinearConstraint {
+        a: composed.iter().map(f64_of_rational).collect(),
+        cmp: c.cmp,
+        b: f64_of_rational(&(b - shift)),
+    })
 }
 
 fn check(subject: &str, verdict: Verdict, summary: String, witnesses: Vec<Witness>) -> Check {
