@@ -1218,7 +1218,6 @@ pub fn verify_sx(
     let m = load_sx(args)?;
     let step = hybrid_automaton::sx::simulate::step_of(&m);
     let (aut, _) = m
-        .system
         .automaton_to_verify(step, step * 1e-7)
         .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
     // What the LP cannot decide (a nonlinear comparison, a reset that is not

@@ -3,6 +3,7 @@
 //! See [`Builder::invariant`] for how an invariant relates to the stay
 //! condition.
 
+use super::atom::LinearConstraint;
 use super::builder::Builder;
 use super::error::BuildError;
 use super::guard::Guard;
@@ -68,6 +69,9 @@ pub struct TimeDecl<Q> {
     pub zeno_intended: bool,
     /// Modes where a run may stop with no edge enabled as a declared ending.
     pub stop_endings: Vec<Q>,
+    /// Declared initial sets of initial modes, each a conjunction of linear
+    /// constraints over the reals; a mode with none starts anywhere.
+    pub initial_sets: Vec<(Q, Vec<LinearConstraint>)>,
 }
 
 impl<Q> Default for TimeDecl<Q> {
@@ -75,6 +79,7 @@ impl<Q> Default for TimeDecl<Q> {
         TimeDecl {
             zeno_intended: false,
             stop_endings: Vec::new(),
+            initial_sets: Vec::new(),
         }
     }
 }
@@ -92,6 +97,17 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
     /// then passes, and the termination statement lists the stop.
     pub fn stop_ending(mut self, q: Q) -> Self {
         self.time.stop_endings.push(q);
+        self
+    }
+
+    /// Declares that runs starting in the initial mode `q` start in the
+    /// polyhedron `constraints` (a conjunction); several declarations for
+    /// one mode are a union, and a mode with none starts anywhere. The
+    /// executor does not read it (a run starts where its caller puts it);
+    /// the verifier's Zeno check uses it to show that no run reaches a
+    /// state that repeats a cycle at one instant.
+    pub fn initial_set(mut self, q: Q, constraints: Vec<LinearConstraint>) -> Self {
+        self.time.initial_sets.push((q, constraints));
         self
     }
 
@@ -168,6 +184,17 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// ([`Builder::zeno_intended`]).
     pub fn zeno_intended(&self) -> bool {
         self.time.zeno_intended
+    }
+
+    /// The declared initial sets of `q` ([`Builder::initial_set`]); empty
+    /// when none is declared (the mode, if initial, starts anywhere).
+    pub fn initial_sets(&self, q: Q) -> Vec<&[LinearConstraint]> {
+        self.time
+            .initial_sets
+            .iter()
+            .filter(|(m, _)| *m == q)
+            .map(|(_, c)| c.as_slice())
+            .collect()
     }
 
     /// `true` when a stop in `q` is a declared ending

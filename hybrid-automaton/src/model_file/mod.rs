@@ -736,6 +736,7 @@ impl Reader<'_> {
             time: crate::automaton::TimeDecl {
                 zeno_intended,
                 stop_endings,
+                initial_sets: Vec::new(),
             },
         };
         let problem = SxProblem {

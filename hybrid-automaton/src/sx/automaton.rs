@@ -331,6 +331,9 @@ impl SxSystem {
         for &i in &self.time.stop_endings {
             b = b.stop_ending(ids[i]);
         }
+        for (i, set) in &self.time.initial_sets {
+            b = b.initial_set(ids[*i], set.clone());
+        }
 
         for (name, holds) in relations {
             b = b.relation(name, holds);

@@ -70,6 +70,30 @@ pub struct SxModel {
 }
 
 impl SxModel {
+    /// The system's automaton to verify
+    /// ([`SxSystem::automaton_to_verify`]), with the analysis's initial
+    /// regions declared as the initial modes' initial sets
+    /// ([`Builder::initial_set`](crate::automaton::Builder::initial_set)).
+    ///
+    /// # Errors
+    ///
+    /// The [`BuildError`](crate::automaton::BuildError) of the system's
+    /// automaton.
+    pub fn automaton_to_verify(
+        &self,
+        step: f64,
+        event_tolerance: f64,
+    ) -> Result<(SxAutomaton, Vec<SxModeId>), crate::automaton::BuildError> {
+        let mut system = self.system.clone();
+        system.time.initial_sets = self
+            .problem
+            .initial
+            .iter()
+            .flat_map(|r| r.modes.iter().map(|&m| (m, r.constraints.clone())))
+            .collect();
+        system.automaton_to_verify(step, event_tolerance)
+    }
+
     /// Imports the system of `file` (named by `system`, else by the
     /// `.cfg`, else the one component no other binds) with the analysis of
     /// `cfg`.

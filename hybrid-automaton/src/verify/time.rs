@@ -11,8 +11,10 @@
 //!   confirms (every guard, invariant and affine reset re-run on floats,
 //!   the edge taken being one of the highest-priority enabled ones) is a
 //!   run that jumps forever at one instant: a failure, unless the model
-//!   declares zero-time cycles intended. A cycle through an edge of a
-//!   proved variant or a budget is taken finitely often and passes.
+//!   declares zero-time cycles intended or no run reaches such a state
+//!   ([`unreached`]: no initial state, no other edge and no flow leads
+//!   there). A cycle through an edge of a proved variant or a budget is
+//!   taken finitely often and passes.
 //!   Anything else (opaque atoms or resets, a point only the LP sees, a
 //!   cycle taken once but not shown to repeat) is unverified.
 //! - **Deadlock.** Mode `q` flows while `R = I(q) ∧ S(q)` holds and no guard
@@ -65,26 +67,7 @@ type Cube = Vec<(u32, bool)>;
 
 /// The cubes of `e == want`, or `None` past [`MAX_CUBES`].
 fn dnf(e: &Expr, want: bool) -> Option<Vec<Cube>> {
-    let and = |a: Vec<Cube>, b: Vec<Cube>| -> Option<Vec<Cube>> {
-        if a.len().saturating_mul(b.len()) > MAX_CUBES {
-            return None;
-        }
-        let mut out = Vec::new();
-        for x in &a {
-            'y: for y in &b {
-                let mut c = x.clone();
-                for &(atom, v) in y {
-                    match c.iter().find(|l| l.0 == atom) {
-                        Some(l) if l.1 != v => continue 'y,
-                        Some(_) => {}
-                        None => c.push((atom, v)),
-                    }
-                }
-                out.push(c);
-            }
-        }
-        Some(out)
-    };
+    let and = |a: Vec<Cube>, b: Vec<Cube>| conj(vec![a, b]);
     let or = |mut a: Vec<Cube>, b: Vec<Cube>| -> Option<Vec<Cube>> {
         a.extend(b);
         (a.len() <= MAX_CUBES).then_some(a)
@@ -261,11 +244,24 @@ enum Zero {
 }
 
 /// Whether cycle `cycle` can be taken at one instant.
-fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: &[usize]) -> Zero {
-    let aut = ctx.aut;
-    let Some(d) = aut.dimension else {
-        return Zero::Open("no linear atom: the state's reals are not known".into());
-    };
+/// One traversal of a cycle at one instant, over `k + 1` stacked copies of
+/// the state: block `i` in the invariant of edge `i`'s source and its guard,
+/// block `i + 1` its reset's image, and block `k` in the first edge's
+/// source invariant and guard again (the cycle can start over).
+struct Stack {
+    /// Its cases: literals `(block, atom, value)`.
+    cubes: Vec<Vec<(usize, u32, bool)>>,
+    /// The affine rows of the resets, `x_{i+1} = R_i x_i`.
+    links: Vec<LinearConstraint>,
+    /// Some reset row is not affine data.
+    opaque: bool,
+}
+
+fn stack<Q: Mode, X>(
+    aut: &crate::automaton::HybridAutomaton<Q, X>,
+    cycle: &[u32],
+    d: usize,
+) -> Result<Stack, String> {
     let k = cycle.len();
     let blocks = k + 1;
     let mut opaque = false;
@@ -281,7 +277,7 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
             dnf(&aut.edge_rec(e).expr, true),
             dnf(&tgt.invariant_expr, true),
         ) else {
-            return Zero::Open("a guard or invariant has too many cases".into());
+            return Err("a guard or invariant has too many cases".into());
         };
         if i == 0 {
             parts.push((0, inv));
@@ -292,27 +288,77 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
         parts.push((i + 1, inv_t));
         match reset_rows(aut, e, d) {
             None => opaque = true,
-            Some(rows) => {
-                for (j, row) in rows.into_iter().enumerate() {
-                    let Some((r, off)) = row else {
-                        opaque = true;
-                        continue;
-                    };
-                    // x_{i+1}[j] - r·x_i = off
-                    let mut a = vec![0.0; d * blocks];
-                    for (m, v) in r.iter().enumerate() {
-                        a[i * d + m] = -v;
-                    }
-                    a[(i + 1) * d + j] += 1.0;
-                    links.push(LinearConstraint {
-                        a,
-                        cmp: Cmp::Eq,
-                        b: off,
-                    });
-                }
-            }
+            Some(rows) => links.extend(reset_links(&rows, i, i + 1, d, blocks, &mut opaque)),
         }
     }
+    // Expand the per-block DNFs into cubes of (block, atom, value).
+    let mut acc: Vec<Vec<(usize, u32, bool)>> = vec![Vec::new()];
+    for (b, p) in &parts {
+        if acc.len().saturating_mul(p.len()) > MAX_CUBES {
+            return Err("the guards and invariants of the cycle have too many cases".into());
+        }
+        let mut next = Vec::new();
+        for x in &acc {
+            for y in p {
+                let mut c = x.clone();
+                c.extend(y.iter().map(|&(a, v)| (*b, a, v)));
+                next.push(c);
+            }
+        }
+        acc = next;
+    }
+    Ok(Stack {
+        cubes: acc,
+        links,
+        opaque,
+    })
+}
+
+/// The rows `x_to[j] - r_j·x_from = off_j` of a reset over `blocks`
+/// stacked states; a row that is not affine data sets `opaque`.
+fn reset_links(
+    rows: &[Row],
+    from: usize,
+    to: usize,
+    d: usize,
+    blocks: usize,
+    opaque: &mut bool,
+) -> Vec<LinearConstraint> {
+    let mut out = Vec::new();
+    for (j, row) in rows.iter().enumerate() {
+        let Some((r, off)) = row else {
+            *opaque = true;
+            continue;
+        };
+        let mut a = vec![0.0; d * blocks];
+        for (m, v) in r.iter().enumerate() {
+            a[from * d + m] = -v;
+        }
+        a[to * d + j] += 1.0;
+        out.push(LinearConstraint {
+            a,
+            cmp: Cmp::Eq,
+            b: *off,
+        });
+    }
+    out
+}
+
+fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: &[usize]) -> Zero {
+    let aut = ctx.aut;
+    let Some(d) = aut.dimension else {
+        return Zero::Open("no linear atom: the state's reals are not known".into());
+    };
+    let k = cycle.len();
+    let blocks = k + 1;
+    let Stack {
+        cubes: acc,
+        links,
+        opaque,
+    } = match stack(aut, cycle, d) {
+        Ok(s) => s,
+        Err(why) => return Zero::Open(why),
+    };
     let mut fixed = Vec::new();
     for j in 0..d {
         let mut a = vec![0.0; d * blocks];
@@ -327,22 +373,6 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
     let all_ints: Vec<usize> = (0..blocks)
         .flat_map(|b| ints.iter().map(move |&i| b * d + i))
         .collect();
-    // Expand the per-block DNFs into cubes of (block, atom, value).
-    let mut acc: Vec<Vec<(usize, u32, bool)>> = vec![Vec::new()];
-    for (b, p) in &parts {
-        if acc.len().saturating_mul(p.len()) > MAX_CUBES {
-            return Zero::Open("the guards and invariants of the cycle have too many cases".into());
-        }
-        let mut next = Vec::new();
-        for x in &acc {
-            for y in p {
-                let mut c = x.clone();
-                c.extend(y.iter().map(|&(a, v)| (*b, a, v)));
-                next.push(c);
-            }
-        }
-        acc = next;
-    }
     let mut once_possible = false;
     let mut why = String::new();
     for cube in &acc {
@@ -403,6 +433,188 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
     } else {
         Zero::Takes
     }
+}
+
+/// Whether no run reaches a state from which `cycle` repeats at one
+/// instant, shown for each mode `m` of the cycle from `A_m`, the states of
+/// `m` from which the cycle (started at `m`) can be taken once and begin
+/// again (a [`Stack`]; it holds every state of `m` that repeats the cycle):
+///
+/// 1. no initial state of `m` is in `A_m` (`m` is not initial, or its
+///    declared initial sets miss `A_m`);
+/// 2. no flow of `m` arrives in `A_m`: one linear atom `ℓ·x <= c` of the
+///    invariant of `m` (a conjunction) is tight on `A_m` and the affine
+///    flow has `ℓ·f(x) < 0` there, so just before any state of `A_m` the
+///    state was outside the invariant;
+/// 3. no edge into `m` but the cycle's own lands in `A_m` (each with an
+///    affine reset).
+///
+/// Then the first state of a run that repeats the cycle would be entered
+/// by none of the three ways a state is entered (start, flow, jump), the
+/// cycle's own edge landing there only from a state that repeats the cycle
+/// already. `Ok` with the reason, `Err` with what was not shown.
+fn unreached<Q: Mode, X: 'static>(
+    ctx: &Context<'_, Q, X>,
+    cycle: &[u32],
+    ints: &[usize],
+    d: usize,
+) -> Result<String, String> {
+    let aut = ctx.aut;
+    let tol = ctx.opts.config.lp_tolerance;
+    let k = cycle.len();
+    let mut starts = Vec::new();
+    for r in 0..k {
+        let rotated: Vec<u32> = cycle[r..].iter().chain(&cycle[..r]).copied().collect();
+        let (m, _) = ends(aut, rotated[0]);
+        let node = NodeIndex::new(m);
+        let rec = &aut.graph[node];
+        let name = rec.q.to_string();
+        let st = stack(aut, &rotated, d)?;
+        if st.opaque {
+            return Err(format!(
+                "a reset on the cycle through `{name}` is not affine data"
+            ));
+        }
+        // Every case of the stack together with `extra` (over `blocks`
+        // stacked states, block 0 the state in `m`) has no point.
+        let empty_with = |extra: &[(LinearConstraint, bool)], blocks: usize| -> bool {
+            let all_ints: Vec<usize> = (0..blocks)
+                .flat_map(|b| ints.iter().map(move |&i| b * d + i))
+                .collect();
+            st.cubes.iter().all(|cube| {
+                let mut owned: Vec<(LinearConstraint, bool)> = Vec::new();
+                for &(b, a, v) in cube {
+                    let Some(c) = linear(aut, a) else {
+                        return false;
+                    };
+                    owned.push((shifted(c, b, blocks), v));
+                }
+                let widen = |c: &LinearConstraint| {
+                    let mut w = c.clone();
+                    w.a.resize(d * blocks, 0.0);
+                    w
+                };
+                owned.extend(st.links.iter().map(|c| (widen(c), true)));
+                owned.extend(extra.iter().map(|(c, v)| (widen(c), *v)));
+                let lits: Vec<(&LinearConstraint, bool)> =
+                    owned.iter().map(|(c, v)| (c, *v)).collect();
+                matches!(
+                    integer::decide(d * blocks, &lits, &all_ints, tol),
+                    LpResult::Infeasible
+                )
+            })
+        };
+        let blocks = k + 1;
+        // 1. Start.
+        if rec.initial {
+            let sets = aut.initial_sets(rec.q);
+            if sets.is_empty() {
+                return Err(format!(
+                    "`{name}` is initial with no initial set declared: a run may start there"
+                ));
+            }
+            for set in sets {
+                let extra: Vec<(LinearConstraint, bool)> =
+                    set.iter().map(|c| (c.clone(), true)).collect();
+                if !empty_with(&extra, blocks) {
+                    return Err(format!("an initial state of `{name}` may start the cycle"));
+                }
+            }
+        }
+        // 2. Flow.
+        let Some(flow) = aut.discrete.flows[m].as_ref().filter(|f| f.continuous) else {
+            return Err(format!("`{name}` has no affine ODE flow"));
+        };
+        let inv = dnf(&rec.invariant_expr, true).unwrap_or_default();
+        let [cube] = inv.as_slice() else {
+            return Err(format!("the invariant of `{name}` is not one conjunction"));
+        };
+        let barrier = cube.iter().find_map(|&(a, v)| {
+            let c = linear(aut, a)?;
+            // The atom as `ℓ·x <= c` (or `<`) where it holds.
+            let (l, b) = match (c.cmp, v) {
+                (Cmp::Le | Cmp::Lt, true) | (Cmp::Ge | Cmp::Gt, false) => (c.a.clone(), c.b),
+                (Cmp::Ge | Cmp::Gt, true) | (Cmp::Le | Cmp::Lt, false) => {
+                    (c.a.iter().map(|x| -x).collect::<Vec<f64>>(), -c.b)
+                }
+                (Cmp::Eq, _) => return None,
+            };
+            let inside = LinearConstraint {
+                a: l.clone(),
+                cmp: Cmp::Lt,
+                b,
+            };
+            // ℓ·f(x) = (ℓ A) x + ℓ·b_f >= 0.
+            let la: Vec<f64> = (0..d)
+                .map(|j| l.iter().zip(&flow.a).map(|(li, row)| li * row[j]).sum())
+                .collect();
+            let lb: f64 = l.iter().zip(&flow.b).map(|(li, bi)| li * bi).sum();
+            let rising = LinearConstraint {
+                a: la,
+                cmp: Cmp::Ge,
+                b: -lb,
+            };
+            (empty_with(&[(inside, true)], blocks) && empty_with(&[(rising, true)], blocks))
+                .then(|| c.named(&aut.variables).to_string())
+        });
+        let Some(barrier) = barrier else {
+            return Err(format!(
+                "no atom of the invariant of `{name}` shows that no flow arrives there"
+            ));
+        };
+        // 3. Jumps from elsewhere.
+        let own = rotated[k - 1];
+        for e in aut
+            .graph
+            .edges_directed(node, petgraph::Direction::Incoming)
+            .map(|e| petgraph::visit::EdgeRef::id(&e).index() as u32)
+        {
+            if e == own {
+                continue;
+            }
+            let label = &aut.edge_rec(e).label;
+            let Some(rows) = reset_rows(aut, e, d) else {
+                return Err(format!("the reset of `{label}` is opaque"));
+            };
+            let (src, _) = ends(aut, e);
+            let from = Expr::And(
+                Box::new(aut.graph[NodeIndex::new(src)].invariant_expr.clone()),
+                Box::new(aut.edge_rec(e).expr.clone()),
+            );
+            let Some(cases) = dnf(&from, true) else {
+                return Err(format!("the guard of `{label}` has too many cases"));
+            };
+            // The source state is block `k + 1`, landing in block 0.
+            let wide = k + 2;
+            let mut opaque = false;
+            let links = reset_links(&rows, k + 1, 0, d, wide, &mut opaque);
+            if opaque {
+                return Err(format!("the reset of `{label}` is not affine data"));
+            }
+            for case in &cases {
+                let mut extra: Vec<(LinearConstraint, bool)> =
+                    links.iter().map(|c| (c.clone(), true)).collect();
+                for &(a, v) in case {
+                    let Some(c) = linear(aut, a) else {
+                        return Err(format!("the guard of `{label}` is opaque"));
+                    };
+                    extra.push((shifted(c, k + 1, wide), v));
+                }
+                if !empty_with(&extra, wide) {
+                    return Err(format!(
+                        "`{label}` may land where `{name}` starts the cycle"
+                    ));
+                }
+            }
+        }
+        starts.push(format!(
+            "`{name}` the face `{barrier}` is tight there and the flow points strictly into it"
+        ));
+    }
+    Ok(format!(
+        "no initial state is there, no other edge lands there, and no flow arrives there: in {}",
+        starts.join(", ")
+    ))
 }
 
 /// Runs the cycle from `x0` on floats with the model's own evaluation: the
@@ -484,6 +696,7 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
     };
     let mut open = Vec::new();
     let mut finite = 0;
+    let mut unreached_notes: Vec<String> = Vec::new();
     for c in &cycles {
         if c.iter().any(|e| bounded.contains(e)) {
             finite += 1;
@@ -512,10 +725,22 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
                         w,
                     );
                 }
+                let reached = match aut.dimension.map(|d| unreached(ctx, c, &ints, d)) {
+                    Some(Ok(why)) => {
+                        unreached_notes.push(format!(
+                            "{} repeats at one instant from {}, a state no run reaches: {why}",
+                            label(c).join(" "),
+                            ctx.point(&x0)
+                        ));
+                        continue;
+                    }
+                    Some(Err(why)) => why,
+                    None => "the state's reals are not known".to_string(),
+                };
                 return mk(
                     Verdict::Fail,
                     format!(
-                        "the cycle {} can be taken for ever with no time passing (a Zeno run: after each reset the next guard holds at once, and the state comes back)",
+                        "the cycle {} can be taken for ever with no time passing (a Zeno run: after each reset the next guard holds at once, and the state comes back; that no run gets there is not shown: {reached})",
                         label(c).join(" ")
                     ),
                     w,
@@ -531,12 +756,25 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
             Vec::new(),
         );
     }
-    let bounded_note = if finite > 0 {
+    let mut bounded_note = if finite > 0 {
         format!("; {finite} through an edge of a proved variant or budget, taken finitely often")
     } else {
         String::new()
     };
-    if open.is_empty() {
+    for n in &unreached_notes {
+        bounded_note.push_str("; ");
+        bounded_note.push_str(n);
+    }
+    if open.is_empty() && !unreached_notes.is_empty() {
+        mk(
+            Verdict::Pass,
+            format!(
+                "no run takes any of the {} simple cycle(s) for ever with no time passing{bounded_note}",
+                cycles.len()
+            ),
+            Vec::new(),
+        )
+    } else if open.is_empty() {
         mk(
             Verdict::Pass,
             format!(
