@@ -10,7 +10,7 @@
 //! parser crate because it is forty lines of recursive descent whose only
 //! job is to extract coefficients with positions for errors.
 
-use super::atom::{Cmp, EQ_TOLERANCE};
+use super::atom::{Cmp, eq_margin};
 use serde::Serialize;
 use std::fmt;
 
@@ -149,7 +149,8 @@ pub struct DiscreteConstraint {
 }
 
 impl DiscreteConstraint {
-    /// Whether the values `v` satisfy it (`==` within [`EQ_TOLERANCE`]).
+    /// Whether the values `v` satisfy it (`==` within [`eq_margin`] of the
+    /// constant).
     pub fn holds(&self, v: &[f64]) -> bool {
         cmp_zero(self.expr.eval(v), self.cmp, self.expr.constant)
     }
@@ -162,7 +163,7 @@ pub(crate) fn cmp_zero(l: f64, cmp: Cmp, scale: f64) -> bool {
         Cmp::Lt => l < 0.0,
         Cmp::Ge => l >= 0.0,
         Cmp::Gt => l > 0.0,
-        Cmp::Eq => l.abs() <= EQ_TOLERANCE * (1.0 + scale.abs()),
+        Cmp::Eq => l.abs() <= eq_margin(scale),
     }
 }
 

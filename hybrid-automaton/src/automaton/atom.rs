@@ -55,9 +55,36 @@ impl fmt::Display for Cmp {
 }
 
 /// Relative tolerance of [`Cmp::Eq`]: `a·x == b` holds when
-/// `|a·x - b| <= EQ_TOLERANCE · (1 + |b|)`. Exact floating-point equality
-/// would almost never hold on a computed state.
+/// `|a·x - b| <= δ(b)`, `δ(b) = EQ_TOLERANCE · (1 + |b|)` (the executor's
+/// landing margin for located events). This is the meaning of `==`
+/// everywhere: the executor and the monitor evaluate it in doubles
+/// ([`eq_margin`]), the verifier reads it exactly ([`eq_margin_exact`]).
+/// Exact floating-point equality would almost never hold on a computed
+/// state.
 pub const EQ_TOLERANCE: f64 = 1e-9;
+
+/// `δ(b) = EQ_TOLERANCE · (1 + |b|)` in doubles: the band of `a·x == b`
+/// as the executor and the monitor evaluate it.
+pub fn eq_margin(b: f64) -> f64 {
+    EQ_TOLERANCE * (1.0 + b.abs())
+}
+
+/// `δ(b)` exactly, for the exact right-hand side `b`: the decimal
+/// [`EQ_TOLERANCE`] as the rational it writes (`1e-9` is `1/10^9`, not the
+/// double nearest it) times `1 + |b|`. Every exact reader of `==` (the
+/// verifier's questions, its witness checks, the SMT-LIB files) takes the
+/// band from here.
+pub fn eq_margin_exact(b: &crate::certificate::Rational) -> crate::certificate::Rational {
+    use num_traits::{One, Signed};
+    static TOLERANCE: std::sync::OnceLock<crate::certificate::Rational> =
+        std::sync::OnceLock::new();
+    let t = TOLERANCE.get_or_init(|| {
+        // The shortest decimal that reads back as the constant.
+        crate::certificate::parse_rational(&format!("{EQ_TOLERANCE:e}"))
+            .expect("EQ_TOLERANCE prints as a decimal")
+    });
+    t * (crate::certificate::Rational::one() + b.abs())
+}
 
 /// A state that exposes a vector of reals: needed for linear atoms and ODE
 /// flows only.
@@ -149,7 +176,7 @@ impl LinearConstraint {
             Cmp::Lt => l < self.b,
             Cmp::Ge => l >= self.b,
             Cmp::Gt => l > self.b,
-            Cmp::Eq => (l - self.b).abs() <= EQ_TOLERANCE * (1.0 + self.b.abs()),
+            Cmp::Eq => (l - self.b).abs() <= eq_margin(self.b),
         }
     }
 
@@ -280,6 +307,21 @@ mod tests {
         assert!(c(Cmp::Eq).holds(&[3.0 + 1e-12, 1.0]));
         assert!(!c(Cmp::Eq).holds(&[3.1, 1.0]));
         assert!(!c(Cmp::Le).holds(&[3.0]), "wrong length satisfies nothing");
+    }
+
+    #[test]
+    fn the_exact_band_is_the_decimal_tolerance() {
+        use crate::certificate::{Rational, parse_rational};
+        let r = |s: &str| parse_rational(s).unwrap();
+        // 1e-9 exactly (the double 1e-9 is not 1/10^9).
+        assert_eq!(eq_margin_exact(&Rational::from_integer(0.into())), r("1/1000000000"));
+        assert_ne!(
+            eq_margin_exact(&Rational::from_integer(0.into())),
+            crate::certificate::rational_of_f64(EQ_TOLERANCE).unwrap()
+        );
+        assert_eq!(eq_margin_exact(&r("-3")), r("4/1000000000"));
+        assert_eq!(eq_margin_exact(&r("1/2")), r("3/2000000000"));
+        assert_eq!(eq_margin(-3.0), 4e-9);
     }
 
     #[test]

@@ -57,7 +57,10 @@ mod variables;
 
 pub use affine::{Affine, DiscreteConstraint, ExprError};
 pub use affine_reset::{AffineMap, ResetKind};
-pub use atom::{AtomId, AtomKind, AtomView, Cmp, EQ_TOLERANCE, LinearConstraint, RealVector};
+pub use atom::{
+    AtomId, AtomKind, AtomView, Cmp, EQ_TOLERANCE, LinearConstraint, RealVector, eq_margin,
+    eq_margin_exact,
+};
 pub use builder::{Builder, Edge};
 pub use discrete::{AffineFlow, Dwell, IntoMeasure, Measure, Value, Var, VarKind, VarView};
 pub use error::BuildError;

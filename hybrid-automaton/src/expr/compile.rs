@@ -4,7 +4,7 @@
 
 use super::ast::{BinOp, Expr, ExprKind, Func, Type};
 use super::span::Span;
-use crate::automaton::{Cmp, EQ_TOLERANCE};
+use crate::automaton::{Cmp, eq_margin};
 use std::fmt;
 
 /// What a name stands for when an expression is compiled.
@@ -175,15 +175,15 @@ pub struct Program {
     arity: usize,
 }
 
-/// Truth of `a cmp b`; `==` within [`EQ_TOLERANCE`] relative to `b`, as
-/// linear atoms do.
+/// Truth of `a cmp b`; `==` within `δ(b)` ([`eq_margin`]), as linear
+/// atoms do.
 pub(crate) fn compare(c: Cmp, a: f64, b: f64) -> bool {
     match c {
         Cmp::Le => a <= b,
         Cmp::Lt => a < b,
         Cmp::Ge => a >= b,
         Cmp::Gt => a > b,
-        Cmp::Eq => (a - b).abs() <= EQ_TOLERANCE * (1.0 + b.abs()),
+        Cmp::Eq => (a - b).abs() <= eq_margin(b),
     }
 }
 

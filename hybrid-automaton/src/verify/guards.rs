@@ -5,8 +5,9 @@
 //! printed is re-evaluated first ([`super::witness`]).
 
 use super::cubes::{Cube, Formula, Found, search, search_with};
-use super::lp::{LpResult, decide};
-use super::witness::{Point, Violation, literal_text, make_exact};
+use super::integer;
+use super::lp::LpResult;
+use super::witness::{Point, Violation, literal_text, make_exact_in};
 use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Witness};
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
 use crate::certificate::Rational;
@@ -37,6 +38,9 @@ pub(crate) struct Context<'a, Q, X> {
     /// Whether the relations can all hold together (`None`: not decided
     /// yet, or too many linked atoms to tell; see `satisfiable_state`).
     satisfiable: Cell<Option<Option<bool>>>,
+    /// The reals that are declared integer counters: every question is
+    /// decided, and every point checked, with them integral.
+    pub(crate) ints: Vec<usize>,
 }
 
 /// Most drawn states combined with one LP point.
@@ -73,6 +77,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             lp_cache: RefCell::new(HashMap::new()),
             images,
             satisfiable: Cell::new(None),
+            ints: integer::coordinates(aut),
         }
     }
 
@@ -170,7 +175,8 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
         }
     }
 
-    /// The LP verdict on the literals `key` (sorted, all linear).
+    /// The LP verdict on the literals `key` (sorted, all linear), the
+    /// integer counters integral (branch and bound, [`integer::decide`]).
     pub(crate) fn lp_key(&self, key: &[(u32, bool)]) -> LpResult {
         if key.is_empty() {
             return LpResult::Feasible(Vec::new());
@@ -183,7 +189,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             .filter_map(|&(a, v)| self.linear(a).map(|c| (c, v)))
             .collect();
         let dim = self.aut.dimension.unwrap_or(0);
-        let r = decide(dim, &literals, self.opts.config.lp_tolerance);
+        let r = integer::decide(dim, &literals, &self.ints, self.opts.config.lp_tolerance);
         self.lp_cache.borrow_mut().insert(key.to_vec(), r.clone());
         r
     }
@@ -297,6 +303,17 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
         Some(v)
     }
 
+    /// Whether the integer counters of `x` hold integers (a state that
+    /// gives one a fraction is no state of the model).
+    pub(crate) fn counters_integral(&self, x: &X) -> bool {
+        self.ints.is_empty()
+            || self.reals_of(x).is_none_or(|v| {
+                self.ints
+                    .iter()
+                    .all(|&i| v.get(i).is_none_or(|c| c.fract() == 0.0))
+            })
+    }
+
     /// The linear literals of `lits` (atom constraint, value).
     pub(crate) fn linear_literals(&self, lits: &[(u32, bool)]) -> Vec<(&LinearConstraint, bool)> {
         lits.iter()
@@ -318,7 +335,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             return None;
         }
         let lits = self.linear_literals(&cube.lits);
-        let e = make_exact(&lits, p.clone());
+        let e = make_exact_in(&lits, p.clone(), &self.ints);
         let violation = e.worst.map(|(i, by)| Violation {
             constraint: literal_text(lits[i].0, lits[i].1, self.aut.variables()),
             by,
@@ -369,7 +386,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                 .collect()
         };
         for d in &self.drawn {
-            if holds_on(&d.val) {
+            if holds_on(&d.val) && self.counters_integral(&d.x) {
                 return Realisation {
                     assignment: self.assignment(&lits_of(&d.val)),
                     point: self.reals_of(&d.x).map(|p| self.point(&p)),

@@ -15,11 +15,22 @@
 //! The search is bounded by [`MAX_NODES`] branches; past it the answer is
 //! [`LpResult::Undecided`], never "no point".
 
-use super::lp::{self, LpResult};
-use crate::automaton::{Cmp, LinearConstraint};
+use super::lp::{self, Decision, LpResult};
+use crate::automaton::{Cmp, HybridAutomaton, LinearConstraint, VarKind};
 
 /// Most branches one question may open before it is left undecided.
 pub(crate) const MAX_NODES: usize = 256;
+
+/// The real coordinates of `aut` that are declared integer counters
+/// (`[[discrete]]` of kind `int`, by name among the automaton's reals).
+pub(crate) fn coordinates<Q, X>(aut: &HybridAutomaton<Q, X>) -> Vec<usize> {
+    aut.discrete
+        .vars
+        .iter()
+        .filter(|v| v.kind == VarKind::Int)
+        .filter_map(|v| aut.variables.iter().position(|n| *n == v.name))
+        .collect()
+}
 
 /// Decides the conjunction of `literals` over `dim` reals, the coordinates
 /// in `ints` taking integer values only.
@@ -29,17 +40,33 @@ pub(crate) fn decide(
     ints: &[usize],
     tolerance: f64,
 ) -> LpResult {
+    decide_exact(dim, literals, ints, tolerance).result
+}
+
+/// [`decide`], with the rational point of a feasible answer (integral at
+/// `ints`).
+pub(crate) fn decide_exact(
+    dim: usize,
+    literals: &[(&LinearConstraint, bool)],
+    ints: &[usize],
+    tolerance: f64,
+) -> Decision {
+    let undecided = |why: String| Decision {
+        result: LpResult::Undecided(why),
+        point: None,
+    };
+    let ints: Vec<usize> = ints.iter().copied().filter(|&i| i < dim).collect();
     if ints.is_empty() {
-        return lp::decide(dim, literals, tolerance);
+        return lp::decide_exact(dim, literals, tolerance);
     }
     let mut nodes = 0usize;
-    let mut undecided = None;
+    let mut why_undecided = None;
     // Each pending branch: extra bounds `(i, upper?, value)`.
     let mut stack: Vec<Vec<(usize, bool, f64)>> = vec![Vec::new()];
     while let Some(extra) = stack.pop() {
         nodes += 1;
         if nodes > MAX_NODES {
-            return LpResult::Undecided(format!(
+            return undecided(format!(
                 "branch and bound on the integer counters opened more than {MAX_NODES} branches"
             ));
         }
@@ -57,9 +84,10 @@ pub(crate) fn decide(
             .collect();
         let mut all: Vec<(&LinearConstraint, bool)> = literals.to_vec();
         all.extend(bounds.iter().map(|c| (c, true)));
-        match lp::decide(dim, &all, tolerance) {
+        let decision = lp::decide_exact(dim, &all, tolerance);
+        match &decision.result {
             LpResult::Infeasible => {}
-            LpResult::Undecided(why) => undecided = Some(why),
+            LpResult::Undecided(why) => why_undecided = Some(why.clone()),
             LpResult::Feasible(x) => {
                 let pinned = |i: usize| {
                     let le = extra.iter().find(|&&(j, u, _)| j == i && u).map(|t| t.2);
@@ -70,7 +98,13 @@ pub(crate) fn decide(
                     // Every integer coordinate is held at an integer by the
                     // branch's own bounds, and the exact decision found a
                     // point: an integral point, with nothing rounded.
-                    return LpResult::Feasible(x);
+                    debug_assert!(
+                        decision
+                            .point
+                            .as_ref()
+                            .is_some_and(|p| lp::integral_at(p, &ints))
+                    );
+                    return decision;
                 };
                 // Which split to take is the float point's hint; every split
                 // covers all the integers of the branch.
@@ -97,9 +131,12 @@ pub(crate) fn decide(
             }
         }
     }
-    match undecided {
-        Some(why) => LpResult::Undecided(why),
-        None => LpResult::Infeasible,
+    match why_undecided {
+        Some(why) => undecided(why),
+        None => Decision {
+            result: LpResult::Infeasible,
+            point: None,
+        },
     }
 }
 
@@ -145,5 +182,34 @@ mod tests {
         let hi = c(&[1.0], Cmp::Lt, 1.0);
         let lits = [(&lo, true), (&hi, true)];
         assert!(matches!(decide(1, &lits, &[], 1e-7), LpResult::Feasible(_)));
+    }
+
+    #[test]
+    fn an_equality_band_and_a_strict_bound_part_only_over_the_integers() {
+        // n == 3 and n > 3: over the reals they share (3, 3 + 4e-9]; an
+        // integer n has no value there.
+        let eq = c(&[1.0], Cmp::Eq, 3.0);
+        let gt = c(&[1.0], Cmp::Gt, 3.0);
+        let lits = [(&eq, true), (&gt, true)];
+        let real = lp::decide_exact(1, &lits, 1e-7);
+        let x = real.point.expect("a real point in the band");
+        assert!(!x[0].is_integer() && lits.iter().all(|&(c, v)| lp::literal_holds_exactly(c, v, &x)));
+        assert_eq!(decide(1, &lits, &[0], 1e-7), LpResult::Infeasible);
+        // n == 3 with x > n - 1e-10 beside it: n = 3, and the point is exact.
+        let x_eq = c(&[1.0, 0.0], Cmp::Eq, 3.0);
+        let near = c(&[-1.0, 1.0], Cmp::Gt, -1e-10);
+        let lits = [(&x_eq, true), (&near, true)];
+        let d = decide_exact(2, &lits, &[0], 1e-7);
+        let p = d.point.expect("an integral point");
+        assert_eq!(p[0], crate::certificate::Rational::from_integer(3.into()));
+        assert!(lits.iter().all(|&(c, v)| lp::literal_holds_exactly(c, v, &p)));
+    }
+
+    #[test]
+    fn an_index_past_the_reals_is_no_counter() {
+        let lo = c(&[1.0], Cmp::Gt, 0.0);
+        let hi = c(&[1.0], Cmp::Lt, 1.0);
+        let lits = [(&lo, true), (&hi, true)];
+        assert!(matches!(decide(1, &lits, &[3], 1e-7), LpResult::Feasible(_)));
     }
 }

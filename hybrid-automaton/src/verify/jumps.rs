@@ -17,7 +17,7 @@
 use super::cubes::{Cube, Formula};
 use super::guards::{Context, inexact_note, too_many, valuation};
 use super::lp::LpResult;
-use super::witness::{Point, make_exact};
+use super::witness::{Point, make_exact_in};
 use super::{Check, CheckKind, Concrete, Realisation, Verdict, Witness};
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
 use std::collections::{BTreeSet, HashMap};
@@ -313,7 +313,7 @@ fn refute_by_points<Q: Mode, X: 'static>(
         if p.len() < aut.variables().len() {
             p.resize(aut.variables().len(), 0.0);
         }
-        let ex = make_exact(&lits, p);
+        let ex = make_exact_in(&lits, p, &ctx.ints);
         let p = ex.point;
         // In the guard and outside the target in exact arithmetic, at the
         // rational point; the reset is then run on its doubles as well.
@@ -401,7 +401,7 @@ fn refute_by_search<Q: Mode, X: 'static>(
     let mut candidates: Vec<X> = ctx
         .drawn
         .iter()
-        .filter(|d| in_guard(&d.val))
+        .filter(|d| in_guard(&d.val) && ctx.counters_integral(&d.x))
         .map(|d| clone(&d.x))
         .collect();
     if let Some(access) = aut.reals {
@@ -412,11 +412,11 @@ fn refute_by_search<Q: Mode, X: 'static>(
             if p.is_empty() {
                 continue;
             }
-            let p = make_exact(&ctx.linear_literals(&cube.lits), p.clone()).point;
+            let p = make_exact_in(&ctx.linear_literals(&cube.lits), p.clone(), &ctx.ints).point;
             for d in ctx.drawn.iter().take(16) {
                 let mut y = clone(&d.x);
                 (access.set)(&mut y, &p);
-                if in_guard(&valuation(aut, &y)) {
+                if in_guard(&valuation(aut, &y)) && ctx.counters_integral(&y) {
                     candidates.push(y);
                 }
             }

@@ -26,13 +26,13 @@
 //! its reason. The `hint` a caller passes only orders the search (below
 //! it, multipliers are tried first); no number decides.
 
-use crate::automaton::{Cmp, LinearConstraint};
+use crate::automaton::{Cmp, LinearConstraint, eq_margin_exact};
 use crate::certificate::{
     self, Answer, Certificate, Decided, Question, Rational, Rel, Row as XRow, f64_of_rational,
     rational_of_f64, solve_with_defaults,
 };
 use crate::solver::{ConvexProblem, SolveStatus};
-use num_traits::{Signed, Zero};
+use num_traits::{One, Signed, Zero};
 use std::cell::RefCell;
 
 /// What the LP said about a conjunction of literals.
@@ -137,27 +137,46 @@ fn xrow(a: &[Rational], b: &Rational, negate: bool, rel: Rel) -> XRow {
     }
 }
 
-/// The exact row of literal `(c, value)`; `Err` with the two branches of
-/// a negated equality. `None` when a coefficient is not finite.
-#[allow(clippy::type_complexity)]
-fn exact_rows_of(c: &LinearConstraint, value: bool) -> Option<Result<XRow, [XRow; 2]>> {
-    let (a, b) = exact_of(c)?;
-    Some(Ok(match (c.cmp, value) {
-        (Cmp::Le, true) | (Cmp::Gt, false) => xrow(&a, &b, false, Rel::Le),
-        (Cmp::Lt, true) | (Cmp::Ge, false) => xrow(&a, &b, false, Rel::Lt),
-        (Cmp::Ge, true) | (Cmp::Lt, false) => xrow(&a, &b, true, Rel::Le),
-        (Cmp::Gt, true) | (Cmp::Le, false) => xrow(&a, &b, true, Rel::Lt),
-        (Cmp::Eq, true) => xrow(&a, &b, false, Rel::Eq),
-        (Cmp::Eq, false) => {
-            return Some(Err([
-                xrow(&a, &b, false, Rel::Lt),
-                xrow(&a, &b, true, Rel::Lt),
-            ]));
-        }
-    }))
+/// The exact rows of literal `(c, value)`: a conjunction, or a
+/// disjunction of two branches.
+#[derive(Debug, Clone, PartialEq)]
+enum Rows {
+    /// Every row holds.
+    All(Vec<XRow>),
+    /// One of the two rows holds.
+    Either([XRow; 2]),
 }
 
-/// Whether literal `(c, want)` holds at the rational point `x`, exactly.
+/// The exact rows of literal `(c, value)`. `a·x == b` means
+/// `|a·x - b| <= δ(b)` ([`eq_margin_exact`], `b` exact): true, the two
+/// closed rows `a·x <= b + δ`, `a·x >= b - δ`; false, the branches
+/// `a·x > b + δ` or `a·x < b - δ`. `None` when a coefficient is not
+/// finite.
+fn exact_rows_of(c: &LinearConstraint, value: bool) -> Option<Rows> {
+    let (a, b) = exact_of(c)?;
+    let one = |r| Some(Rows::All(vec![r]));
+    match (c.cmp, value) {
+        (Cmp::Le, true) | (Cmp::Gt, false) => one(xrow(&a, &b, false, Rel::Le)),
+        (Cmp::Lt, true) | (Cmp::Ge, false) => one(xrow(&a, &b, false, Rel::Lt)),
+        (Cmp::Ge, true) | (Cmp::Lt, false) => one(xrow(&a, &b, true, Rel::Le)),
+        (Cmp::Gt, true) | (Cmp::Le, false) => one(xrow(&a, &b, true, Rel::Lt)),
+        (Cmp::Eq, want) => {
+            let d = eq_margin_exact(&b);
+            let (hi, lo) = (&b + &d, &b - &d);
+            Some(if want {
+                Rows::All(vec![
+                    xrow(&a, &hi, false, Rel::Le),
+                    xrow(&a, &lo, true, Rel::Le),
+                ])
+            } else {
+                Rows::Either([xrow(&a, &hi, true, Rel::Lt), xrow(&a, &lo, false, Rel::Lt)])
+            })
+        }
+    }
+}
+
+/// Whether literal `(c, want)` holds at the rational point `x`, exactly
+/// (`==` within `δ(b)`, as [`exact_rows_of`] reads it).
 pub(crate) fn literal_holds_exactly(c: &LinearConstraint, want: bool, x: &[Rational]) -> bool {
     let Some((a, b)) = exact_of(c) else {
         return false;
@@ -171,9 +190,71 @@ pub(crate) fn literal_holds_exactly(c: &LinearConstraint, want: bool, x: &[Ratio
         Cmp::Lt => l < b,
         Cmp::Ge => l >= b,
         Cmp::Gt => l > b,
-        Cmp::Eq => l == b,
+        Cmp::Eq => (&l - &b).abs() <= eq_margin_exact(&b),
     };
     v == want
+}
+
+/// `a·x = b` exactly, as the two closed constraints `a·x <= b` and
+/// `a·x >= b`: for equalities of the checks' own making (reset links, a
+/// fixed point, a vanishing derivative). `Cmp::Eq` is the model's `==`,
+/// the band `|a·x - b| <= δ(b)`.
+pub(crate) fn exactly_equal(a: Vec<f64>, b: f64) -> [LinearConstraint; 2] {
+    [
+        LinearConstraint {
+            a: a.clone(),
+            cmp: Cmp::Le,
+            b,
+        },
+        LinearConstraint { a, cmp: Cmp::Ge, b },
+    ]
+}
+
+/// Whether the coordinates `ints` of `x` are integers.
+pub(crate) fn integral_at(x: &[Rational], ints: &[usize]) -> bool {
+    ints.iter().all(|&i| x.get(i).is_some_and(|v| v.is_integer()))
+}
+
+/// `rows` with each pair `a·x <= b`, `-a·x <= -b` written as the one row
+/// `a·x = b` (the same set). Reason: the float search then holds the point
+/// on the hyperplane (an equality constraint), and the exact point is
+/// projected onto it, instead of a slab of width zero found by margins.
+fn merge_equalities(rows: Vec<XRow>) -> Vec<XRow> {
+    let mut out: Vec<XRow> = Vec::with_capacity(rows.len());
+    let mut used = vec![false; rows.len()];
+    for i in 0..rows.len() {
+        if used[i] {
+            continue;
+        }
+        let r = &rows[i];
+        let partner = (r.rel == Rel::Le && !r.coeffs.is_empty())
+            .then(|| {
+                (i + 1..rows.len()).find(|&j| {
+                    !used[j]
+                        && rows[j].rel == Rel::Le
+                        && rows[j].rhs == -r.rhs.clone()
+                        && rows[j].coeffs.len() == r.coeffs.len()
+                        && rows[j]
+                            .coeffs
+                            .iter()
+                            .zip(&r.coeffs)
+                            .all(|((i, a), (k, b))| i == k && *a == -b.clone())
+                })
+            })
+            .flatten();
+        match partner {
+            Some(j) => {
+                used[j] = true;
+                out.push(XRow {
+                    coeffs: r.coeffs.clone(),
+                    rel: Rel::Eq,
+                    rhs: r.rhs.clone(),
+                });
+            }
+            None => out.push(r.clone()),
+        }
+    }
+    out
 }
 
 fn question(dim: usize, rows: Vec<XRow>) -> Question {
@@ -210,14 +291,15 @@ pub(crate) fn decide_exact(
             ));
         }
         match exact_rows_of(c, v) {
-            Some(Ok(r)) => fixed.push(r),
-            Some(Err(branches)) => splits.push(branches),
+            Some(Rows::All(r)) => fixed.extend(r),
+            Some(Rows::Either(branches)) => splits.push(branches),
             None => return undecided("a coefficient is not finite".into()),
         }
     }
     // 2^k branches for k negated equalities; beyond 16 the rest are left
     // out of the questions (a subset with no point proves the whole has
     // none), and a point found is checked against them.
+    let fixed = merge_equalities(fixed);
     let k = splits.len().min(16);
     let mut why_undecided = None;
     for pick in 0u32..(1u32 << k) {
@@ -256,27 +338,41 @@ pub(crate) fn decide_exact(
 }
 
 /// A rational point near the double point `p` at which every literal
-/// holds exactly, if `p` or its exact projection onto the closed literals
-/// active there is one.
-pub(crate) fn exact_point_near(
+/// holds exactly (`p`, or its exact projection onto the closed literals
+/// active there), the coordinates `ints` integers: those at an integer in
+/// `p` are held there by the projection, and the point is returned only
+/// when every one of them is an integer.
+pub(crate) fn exact_point_near_in(
     literals: &[(&LinearConstraint, bool)],
     p: &[f64],
+    ints: &[usize],
 ) -> Option<Vec<Rational>> {
     let mut rows = Vec::new();
     for &(c, v) in literals {
         if c.a.len() != p.len() {
             return None;
         }
-        if let Ok(r) = exact_rows_of(c, v)? {
-            rows.push(r);
+        if let Rows::All(r) = exact_rows_of(c, v)? {
+            rows.extend(r);
         }
     }
-    let q = question(p.len(), rows);
+    for &i in ints {
+        let v = *p.get(i)?;
+        if v.fract() == 0.0 {
+            rows.push(XRow {
+                coeffs: vec![(i, Rational::one())],
+                rel: Rel::Eq,
+                rhs: rational_of_f64(v)?,
+            });
+        }
+    }
+    let q = question(p.len(), merge_equalities(rows));
     let x = point_near(&q, p)?;
-    literals
-        .iter()
-        .all(|&(c, v)| literal_holds_exactly(c, v, &x))
-        .then_some(x)
+    (integral_at(&x, ints)
+        && literals
+            .iter()
+            .all(|&(c, v)| literal_holds_exactly(c, v, &x)))
+    .then_some(x)
 }
 
 /// A row of the float search: `r·x (kind) c` with `r` normalised, and the
@@ -545,7 +641,47 @@ fn point_near(q: &Question, p: &[f64]) -> Option<Vec<Rational>> {
         }
         tried = Some(active);
     }
-    None
+    // Greedily: the closed row the point misses by most (exactly, per unit
+    // of its normal) joins the rows projected onto, until the point holds
+    // or no closed row is missed. Reason: on a face thinner than the
+    // doubles (the edge of an equality's band beside a bound a rounding
+    // away) the rows within any band of `p` are contradictory together,
+    // and one of them alone holds the point.
+    let mut active: Vec<usize> = (0..q.rows.len())
+        .filter(|&i| q.rows[i].rel == Rel::Eq && !q.rows[i].coeffs.is_empty())
+        .collect();
+    let mut y = if active.is_empty() {
+        x.clone()
+    } else {
+        project(q, &active, &x)?
+    };
+    for _ in 0..q.rows.len() {
+        if holds(&y) {
+            return Some(y);
+        }
+        let (worst, _) = q
+            .rows
+            .iter()
+            .enumerate()
+            .filter(|(i, r)| r.rel == Rel::Le && !r.coeffs.is_empty() && !active.contains(i))
+            .filter_map(|(i, r)| {
+                let lhs: Rational = r.coeffs.iter().map(|(v, c)| c * &y[*v]).sum();
+                let excess = lhs - &r.rhs;
+                let norm = r
+                    .coeffs
+                    .iter()
+                    .map(|(_, c)| f64_of_rational(c).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                excess
+                    .is_positive()
+                    .then(|| (i, f64_of_rational(&excess) / norm))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        active.push(worst);
+        y = project(q, &active, &x)?;
+    }
+    holds(&y).then_some(y)
 }
 
 /// The orthogonal projection of `x` onto `{y : a_i·y = b_i, i ∈ active}`,
@@ -743,10 +879,12 @@ mod tests {
     fn a_face_point_is_exact_in_rationals() {
         // x + y >= 1, x <= 1/3 as a double... with x = y/2: the point
         // (1/3, 2/3) in exact arithmetic; the doubles nearest miss it.
+        // (`==` is a band; `<=` with `>=` is the exact line.)
         let sum = c(vec![1.0, 1.0], Cmp::Ge, 1.0);
-        let half = c(vec![2.0, -1.0], Cmp::Eq, 0.0);
+        let half = c(vec![2.0, -1.0], Cmp::Le, 0.0);
+        let half2 = c(vec![2.0, -1.0], Cmp::Ge, 0.0);
         let lo = c(vec![1.0, 1.0], Cmp::Le, 1.0);
-        let lits = [(&sum, true), (&half, true), (&lo, true)];
+        let lits = [(&sum, true), (&half, true), (&half2, true), (&lo, true)];
         let x = exactly(decide_exact(2, &lits, 1e-7));
         let third = Rational::new(1.into(), 3.into());
         assert_eq!(
@@ -784,5 +922,116 @@ mod tests {
             decide(2, &[(&a, true), (&b, true), (&d, true)], 1e-7),
             LpResult::Infeasible
         );
+    }
+
+    fn q(s: &str) -> Rational {
+        crate::certificate::parse_rational(s).unwrap()
+    }
+
+    #[test]
+    fn an_equality_is_the_band_of_its_margin_exactly() {
+        // x == 3: δ(3) = 4/10^9, so 3 + δ is in and 3 + 2δ out, exactly.
+        let eq = c(vec![1.0], Cmp::Eq, 3.0);
+        let at = |s: &str| literal_holds_exactly(&eq, true, &[q(s)]);
+        assert!(at("3"));
+        assert!(at("3000000004/1000000000"));
+        assert!(at("2999999996/1000000000"));
+        assert!(!at("3000000008/1000000000"));
+        assert!(!at("2999999992/1000000000"));
+        // Just past the band's edge, by far less than a double can show.
+        assert!(!at("3000000004000000000000000000001/1000000000000000000000000000000"));
+        // The false literal is the complement, edges excluded.
+        assert!(!literal_holds_exactly(&eq, false, &[q("3000000004/1000000000")]));
+        assert!(literal_holds_exactly(&eq, false, &[q("3000000008/1000000000")]));
+    }
+
+    #[test]
+    fn the_band_decides_questions_at_its_edge() {
+        // x == 0 holds on [-1e-9, 1e-9] with 1e-9 the decimal; fl(1e-9) is
+        // above it, the double before fl(1e-9) below.
+        let eq = c(vec![1.0], Cmp::Eq, 0.0);
+        let tiny = c(vec![1.0], Cmp::Gt, 1e-10);
+        let x = exactly(decide_exact(1, &[(&eq, true), (&tiny, true)], 1e-7));
+        assert!(literal_holds_exactly(&eq, true, &x) && x[0] > q("1/10000000000"));
+        let past = c(vec![1.0], Cmp::Ge, 1e-9);
+        assert!(rational_of_f64(1e-9).unwrap() > q("1/1000000000"));
+        assert_eq!(
+            decide(1, &[(&eq, true), (&past, true)], 1e-7),
+            LpResult::Infeasible
+        );
+        let below = c(vec![1.0], Cmp::Ge, 1e-9f64.next_down());
+        let x = exactly(decide_exact(1, &[(&eq, true), (&below, true)], 1e-7));
+        assert!(x[0] <= q("1/1000000000"), "{x:?}");
+        // !(x == 0) with 0 <= x <= fl(1e-9): the strip (1e-9, fl(1e-9)], some
+        // 6e-26 wide, has a point; below the double before fl(1e-9), none.
+        let lo = c(vec![1.0], Cmp::Ge, 0.0);
+        let hi = c(vec![1.0], Cmp::Le, 1e-9);
+        let x = exactly(decide_exact(
+            1,
+            &[(&eq, false), (&lo, true), (&hi, true)],
+            1e-7,
+        ));
+        assert!(literal_holds_exactly(&eq, false, &x) && literal_holds_exactly(&hi, true, &x));
+        let hi = c(vec![1.0], Cmp::Le, 1e-9f64.next_down());
+        assert_eq!(
+            decide(1, &[(&eq, false), (&lo, true), (&hi, true)], 1e-7),
+            LpResult::Infeasible
+        );
+    }
+
+    #[test]
+    fn the_band_rows_are_what_the_question_records() {
+        // Every recorded question carries the band as two closed rows with
+        // exact constants, and its certificate checks.
+        collect_start(&["x".to_string()]);
+        collect_context("test");
+        let eq = c(vec![2.0], Cmp::Eq, 1.0);
+        let big = c(vec![1.0], Cmp::Gt, 0.6);
+        assert_eq!(
+            decide(1, &[(&eq, true), (&big, true)], 1e-7),
+            LpResult::Infeasible
+        );
+        let asked = collect_take();
+        assert_eq!(asked.len(), 1);
+        let rows = &asked[0].question.rows;
+        let d = q("2/1000000000");
+        assert!(rows.iter().any(|r| r.rel == Rel::Le
+            && r.coeffs == vec![(0, q("2"))]
+            && r.rhs == q("1") + &d));
+        assert!(rows.iter().any(|r| r.rel == Rel::Le
+            && r.coeffs == vec![(0, q("-2"))]
+            && r.rhs == -(q("1") - &d)));
+        let cert = asked[0].certificate.as_ref().expect("a certificate");
+        assert_eq!(certificate::check(&asked[0].question, cert), Ok(Answer::Unsat));
+    }
+
+    #[test]
+    fn an_integral_point_is_held_by_the_projection() {
+        // 3 n + x >= 1 with n integral at 0 in the float point: the
+        // projection moves x, never n.
+        let row = c(vec![3.0, 1.0], Cmp::Ge, 1.0);
+        let x = exact_point_near_in(&[(&row, true)], &[0.0, 1.0f64.next_down()], &[0]).unwrap();
+        assert_eq!(x[0], q("0"));
+        assert!(literal_holds_exactly(&row, true, &x));
+        // A coordinate that must be an integer but is not: no point.
+        assert!(exact_point_near_in(&[(&row, true)], &[0.5, 0.0], &[0]).is_none());
+    }
+
+    #[test]
+    fn a_pair_of_opposite_closed_rows_is_one_equality() {
+        // x + y <= 1 with x + y >= 1 is the row x + y = 1; a band is not.
+        collect_start(&["x".to_string(), "y".to_string()]);
+        collect_context("test");
+        let [le, ge] = exactly_equal(vec![1.0, 1.0], 1.0);
+        let x = exactly(decide_exact(2, &[(&le, true), (&ge, true)], 1e-7));
+        assert_eq!(&x[0] + &x[1], q("1"));
+        let band = c(vec![1.0, 1.0], Cmp::Eq, 1.0);
+        let _ = decide(2, &[(&band, true)], 1e-7);
+        let asked = collect_take();
+        assert_eq!(asked.len(), 2);
+        assert_eq!(asked[0].question.rows.len(), 1);
+        assert_eq!(asked[0].question.rows[0].rel, Rel::Eq);
+        assert_eq!(asked[1].question.rows.len(), 2);
+        assert!(asked[1].question.rows.iter().all(|r| r.rel == Rel::Le));
     }
 }

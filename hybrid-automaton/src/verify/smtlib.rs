@@ -758,4 +758,37 @@ mod tests {
              (exit)\n"
         );
     }
+
+    /// `x == 0` is asked as the band `|x| <= 1/10^9` with exact constants,
+    /// so an outside judge decides the same question the executor's
+    /// semantics poses: beside `x > 1e-10` it has a point.
+    #[test]
+    fn an_equality_is_written_as_its_band() {
+        use crate::automaton::{Cmp, Edge, Guard, HybridAutomaton, Step};
+        use crate::certificate::Answer;
+        use crate::verify::{self, VerifyOptions};
+        let h: HybridAutomaton<&str, [f64; 1]> = HybridAutomaton::builder("band")
+            .variables(&["x"])
+            .mode("idle", |_: &mut [f64; 1]| Step::Advanced { dt: 1.0 })
+            .terminal("a")
+            .terminal("b")
+            .initial("idle")
+            .linear_atom("ZERO", None, vec![1.0], Cmp::Eq, 0.0)
+            .linear_atom("TINY", None, vec![1.0], Cmp::Gt, 1e-10)
+            .edge(Edge::new("to_a", "idle", "a").guard(Guard::atom("ZERO")))
+            .edge(Edge::new("to_b", "idle", "b").guard(Guard::atom("TINY")))
+            .build()
+            .unwrap();
+        let report = verify::verify(&h, &VerifyOptions::new().collect_questions(true));
+        let both = report
+            .questions
+            .iter()
+            .find(|d| d.context.starts_with("disjointness") && d.question.rows.len() == 3)
+            .unwrap_or_else(|| panic!("{:#?}", report.questions));
+        assert_eq!(both.answer, Answer::Sat);
+        let text = script(&both.question, true, "");
+        assert!(text.contains("(assert (<= x (/ 1 1000000000)))"), "{text}");
+        assert!(text.contains("(assert (<= (- x) (/ 1 1000000000)))"), "{text}");
+        assert!(!text.contains("(assert (= "), "{text}");
+    }
 }

@@ -304,11 +304,7 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
                         a[i * d + m] = -v;
                     }
                     a[(i + 1) * d + j] += 1.0;
-                    links.push(LinearConstraint {
-                        a,
-                        cmp: Cmp::Eq,
-                        b: off,
-                    });
+                    links.extend(super::lp::exactly_equal(a, off));
                 }
             }
         }
@@ -318,11 +314,7 @@ fn zero_time<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, cycle: &[u32], ints: 
         let mut a = vec![0.0; d * blocks];
         a[j] = 1.0;
         a[k * d + j] = -1.0;
-        fixed.push(LinearConstraint {
-            a,
-            cmp: Cmp::Eq,
-            b: 0.0,
-        });
+        fixed.extend(super::lp::exactly_equal(a, 0.0));
     }
     let all_ints: Vec<usize> = (0..blocks)
         .flat_map(|b| ints.iter().map(move |&i| b * d + i))
@@ -627,11 +619,12 @@ impl Search<'_> {
 
     fn constraints(&self, i: usize, case: Case) -> Vec<LinearConstraint> {
         let l = &self.derivs[i];
+        // A derivative that vanishes is zero exactly, not within `==`'s band.
+        let zero = |r: &(Vec<f64>, f64)| super::lp::exactly_equal(r.0.clone(), -r.1);
         match case {
-            None => l.iter().map(|r| sign_constraint(r, Cmp::Eq)).collect(),
+            None => l.iter().flat_map(zero).collect(),
             Some((j, s)) => {
-                let mut v: Vec<LinearConstraint> =
-                    l[..j].iter().map(|r| sign_constraint(r, Cmp::Eq)).collect();
+                let mut v: Vec<LinearConstraint> = l[..j].iter().flat_map(zero).collect();
                 v.push(sign_constraint(
                     &l[j],
                     if s > 0 { Cmp::Gt } else { Cmp::Lt },

@@ -121,7 +121,7 @@ pub(crate) fn literal_violation(c: &LinearConstraint, want: bool, p: &[f64]) -> 
     let d = (c.lhs(p) - c.b).abs() / norm;
     match (c.cmp, want) {
         // Missing an equality within its tolerance: the distance beyond it.
-        (Cmp::Eq, true) => (d - crate::automaton::EQ_TOLERANCE * (1.0 + c.b.abs()) / norm).max(0.0),
+        (Cmp::Eq, true) => (d - crate::automaton::eq_margin(c.b) / norm).max(0.0),
         _ => d,
     }
 }
@@ -192,11 +192,16 @@ fn step_ulp(x: f64, up: bool) -> f64 {
 /// Tries to make literal `i` hold by changing one coordinate of `p`,
 /// keeping the change that leaves the fewest literals failing; `true` when
 /// `p` improved.
-fn polish_one(lits: &[(&LinearConstraint, bool)], i: usize, p: &mut Vec<f64>) -> bool {
+fn polish_one(
+    lits: &[(&LinearConstraint, bool)],
+    i: usize,
+    p: &mut Vec<f64>,
+    ints: &[usize],
+) -> bool {
     let (c, _) = lits[i];
     let before = cost(lits, p);
     let mut coords: Vec<usize> = (0..c.a.len().min(p.len()))
-        .filter(|&k| c.a[k] != 0.0)
+        .filter(|&k| c.a[k] != 0.0 && !ints.contains(&k))
         .collect();
     coords.sort_by(|&j, &k| c.a[k].abs().total_cmp(&c.a[j].abs()));
     let mut best: Option<(usize, f64, Vec<f64>)> = None;
@@ -258,28 +263,40 @@ pub(crate) struct Exact {
 /// (onto the closed literals they nearly meet, then by single units in the
 /// last place) with the literal missed by most.
 pub(crate) fn make_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exact {
+    make_exact_in(lits, p, &[])
+}
+
+/// [`make_exact`] with the coordinates `ints` integers: the rational
+/// point is integral there (an integral coordinate of `p` is kept as it
+/// is), and the doubles are never moved there.
+pub(crate) fn make_exact_in(
+    lits: &[(&LinearConstraint, bool)],
+    p: Vec<f64>,
+    ints: &[usize],
+) -> Exact {
     // The doubles shown: the rational's nearest, moved (as below) until the
     // model's own evaluation in doubles agrees where that is possible.
     let shown = |r: &[Rational]| {
         let f: Vec<f64> = r.iter().map(f64_of_rational).collect();
-        let e = make_float_exact(lits, f.clone());
+        let e = make_float_exact(lits, f.clone(), ints);
         if e.worst.is_none() { e.point } else { f }
     };
-    if let Some(r) = super::lp::exact_point_near(lits, &p) {
+    if let Some(r) = super::lp::exact_point_near_in(lits, &p, ints) {
         return Exact {
             point: shown(&r),
             worst: None,
             rational: Some(r),
         };
     }
-    let mut e = make_float_exact(lits, p);
-    if let Some(r) = super::lp::exact_point_near(lits, &e.point) {
+    let mut e = make_float_exact(lits, p, ints);
+    if let Some(r) = super::lp::exact_point_near_in(lits, &e.point, ints) {
         e.point = shown(&r);
         e.worst = None;
         e.rational = Some(r);
     } else if e.worst.is_none() {
         // The doubles see every literal hold; exact arithmetic does not.
         let x: Option<Vec<Rational>> = e.point.iter().map(|&v| rational_of_f64(v)).collect();
+        // (None: every literal holds, and a counter is not an integer.)
         let missed = x.and_then(|x| {
             lits.iter()
                 .position(|&(c, w)| !super::lp::literal_holds_exactly(c, w, &x))
@@ -290,7 +307,7 @@ pub(crate) fn make_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exa
 }
 
 /// [`make_exact`] in doubles only: the model's own evaluation.
-fn make_float_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exact {
+fn make_float_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>, ints: &[usize]) -> Exact {
     let worst = |p: &[f64]| {
         lits.iter()
             .enumerate()
@@ -309,6 +326,14 @@ fn make_float_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exact {
     let mut best = p.clone();
     let mut q = p;
     project_onto_active(lits, &mut q, 1e-6);
+    // The projection may move a counter off its integer: put it back.
+    for &i in ints {
+        if let (Some(v), Some(&b)) = (q.get_mut(i), best.get(i))
+            && b.fract() == 0.0
+        {
+            *v = b;
+        }
+    }
     if cost(lits, &q) < cost(lits, &best) {
         best = q.clone();
     }
@@ -321,7 +346,7 @@ fn make_float_exact(lits: &[(&LinearConstraint, bool)], p: Vec<f64>) -> Exact {
         }
         let mut improved = false;
         for i in failing {
-            improved |= polish_one(lits, i, &mut best);
+            improved |= polish_one(lits, i, &mut best, ints);
         }
         if !improved {
             break;
@@ -415,5 +440,34 @@ mod tests {
         let r = e.rational.expect("exact");
         let sum = &r[0] + &r[1];
         assert_eq!(sum, Rational::from_integer(1.into()));
+    }
+
+    #[test]
+    fn a_counter_stays_an_integer_and_a_fraction_is_no_witness() {
+        // n + x >= 1 from (0, 1 - 2^-53): x moves, n stays 0.
+        let row = c(vec![1.0, 1.0], Cmp::Ge, 1.0);
+        let lits = [(&row, true)];
+        let e = make_exact_in(&lits, vec![0.0, 1.0f64.next_down()], &[0]);
+        let r = e.rational.expect("exact");
+        assert_eq!(r[0], Rational::from_integer(0.into()));
+        assert_eq!(e.point[0], 0.0);
+        // 2 n == 1 (within the band) has no integer n: never exact.
+        let half = c(vec![2.0, 0.0], Cmp::Eq, 1.0);
+        let e = make_exact_in(&[(&half, true)], vec![0.5, 0.0], &[0]);
+        assert!(e.rational.is_none() && e.worst.is_some(), "{e:?}");
+        // Without the counter, n = 0.5 is a point.
+        assert!(make_exact(&[(&half, true)], vec![0.5, 0.0]).rational.is_some());
+    }
+
+    #[test]
+    fn an_equality_witness_is_checked_in_its_band() {
+        // x == 0 and x > 1e-10: 5e-10 is in the band exactly; 2e-9 misses by
+        // the distance beyond it.
+        let eq = c(vec![1.0], Cmp::Eq, 0.0);
+        let gt = c(vec![1.0], Cmp::Gt, 1e-10);
+        let e = make_exact(&[(&eq, true), (&gt, true)], vec![5e-10]);
+        assert_eq!(e.rational, Some(vec![rational_of_f64(5e-10).unwrap()]));
+        let v = literal_violation(&eq, true, &[2e-9]);
+        assert!((v - 1e-9).abs() < 1e-18, "{v}");
     }
 }
