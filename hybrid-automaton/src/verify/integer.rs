@@ -5,12 +5,16 @@
 //! has a point when, with every integer coordinate held at an integer by
 //! the branch's bounds, the exact decision of [`lp::decide`] finds one;
 //! nothing is rounded. A branch splits on its first integer coordinate not
-//! held: at a fractional value `v` into `x_i <= floor(v)` and
-//! `x_i >= ceil(v)`; at a value `r` the float point shows as integral into
-//! `x_i = r`, `x_i <= r - 1` and `x_i >= r + 1`.
-//! An infeasible relaxation closes a branch. Reason: the relaxation alone
-//! gives a counter values no run has (`n = 0.5` between `n <= 0` and
-//! `n >= 1`), which made states between two guards look reachable.
+//! held, at the integer `r` nearest the float point's value, into
+//! `x_i = r` (tried first), `x_i <= r - 1` and `x_i >= r + 1` (the side of
+//! the float point next). A branch keeps one lower and one upper bound per
+//! coordinate, the tightest. An infeasible relaxation closes a branch.
+//! Reason: the relaxation alone gives a counter values no run has
+//! (`n = 0.5` between `n <= 0` and `n >= 1`), which made states between
+//! two guards look reachable; and trying the nearest integer first finds a
+//! point of an unbounded set (`n <= 0`) at once, where splitting at
+//! `floor`/`ceil` and going down first descended `n <= -1, -2, …` until
+//! the bound on branches.
 //!
 //! The search is bounded by [`MAX_NODES`] branches; past it the answer is
 //! [`LpResult::Undecided`], never "no point".
@@ -61,27 +65,27 @@ pub(crate) fn decide_exact(
     }
     let mut nodes = 0usize;
     let mut why_undecided = None;
-    // Each pending branch: extra bounds `(i, upper?, value)`.
-    let mut stack: Vec<Vec<(usize, bool, f64)>> = vec![Vec::new()];
-    while let Some(extra) = stack.pop() {
+    // Each pending branch: per integer coordinate (in `ints`' order) its
+    // lower and upper bound, integers as doubles.
+    type Bounds = Vec<(Option<f64>, Option<f64>)>;
+    let mut stack: Vec<Bounds> = vec![vec![(None, None); ints.len()]];
+    while let Some(node) = stack.pop() {
         nodes += 1;
         if nodes > MAX_NODES {
             return undecided(format!(
                 "branch and bound on the integer counters opened more than {MAX_NODES} branches"
             ));
         }
-        let bounds: Vec<LinearConstraint> = extra
-            .iter()
-            .map(|&(i, upper, v)| {
-                let mut a = vec![0.0; dim];
-                a[i] = 1.0;
-                LinearConstraint {
-                    a,
-                    cmp: if upper { Cmp::Le } else { Cmp::Ge },
-                    b: v,
-                }
-            })
-            .collect();
+        let bound = |i: usize, cmp: Cmp, b: f64| {
+            let mut a = vec![0.0; dim];
+            a[i] = 1.0;
+            LinearConstraint { a, cmp, b }
+        };
+        let mut bounds: Vec<LinearConstraint> = Vec::new();
+        for (&i, &(lo, hi)) in ints.iter().zip(&node) {
+            bounds.extend(lo.map(|b| bound(i, Cmp::Ge, b)));
+            bounds.extend(hi.map(|b| bound(i, Cmp::Le, b)));
+        }
         let mut all: Vec<(&LinearConstraint, bool)> = literals.to_vec();
         all.extend(bounds.iter().map(|c| (c, true)));
         let decision = lp::decide_exact(dim, &all, tolerance);
@@ -89,12 +93,10 @@ pub(crate) fn decide_exact(
             LpResult::Infeasible => {}
             LpResult::Undecided(why) => why_undecided = Some(why.clone()),
             LpResult::Feasible(x) => {
-                let pinned = |i: usize| {
-                    let le = extra.iter().find(|&&(j, u, _)| j == i && u).map(|t| t.2);
-                    let ge = extra.iter().find(|&&(j, u, _)| j == i && !u).map(|t| t.2);
-                    le.is_some() && le == ge
-                };
-                let Some(i) = ints.iter().copied().find(|&i| !pinned(i)) else {
+                let Some(k) = node
+                    .iter()
+                    .position(|&(lo, hi)| lo.is_none() || lo != hi)
+                else {
                     // Every integer coordinate is held at an integer by the
                     // branch's own bounds, and the exact decision found a
                     // point: an integral point, with nothing rounded.
@@ -106,28 +108,28 @@ pub(crate) fn decide_exact(
                     );
                     return decision;
                 };
-                // Which split to take is the float point's hint; every split
-                // covers all the integers of the branch.
-                let v = x[i];
-                let r = v.round();
-                let mut below = extra.clone();
-                let mut above = extra.clone();
-                if (v - r).abs() > 1e-9 {
-                    below.push((i, true, v.floor()));
-                    above.push((i, false, v.ceil()));
-                } else {
-                    below.push((i, true, r - 1.0));
-                    above.push((i, false, r + 1.0));
-                    let mut pin = extra;
-                    pin.push((i, true, r));
-                    pin.push((i, false, r));
-                    stack.push(below);
-                    stack.push(above);
-                    stack.push(pin);
-                    continue;
+                // Where to split is the float point's hint; the three
+                // branches cover every integer of this one.
+                let v = x[ints[k]];
+                let (lo, hi) = node[k];
+                let mut r = v.round();
+                if let Some(l) = lo {
+                    r = r.max(l);
                 }
-                stack.push(above);
-                stack.push(below);
+                if let Some(h) = hi {
+                    r = r.min(h);
+                }
+                let with = |lo: Option<f64>, hi: Option<f64>| {
+                    let mut n = node.clone();
+                    n[k] = (lo, hi);
+                    n
+                };
+                let below = (lo.is_none_or(|l| l <= r - 1.0)).then(|| with(lo, Some(r - 1.0)));
+                let above = (hi.is_none_or(|h| h >= r + 1.0)).then(|| with(Some(r + 1.0), hi));
+                let (near, far) = if v < r { (below, above) } else { (above, below) };
+                stack.extend(far);
+                stack.extend(near);
+                stack.push(with(Some(r), Some(r)));
             }
         }
     }
@@ -211,5 +213,22 @@ mod tests {
         let hi = c(&[1.0], Cmp::Lt, 1.0);
         let lits = [(&lo, true), (&hi, true)];
         assert!(matches!(decide(1, &lits, &[3], 1e-7), LpResult::Feasible(_)));
+    }
+
+    #[test]
+    fn an_unbounded_counter_is_pinned_at_once() {
+        // n <= 0 alone: the nearest integer is tried first, not n <= -1,
+        // n <= -2, … down to the bound on branches.
+        let le = c(&[1.0], Cmp::Le, 0.0);
+        let d = decide_exact(1, &[(&le, true)], &[0], 1e-7);
+        let p = d.point.expect("an integer point");
+        assert!(p[0].is_integer() && p[0] <= crate::certificate::Rational::from_integer(0.into()));
+        // 2 n == 2 m + 1 within the band, both integers: no point, and
+        // each branch closes with a certificate (or the bound says undecided).
+        let odd = c(&[2.0, -2.0], Cmp::Eq, 1.0);
+        let box_n = c(&[1.0, 0.0], Cmp::Le, 3.0);
+        let box_n0 = c(&[1.0, 0.0], Cmp::Ge, -3.0);
+        let lits = [(&odd, true), (&box_n, true), (&box_n0, true)];
+        assert_eq!(decide(2, &lits, &[0, 1], 1e-7), LpResult::Infeasible);
     }
 }
