@@ -88,6 +88,25 @@ pub(crate) fn collect_context(context: &str) {
     });
 }
 
+/// Runs `f` with the reals of the questions it records named by `names`
+/// (those past its end keep `x{i}`), the names before restored after.
+pub(crate) fn with_names<T>(names: &[String], f: impl FnOnce() -> T) -> T {
+    let before = COLLECT.with(|c| {
+        c.borrow_mut()
+            .as_mut()
+            .map(|c| std::mem::replace(&mut c.names, names.to_vec()))
+    });
+    let out = f();
+    if let Some(before) = before {
+        COLLECT.with(|c| {
+            if let Some(c) = c.borrow_mut().as_mut() {
+                c.names = before;
+            }
+        });
+    }
+    out
+}
+
 /// Stops recording and returns what was recorded.
 pub(crate) fn collect_take() -> Vec<Decided> {
     COLLECT.with(|c| c.borrow_mut().take().map(|c| c.decided).unwrap_or_default())

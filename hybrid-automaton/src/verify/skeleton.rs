@@ -663,25 +663,6 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
             .unwrap_or_default()
     }
 
-    /// `measure(update_e(v)) - measure(v)`.
-    pub(crate) fn change(&self, e: u32, measure: &Affine) -> Affine {
-        self.after(e, measure).plus(-1.0, measure)
-    }
-
-    /// `measure(update_e(v))`: the update substituted simultaneously.
-    pub(crate) fn after(&self, e: u32, measure: &Affine) -> Affine {
-        let upd = &self.aut.discrete.updates[e as usize];
-        let mut out = Affine::constant(measure.constant);
-        for &(i, c) in &measure.terms {
-            let by = upd
-                .iter()
-                .find(|(j, _)| *j == i)
-                .map_or_else(|| Affine::var(i), |(_, a)| a.clone());
-            out = out.plus(c, &by);
-        }
-        out
-    }
-
     /// The values of the variables by name, for witnesses.
     pub(crate) fn named(&self, v: &[f64]) -> BTreeMap<String, f64> {
         v.iter()
@@ -816,8 +797,9 @@ impl<Q: Mode, X> Skeleton<'_, Q, X> {
                     .zip(&self.bounds)
                     .any(|(x, b)| !(*x >= b[0] && *x <= b[1]))
                 {
+                    // The monitor stops the run here; without it (release
+                    // builds) the run goes on, so the jump is explored too.
                     ex.out_of_bounds.push((i, e, after.clone()));
-                    continue; // the monitor stops the run here
                 }
                 let mut used = s.used.clone();
                 for &b in &rec.budgets {

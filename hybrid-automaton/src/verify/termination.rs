@@ -10,9 +10,14 @@
 //! when the exploration covered every abstract state and found none, the
 //! obligation holds by exhaustion; otherwise it is unverified.
 
-use super::skeleton::{AbsState, Explored, Move, Opt, Skeleton};
+use super::integer;
+use super::lp::LpResult;
+use super::skeleton::{AbsState, Explored, Lits, Move, Opt, Skeleton};
 use super::{Check, CheckKind, TerminationReport, Verdict, VerifyConfig, Witness};
-use crate::automaton::{Affine, Dwell, HybridAutomaton, Mode, VariantMeasure};
+use crate::automaton::{
+    Affine, Cmp, Dwell, HybridAutomaton, LinearConstraint, Mode, VariantMeasure,
+};
+use crate::certificate::{Rational, rational_of_f64};
 use crate::solver::{ConvexProblem, SolveStatus};
 use petgraph::algo::tarjan_scc;
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
@@ -20,8 +25,583 @@ use petgraph::visit::EdgeRef;
 use std::cell::OnceCell;
 use std::collections::{BTreeMap, BTreeSet};
 
-/// Tolerance of the LP decisions on the discrete variables.
-const TOL: f64 = 1e-7;
+// ---------------------------------------------------------------------
+// Exact questions. Every decision below is a conjunction of linear
+// literals decided by `integer::decide` (branch and bound on the exact
+// `lp::decide`): "no point" rests on checked multipliers, "a point" on a
+// checked rational point, anything else is undecided. The questions are
+// over the declared variables `v` (indices `0..n`), their values after an
+// edge's update `w` (`n..2n`) and, where a measure's value is bounded, one
+// more real `z = m(v)` (index `2n`), so that every row keeps the model's
+// doubles as they are: no coefficient is composed in floating point.
+// ---------------------------------------------------------------------
+
+/// One literal of an exact question.
+type Lit = (LinearConstraint, bool);
+
+/// What an exact question found.
+#[derive(Debug, Clone, PartialEq)]
+enum Found {
+    /// A point, certified: the doubles nearest to the checked rational one.
+    Point(Vec<f64>),
+    /// No point, certified.
+    Nothing,
+    /// Not decided, with the reason.
+    Undecided(String),
+}
+
+/// The row `x_i (cmp) b` over `dim` reals.
+fn unit_row(dim: usize, i: usize, cmp: Cmp, b: f64) -> LinearConstraint {
+    let mut a = vec![0.0; dim];
+    a[i] = 1.0;
+    LinearConstraint { a, cmp, b }
+}
+
+/// The row `f(v) (cmp) 0` (`f` over the first variables) as
+/// `terms·v (cmp) -constant`: negating a double is exact.
+fn affine_row(dim: usize, f: &Affine, cmp: Cmp) -> LinearConstraint {
+    let mut a = vec![0.0; dim];
+    for &(i, c) in &f.terms {
+        a[i] = c;
+    }
+    LinearConstraint {
+        a,
+        cmp,
+        b: -f.constant,
+    }
+}
+
+/// The rows of the box `b` on the first variables (finite sides only).
+fn box_rows(dim: usize, b: &[[f64; 2]]) -> Vec<Lit> {
+    let mut out = Vec::new();
+    for (i, r) in b.iter().enumerate() {
+        if r[0].is_finite() {
+            out.push((unit_row(dim, i, Cmp::Ge, r[0]), true));
+        }
+        if r[1].is_finite() {
+            out.push((unit_row(dim, i, Cmp::Le, r[1]), true));
+        }
+    }
+    out
+}
+
+/// The rows of a literal set over the declared variables.
+/// A strict literal whose left-hand side is an integer at every point (integer
+/// coefficients on integer variables, an integer constant) is tightened
+/// by 1 (`e < 0` to `e <= -1`), which removes no integral point and lets
+/// the relaxation decide it.
+fn lits_rows<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, dim: usize, lits: &Lits) -> Vec<Lit> {
+    lits.iter()
+        .map(|&(a, value)| {
+            let c = &sk.aut.discrete.atoms[&a];
+            let e = &c.expr;
+            let integral = e
+                .terms
+                .iter()
+                .all(|&(i, k)| sk.ints[i] && k.fract() == 0.0 && k.abs() < 2f64.powi(52))
+                && e.constant.fract() == 0.0
+                && e.constant.abs() < 2f64.powi(52);
+            // The literal as `e (cmp) 0` holding.
+            let cmp = match (c.cmp, value) {
+                (Cmp::Le, true) | (Cmp::Gt, false) => Cmp::Le,
+                (Cmp::Lt, true) | (Cmp::Ge, false) => Cmp::Lt,
+                (Cmp::Ge, true) | (Cmp::Lt, false) => Cmp::Ge,
+                (Cmp::Gt, true) | (Cmp::Le, false) => Cmp::Gt,
+                (Cmp::Eq, v) => return (affine_row(dim, e, Cmp::Eq), v),
+            };
+            match (integral, cmp) {
+                // e < 0 as e + 1 <= 0; e > 0 as e - 1 >= 0 (exact: integers
+                // below 2^52 and 1 add exactly).
+                (true, Cmp::Lt) => (
+                    affine_row(dim, &e.plus(1.0, &Affine::constant(1.0)), Cmp::Le),
+                    true,
+                ),
+                (true, Cmp::Gt) => (
+                    affine_row(dim, &e.plus(1.0, &Affine::constant(-1.0)), Cmp::Ge),
+                    true,
+                ),
+                _ => (affine_row(dim, e, cmp), true),
+            }
+        })
+        .collect()
+}
+
+/// `w = update_e(v)`, one equality per variable: `w_i - Σ a_ij v_j = c_i`.
+fn update_rows<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32, dim: usize) -> Vec<Lit> {
+    let n = sk.n_vars();
+    let upd = &sk.aut.discrete.updates[e as usize];
+    (0..n)
+        .map(|i| {
+            let mut a = vec![0.0; dim];
+            let b = match upd.iter().find(|(j, _)| *j == i) {
+                Some((_, f)) => {
+                    for &(j, c) in &f.terms {
+                        a[j] = -c;
+                    }
+                    f.constant
+                }
+                None => {
+                    a[i] = -1.0;
+                    0.0
+                }
+            };
+            a[n + i] += 1.0;
+            (LinearConstraint { a, cmp: Cmp::Eq, b }, true)
+        })
+        .collect()
+}
+
+/// `z = m(v)` (`z` at index `2n`): `z - Σ m_i v_i = m_0`.
+fn measure_row(n: usize, m: &Affine) -> Lit {
+    let dim = 2 * n + 1;
+    let mut a = vec![0.0; dim];
+    for &(i, c) in &m.terms {
+        a[i] = -c;
+    }
+    a[2 * n] = 1.0;
+    (
+        LinearConstraint {
+            a,
+            cmp: Cmp::Eq,
+            b: m.constant,
+        },
+        true,
+    )
+}
+
+/// `m(w) - m(v) (cmp) b`, the change of `m` along a jump.
+fn change_row(n: usize, dim: usize, m: &Affine, cmp: Cmp, b: f64) -> Lit {
+    let mut a = vec![0.0; dim];
+    for &(i, c) in &m.terms {
+        a[i] = -c;
+        a[n + i] = c;
+    }
+    (LinearConstraint { a, cmp, b }, true)
+}
+
+/// Decides `rows` over `dim` reals, the declared integer variables (not
+/// their images) integral. The rows are split into blocks that share no
+/// variable, each decided alone: the conjunction has a point exactly when
+/// every block has one (the points combine), and none when one block has
+/// none. Reason: branch and bound on a counter that a block does not
+/// mention only multiplies its branches. `branch`: whether a relaxation
+/// point that is not integral is followed by branch and bound (else the
+/// block is undecided).
+fn ask<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, dim: usize, rows: &[Lit], branch: bool) -> Found {
+    let n = sk.n_vars();
+    let name = |i: usize| match i {
+        i if i < n => sk.var_name(i).to_string(),
+        i if i < 2 * n => format!("{}'", sk.var_name(i - n)),
+        _ => "measure".to_string(),
+    };
+    // Union-find over the variables, joined by every row.
+    let mut parent: Vec<usize> = (0..dim).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for (c, _) in rows {
+        let mut first = None;
+        for (j, &a) in c.a.iter().enumerate() {
+            if a != 0.0 {
+                match first {
+                    None => first = Some(j),
+                    Some(f) => {
+                        let (x, y) = (root(&mut parent, f), root(&mut parent, j));
+                        parent[x] = y;
+                    }
+                }
+            }
+        }
+    }
+    // Blocks by root; a row without a variable goes to a block of its own.
+    let mut blocks: BTreeMap<Option<usize>, Vec<&Lit>> = BTreeMap::new();
+    for r in rows {
+        let key =
+            r.0.a
+                .iter()
+                .position(|&a| a != 0.0)
+                .map(|j| root(&mut parent, j));
+        blocks.entry(key).or_default().push(r);
+    }
+    let mut point = vec![0.0; dim];
+    let mut undecided = None;
+    for (key, block) in blocks {
+        let vars: Vec<usize> = match key {
+            Some(k) => (0..dim).filter(|&j| root(&mut parent, j) == k).collect(),
+            None => Vec::new(),
+        };
+        let sub = vars.len().max(1);
+        let local: Vec<Lit> = block
+            .iter()
+            .map(|(c, v)| {
+                let mut a: Vec<f64> = vars.iter().map(|&j| c.a[j]).collect();
+                a.resize(sub, 0.0);
+                (
+                    LinearConstraint {
+                        a,
+                        cmp: c.cmp,
+                        b: c.b,
+                    },
+                    *v,
+                )
+            })
+            .collect();
+        // Only `v` is declared integral: an image `w` is what the update
+        // computes, integral or not.
+        let ints: Vec<usize> = vars
+            .iter()
+            .enumerate()
+            .filter(|&(_, &j)| j < n && sk.ints[j])
+            .map(|(k, _)| k)
+            .collect();
+        let mut names: Vec<String> = vars.iter().map(|&j| name(j)).collect();
+        if names.is_empty() {
+            names.push("unused".into());
+        }
+        let refs: Vec<(&LinearConstraint, bool)> = local.iter().map(|(c, v)| (c, *v)).collect();
+        // The relaxation first: no real point is no integral one, and a
+        // rational point integral on the counters is one.
+        let relaxed = super::lp::with_names(&names, || {
+            super::lp::decide_exact(sub, &refs, sk.lp_tolerance)
+        });
+        let integral = |x: &[Rational]| ints.iter().all(|&k| x[k].is_integer());
+        let r = match relaxed.result {
+            LpResult::Feasible(_)
+                if !ints.is_empty() && !relaxed.point.as_deref().is_some_and(integral) =>
+            {
+                if !branch {
+                    undecided = Some("the relaxation's point is not integral".to_string());
+                    continue;
+                }
+                // The relaxation's point with the counters pinned at its
+                // floor, nearest integer or ceiling (one LP each), before
+                // branch and bound.
+                let x = relaxed.point.clone().unwrap_or_default();
+                let mut pinned = None;
+                for round in [Rational::round, Rational::floor, Rational::ceil] {
+                    let pins: Vec<LinearConstraint> = ints
+                        .iter()
+                        .filter_map(|&k| {
+                            let v = crate::certificate::f64_of_rational(&round(x.get(k)?));
+                            Some(unit_row(sub, k, Cmp::Eq, v))
+                        })
+                        .collect();
+                    let mut all = refs.clone();
+                    all.extend(pins.iter().map(|c| (c, true)));
+                    let r = super::lp::with_names(&names, || {
+                        super::lp::decide(sub, &all, sk.lp_tolerance)
+                    });
+                    if let LpResult::Feasible(p) = r {
+                        pinned = Some(LpResult::Feasible(p));
+                        break;
+                    }
+                }
+                match pinned {
+                    Some(r) => r,
+                    None => super::lp::with_names(&names, || {
+                        integer::decide(sub, &refs, &ints, sk.lp_tolerance)
+                    }),
+                }
+            }
+            other => other,
+        };
+        match r {
+            LpResult::Infeasible => return Found::Nothing,
+            LpResult::Undecided(why) => undecided = Some(why),
+            LpResult::Feasible(x) => {
+                for (k, &j) in vars.iter().enumerate() {
+                    point[j] = x[k];
+                }
+            }
+        }
+    }
+    undecided.map_or(Found::Point(point), Found::Undecided)
+}
+
+/// Whether a point of the region of `node` satisfies `lits` and `extra`:
+/// the first point found over the literal sets, else undecided if one
+/// was, else nothing. `edge`: the update linking `w` to `v`.
+fn exists<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    node: usize,
+    sets: &[Lits],
+    edge: Option<u32>,
+    dim: usize,
+    extra: &[Lit],
+    branch: bool,
+) -> Found {
+    let Some(r) = &sk.region[node] else {
+        return Found::Nothing;
+    };
+    let mut undecided = None;
+    for lits in sets {
+        let mut rows = box_rows(dim, r);
+        rows.extend(lits_rows(sk, dim, lits));
+        if let Some(e) = edge {
+            rows.extend(update_rows(sk, e, dim));
+        }
+        rows.extend(extra.iter().cloned());
+        match ask(sk, dim, &rows, branch) {
+            Found::Point(x) => return Found::Point(x),
+            Found::Nothing => {}
+            Found::Undecided(why) => undecided = Some(why),
+        }
+    }
+    undecided.map_or(Found::Nothing, Found::Undecided)
+}
+
+/// A point where edge `e` is taken (within its source's region) and the
+/// rows `extra` over `(v, w[, z])` hold.
+fn on_edge<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32, dim: usize, extra: &[Lit]) -> Found {
+    on_edge_by(sk, e, dim, extra, true)
+}
+
+/// [`on_edge`], with or without branch and bound (see [`ask`]).
+fn on_edge_by<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    e: u32,
+    dim: usize,
+    extra: &[Lit],
+    branch: bool,
+) -> Found {
+    let node = source_node(sk.aut, e);
+    let Some(sets) = sk.modes[node].takes.get(&e) else {
+        return Found::Nothing;
+    };
+    exists(sk, node, sets, Some(e), dim, extra, branch)
+}
+
+/// Whether edge `e` can be taken where its source can be: `false` only
+/// when the exact decision finds no point.
+fn takeable<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32) -> bool {
+    let n = sk.n_vars();
+    on_edge(sk, e, 2 * n, &[]) != Found::Nothing
+}
+
+/// The values of `v` after edge `e`'s update, exactly.
+fn exact_after<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32, v: &[f64]) -> Option<Vec<Rational>> {
+    let x: Vec<Rational> = v
+        .iter()
+        .map(|&t| rational_of_f64(t))
+        .collect::<Option<_>>()?;
+    let mut out = x.clone();
+    for (i, f) in &sk.aut.discrete.updates[e as usize] {
+        out[*i] = exact_affine(f, &x)?;
+    }
+    Some(out)
+}
+
+/// `f(x)` in rationals.
+fn exact_affine(f: &Affine, x: &[Rational]) -> Option<Rational> {
+    let mut s = rational_of_f64(f.constant)?;
+    for &(i, c) in &f.terms {
+        s += rational_of_f64(c)? * &x[i];
+    }
+    Some(s)
+}
+
+/// Whether the literals of a set that takes edge `e` hold at `v` exactly
+/// (`v` taken as the rationals its doubles are).
+fn lits_hold_exactly<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, lits: &Lits, v: &[f64]) -> bool {
+    let Some(x) = v
+        .iter()
+        .map(|&t| rational_of_f64(t))
+        .collect::<Option<Vec<_>>>()
+    else {
+        return false;
+    };
+    let n = v.len();
+    lits_rows(sk, n, lits)
+        .iter()
+        .all(|(c, want)| super::lp::literal_holds_exactly(c, *want, &x))
+}
+
+/// Whether edge `e` is taken at `v` by one of its literal sets, exactly.
+fn taken_exactly<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32, v: &[f64]) -> bool {
+    let node = source_node(sk.aut, e);
+    sk.modes[node]
+        .takes
+        .get(&e)
+        .is_some_and(|sets| sets.iter().any(|l| lits_hold_exactly(sk, l, v)))
+}
+
+/// `v` rounded down to six significant digits (see [`round_up`]).
+fn round_down(v: f64) -> f64 {
+    -round_up(-v)
+}
+
+/// Makes the regions of the skeleton (the values of the variables on entry
+/// into each mode, inferred in floating point and clamped to the declared
+/// bounds) an inductive invariant that the exact decision proves: the
+/// initial box lies in each initial region, and every edge's update of
+/// the points of its source region where it is taken lies in the target's.
+/// A side that is not proved is widened (rounded outward, then to the
+/// declared bound, then dropped), and a mode that an edge can enter gets a
+/// region. So a bound clamps a region only where the update provably keeps
+/// to it. Returns the number of sides widened.
+fn prove_regions<Q: Mode, X>(sk: &mut Skeleton<'_, Q, X>) -> usize {
+    let n = sk.n_vars();
+    let dim = 2 * n;
+    let aut = sk.aut;
+    let init = sk.initial_box();
+    for node in aut.graph.node_indices() {
+        if !aut.graph[node].initial {
+            continue;
+        }
+        let r = sk.region[node.index()].get_or_insert_with(|| init.clone());
+        for (s, b) in r.iter_mut().zip(&init) {
+            s[0] = s[0].min(b[0]);
+            s[1] = s[1].max(b[1]);
+        }
+    }
+    let mut stage: BTreeMap<(usize, usize, bool), u8> = BTreeMap::new();
+    let mut widened = 0;
+    // Each round widens at least one side or enters a mode; a side is
+    // widened at most three times, so this ends.
+    loop {
+        let mut grow: BTreeSet<(usize, usize, bool)> = BTreeSet::new();
+        let mut enter: BTreeSet<usize> = BTreeSet::new();
+        for e in 0..aut.graph.edge_count() as u32 {
+            let s = source_node(aut, e);
+            if sk.region[s].is_none() {
+                continue;
+            }
+            let (_, tq) = aut.edge_ends(e);
+            let t = aut.node_of[&tq].index();
+            let Some(rt) = sk.region[t].clone() else {
+                if on_edge_by(sk, e, dim, &[], false) != Found::Nothing {
+                    enter.insert(t);
+                }
+                continue;
+            };
+            for (i, side) in rt.iter().enumerate() {
+                for (upper, b) in [(false, side[0]), (true, side[1])] {
+                    if !b.is_finite() || grow.contains(&(t, i, upper)) {
+                        continue;
+                    }
+                    let cmp = if upper { Cmp::Gt } else { Cmp::Lt };
+                    let beyond = (unit_row(dim, n + i, cmp, b), true);
+                    // Without branch and bound: a region not proved by the
+                    // relaxation is widened, which costs precision only.
+                    if on_edge_by(sk, e, dim, &[beyond], false) != Found::Nothing {
+                        grow.insert((t, i, upper));
+                    }
+                }
+            }
+        }
+        if grow.is_empty() && enter.is_empty() {
+            return widened;
+        }
+        for t in enter {
+            sk.region[t] = Some(sk.bounds.clone());
+        }
+        for (t, i, upper) in grow {
+            widened += 1;
+            let k = stage.entry((t, i, upper)).or_insert(0);
+            let [lo, hi] = sk.bounds[i];
+            let r = sk.region[t].as_mut().expect("a grown region exists");
+            let side = &mut r[i][usize::from(upper)];
+            let cur = *side;
+            let int = sk.ints[i];
+            *side = if upper {
+                match *k {
+                    0 if cur < hi && int => hi.min(cur.ceil() + 1.0),
+                    0 if cur < hi => hi.min(round_up(cur + cur.abs().max(1.0) * 1e-6)),
+                    1 if cur < hi => hi,
+                    _ => f64::INFINITY,
+                }
+            } else {
+                match *k {
+                    0 if cur > lo && int => lo.max(cur.floor() - 1.0),
+                    0 if cur > lo => lo.max(round_down(cur - cur.abs().max(1.0) * 1e-6)),
+                    1 if cur > lo => lo,
+                    _ => f64::NEG_INFINITY,
+                }
+            };
+            *k += 1;
+        }
+    }
+}
+
+/// Whether `m(update_e(v)) - m(v) > bound`, exactly.
+fn change_exceeds<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    e: u32,
+    m: &Affine,
+    v: &[f64],
+    bound: f64,
+) -> bool {
+    let Some(x) = v
+        .iter()
+        .map(|&t| rational_of_f64(t))
+        .collect::<Option<Vec<_>>>()
+    else {
+        return false;
+    };
+    let (Some(w), Some(b)) = (exact_after(sk, e, v), rational_of_f64(bound)) else {
+        return false;
+    };
+    match (exact_affine(m, &w), exact_affine(m, &x)) {
+        (Some(after), Some(before)) => after - before > b,
+        _ => false,
+    }
+}
+
+/// A lower bound of `m` wherever an edge of `edges` is taken, proved
+/// exactly: `proposal` (the float minimum) rounded down, lowered to a
+/// point the exact decision finds below it (three tries).
+/// `Ok(INFINITY)` when no edge can be taken at all.
+fn lower_bound<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    m: &Affine,
+    edges: &[u32],
+    proposal: f64,
+) -> Result<f64, String> {
+    let n = sk.n_vars();
+    let dim = 2 * n + 1;
+    if !proposal.is_finite() {
+        return if edges.iter().any(|&e| takeable(sk, e)) {
+            Err("the float LP found no state where an edge is taken, the exact decision did".into())
+        } else {
+            Ok(f64::INFINITY)
+        };
+    }
+    let mut l = round_down(proposal);
+    'tries: for _ in 0..3 {
+        for &e in edges {
+            let below = (unit_row(dim, 2 * n, Cmp::Lt, l), true);
+            match on_edge(sk, e, dim, &[measure_row(n, m), below]) {
+                Found::Nothing => {}
+                Found::Point(x) => {
+                    l = round_down(x[2 * n].min(l) - l.abs().max(1.0) * 1e-6);
+                    continue 'tries;
+                }
+                Found::Undecided(r) => return Err(r),
+            }
+        }
+        return Ok(l);
+    }
+    Err(format!(
+        "no lower bound of the measure was proved (last tried: {l})"
+    ))
+}
+
+/// Whether a point of the box `r` (the region of `node`) satisfies
+/// `lits`: `false` only when the exact decision finds none.
+fn region_meets<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    node: usize,
+    r: &[[f64; 2]],
+    lits: &Lits,
+) -> bool {
+    debug_assert_eq!(sk.region[node].as_deref(), Some(r));
+    let n = sk.n_vars();
+    exists(sk, node, std::slice::from_ref(lits), None, n, &[], true) != Found::Nothing
+}
 
 /// What [`analyse`] returns: the checks and the statement.
 pub(crate) struct Analysis {
@@ -111,13 +691,15 @@ pub(crate) fn analyse<Q: Mode, X>(
     relations: Vec<usize>,
     config: &VerifyConfig,
 ) -> Analysis {
-    let sk = Skeleton::new(
+    let mut sk = Skeleton::new(
         aut,
         relations,
         config.max_atoms,
         config.max_states,
         config.lp_tolerance,
     );
+    prove_regions(&mut sk);
+    let sk = sk;
     let dwell_proofs: Vec<Option<Check>> = aut
         .graph
         .node_indices()
@@ -165,50 +747,29 @@ fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
     let [lo, hi] = sk.bounds[i];
     let name = sk.var_name(i).to_string();
     let subject = format!("variable `{name}`");
+    let n = sk.n_vars();
+    let dim = 2 * n;
     let mut violation: Option<(u32, Vec<f64>, f64)> = None;
     let mut undecided = None;
     'edges: for e in 0..aut.graph.edge_count() as u32 {
-        let Some((_, f)) = aut.discrete.updates[e as usize]
+        if !aut.discrete.updates[e as usize]
             .iter()
-            .find(|(j, _)| *j == i)
-        else {
+            .any(|(j, _)| *j == i)
+        {
             continue;
-        };
-        for p in sk.edge_polys(e) {
-            for (opt, below) in [
-                (p.minimize(f, &sk.ints), true),
-                (p.maximize(f, &sk.ints), false),
-            ] {
-                match opt {
-                    Opt::Min(v, at) => {
-                        let out = if below { v < lo - TOL } else { v > hi + TOL };
-                        if out {
-                            violation = Some((e, at, v));
-                            break 'edges;
-                        }
-                    }
-                    Opt::Unbounded => {
-                        let unb = if below {
-                            lo > f64::NEG_INFINITY
-                        } else {
-                            hi < f64::INFINITY
-                        };
-                        if unb {
-                            violation = Some((
-                                e,
-                                p.lo.clone(),
-                                if below {
-                                    f64::NEG_INFINITY
-                                } else {
-                                    f64::INFINITY
-                                },
-                            ));
-                            break 'edges;
-                        }
-                    }
-                    Opt::Empty => {}
-                    Opt::Unknown(r) => undecided = Some(r),
+        }
+        // A state where the edge is taken and its update leaves the bound.
+        for (cmp, b) in [(Cmp::Lt, lo), (Cmp::Gt, hi)] {
+            if !b.is_finite() {
+                continue;
+            }
+            match on_edge(sk, e, dim, &[(unit_row(dim, n + i, cmp, b), true)]) {
+                Found::Point(x) => {
+                    violation = Some((e, x[..n].to_vec(), x[n + i]));
+                    break 'edges;
                 }
+                Found::Undecided(r) => undecided = Some(r),
+                Found::Nothing => {}
             }
         }
     }
@@ -223,37 +784,30 @@ fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
                 .map(|r| format!("{} [{}, {}]", aut.graph[n].q, r[i][0], r[i][1]))
         })
         .collect();
-    let Some((e, at, value)) = violation else {
-        return match (undecided, inexact) {
-            (None, false) => check(
-                CheckKind::Bounds,
-                subject,
-                Verdict::Pass,
-                format!(
-                    "every update keeps it in [{lo}, {hi}] (values on entry: {})",
-                    regions.join(", ")
-                ),
+    if violation.is_none() && undecided.is_none() && !inexact {
+        return check(
+            CheckKind::Bounds,
+            subject,
+            Verdict::Pass,
+            format!(
+                "every update keeps it in [{lo}, {hi}] (values on entry: {})",
+                regions.join(", ")
             ),
-            (Some(r), _) => check(
-                CheckKind::Bounds,
-                subject,
-                Verdict::Unverified,
-                format!("the LP did not decide: {r}"),
-            ),
-            (None, true) => check(
-                CheckKind::Bounds,
-                subject,
-                Verdict::Unverified,
-                "a mode has too many atoms to enumerate".into(),
-            ),
-        };
-    };
-    let label = aut.edge_rec(e).label.clone();
+        );
+    }
     let ex = ctx.ex();
-    let reached = ex
-        .out_of_bounds
-        .iter()
-        .find(|(_, _, after)| !(after[i] >= lo && after[i] <= hi));
+    // A reachable jump out of the bounds, re-checked exactly: the edge is
+    // taken at the state and its update's exact value is outside.
+    let reached = ex.out_of_bounds.iter().find(|(s, e2, after)| {
+        let before = &ex.states[*s].vals;
+        !(after[i] >= lo && after[i] <= hi)
+            && taken_exactly(sk, *e2, before)
+            && exact_after(sk, *e2, before).is_some_and(|w| {
+                let x = &w[i];
+                rational_of_f64(lo).is_some_and(|l| *x < l)
+                    || rational_of_f64(hi).is_some_and(|h| *x > h)
+            })
+    });
     if let Some((s, e2, after)) = reached {
         let mut c = check(
             CheckKind::Bounds,
@@ -279,11 +833,28 @@ fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
             subject,
             Verdict::Pass,
             format!(
-                "stays in [{lo}, {hi}] {} (the LP's candidate on `{label}` is not reachable)",
+                "stays in [{lo}, {hi}] {} (no reachable jump leaves it)",
                 ctx.exhausted()
             ),
         );
     }
+    let Some((e, at, value)) = violation else {
+        return match undecided {
+            Some(r) => check(
+                CheckKind::Bounds,
+                subject,
+                Verdict::Unverified,
+                format!("the LP did not decide: {r}; {}", ctx.truncated()),
+            ),
+            None => check(
+                CheckKind::Bounds,
+                subject,
+                Verdict::Unverified,
+                "a mode has too many atoms to enumerate".into(),
+            ),
+        };
+    };
+    let label = aut.edge_rec(e).label.clone();
     let mut c = check(
         CheckKind::Bounds,
         subject,
@@ -328,24 +899,24 @@ fn variant<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, v: usize) -> Check {
         }
         VariantMeasure::Affine { expr, text, step } => (expr, text, *step),
     };
+    let n = sk.n_vars();
+    let dim = 2 * n;
     let mut least = f64::INFINITY;
     let mut bad: Option<(u32, Vec<f64>, &'static str)> = None;
     let mut undecided = None;
     'edges: for &e in &rec.edges {
-        let change = sk.change(e, expr);
-        for p in sk.edge_polys(e) {
-            match p.maximize(&change, &sk.ints) {
-                Opt::Min(d, at) if d > -step + TOL => {
-                    bad = Some((e, at, "does not decrease it by"));
-                    break 'edges;
-                }
-                Opt::Unbounded => {
-                    bad = Some((e, p.lo.clone(), "does not decrease it by"));
-                    break 'edges;
-                }
-                Opt::Unknown(r) => undecided = Some(r),
-                _ => {}
+        // A state where the edge is taken and the measure's change exceeds
+        // minus the step.
+        match on_edge(sk, e, dim, &[change_row(n, dim, expr, Cmp::Gt, -step)]) {
+            Found::Point(x) => {
+                bad = Some((e, x[..n].to_vec(), "does not decrease it by"));
+                break 'edges;
             }
+            Found::Undecided(r) => undecided = Some(r),
+            Found::Nothing => {}
+        }
+        // The float minimum only proposes a lower bound; it is proved below.
+        for p in sk.edge_polys(e) {
             match p.minimize(expr, &sk.ints) {
                 Opt::Min(m, _) => least = least.min(m),
                 Opt::Unbounded => {
@@ -359,6 +930,12 @@ fn variant<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, v: usize) -> Check {
                 Opt::Unknown(r) => undecided = Some(r),
                 Opt::Empty => {}
             }
+        }
+    }
+    if bad.is_none() && undecided.is_none() {
+        match lower_bound(sk, expr, &rec.edges, least) {
+            Ok(l) => least = l,
+            Err(r) => undecided = Some(r),
         }
     }
     let inexact = rec
@@ -399,12 +976,12 @@ fn variant<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, v: usize) -> Check {
     };
     let label = aut.edge_rec(e).label.clone();
     let node = source_node(aut, e);
-    let change = sk.change(e, expr);
     let ex = ctx.ex();
     let mut after = Vec::new();
-    let found = ctx
-        .taken_at(e, node)
-        .find(|&i| change.eval(&ex.states[i].vals) > -step + TOL);
+    let found = ctx.taken_at(e, node).find(|&i| {
+        let v = &ex.states[i].vals;
+        taken_exactly(sk, e, v) && change_exceeds(sk, e, expr, v, -step)
+    });
     if what.starts_with("does")
         && let Some(i) = found
     {
@@ -497,42 +1074,46 @@ fn cyclic_parts<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, part: &Part) -> Vec<Par
     out
 }
 
-/// `true` when no edge of `edges` increases `m` where it can be taken;
-/// `decrease`: the edges that decrease it by at least `step`.
+/// `Some` when no edge of `edges` increases `m` where it can be taken
+/// (no state where its change is `> 0`, decided exactly), with the edges
+/// that decrease it by at least `step` (no state where the change is
+/// `> -step`). `None` when an edge may increase it or a question was not
+/// decided.
 fn monotone<Q: Mode, X>(
     sk: &Skeleton<'_, Q, X>,
     m: &Affine,
     edges: &BTreeSet<u32>,
     step: f64,
 ) -> Option<BTreeSet<u32>> {
+    let n = sk.n_vars();
+    let dim = 2 * n;
     let mut decreasing = BTreeSet::new();
     for &e in edges {
-        let change = sk.change(e, m);
-        let mut worst = f64::NEG_INFINITY;
-        for p in sk.edge_polys(e) {
-            match p.maximize(&change, &sk.ints) {
-                Opt::Min(d, _) => worst = worst.max(d),
-                Opt::Empty => {}
-                Opt::Unbounded | Opt::Unknown(_) => return None,
-            }
-        }
-        if worst > TOL {
+        if on_edge(sk, e, dim, &[change_row(n, dim, m, Cmp::Gt, 0.0)]) != Found::Nothing {
             return None;
         }
-        if worst <= -step + TOL {
+        if on_edge(sk, e, dim, &[change_row(n, dim, m, Cmp::Gt, -step)]) == Found::Nothing {
             decreasing.insert(e);
         }
     }
     Some(decreasing)
 }
 
-/// `m` is bounded below where the edges of `edges` can be taken.
+/// `m` is bounded below where the edges of `edges` can be taken: a bound
+/// the float minimum proposes, proved exactly.
 fn bounded_below<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, m: &Affine, edges: &BTreeSet<u32>) -> bool {
-    edges.iter().all(|&e| {
-        sk.edge_polys(e)
-            .iter()
-            .all(|p| matches!(p.minimize(m, &sk.ints), Opt::Min(..) | Opt::Empty))
-    })
+    let mut least = f64::INFINITY;
+    for &e in edges {
+        for p in sk.edge_polys(e) {
+            match p.minimize(m, &sk.ints) {
+                Opt::Min(v, _) => least = least.min(v),
+                Opt::Empty => {}
+                Opt::Unbounded | Opt::Unknown(_) => return false,
+            }
+        }
+    }
+    let edges: Vec<u32> = edges.iter().copied().collect();
+    lower_bound(sk, m, &edges, least).is_ok()
 }
 
 fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]) -> Vec<Check> {
@@ -567,7 +1148,7 @@ fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]) -> Vec<Ch
             .edges
             .iter()
             .copied()
-            .filter(|&e| !sk.edge_polys(e).is_empty())
+            .filter(|&e| takeable(sk, e))
             .collect();
         let mut log: Vec<String> = Vec::new();
         let mut rests: Vec<String> = Vec::new();
@@ -830,17 +1411,22 @@ fn live_stays<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: usize) -> Vec<usize> {
         return Vec::new();
     };
     (0..sk.modes[n].stays.len())
-        .filter(|&k| !sk.polys(r, &sk.modes[n].stays[k]).is_empty())
+        .filter(|&k| region_meets(sk, n, r, &sk.modes[n].stays[k]))
         .collect()
 }
 
 /// A declared dwell measure proved (or not) from the mode's affine flow;
-/// `None` when no measure is declared.
+/// `None` when no measure is declared. Each question is exact, over the
+/// state `x` and its derivative (or next value) `y = A x + b`, so that no
+/// product of the model's doubles is rounded: a state where the mode stays
+/// and `c·y > -rate` (`c·y - c·x > -rate` for a map) refutes the rate, and
+/// a lower bound of `c·x` there, proposed by the float LP, is proved.
 fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Check> {
     let aut = sk.aut;
     let Dwell::Measure { c, rate } = &aut.discrete.dwell[n.index()] else {
         return None;
     };
+    let rate = *rate;
     let q = aut.graph[n].q;
     let subject = format!("mode `{q}`");
     let Some(flow) = &aut.discrete.flows[n.index()] else {
@@ -851,140 +1437,189 @@ fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
             "a dwell measure is declared but the flow is not known to be affine".into(),
         ));
     };
-    // d(c·x) = c·(A x + b) per unit of time, or c·((A - I) x + b) per step.
     let dim = flow.b.len();
-    let mut grad: Vec<f64> = (0..dim)
-        .map(|j| (0..dim).map(|i| c[i] * flow.a[i][j]).sum())
+    let unverified = |why: String| {
+        Some(check(
+            CheckKind::Dwell,
+            subject.clone(),
+            Verdict::Unverified,
+            why,
+        ))
+    };
+    if c.len() != dim {
+        return unverified(format!(
+            "the measure has {} coefficients for a flow over {dim} reals",
+            c.len()
+        ));
+    }
+    let pad = |lc: &LinearConstraint, to: usize| {
+        let mut a = lc.a.clone();
+        a.resize(to, 0.0);
+        LinearConstraint {
+            a,
+            cmp: lc.cmp,
+            b: lc.b,
+        }
+    };
+    // y_i - Σ_j a_ij x_j = b_i.
+    let flow_rows: Vec<Lit> = (0..dim)
+        .map(|i| {
+            let mut a = vec![0.0; 2 * dim];
+            for (j, &v) in flow.a[i].iter().enumerate() {
+                a[j] = -v;
+            }
+            a[dim + i] += 1.0;
+            (
+                LinearConstraint {
+                    a,
+                    cmp: Cmp::Eq,
+                    b: flow.b[i],
+                },
+                true,
+            )
+        })
         .collect();
-    if !flow.continuous {
-        for (g, ci) in grad.iter_mut().zip(c) {
-            *g -= ci;
+    let mut rate_row = vec![0.0; 2 * dim];
+    for (i, &ci) in c.iter().enumerate() {
+        rate_row[dim + i] = ci;
+        if !flow.continuous {
+            rate_row[i] = -ci;
         }
     }
-    let k0: f64 = c.iter().zip(&flow.b).map(|(ci, bi)| ci * bi).sum();
+    let too_slow = (
+        LinearConstraint {
+            a: rate_row,
+            cmp: Cmp::Gt,
+            b: -rate,
+        },
+        true,
+    );
+    let obj = c.clone();
+    let name = |i: usize| aut.variables.get(i).cloned().unwrap_or(format!("x{i}"));
+    let step_name = if flow.continuous { "d/dt " } else { "next " };
+    let flow_names: Vec<String> = (0..2 * dim)
+        .map(|i| {
+            if i < dim {
+                name(i)
+            } else {
+                format!("{step_name}{}", name(i - dim))
+            }
+        })
+        .collect();
+    let bound_names: Vec<String> = (0..=dim)
+        .map(|i| if i < dim { name(i) } else { "measure".into() })
+        .collect();
     let mut least = f64::INFINITY;
-    let mut greatest_rate = f64::NEG_INFINITY;
-    let mut exact_regions = true;
+    let m = &sk.modes[n.index()];
     for k in live_stays(sk, n.index()) {
-        for linear in &sk.modes[n.index()].stay_linear[k] {
-            let opaque = sk.modes[n.index()].stay_witness[k].keys().any(|a| {
-                aut.atom(a)
-                    .is_some_and(|v| matches!(v.kind, crate::automaton::AtomKind::Opaque))
-                    && aut.var_atom_constraint(a).is_none()
+        let opaque = m.stay_witness[k].keys().any(|a| {
+            aut.atom(a)
+                .is_some_and(|v| matches!(v.kind, crate::automaton::AtomKind::Opaque))
+                && aut.var_atom_constraint(a).is_none()
+        });
+        let refuting = if opaque {
+            Verdict::Unverified
+        } else {
+            Verdict::Fail
+        };
+        for linear in &m.stay_linear[k] {
+            // The linear literals of the stay polyhedron; an opaque one
+            // is left out, which only adds states.
+            let lits: Vec<(&LinearConstraint, bool)> = linear
+                .iter()
+                .filter_map(|&(a, v)| match &aut.atoms[a as usize].sem {
+                    crate::automaton::AtomSem::Linear(lc) => Some((lc, v)),
+                    _ => None,
+                })
+                .collect();
+            let mut rows: Vec<Lit> = lits.iter().map(|&(lc, v)| (pad(lc, 2 * dim), v)).collect();
+            rows.extend(flow_rows.iter().cloned());
+            rows.push(too_slow.clone());
+            let refs: Vec<(&LinearConstraint, bool)> = rows.iter().map(|(l, v)| (l, *v)).collect();
+            let decided = super::lp::with_names(&flow_names, || {
+                super::lp::decide(2 * dim, &refs, sk.lp_tolerance)
             });
-            exact_regions &= !opaque;
-            let solve = |obj: &[f64], sign: f64| -> Result<(f64, Vec<f64>), String> {
-                let mut p = ConvexProblem::new(dim);
-                let mut build = || -> Result<(), crate::solver::SolverError> {
-                    for &(a, v) in linear {
-                        if let crate::automaton::AtomSem::Linear(lc) = &aut.atoms[a as usize].sem {
-                            let row: Vec<(usize, f64)> =
-                                lc.a.iter()
-                                    .copied()
-                                    .enumerate()
-                                    .filter(|t| t.1 != 0.0)
-                                    .collect();
-                            let neg: Vec<(usize, f64)> =
-                                row.iter().map(|&(i, x)| (i, -x)).collect();
-                            use crate::automaton::Cmp::*;
-                            match (lc.cmp, v) {
-                                (Le | Lt, true) | (Ge | Gt, false) => {
-                                    p.less_equal(&row, lc.b)?;
-                                }
-                                (Ge | Gt, true) | (Le | Lt, false) => {
-                                    p.less_equal(&neg, -lc.b)?;
-                                }
-                                (Eq, true) => {
-                                    p.equal(&row, lc.b)?;
-                                }
-                                (Eq, false) => {}
-                            }
-                        }
-                    }
-                    for (i, &o) in obj.iter().enumerate() {
-                        p.add_linear(i, sign * o)?;
-                    }
-                    Ok(())
-                };
-                build().map_err(|e| e.to_string())?;
-                let s = p.solve().map_err(|e| e.to_string())?;
-                match s.status {
-                    SolveStatus::Unbounded => Ok((f64::NEG_INFINITY, Vec::new())),
-                    SolveStatus::Infeasible => Ok((f64::INFINITY, Vec::new())),
-                    st if st.is_solved() => Ok((s.objective, s.x)),
-                    st => Err(format!("LP status {st:?}")),
+            match decided {
+                LpResult::Infeasible => {}
+                LpResult::Feasible(xy) => {
+                    let x = &xy[..dim];
+                    let y = &xy[dim..];
+                    let change: f64 = c
+                        .iter()
+                        .enumerate()
+                        .map(|(i, ci)| ci * (y[i] - if flow.continuous { 0.0 } else { x[i] }))
+                        .sum();
+                    let mut ch = check(
+                        CheckKind::Dwell,
+                        subject,
+                        refuting,
+                        format!(
+                            "the measure does not decrease by {rate} where the mode stays: its rate is {change} at the state shown"
+                        ),
+                    );
+                    ch.witnesses.push(Witness::Stay {
+                        mode: q.to_string(),
+                        assignment: m.stay_witness[k].clone(),
+                        at: x.iter().enumerate().map(|(i, v)| (name(i), *v)).collect(),
+                        path: Vec::new(),
+                    });
+                    return Some(ch);
+                }
+                LpResult::Undecided(r) => {
+                    return unverified(format!("the LP did not decide: {r}"));
+                }
+            }
+            // A lower bound of c·x: proposed by the float LP, proved exactly
+            // (`z = c·x`, no state with `z < bound`).
+            let proposal = match maximum(dim, &lits, &obj) {
+                Some(Some(v)) => -v,
+                Some(None) => continue,
+                None => {
+                    return unverified(
+                        "the measure is not shown bounded below where the mode stays".into(),
+                    );
                 }
             };
-            match solve(&grad, -1.0) {
-                Ok((neg_max, at)) => {
-                    let max_rate = -neg_max + k0;
-                    if max_rate > -rate + TOL {
-                        let verdict = if exact_regions {
-                            Verdict::Fail
-                        } else {
-                            Verdict::Unverified
-                        };
-                        let mut ch = check(
-                            CheckKind::Dwell,
-                            subject,
-                            verdict,
-                            format!(
-                                "the measure does not decrease by {rate} where the mode stays: its rate reaches {}",
-                                if max_rate.is_finite() {
-                                    max_rate.to_string()
-                                } else {
-                                    "+inf".into()
-                                }
-                            ),
-                        );
-                        if !at.is_empty() {
-                            ch.witnesses.push(Witness::Stay {
-                                mode: q.to_string(),
-                                assignment: sk.modes[n.index()].stay_witness[k].clone(),
-                                at: at
-                                    .iter()
-                                    .enumerate()
-                                    .map(|(i, x)| (format!("x{i}"), *x))
-                                    .collect(),
-                                path: Vec::new(),
-                            });
-                        }
-                        return Some(ch);
+            let mut bound = round_down(proposal);
+            let mut proved = false;
+            for _ in 0..3 {
+                let mut rows: Vec<Lit> =
+                    lits.iter().map(|&(lc, v)| (pad(lc, dim + 1), v)).collect();
+                let mut a: Vec<f64> = c.iter().map(|v| -v).collect();
+                a.push(1.0);
+                rows.push((
+                    LinearConstraint {
+                        a,
+                        cmp: Cmp::Eq,
+                        b: 0.0,
+                    },
+                    true,
+                ));
+                rows.push((unit_row(dim + 1, dim, Cmp::Lt, bound), true));
+                let refs: Vec<(&LinearConstraint, bool)> =
+                    rows.iter().map(|(l, v)| (l, *v)).collect();
+                let decided = super::lp::with_names(&bound_names, || {
+                    super::lp::decide(dim + 1, &refs, sk.lp_tolerance)
+                });
+                match decided {
+                    LpResult::Infeasible => {
+                        proved = true;
+                        break;
                     }
-                    greatest_rate = greatest_rate.max(max_rate);
-                }
-                Err(r) => {
-                    return Some(check(
-                        CheckKind::Dwell,
-                        subject,
-                        Verdict::Unverified,
-                        format!("the LP did not decide: {r}"),
-                    ));
+                    LpResult::Feasible(p) => {
+                        bound = round_down(p[dim].min(bound) - bound.abs().max(1.0) * 1e-6);
+                    }
+                    LpResult::Undecided(r) => {
+                        return unverified(format!("the LP did not decide: {r}"));
+                    }
                 }
             }
-            match solve(c, 1.0) {
-                Ok((m, _)) if m == f64::NEG_INFINITY => {
-                    return Some(check(
-                        CheckKind::Dwell,
-                        subject,
-                        if exact_regions {
-                            Verdict::Fail
-                        } else {
-                            Verdict::Unverified
-                        },
-                        "the measure is not bounded below where the mode stays".into(),
-                    ));
-                }
-                Ok((m, _)) => least = least.min(m),
-                Err(r) => {
-                    return Some(check(
-                        CheckKind::Dwell,
-                        subject,
-                        Verdict::Unverified,
-                        format!("the LP did not decide: {r}"),
-                    ));
-                }
+            if !proved {
+                return unverified(format!(
+                    "the measure is not shown bounded below where the mode stays (last bound tried: {bound})"
+                ));
             }
+            least = least.min(bound);
         }
     }
     let unit = if flow.continuous {
@@ -997,8 +1632,7 @@ fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
         subject,
         Verdict::ResolvedByVariant,
         format!(
-            "the measure decreases by at least {} {unit} and is at least {least} where the mode stays: each visit is finite",
-            -greatest_rate.max(f64::MIN)
+            "the measure decreases by at least {rate} {unit} and is at least {least} where the mode stays: each visit is finite"
         ),
     ))
 }
@@ -1330,7 +1964,7 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
         }
     }
     for b in &aut.budgets {
-        if b.edges.iter().any(|&e| !sk.edge_polys(e).is_empty()) {
+        if b.edges.iter().any(|&e| takeable(sk, e)) {
             let labels: Vec<String> = b
                 .edges
                 .iter()
@@ -1352,7 +1986,7 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
         if sk.modes[n.index()]
             .blocked
             .iter()
-            .any(|l| !sk.polys(r, l).is_empty())
+            .any(|l| region_meets(sk, n.index(), r, l))
         {
             ends.push(format!("a stop in {} with no edge enabled", aut.graph[n].q));
         }
@@ -1420,4 +2054,66 @@ pub fn livelocks<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>) -> Vec<Check>
         .into_iter()
         .filter(|c| c.kind == CheckKind::Livelock)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::automaton::{Cmp, Edge, Guard, HybridAutomaton, Ode};
+    use crate::verify::{CheckKind, Report, Verdict, VerifyOptions, verify};
+
+    /// `tau' = rate`, stays while `tau < 60`, leaves at 60; the dwell
+    /// measure `-tau` is declared to fall by `declared` per unit of time.
+    fn timer(rate: f64, declared: f64) -> Report {
+        let h = HybridAutomaton::<&str, [f64; 1]>::builder("timer")
+            .ode_mode("wait", Ode::affine(0.5, vec![vec![0.0]], vec![rate]))
+            .terminal("done")
+            .initial("wait")
+            .linear_atom("IN_TIME", None, vec![1.0], Cmp::Lt, 60.0)
+            .linear_atom("TIMEOUT", None, vec![1.0], Cmp::Ge, 60.0)
+            .stay("wait", Guard::parse("IN_TIME").unwrap())
+            .edge(Edge::new("timeout", "wait", "done").guard(Guard::parse("TIMEOUT").unwrap()))
+            .dwell_measure("wait", vec![-1.0], declared)
+            .build()
+            .unwrap();
+        verify(&h, &VerifyOptions::new())
+    }
+
+    fn dwell(r: &Report) -> Verdict {
+        r.find(CheckKind::Dwell, "mode `wait`")
+            .unwrap_or_else(|| panic!("no dwell check in\n{r}"))
+            .verdict
+    }
+
+    #[test]
+    fn a_dwell_rate_met_exactly_is_proved() {
+        assert_eq!(dwell(&timer(1.0, 1.0)), Verdict::ResolvedByVariant);
+        let r = timer(1.0, 1.0);
+        let d = r.find(CheckKind::Dwell, "mode `wait`").unwrap();
+        assert!(
+            d.summary
+                .contains("decreases by at least 1 per unit of time")
+                && d.summary.contains("is at least -60"),
+            "{d}"
+        );
+    }
+
+    #[test]
+    fn a_dwell_rate_missed_by_5e_8_is_refuted_with_the_state() {
+        // The flow is 5e-8 slower than declared: a slack of 1e-7 on the
+        // float optimum called this proved.
+        for (rate, declared) in [(1.0, 1.00000005), (0.99999995, 1.0)] {
+            let r = timer(rate, declared);
+            assert_eq!(dwell(&r), Verdict::Fail, "{rate} {declared}\n{r}");
+            let d = r.find(CheckKind::Dwell, "mode `wait`").unwrap();
+            assert_eq!(d.witnesses.len(), 1, "{d}");
+        }
+    }
+
+    #[test]
+    fn six_digit_rounding_proposes_bounds_on_the_safe_side() {
+        for v in [1.0, -1.0, 1e-7, -1e-7, 0.3, -0.3, 123456789.0, 0.0] {
+            assert!(super::round_up(v) >= v, "{v}");
+            assert!(super::round_down(v) <= v, "{v}");
+        }
+    }
 }
