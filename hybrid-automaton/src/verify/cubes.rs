@@ -122,6 +122,19 @@ impl<'e> Formula<'e> {
     }
 }
 
+/// Whether `main ∧ relations` is already true under Kleene evaluation on
+/// the partial assignment `value` (by the atoms' positions): the test that
+/// makes a prefix of an assignment a cube, in the search and in its theory.
+pub(crate) fn kleene_true(
+    main: &Formula<'_>,
+    relations: &Formula<'_>,
+    position: &std::collections::HashMap<u32, usize>,
+    value: &[Option<bool>],
+) -> bool {
+    let mut at = |a: u32| position.get(&a).and_then(|&p| value[p]);
+    main.eval3(&mut at) == Some(true) && relations.eval3(&mut at) == Some(true)
+}
+
 /// A partial assignment on which the formula is true, with the LP's word
 /// on its linear literals.
 #[derive(Debug, Clone)]

@@ -132,6 +132,7 @@
 //! assert!((1.0..=2.0).contains(&x));
 //! ```
 
+mod assignments;
 mod cubes;
 mod dead;
 mod graph;

@@ -25,26 +25,27 @@
 //!
 //! [`lp_key`]: super::guards::Context::lp_key
 
-use super::cubes::{Cube, Formula, Found};
+use super::cubes::{Cube, Formula, Found, kleene_true};
 use super::guards::Context;
 use super::lp::LpResult;
 use crate::automaton::{Expr, Mode};
 use batsat::{BasicSolver, Lit, SolverInterface, Theory, TheoryArg, Var, lbool};
 use std::collections::HashMap;
 
-/// The clauses of one question and the map between atoms and booleans.
-struct Encoding {
-    solver: BasicSolver,
+/// The clauses of one question and the map between atoms and booleans
+/// (also used by [`super::assignments`]).
+pub(crate) struct Encoding {
+    pub(crate) solver: BasicSolver,
     /// Boolean of each atom (shifted id).
     var: HashMap<u32, Var>,
     /// Atom of each boolean that stands for one, by boolean index.
-    atom: Vec<Option<u32>>,
+    pub(crate) atom: Vec<Option<u32>>,
     /// The constant `true`, made on first use.
     top: Option<Lit>,
 }
 
 impl Encoding {
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Encoding {
             solver: BasicSolver::default(),
             var: HashMap::new(),
@@ -63,7 +64,7 @@ impl Encoding {
         v
     }
 
-    fn atom_lit(&mut self, a: u32) -> Lit {
+    pub(crate) fn atom_lit(&mut self, a: u32) -> Lit {
         if let Some(&v) = self.var.get(&a) {
             return Lit::new(v, true);
         }
@@ -72,7 +73,7 @@ impl Encoding {
         Lit::new(v, true)
     }
 
-    fn clause(&mut self, lits: &[Lit]) {
+    pub(crate) fn clause(&mut self, lits: &[Lit]) {
         let mut c = lits.to_vec();
         self.solver.add_clause_reuse(&mut c);
     }
@@ -88,7 +89,7 @@ impl Encoding {
     }
 
     /// A literal equivalent to `e` (atom ids shifted by `offset`).
-    fn encode(&mut self, e: &Expr, offset: u32) -> Lit {
+    pub(crate) fn encode(&mut self, e: &Expr, offset: u32) -> Lit {
         match e {
             Expr::True => self.top(),
             Expr::False => !self.top(),
@@ -166,10 +167,7 @@ impl<Q: Mode, X: 'static> Lp<'_, '_, '_, Q, X> {
             if depth > 0 {
                 value[depth - 1] = full[depth - 1];
             }
-            let at = |a: u32| self.position.get(&a).and_then(|&p| value[p]);
-            if self.main.eval3(&mut |a| at(a)) == Some(true)
-                && self.relations.eval3(&mut |a| at(a)) == Some(true)
-            {
+            if kleene_true(self.main, self.relations, self.position, value) {
                 return depth;
             }
         }
@@ -203,7 +201,10 @@ impl<Q: Mode, X: 'static> Theory for Lp<'_, '_, '_, Q, X> {
             return;
         }
         self.refuted += 1;
-        let core = core(&key, &mut |s| self.ctx.lp_key(s));
+        let core = self
+            .ctx
+            .lp_core(&key)
+            .unwrap_or_else(|| core(&key, &mut |s| self.ctx.lp_key(s)));
         self.clause.clear();
         for (a, v) in core {
             self.clause.push(Lit::new(self.var[&a], !v));
@@ -337,10 +338,7 @@ pub(crate) fn search<Q: Mode, X: 'static>(
         assume.clear();
         let mut depth = 0;
         loop {
-            let lookup = |value: &[Option<bool>], a: u32| position.get(&a).and_then(|&p| value[p]);
-            let done = main.eval3(&mut |a| lookup(&value, a)) == Some(true)
-                && relations.eval3(&mut |a| lookup(&value, a)) == Some(true);
-            if done || depth == order.len() {
+            if kleene_true(main, relations, &position, &value) || depth == order.len() {
                 break;
             }
             let a = order[depth];

@@ -14,18 +14,20 @@
 //! exploration of the abstract states `(mode, values, budgets used)` that
 //! confirms witnesses.
 
-use super::lp::{LpResult, decide};
+use super::assignments::feasible_assignments;
+use super::lp::{LpResult, decide_exact};
 use crate::automaton::{
-    Affine, AtomSem, Cmp, DiscreteConstraint, Dwell, HybridAutomaton, LinearConstraint, Mode,
+    Affine, AtomSem, Cmp, DiscreteConstraint, Dwell, Expr, HybridAutomaton, LinearConstraint, Mode,
     VarKind,
 };
 use crate::solver::{ConvexProblem, SolveStatus};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 
-/// Most atoms of one mode whose assignments the skeleton enumerates (each
-/// of the `2^n`, with an LP on its linear literals); a mode with more
-/// counts every edge, staying and blocking as possible.
-const SKELETON_ATOMS: usize = 16;
+/// Most feasible truth assignments of one mode (per edge, and where it
+/// stays or is blocked) that the skeleton enumerates; a mode with more
+/// counts every edge, staying and blocking as possible, and the checks
+/// that depend on it are unverified.
+const SKELETON_ASSIGNMENTS: usize = 1 << 16;
 
 /// A conjunction of literals over atoms defined on the variables.
 pub(crate) type Lits = Vec<(u32, bool)>;
@@ -282,7 +284,7 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
         s.modes = aut
             .graph
             .node_indices()
-            .map(|n| s.cases(n, max_atoms.min(SKELETON_ATOMS), lp_tolerance))
+            .map(|n| s.cases(n, max_atoms, lp_tolerance))
             .collect();
         s.region = s.infer_regions();
         s
@@ -342,96 +344,158 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
             .collect();
         let atoms: Vec<u32> = atoms.into_iter().collect();
         if atoms.len() > max_atoms {
-            out.exact = false;
-            for &e in &m.out {
-                out.takes.insert(e, vec![Vec::new()]);
-            }
-            if m.stay_expr != crate::automaton::Expr::False {
-                out.stays.push(Vec::new());
-                out.stay_witness.push(BTreeMap::new());
-                out.stay_linear.push(Vec::new());
-            }
-            out.blocked.push(Vec::new());
-            return out;
+            return self.unknown_cases(n);
         }
-        let pos: HashMap<u32, usize> = atoms.iter().enumerate().map(|(p, &a)| (a, p)).collect();
         let dim = aut.dimension.unwrap_or(0);
-        let mut lp_cache: HashMap<Vec<(u32, bool)>, bool> = HashMap::new();
-        for mask in 0u64..(1u64 << atoms.len()) {
-            let val = |a: u32| pos.get(&a).is_some_and(|&p| (mask >> p) & 1 == 1);
-            if !rels
+        let linear: Vec<bool> = atoms
+            .iter()
+            .map(|&a| matches!(aut.atoms[a as usize].sem, AtomSem::Linear(_)))
+            .collect();
+        let shown: Vec<usize> = (0..atoms.len())
+            .filter(|&p| self.is_var_atom(atoms[p]))
+            .collect();
+        // One cache for the mode's enumerations: they ask the same sets.
+        type Answer = (LpResult, Option<Vec<(u32, bool)>>);
+        let mut lp_cache: HashMap<Vec<(u32, bool)>, Answer> = HashMap::new();
+        let mut lp = |key: &[(u32, bool)]| -> Answer {
+            if let Some(r) = lp_cache.get(key) {
+                return r.clone();
+            }
+            let lits: Vec<(&LinearConstraint, bool)> = key
                 .iter()
-                .all(|&r| aut.relations[r].expr.eval(&mut |a| val(a)))
+                .filter_map(|&(a, v)| match &aut.atoms[a as usize].sem {
+                    AtomSem::Linear(c) => Some((c, v)),
+                    AtomSem::Opaque(_) => None,
+                })
+                .collect();
+            let d = decide_exact(dim, &lits, tol);
+            let core = d
+                .core
+                .filter(|_| lits.len() == key.len())
+                .map(|c| c.iter().map(|&i| key[i]).collect());
+            let r = (d.result, core);
+            lp_cache.insert(key.to_vec(), r.clone());
+            r
+        };
+        let mut hold: Vec<&Expr> = rels.iter().map(|&r| &aut.relations[r].expr).collect();
+        let n_rels = hold.len();
+        // What the executor does, as formulas over the atoms: edge `e` is
+        // taken where its guard holds and no edge of higher priority is
+        // enabled (`out` is sorted by priority, highest first); the mode
+        // stays or is blocked where no edge is enabled.
+        let guard = |e: u32| aut.edge_rec(e).expr.clone();
+        let any = |es: &[u32]| {
+            es.iter().fold(Expr::False, |acc, &e| {
+                Expr::Or(Box::new(acc), Box::new(guard(e)))
+            })
+        };
+        let not = |e: Expr| Expr::Not(Box::new(e));
+        let and = |a: Expr, b: Expr| Expr::And(Box::new(a), Box::new(b));
+        let mut outcomes: Vec<(Option<u32>, Expr)> = Vec::new();
+        for (k, &e) in m.out.iter().enumerate() {
+            let p = aut.edge_rec(e).priority;
+            let higher: Vec<u32> = m.out[..k]
+                .iter()
+                .copied()
+                .filter(|&h| aut.edge_rec(h).priority != p)
+                .collect();
+            outcomes.push((Some(e), and(guard(e), not(any(&higher)))));
+        }
+        let none = not(any(&m.out));
+        let stay = and(none.clone(), m.stay_expr.clone());
+        let blocked = and(none, not(m.stay_expr.clone()));
+        let mut complete = true;
+        // Which literal sets over the variables each edge is taken under
+        // (one enumeration projected onto the variables' atoms per edge).
+        for (e, f) in &outcomes {
+            hold.truncate(n_rels);
+            hold.push(f);
+            let found = feasible_assignments(
+                &atoms,
+                &linear,
+                &hold,
+                Some(&shown),
+                &mut lp,
+                SKELETON_ASSIGNMENTS,
+            );
+            complete &= found.complete;
+            if let Some(e) = e
+                && !found.found.is_empty()
             {
-                continue;
-            }
-            let linear: Vec<(u32, bool)> = atoms
-                .iter()
-                .filter(|&&a| matches!(aut.atoms[a as usize].sem, AtomSem::Linear(_)))
-                .map(|&a| (a, val(a)))
-                .collect();
-            if !linear.is_empty() {
-                let feasible = *lp_cache.entry(linear.clone()).or_insert_with(|| {
-                    let lits: Vec<(&LinearConstraint, bool)> = linear
-                        .iter()
-                        .filter_map(|&(a, v)| match &aut.atoms[a as usize].sem {
-                            AtomSem::Linear(c) => Some((c, v)),
-                            AtomSem::Opaque(_) => None,
-                        })
-                        .collect();
-                    !matches!(decide(dim, &lits, tol), LpResult::Infeasible)
-                });
-                if !feasible {
-                    continue;
+                let takes = out.takes.entry(*e).or_default();
+                for a in &found.found {
+                    takes.push(shown.iter().map(|&p| (atoms[p], a.values[p])).collect());
                 }
-            }
-            let lits: Lits = atoms
-                .iter()
-                .filter(|&&a| self.is_var_atom(a))
-                .map(|&a| (a, val(a)))
-                .collect();
-            let mut first: Option<Option<i32>> = None;
-            let mut taken = Vec::new();
-            for &e in &m.out {
-                let rec = aut.edge_rec(e);
-                if let Some(p) = first
-                    && rec.priority != p
-                {
-                    break;
-                }
-                if rec.expr.eval(&mut |a| val(a)) {
-                    first = Some(rec.priority);
-                    taken.push(e);
-                }
-            }
-            let push = |v: &mut Vec<Lits>, l: &Lits| -> bool {
-                if v.contains(l) {
-                    false
-                } else {
-                    v.push(l.clone());
-                    true
-                }
-            };
-            if !taken.is_empty() {
-                for e in taken {
-                    push(out.takes.entry(e).or_default(), &lits);
-                }
-            } else if m.stay_expr.eval(&mut |a| val(a)) {
-                if push(&mut out.stays, &lits) {
-                    out.stay_witness.push(
-                        atoms
-                            .iter()
-                            .map(|&a| (aut.atoms[a as usize].name.clone(), val(a)))
-                            .collect(),
-                    );
-                    out.stay_linear.push(vec![linear.clone()]);
-                } else if let Some(i) = out.stays.iter().position(|l| *l == lits) {
-                    out.stay_linear[i].push(linear.clone());
-                }
-            } else {
-                push(&mut out.blocked, &lits);
             }
         }
+        hold.truncate(n_rels);
+        hold.push(&blocked);
+        let found = feasible_assignments(
+            &atoms,
+            &linear,
+            &hold,
+            Some(&shown),
+            &mut lp,
+            SKELETON_ASSIGNMENTS,
+        );
+        complete &= found.complete;
+        for a in &found.found {
+            out.blocked
+                .push(shown.iter().map(|&p| (atoms[p], a.values[p])).collect());
+        }
+        // Where it stays: every assignment, in counting order, since the
+        // dwell checks use the linear literals of each.
+        hold.truncate(n_rels);
+        hold.push(&stay);
+        let found = feasible_assignments(
+            &atoms,
+            &linear,
+            &hold,
+            None,
+            &mut lp,
+            SKELETON_ASSIGNMENTS,
+        );
+        complete &= found.complete;
+        for a in &found.found {
+            let lits: Lits = shown.iter().map(|&p| (atoms[p], a.values[p])).collect();
+            let lin: Vec<(u32, bool)> = (0..atoms.len())
+                .filter(|&p| linear[p])
+                .map(|p| (atoms[p], a.values[p]))
+                .collect();
+            if let Some(i) = out.stays.iter().position(|l| *l == lits) {
+                out.stay_linear[i].push(lin);
+            } else {
+                out.stays.push(lits);
+                out.stay_witness.push(
+                    atoms
+                        .iter()
+                        .zip(&a.values)
+                        .map(|(&at, &v)| (aut.atoms[at as usize].name.clone(), v))
+                        .collect(),
+                );
+                out.stay_linear.push(vec![lin]);
+            }
+        }
+        if !complete {
+            return self.unknown_cases(n);
+        }
+        out
+    }
+
+    /// Every edge, staying and blocking possible everywhere in node `n`:
+    /// what the checks assume of a mode they cannot enumerate.
+    fn unknown_cases(&self, n: petgraph::graph::NodeIndex) -> ModeCases {
+        let m = &self.aut.graph[n];
+        let mut out = ModeCases::default();
+        for &e in &m.out {
+            out.takes.insert(e, vec![Vec::new()]);
+        }
+        if m.stay_expr != Expr::False {
+            out.stays.push(Vec::new());
+            out.stay_witness.push(BTreeMap::new());
+            out.stay_linear.push(Vec::new());
+        }
+        out.blocked.push(Vec::new());
         out
     }
 
