@@ -5,7 +5,7 @@
 //! printed is re-evaluated first ([`super::witness`]).
 
 use super::cubes::{Cube, Formula, Found, search, search_with};
-use super::lp::{LpResult, decide};
+use super::lp::{LpResult, decide_exact};
 use super::witness::{Point, Violation, literal_text, make_exact};
 use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Witness};
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
@@ -30,6 +30,8 @@ pub(crate) struct Context<'a, Q, X> {
     pub(crate) drawn: Vec<Drawn<X>>,
     pub(crate) cases: u32,
     lp_cache: RefCell<HashMap<Vec<(u32, bool)>, LpResult>>,
+    /// Of the infeasible keys, the literals the checked multipliers rest on.
+    lp_cores: RefCell<HashMap<Vec<(u32, bool)>, Vec<(u32, bool)>>>,
     /// Linear constraints of image atoms (id `n·(1 + edge) + atom`): the
     /// target invariant's linear atoms pulled back through the edge's
     /// affine reset.
@@ -71,6 +73,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             drawn,
             cases,
             lp_cache: RefCell::new(HashMap::new()),
+            lp_cores: RefCell::new(HashMap::new()),
             images,
             satisfiable: Cell::new(None),
         }
@@ -183,9 +186,20 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             .filter_map(|&(a, v)| self.linear(a).map(|c| (c, v)))
             .collect();
         let dim = self.aut.dimension.unwrap_or(0);
-        let r = decide(dim, &literals, self.opts.config.lp_tolerance);
-        self.lp_cache.borrow_mut().insert(key.to_vec(), r.clone());
-        r
+        let d = decide_exact(dim, &literals, self.opts.config.lp_tolerance);
+        if let Some(core) = d.core.filter(|_| literals.len() == key.len()) {
+            let core = core.iter().map(|&i| key[i]).collect();
+            self.lp_cores.borrow_mut().insert(key.to_vec(), core);
+        }
+        self.lp_cache.borrow_mut().insert(key.to_vec(), d.result.clone());
+        d.result
+    }
+
+    /// An infeasible core of `key` (after [`Context::lp_key`] found it
+    /// infeasible) named by the support of its checked multipliers, when
+    /// the LP gave one.
+    pub(crate) fn lp_core(&self, key: &[(u32, bool)]) -> Option<Vec<(u32, bool)>> {
+        self.lp_cores.borrow().get(key).cloned()
     }
 
     /// `main` plus the relations linked to its atoms (transitively, at each

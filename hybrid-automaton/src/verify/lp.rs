@@ -55,6 +55,11 @@ pub(crate) struct Decision {
     pub(crate) result: LpResult,
     /// For a feasible result, the rational point that was checked.
     pub(crate) point: Option<Vec<Rational>>,
+    /// For an infeasible result without negated equalities, the positions
+    /// of the literals whose rows carry non-zero checked multipliers: a
+    /// subset with no point (the same multipliers, zero elsewhere, prove
+    /// it), found without another LP.
+    pub(crate) core: Option<Vec<usize>>,
 }
 
 thread_local! {
@@ -199,6 +204,7 @@ pub(crate) fn decide_exact(
     let undecided = |why: String| Decision {
         result: LpResult::Undecided(why),
         point: None,
+        core: None,
     };
     let mut fixed = Vec::new();
     let mut splits = Vec::new();
@@ -220,6 +226,7 @@ pub(crate) fn decide_exact(
     // none), and a point found is checked against them.
     let k = splits.len().min(16);
     let mut why_undecided = None;
+    let mut core = None;
     for pick in 0u32..(1u32 << k) {
         let mut rows = fixed.clone();
         for (i, branches) in splits.iter().enumerate().take(k) {
@@ -230,17 +237,33 @@ pub(crate) fn decide_exact(
         record(&q, answer, cert.clone(), &why);
         match (answer, cert) {
             (Answer::Sat, Some(Certificate::Point(x))) => {
-                if literals
-                    .iter()
-                    .all(|&(c, v)| literal_holds_exactly(c, v, &x))
+                // With every negated equality branched on, the question's
+                // rows are the literals exactly, and the checked point holds
+                // them; otherwise the literals left out are checked here.
+                if k == splits.len()
+                    || literals
+                        .iter()
+                        .all(|&(c, v)| literal_holds_exactly(c, v, &x))
                 {
                     return Decision {
                         result: LpResult::Feasible(x.iter().map(f64_of_rational).collect()),
                         point: Some(x),
+                        core: None,
                     };
                 }
                 why_undecided =
                     Some("a point was found for the first 16 negated equalities only".into());
+            }
+            (Answer::Unsat, Some(Certificate::Farkas { multipliers })) if splits.is_empty() => {
+                // One question, its rows the literals in order.
+                core = Some(
+                    multipliers
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, y)| !y.is_zero())
+                        .map(|(i, _)| i)
+                        .collect(),
+                );
             }
             (Answer::Unsat, _) => {}
             _ => why_undecided = Some(why),
@@ -251,6 +274,7 @@ pub(crate) fn decide_exact(
         None => Decision {
             result: LpResult::Infeasible,
             point: None,
+            core,
         },
     }
 }
@@ -354,11 +378,12 @@ fn decide_question(q: &Question, hint: f64) -> (Answer, Option<Certificate>, Str
         ));
     }
     match search(q, &rows, hint) {
-        Ok(Some(c)) => checked(c).unwrap_or((
-            Answer::Unknown,
-            None,
-            "the certificate built did not check".into(),
-        )),
+        // `search` returns only what `certificate::check` accepted on `q`
+        // (in `point_near` and `farkas_on`): a point answers Sat,
+        // multipliers Unsat. Checking it again would only repeat the
+        // exact arithmetic.
+        Ok(Some(c @ Certificate::Point(_))) => (Answer::Sat, Some(c), String::new()),
+        Ok(Some(c @ Certificate::Farkas { .. })) => (Answer::Unsat, Some(c), String::new()),
         Ok(None) => (
             Answer::Unknown,
             None,
