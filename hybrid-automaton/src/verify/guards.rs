@@ -31,6 +31,8 @@ pub(crate) struct Context<'a, Q, X> {
     pub(crate) drawn: Vec<Drawn<X>>,
     pub(crate) cases: u32,
     lp_cache: RefCell<HashMap<Vec<(u32, bool)>, LpResult>>,
+    /// Of the infeasible keys, the literals the checked multipliers rest on.
+    lp_cores: RefCell<HashMap<Vec<(u32, bool)>, Vec<(u32, bool)>>>,
     /// Linear constraints of image atoms (id `n·(1 + edge) + atom`): the
     /// target invariant's linear atoms pulled back through the edge's
     /// affine reset.
@@ -75,6 +77,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             drawn,
             cases,
             lp_cache: RefCell::new(HashMap::new()),
+            lp_cores: RefCell::new(HashMap::new()),
             images,
             satisfiable: Cell::new(None),
             ints: integer::coordinates(aut),
@@ -189,9 +192,20 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             .filter_map(|&(a, v)| self.linear(a).map(|c| (c, v)))
             .collect();
         let dim = self.aut.dimension.unwrap_or(0);
-        let r = integer::decide(dim, &literals, &self.ints, self.opts.config.lp_tolerance);
-        self.lp_cache.borrow_mut().insert(key.to_vec(), r.clone());
-        r
+        let d = integer::decide_exact(dim, &literals, &self.ints, self.opts.config.lp_tolerance);
+        if let Some(core) = d.core.filter(|_| literals.len() == key.len()) {
+            let core = core.iter().map(|&i| key[i]).collect();
+            self.lp_cores.borrow_mut().insert(key.to_vec(), core);
+        }
+        self.lp_cache.borrow_mut().insert(key.to_vec(), d.result.clone());
+        d.result
+    }
+
+    /// An infeasible core of `key` (after [`Context::lp_key`] found it
+    /// infeasible) named by the support of its checked multipliers, when
+    /// the LP gave one.
+    pub(crate) fn lp_core(&self, key: &[(u32, bool)]) -> Option<Vec<(u32, bool)>> {
+        self.lp_cores.borrow().get(key).cloned()
     }
 
     /// `main` plus the relations linked to its atoms (transitively, at each

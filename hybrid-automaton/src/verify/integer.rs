@@ -58,6 +58,7 @@ pub(crate) fn decide_exact(
     let undecided = |why: String| Decision {
         result: LpResult::Undecided(why),
         point: None,
+        core: None,
     };
     let ints: Vec<usize> = ints.iter().copied().filter(|&i| i < dim).collect();
     if ints.is_empty() {
@@ -90,6 +91,9 @@ pub(crate) fn decide_exact(
         all.extend(bounds.iter().map(|c| (c, true)));
         let decision = lp::decide_exact(dim, &all, tolerance);
         match &decision.result {
+            // With no bound of the branching added, the relaxation's core
+            // is a core of the question.
+            LpResult::Infeasible if nodes == 1 => return decision,
             LpResult::Infeasible => {}
             LpResult::Undecided(why) => why_undecided = Some(why.clone()),
             LpResult::Feasible(x) => {
@@ -138,6 +142,7 @@ pub(crate) fn decide_exact(
         None => Decision {
             result: LpResult::Infeasible,
             point: None,
+            core: None,
         },
     }
 }
