@@ -13,6 +13,12 @@ use std::fmt;
 /// dropping a tree never exhausts the stack.
 pub const MAX_EXPR_DEPTH: usize = 200;
 
+/// A sum of at least this many `+`/`-` links is built as a balanced tree
+/// (depth about `log2` of its terms), so that the long linear sums of
+/// SpaceEx models (`a1*x1 + ... + a5000*x5000`) stay far below
+/// [`MAX_EXPR_DEPTH`]; shorter ones stay left-associative, as written.
+pub const BALANCE_SUMS_FROM: usize = 32;
+
 /// What is wrong in the text of an expression.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -431,19 +437,60 @@ impl<'d> Parser<'d> {
         ops: &[(Token, BinOp)],
         next: fn(&mut Self, usize) -> Result<Parsed, ParseError>,
     ) -> Result<Parsed, ParseError> {
-        let mut left = next(self, nest)?;
+        let first = next(self, nest)?;
+        let mut items: Vec<(BinOp, Parsed)> = Vec::new();
         while let Some(op) = ops
             .iter()
             .find(|(t, _)| self.peek() == Some(t))
             .map(|(_, op)| *op)
         {
             self.at += 1;
-            self.typed(&left, Type::Real)?;
+            if items.is_empty() {
+                self.typed(&first, Type::Real)?;
+            }
             let right = next(self, nest)?;
             self.typed(&right, Type::Real)?;
+            items.push((op, right));
+        }
+        let additive = items
+            .iter()
+            .all(|(op, _)| matches!(op, BinOp::Add | BinOp::Sub));
+        if additive && items.len() >= BALANCE_SUMS_FROM {
+            let mut all = Vec::with_capacity(items.len() + 1);
+            all.push((BinOp::Add, first));
+            all.extend(items);
+            return self.balanced(all);
+        }
+        let mut left = first;
+        for (op, right) in items {
             left = self.binary(op, left, right)?;
         }
         Ok(left)
+    }
+
+    /// The sum `t0 op1 t1 op2 t2 ...` of `items` (the first operator is
+    /// ignored) as a balanced tree of depth about `log2(len)`: the right
+    /// half after a `-` has its operators flipped (`a - b + c` is
+    /// `a - (b - c)`), so the value is the same real number.
+    fn balanced(&self, mut items: Vec<(BinOp, Parsed)>) -> Result<Parsed, ParseError> {
+        if items.len() == 1 {
+            return Ok(items.pop().expect("one item").1);
+        }
+        let mid = items.len() / 2;
+        let mut right = items.split_off(mid);
+        let op = right[0].0;
+        if op == BinOp::Sub {
+            for (o, _) in right.iter_mut().skip(1) {
+                *o = if *o == BinOp::Add {
+                    BinOp::Sub
+                } else {
+                    BinOp::Add
+                };
+            }
+        }
+        let left = self.balanced(items)?;
+        let right = self.balanced(right)?;
+        self.binary(op, left, right)
     }
 
     fn binary(&self, op: BinOp, left: Parsed, right: Parsed) -> Result<Parsed, ParseError> {

@@ -150,7 +150,6 @@ fn nesting_is_bounded() {
         deep("(", ")", 500),
         deep("-", "", 500),
         deep("sin(", ")", 500),
-        vec!["x"; 500].join(" + "),
         vec!["x"; 500].join(" ^ "),
         deep("!", "", 500) + " < 1",
     ] {
@@ -161,6 +160,34 @@ fn nesting_is_bounded() {
         );
     }
     assert!(Expr::parse(&vec!["x"; 150].join(" + ")).is_ok());
+}
+
+#[test]
+fn long_flat_sums_have_no_depth_limit_and_keep_their_value() {
+    // 5,000 terms with both signs: a balanced tree, the same value.
+    let terms: Vec<String> = (0..5000)
+        .map(|k| format!("{}*x{}", k % 7 + 1, k % 3))
+        .collect();
+    let mut text = terms[0].clone();
+    let mut want = 0.0f64;
+    let x = [0.5, -0.25, 2.0];
+    want += 1.0 * x[0];
+    for (k, t) in terms.iter().enumerate().skip(1) {
+        let minus = k % 3 == 1;
+        text.push_str(if minus { " - " } else { " + " });
+        text.push_str(t);
+        let v = ((k % 7) + 1) as f64 * x[k % 3];
+        want += if minus { -v } else { v };
+    }
+    let text = text.replace("x0", "x").replace("x1", "y").replace("x2", "z");
+    let e = Expr::parse(&text).unwrap();
+    assert!(e.depth() < 30, "depth {}", e.depth());
+    assert!((eval(&text, &x) - want).abs() < 1e-9 * want.abs().max(1.0));
+    // It prints back to the same tree.
+    assert_eq!(Expr::parse(&e.to_string()).unwrap(), e);
+    // Parentheses nested deeper than the limit still get the clear error.
+    let deep = format!("{}x{}", "(".repeat(300), ")".repeat(300));
+    assert!(matches!(err(&deep).kind, ParseErrorKind::TooDeep { .. }));
 }
 
 #[test]
