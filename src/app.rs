@@ -1199,9 +1199,12 @@ fn sx_header(args: &SxArgs, m: &hybrid_automaton::sx::SxModel) -> String {
     if !m.problem.ignored.is_empty() {
         let _ = writeln!(
             s,
-            "ignored (not used here): {}",
+            "note: ignored (not used here): {}",
             m.problem.ignored.join(", ")
         );
+    }
+    for note in m.notes() {
+        let _ = writeln!(s, "{note}");
     }
     s
 }

@@ -66,6 +66,10 @@ pub fn load(model: &Path, cfg: Option<&Path>) -> Result<Imported, AppError> {
     let ext = model.extension().and_then(|e| e.to_str()).unwrap_or("");
     match ext {
         "xml" => {
+            // The `.cfg` beside the model when none is given, as `verify`
+            // and `simulate` read it.
+            let beside = model.with_extension("cfg");
+            let cfg = cfg.or_else(|| beside.exists().then_some(beside.as_path()));
             let sx =
                 SxModel::load(model, cfg, None).map_err(|e| AppError::BadInput(e.to_string()))?;
             import::from_sx(&model.display().to_string(), &sx)

@@ -159,6 +159,8 @@ struct EdgeRows {
     /// (their rounding is covered at use, where the set's size is known).
     pulled: Vec<(Halfspace, f64, f64)>,
     reset: Option<(DMatrix<f64>, DVector<f64>)>,
+    /// The box added by a set-valued reset.
+    choice: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl EdgeRows {
@@ -214,7 +216,17 @@ fn edge_rows(model: &AffineModel) -> Vec<EdgeRows> {
             let target_inv = &model.mode(e.target).invariant.constraints;
             let mut exact = e.guard.constraints.clone();
             let mut pulled = Vec::new();
-            let reset = match &e.reset {
+            let identity = AffineReset::Map {
+                matrix: (0..n)
+                    .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+                    .collect(),
+                offset: vec![0.0; n],
+            };
+            let reset_of = match (&e.reset, &e.choice) {
+                (AffineReset::Identity, Some(_)) => &identity,
+                (r, _) => r,
+            };
+            let reset = match reset_of {
                 AffineReset::Identity => {
                     exact.extend(target_inv.iter().cloned());
                     None
@@ -234,8 +246,16 @@ fn edge_rows(model: &AffineModel) -> Vec<EdgeRows> {
                             })
                             .sum();
                         let abs_hc: f64 = (0..n).map(|k| (h.normal[k] * c[k]).abs()).sum();
+                        // Some β of a set-valued reset lands it when
+                        // h·(R x + c) <= k - min_β h·β.
+                        let slack: f64 = e.choice.as_ref().map_or(0.0, |(lo, hi)| {
+                            (0..n)
+                                .map(|k| up((-h.normal[k] * lo[k]).max(-h.normal[k] * hi[k])))
+                                .fold(0.0, |a, b| up(a + b))
+                        });
+                        let abs_hc = abs_hc + slack.abs();
                         pulled.push((
-                            Halfspace::new(hr.iter().copied().collect(), h.offset - hc),
+                            Halfspace::new(hr.iter().copied().collect(), h.offset - hc + slack),
                             up(abs_hr * (1.0 + gamma(n + 1))),
                             up(abs_hc * (1.0 + gamma(n + 1)) + (h.offset - hc).abs() * gamma(1)),
                         ));
@@ -249,9 +269,25 @@ fn edge_rows(model: &AffineModel) -> Vec<EdgeRows> {
                 exact,
                 pulled,
                 reset,
+                choice: e.choice.clone(),
             }
         })
         .collect()
+}
+
+/// `z ⊕ [lo, hi]` for a set-valued reset's box (`z` without one), the
+/// center's rounding covered by the radius.
+fn with_choice(mut z: Zonotope, choice: Option<&(Vec<f64>, Vec<f64>)>) -> Zonotope {
+    let Some((lo, hi)) = choice else {
+        return z;
+    };
+    for i in 0..z.dim() {
+        let mid = 0.5 * (lo[i] + hi[i]);
+        let half = up(up(hi[i] - mid).max(up(mid - lo[i])));
+        z.center[i] += mid;
+        z.radius[i] = up(z.radius[i] + half + up(z.center[i].abs() * f64::EPSILON));
+    }
+    z
 }
 
 /// The image of the box `[lo, hi]` under `x := R x + c` (or the box itself).
@@ -532,7 +568,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             if lo.iter().zip(&hi).any(|(a, b)| a > b) {
                 continue;
             }
-            let post = reset_box(&lo, &hi, &e.reset);
+            let post = with_choice(reset_box(&lo, &hi, &e.reset), e.choice.as_ref());
             let first = &segments[run[0].0];
             let last = &segments[run[run.len() - 1].0];
             let (t_lo, t_hi) = (first.t_lo, last.t_hi);

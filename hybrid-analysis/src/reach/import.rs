@@ -48,6 +48,40 @@ pub enum ImportError {
         /// `lower` or `upper`.
         side: &'static str,
     },
+    /// A free input (a variable without flow in a mode) that neither the
+    /// invariant nor the initial set bounds.
+    #[error(
+        "{file}: location `{mode}`: `{variable}` has no flow there (a free input) and no {side} bound (bound it in the location's invariant, e.g. `{variable} >= a & {variable} <= b`)"
+    )]
+    UnboundedInput {
+        /// The model file.
+        file: String,
+        /// The mode.
+        mode: String,
+        /// The variable.
+        variable: String,
+        /// `lower` or `upper`.
+        side: &'static str,
+    },
+    /// A nondeterministic reset whose bounds are not affine with a constant
+    /// width.
+    #[error(
+        "{file}: transition `{edge}`: the nondeterministic reset of `{variable}` between `{lo}` and `{hi}` is not a constant-width affine range ({why})"
+    )]
+    Range {
+        /// The model file.
+        file: String,
+        /// The edge.
+        edge: String,
+        /// The variable.
+        variable: String,
+        /// The lower bound, printed.
+        lo: String,
+        /// The upper bound, printed.
+        hi: String,
+        /// Why not.
+        why: &'static str,
+    },
     /// A mode is a discrete-time map: the flowpipes are of ODEs.
     #[error("{file}: mode `{mode}` is a discrete-time map; reachability needs flows (ODEs)")]
     DiscreteTime {
@@ -158,7 +192,47 @@ impl Reader<'_> {
     }
 }
 
-/// The box of the single-variable rows of `rows` and the other rows.
+/// The bounds of the free inputs of mode `mode` ([`SxModel::input_bounds`]),
+/// each finite, else an error naming the input.
+fn input_bounds(file: &str, sx: &SxModel, mode: usize) -> Result<Vec<(usize, f64, f64)>, ImportError> {
+    let bounds = sx.input_bounds(mode);
+    for &(u, lo, hi) in &bounds {
+        for (v, side) in [(lo, "lower"), (hi, "upper")] {
+            if !v.is_finite() {
+                return Err(ImportError::UnboundedInput {
+                    file: file.to_string(),
+                    mode: sx.system.modes[mode].name.clone(),
+                    variable: sx.system.variables[u].clone(),
+                    side,
+                });
+            }
+        }
+    }
+    Ok(bounds)
+}
+
+/// [`split_box`] where the variables of `inputs` need no bound (theirs are
+/// set after).
+fn split_box_except(
+    file: &str,
+    variables: &[String],
+    mut rows: Vec<Halfspace>,
+    inputs: &[(usize, f64, f64)],
+) -> Result<(Vec<f64>, Vec<f64>, Polytope), ImportError> {
+    let n = variables.len();
+    for &(u, lo, hi) in inputs {
+        let mut e = vec![0.0; n];
+        e[u] = 1.0;
+        rows.push(Halfspace::new(e.clone(), hi));
+        e[u] = -1.0;
+        rows.push(Halfspace::new(e, -lo));
+    }
+    split_box(file, variables, rows)
+}
+
+/// The box of the single-variable rows of `rows` and the other rows; where
+/// those leave a side of the box open, the box hull of the polytope they
+/// make together (`x + y <= 1 & x >= 0 & y >= 0`), computed exactly.
 fn split_box(
     file: &str,
     variables: &[String],
@@ -194,6 +268,14 @@ fn split_box(
             _ => rest.push(h),
         }
     }
+    if lo.iter().chain(&hi).any(|v| !v.is_finite())
+        && let Some((plo, phi)) = polytope_box(&rest, &lo, &hi, n)
+    {
+        for i in 0..n {
+            lo[i] = lo[i].max(plo[i]);
+            hi[i] = hi[i].min(phi[i]);
+        }
+    }
     for i in 0..n {
         for (v, side) in [(lo[i], "lower"), (hi[i], "upper")] {
             if !v.is_finite() {
@@ -206,6 +288,183 @@ fn split_box(
         }
     }
     Ok((lo, hi, Polytope { constraints: rest }))
+}
+
+/// At most this many variables and vertex candidates (subsets of the
+/// rows) in [`polytope_box`].
+const BOX_MAX_VARIABLES: usize = 8;
+const BOX_MAX_SUBSETS: usize = 20_000;
+
+/// The box hull of the polytope `rows ∩ [lo, hi]` (the box's infinite sides
+/// are no rows), computed exactly: every vertex solved in rationals from
+/// `n` tight rows and kept when it satisfies every row, and the polytope
+/// proved bounded (no nonzero direction `d` with `h·d <= 0` for every row,
+/// looked for among the lines of `n - 1` tight rows, both ways). The bounds
+/// are the vertices' extremes rounded outward to doubles. `None` when the
+/// polytope is unbounded, empty, has no vertex, or is too large to
+/// enumerate.
+fn polytope_box(
+    rows: &[Halfspace],
+    lo: &[f64],
+    hi: &[f64],
+    n: usize,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    use hybrid_automaton::certificate::{Rational, f64_of_rational, rational_of_f64};
+    if n == 0 || n > BOX_MAX_VARIABLES {
+        return None;
+    }
+    let q = |v: f64| rational_of_f64(v);
+    let mut h: Vec<(Vec<Rational>, Rational)> = Vec::new();
+    for r in rows {
+        let a: Option<Vec<Rational>> = r.normal.iter().map(|&v| q(v)).collect();
+        h.push((a?, q(r.offset)?));
+    }
+    for i in 0..n {
+        let mut e = vec![q(0.0)?; n];
+        if hi[i].is_finite() {
+            e[i] = q(1.0)?;
+            h.push((e.clone(), q(hi[i])?));
+        }
+        if lo[i].is_finite() {
+            e[i] = q(-1.0)?;
+            h.push((e, q(-lo[i])?));
+        }
+    }
+    let zero = q(0.0)?;
+    let m = h.len();
+    let subsets = |k: usize| -> Vec<Vec<usize>> {
+        let mut out = Vec::new();
+        let mut idx: Vec<usize> = (0..k).collect();
+        if k > m {
+            return out;
+        }
+        loop {
+            out.push(idx.clone());
+            if out.len() > BOX_MAX_SUBSETS {
+                return out;
+            }
+            let Some(p) = (0..k).rev().find(|&p| idx[p] < m - k + p) else {
+                return out;
+            };
+            idx[p] += 1;
+            for j in p + 1..k {
+                idx[j] = idx[j - 1] + 1;
+            }
+        }
+    };
+    // Gaussian elimination in rationals: the solution of the rows `pick`
+    // of `a x = b` (`b` zero for a direction), or the null direction of
+    // `n - 1` rows; `None` when singular (or, for a direction, not a line).
+    let eliminate = |pick: &[usize], homogeneous: bool| -> Option<Vec<Rational>> {
+        let mut a: Vec<Vec<Rational>> = pick
+            .iter()
+            .map(|&r| {
+                let mut row = h[r].0.clone();
+                row.push(if homogeneous { zero.clone() } else { h[r].1.clone() });
+                row
+            })
+            .collect();
+        let mut pivot_col = Vec::new();
+        let mut row = 0;
+        for col in 0..n {
+            let Some(p) = (row..a.len()).find(|&i| a[i][col] != zero) else {
+                continue;
+            };
+            a.swap(row, p);
+            let pv = a[row][col].clone();
+            for v in a[row].iter_mut() {
+                *v = &*v / &pv;
+            }
+            let pr = a[row].clone();
+            for (i, r) in a.iter_mut().enumerate() {
+                if i != row && r[col] != zero {
+                    let f = r[col].clone();
+                    for (v, pvv) in r.iter_mut().zip(&pr) {
+                        *v = &*v - &(&f * pvv);
+                    }
+                }
+            }
+            pivot_col.push(col);
+            row += 1;
+        }
+        if homogeneous {
+            if pivot_col.len() != n - 1 {
+                return None;
+            }
+            let free = (0..n).find(|c| !pivot_col.contains(c))?;
+            let mut d = vec![zero.clone(); n];
+            d[free] = q(1.0)?;
+            for (r, &c) in pivot_col.iter().enumerate() {
+                d[c] = -a[r][free].clone();
+            }
+            Some(d)
+        } else {
+            if pivot_col.len() != n {
+                return None;
+            }
+            Some((0..n).map(|r| a[r][n].clone()).collect())
+        }
+    };
+    let dot = |a: &[Rational], x: &[Rational]| {
+        a.iter().zip(x).fold(zero.clone(), |s, (p, v)| s + p * v)
+    };
+    // Bounded: no recession direction along a line of n - 1 tight rows.
+    if n > 1 {
+        let pairs = subsets(n - 1);
+        if pairs.len() > BOX_MAX_SUBSETS {
+            return None;
+        }
+        for pick in pairs {
+            if let Some(d) = eliminate(&pick, true) {
+                for sign in [1.0, -1.0] {
+                    let s = q(sign)?;
+                    let d: Vec<Rational> = d.iter().map(|v| v * &s).collect();
+                    if h.iter().all(|(a, _)| dot(a, &d) <= zero) {
+                        return None;
+                    }
+                }
+            }
+        }
+    } else if !(h.iter().any(|(a, _)| a[0] > zero) && h.iter().any(|(a, _)| a[0] < zero)) {
+        return None;
+    }
+    let picks = subsets(n);
+    if picks.len() > BOX_MAX_SUBSETS {
+        return None;
+    }
+    let mut best: Option<(Vec<Rational>, Vec<Rational>)> = None;
+    for pick in picks {
+        let Some(x) = eliminate(&pick, false) else {
+            continue;
+        };
+        if !h.iter().all(|(a, b)| dot(a, &x) <= *b) {
+            continue;
+        }
+        best = Some(match best {
+            None => (x.clone(), x),
+            Some((l, u)) => (
+                l.into_iter().zip(&x).map(|(a, b)| if *b < a { b.clone() } else { a }).collect(),
+                u.into_iter().zip(&x).map(|(a, b)| if *b > a { b.clone() } else { a }).collect(),
+            ),
+        });
+    }
+    let (l, u) = best?;
+    // Outward to doubles, checked exactly.
+    let down = |r: &Rational| {
+        let mut v = f64_of_rational(r);
+        while rational_of_f64(v).is_some_and(|x| x > *r) {
+            v = v.next_down();
+        }
+        v
+    };
+    let up = |r: &Rational| {
+        let mut v = f64_of_rational(r);
+        while rational_of_f64(v).is_some_and(|x| x < *r) {
+            v = v.next_up();
+        }
+        v
+    };
+    Some((l.iter().map(down).collect(), u.iter().map(up).collect()))
 }
 
 /// The affine model of an imported SX model (`file` names it in errors).
@@ -223,7 +482,7 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
         file: file.to_string(),
         source,
     };
-    for m in &sys.modes {
+    for (k, m) in sys.modes.iter().enumerate() {
         let place = format!("location `{}`", m.name);
         let invariant = r.condition(&place, "invariant", &m.invariant)?;
         match &m.flow {
@@ -244,14 +503,38 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
                     a.push(f.coeffs);
                     c.push(f.constant);
                 }
-                b.mode(&m.name, AffineFlow::new(a, c), invariant);
+                let mut flow_of = AffineFlow::new(a, c);
+                let bounds = input_bounds(file, sx, k)?;
+                if !bounds.is_empty() {
+                    // A free input u in [lo, hi] is any signal: its terms
+                    // a_iu * u leave A for a bounded input of each row
+                    // (rounded outward), and u's own row stays 0, its value
+                    // set to the whole box on entry.
+                    let mut wlo = vec![0.0; n];
+                    let mut whi = vec![0.0; n];
+                    for (row, (wl, wh)) in flow_of.a.iter_mut().zip(wlo.iter_mut().zip(&mut whi)) {
+                        for &(u, lo, hi) in &bounds {
+                            let coef = row[u];
+                            row[u] = 0.0;
+                            if coef == 0.0 {
+                                continue;
+                            }
+                            let (p, q) = (coef * lo, coef * hi);
+                            *wl = (*wl + p.min(q).next_down()).next_down();
+                            *wh = (*wh + p.max(q).next_up()).next_up();
+                        }
+                    }
+                    flow_of = flow_of.with_input(wlo, whi);
+                }
+                b.mode(&m.name, flow_of, invariant);
             }
         }
     }
     for e in &sys.edges {
         let place = format!("transition `{}`", e.name);
         let guard = r.condition(&place, "guard", &e.guard)?;
-        let reset = if e.reset.is_empty() {
+        let entered = input_bounds(file, sx, e.target)?;
+        let reset = if e.reset.is_empty() && e.ranges.is_empty() && entered.is_empty() {
             AffineReset::Identity
         } else {
             let mut matrix: Vec<Vec<f64>> = (0..n)
@@ -265,17 +548,76 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
             }
             AffineReset::Map { matrix, offset }
         };
-        b.edge(&e.name, ModeId(e.source), ModeId(e.target), guard, reset);
+        let mut choice: Option<(Vec<f64>, Vec<f64>)> = None;
+        let mut widen = |i: usize, width: f64| {
+            let (_, hi) = choice.get_or_insert_with(|| (vec![0.0; n], vec![0.0; n]));
+            hi[i] = width;
+        };
+        let AffineReset::Map { matrix, offset } = &reset else {
+            b.edge(&e.name, ModeId(e.source), ModeId(e.target), guard, reset);
+            continue;
+        };
+        let (mut matrix, mut offset) = (matrix.clone(), offset.clone());
+        for (i, lo, hi) in &e.ranges {
+            let what = format!("reset of {}", sys.variables[*i]);
+            let (l, h) = (r.affine(&place, &what, lo)?, r.affine(&place, &what, hi)?);
+            let range_err = |why| ImportError::Range {
+                file: file.to_string(),
+                edge: e.name.clone(),
+                variable: sys.variables[*i].clone(),
+                lo: lo.to_string(),
+                hi: hi.to_string(),
+                why,
+            };
+            if l.coeffs != h.coeffs {
+                return Err(range_err("its width depends on the state"));
+            }
+            let width = (h.constant - l.constant).next_up();
+            if h.constant < l.constant {
+                return Err(range_err("the range is empty"));
+            }
+            // x_i := l(x) + [0, width]: the reset's own image (β = 0) is
+            // a choice the file allows.
+            matrix[*i] = l.coeffs;
+            offset[*i] = l.constant;
+            widen(*i, width);
+        }
+        for (u, lo, hi) in entered {
+            matrix[u] = vec![0.0; n];
+            offset[u] = lo;
+            widen(u, ((hi - lo).next_up()).max(0.0));
+        }
+        let id = b.edge(
+            &e.name,
+            ModeId(e.source),
+            ModeId(e.target),
+            guard,
+            AffineReset::Map { matrix, offset },
+        );
+        if let Some((lo, hi)) = choice {
+            b.reset_choice(id, lo, hi);
+        }
     }
     for region in &sx.problem.initial {
         let rows = r.region_rows(region);
-        let (lo, hi, constraints) = split_box(file, &sys.variables, rows)?;
         for &m in &region.modes {
+            // A free input of the mode starts anywhere in its bounds (it
+            // may change at once): the box is widened to them and the rows
+            // that read it are left out (a larger set).
+            let inputs = input_bounds(file, sx, m)?;
+            let reads = |h: &Halfspace| inputs.iter().any(|&(u, _, _)| h.normal[u] != 0.0);
+            let rows: Vec<Halfspace> = rows.iter().filter(|h| !reads(h)).cloned().collect();
+            let (mut lo, mut hi, constraints) =
+                split_box_except(file, &sys.variables, rows, &inputs)?;
+            for &(u, l, h) in &inputs {
+                lo[u] = l;
+                hi[u] = h;
+            }
             b.initial_set(InitialSet {
                 mode: ModeId(m),
-                lo: lo.clone(),
-                hi: hi.clone(),
-                constraints: constraints.clone(),
+                lo,
+                hi,
+                constraints,
             });
         }
     }

@@ -4,7 +4,7 @@
 //! mode q:   x' = A_q x + b_q + w,   w ∈ [w_lo, w_hi]   (a bounded input, optional)
 //!           x ∈ I_q = { x : H_q x <= k_q }             (invariant)
 //! edge e:   q -> q'  when  x ∈ G_e = { x : H_e x <= k_e }   (guard)
-//!           x := R_e x + c_e                          (affine reset)
+//!           x := R_e x + c_e + β,  β ∈ [β_lo, β_hi]  (affine reset, optionally set-valued)
 //! initial:  mode q_0, x ∈ [lo, hi] ∩ { x : H_0 x <= k_0 }
 //! forbidden: a union of polytopes, each in every mode or in one
 //! ```
@@ -238,6 +238,12 @@ pub struct AffineEdge {
     pub guard: Polytope,
     /// The reset.
     pub reset: AffineReset,
+    /// A set-valued reset: the state after the jump is the reset's image
+    /// plus any `β ∈ [lo, hi]` (per variable; SpaceEx's `0 <= x' <= 0.1`).
+    /// `None`: the reset alone. [`AffineReset::apply`] gives the choice
+    /// `β = 0`, which importers keep inside the box.
+    #[serde(default)]
+    pub choice: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// An initial set: a box intersected with a polytope, in one mode.
@@ -474,6 +480,19 @@ impl AffineModel {
                 matrix_ok(&place, "reset matrix", matrix, n)?;
                 vector_ok(&place, "reset offset", offset, n)?;
             }
+            if let Some((lo, hi)) = &e.choice {
+                vector_ok(&place, "reset choice lower bound", lo, n)?;
+                vector_ok(&place, "reset choice upper bound", hi, n)?;
+                if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
+                    return Err(ModelError::NonFinite {
+                        place,
+                        what: format!(
+                            "reset choice of {} (lower above upper)",
+                            self.variables[i]
+                        ),
+                    });
+                }
+            }
         }
         for (i, s) in self.initial.iter().enumerate() {
             let place = format!("initial set #{i}");
@@ -606,8 +625,16 @@ impl AffineModelBuilder {
             target,
             guard,
             reset,
+            choice: None,
         });
         EdgeId(self.model.edges.len() - 1)
+    }
+
+    /// Makes edge `e`'s reset set-valued: any `β ∈ [lo, hi]` is added to
+    /// its image ([`AffineEdge::choice`]).
+    pub fn reset_choice(&mut self, e: EdgeId, lo: Vec<f64>, hi: Vec<f64>) -> &mut Self {
+        self.model.edges[e.0].choice = Some((lo, hi));
+        self
     }
 
     /// Adds the initial set `[lo, hi]` in `mode`.

@@ -503,6 +503,7 @@ impl Reader<'_> {
                 invariant,
                 flow,
                 dwell_budget: m.dwell_budget.as_ref().map(|b| *b.get_ref()),
+                inputs: Vec::new(),
             });
         }
         if modes.is_empty() {
@@ -569,6 +570,7 @@ impl Reader<'_> {
                 reset,
                 asap: false,
                 priority: e.priority,
+                ranges: Vec::new(),
             });
         }
         // Relations.

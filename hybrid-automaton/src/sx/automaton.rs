@@ -301,8 +301,12 @@ impl SxSystem {
                         .iter()
                         .map(|r| crate::expr::Affine::of(r, &names, n).ok().flatten())
                         .collect();
+                    // A mode with free inputs runs them held at their
+                    // values, which is not the flow the system has: the
+                    // verifier is not told it is affine.
                     if let Some(rows) = affine
                         && rows.len() == n
+                        && m.inputs.is_empty()
                     {
                         let (a, c): (Vec<Vec<f64>>, Vec<f64>) =
                             rows.into_iter().map(|r| (r.coeffs, r.constant)).unzip();
@@ -370,6 +374,32 @@ impl SxSystem {
         if !self.jumps_need_target_invariant || matches!(inv.kind, ExprKind::Bool(true)) {
             return None;
         }
+        // A comparison that reads a variable a nondeterministic reset
+        // chooses holds for some choice or none: it is left out (the
+        // landing is over-approximated, never under).
+        let chosen = |c: &Expr| {
+            let mut reads = false;
+            c.visit(&mut |x| {
+                if let ExprKind::Name(n) = &x.kind {
+                    reads |= e.ranges.iter().any(|(i, _, _)| self.variables[*i] == *n);
+                }
+            });
+            reads
+        };
+        let inv = if e.ranges.is_empty() {
+            inv.clone()
+        } else {
+            super::expr::and_all(
+                super::expr::conjuncts(inv)
+                    .into_iter()
+                    .filter(|c| !chosen(c))
+                    .cloned()
+                    .collect(),
+            )
+        };
+        if matches!(inv.kind, ExprKind::Bool(true)) {
+            return None;
+        }
         Some(inv.substitute(&|name: &str| {
             let i = self.variables.iter().position(|v| v == name)?;
             e.reset
@@ -384,24 +414,75 @@ impl SxSystem {
         e: &super::system::SxEdge,
         names: &Names,
     ) -> Result<Reset<Vec<f64>>, BuildError> {
-        if e.reset.is_empty() {
+        if e.reset.is_empty() && e.ranges.is_empty() {
             return Ok(Reset::identity());
         }
         let text = e
             .reset
             .iter()
             .map(|(i, v)| format!("{} := {v}", self.variables[*i]))
+            .chain(e.ranges.iter().map(|(i, lo, hi)| {
+                format!("{} := any in [{lo}, {hi}]", self.variables[*i])
+            }))
             .collect::<Vec<_>>()
             .join(", ");
+        let bad = |err: crate::expr::CompileError| BuildError::BadOde {
+            mode: self.modes[e.source].name.clone(),
+            reason: format!("reset of edge `{}`: {err}", e.name),
+        };
         let programs: Vec<(usize, Program)> = e
             .reset
             .iter()
             .map(|(i, v)| Program::compile(v, names).map(|p| (*i, p)))
             .collect::<Result<_, _>>()
-            .map_err(|err| BuildError::BadOde {
-                mode: self.modes[e.source].name.clone(),
-                reason: format!("reset of edge `{}`: {err}", e.name),
-            })?;
+            .map_err(bad)?;
+        if !e.ranges.is_empty() {
+            // A run chooses each nondeterministic value uniformly in its
+            // bounds (SplitMix64 from a fixed seed, a new draw per jump);
+            // the verifier reads those rows as not affine.
+            let ranges: Vec<(usize, Program, Program)> = e
+                .ranges
+                .iter()
+                .map(|(i, lo, hi)| {
+                    Ok((*i, Program::compile(lo, names)?, Program::compile(hi, names)?))
+                })
+                .collect::<Result<_, crate::expr::CompileError>>()
+                .map_err(bad)?;
+            let n = self.variables.len();
+            let mut rows = AffineMap::identity(n).rows().to_vec();
+            let mut offset = vec![0.0; n];
+            let mut known = vec![true; n];
+            for (i, v) in &e.reset {
+                match crate::expr::Affine::of(v, names, n) {
+                    Ok(Some(a)) => {
+                        rows[*i] = a.coeffs;
+                        offset[*i] = a.constant;
+                    }
+                    _ => known[*i] = false,
+                }
+            }
+            for (i, _, _) in &e.ranges {
+                known[*i] = false;
+            }
+            let draws = std::sync::atomic::AtomicU64::new(0x5EED_5EED);
+            return Ok(Reset::partly_affine(
+                &text,
+                AffineMap::new(rows, offset),
+                known,
+                move |x: &mut Vec<f64>| {
+                    let before = x.clone();
+                    for (i, p) in &programs {
+                        x[*i] = p.eval(&before);
+                    }
+                    for (i, lo, hi) in &ranges {
+                        let (a, b) = (lo.eval(&before), hi.eval(&before));
+                        let k = draws.fetch_add(0x9E37_79B9_7F4A_7C15, std::sync::atomic::Ordering::Relaxed);
+                        let u = super::simulate::unit_draw(k);
+                        x[*i] = if a < b { a + (b - a) * u } else { a };
+                    }
+                },
+            ));
+        }
         // The assignments whose right-hand side is affine in the variables
         // are rows of an affine map, for the verifier; the reset computes
         // them from those rows, so that what is checked is what runs. An

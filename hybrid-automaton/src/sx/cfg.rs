@@ -4,8 +4,11 @@
 //!
 //! Read: `system`, `initially`, `forbidden`, `time-horizon`,
 //! `sampling-time`, `iter-max` and `output-variables`. Every other option
-//! (`scenario`, `directions`, `rel-err`, …) belongs to SpaceEx's own
-//! algorithms; it is accepted and listed once in [`SxConfig::ignored`].
+//! (`scenario`, `directions`, `rel-err`, `zono.nTaylor`, the keys of a
+//! `[nonlinear]` section, …) belongs to SpaceEx's own algorithms; it is
+//! accepted, may be given more than once, and is listed once in
+//! [`SxConfig::ignored`]. An empty `initially` or `forbidden` (`""`) is
+//! as if it were not given: no constraint, no forbidden set.
 
 use super::error::{SxError, SxErrorKind};
 use super::read::is_sx_name;
@@ -67,6 +70,15 @@ impl SxConfig {
             source: source.clone(),
         };
         for (key, value) in fields {
+            let used = USED_OPTIONS.contains(&key.as_str());
+            if !used {
+                // SpaceEx's own options (and those of a `[section]`) may be
+                // given more than once (`directions`); none is read here.
+                if !cfg.ignored.contains(&key) {
+                    cfg.ignored.push(key.clone());
+                }
+                continue;
+            }
             if let Some((_, first)) = cfg.fields.iter().find(|(k, _)| *k == key) {
                 let line = source.position(first.file_offset(0)).line;
                 return Err(SxErrorKind::Cfg {
@@ -85,6 +97,9 @@ impl SxConfig {
                     }
                     cfg.system = Some(v.to_string());
                 }
+                // `forbidden = ""`: no forbidden set (and no initial
+                // constraint for an empty `initially`).
+                "initially" | "forbidden" if v.trim().is_empty() => {}
                 "initially" => cfg.initially = Some(value.clone()),
                 "forbidden" => cfg.forbidden = Some(value.clone()),
                 "time-horizon" | "sampling-time" => {
@@ -108,18 +123,29 @@ impl SxConfig {
                     cfg.iter_max = u64::try_from(n).ok();
                 }
                 "output-variables" => {
-                    for name in v.split([',', ' ', '\t', '\n']).filter(|s| !s.is_empty()) {
-                        if !is_sx_name(name) {
-                            return Err(bad(format!("{name:?} is not a variable name")));
+                    for item in output_items(v) {
+                        // SpaceEx's plot range `x1[0,25]` is not used here.
+                        let (name, range) = match item.find('[') {
+                            Some(k) if item.ends_with(']') => (item[..k].trim(), true),
+                            _ => (item, false),
+                        };
+                        if !is_sx_path(name) {
+                            return Err(bad(format!("{item:?} is not a variable name")));
+                        }
+                        let what = "output-variables ranges".to_string();
+                        if range && !cfg.ignored.contains(&what) {
+                            cfg.ignored.push(what);
                         }
                         if !cfg.output_variables.iter().any(|o| o == name) {
                             cfg.output_variables.push(name.to_string());
                         }
                     }
                 }
-                _ => cfg.ignored.push(key.clone()),
+                _ => unreachable!("only used options get here"),
             }
-            cfg.fields.push((key, value));
+            if !((key == "initially" || key == "forbidden") && v.trim().is_empty()) {
+                cfg.fields.push((key, value));
+            }
         }
         Ok(cfg)
     }
@@ -149,7 +175,35 @@ impl SxConfig {
     }
 }
 
-/// The `key = value` pairs of `source`, in order.
+/// The items of an `output-variables` value: split at commas and white
+/// space outside brackets (`x1[0,25], t`).
+fn output_items(v: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut depth = 0i32;
+    let mut start = 0;
+    for (i, c) in v.char_indices() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            ',' | ' ' | '\t' | '\n' | '\r' if depth <= 0 => {
+                out.push(&v[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    out.push(&v[start..]);
+    out.into_iter().filter(|s| !s.trim().is_empty()).collect()
+}
+
+/// A name or a dotted path of names (`osc.osci.y`).
+pub(crate) fn is_sx_path(s: &str) -> bool {
+    s.split('.').all(is_sx_name)
+}
+
+/// The `key = value` pairs of `source`, in order; the keys of a
+/// `[section]` (SpaceEx's `[nonlinear]`) come as `section.key`, and a
+/// section with no key as `[section]`.
 fn lines(source: &Source) -> Result<Vec<(String, SxText)>, SxError> {
     let text = source.text();
     let bytes = text.as_bytes();
@@ -157,6 +211,7 @@ fn lines(source: &Source) -> Result<Vec<(String, SxText)>, SxError> {
     let mut i = 0;
     let eol = |from: usize| text[from..].find('\n').map_or(text.len(), |k| from + k);
     let err = |offset: usize, reason: String| SxErrorKind::Cfg { reason }.at(source, offset, "");
+    let mut section: Option<(String, usize, bool)> = None;
     while i < text.len() {
         if bytes[i].is_ascii_whitespace() {
             i += 1;
@@ -167,6 +222,15 @@ fn lines(source: &Source) -> Result<Vec<(String, SxText)>, SxError> {
             continue;
         }
         let end = eol(i);
+        let line = text[i..end].trim();
+        if line.starts_with('[') && line.ends_with(']') {
+            if let Some((name, at, false)) = section.take() {
+                out.push((format!("[{name}]"), SxText::verbatim("", at)));
+            }
+            section = Some((line[1..line.len() - 1].trim().to_string(), i, false));
+            i = end;
+            continue;
+        }
         let Some(eq) = text[i..end].find('=').map(|k| i + k) else {
             return Err(err(
                 i,
@@ -177,7 +241,7 @@ fn lines(source: &Source) -> Result<Vec<(String, SxText)>, SxError> {
         if key.is_empty()
             || !key
                 .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
         {
             return Err(err(i, format!("{key:?} is not an option name")));
         }
@@ -210,7 +274,16 @@ fn lines(source: &Source) -> Result<Vec<(String, SxText)>, SxError> {
             value = SxText::verbatim(&text[j..stop], j).trimmed();
             i = end;
         }
-        out.push((key.to_string(), value));
+        match &mut section {
+            Some((name, _, seen)) => {
+                *seen = true;
+                out.push((format!("{name}.{key}"), value));
+            }
+            None => out.push((key.to_string(), value)),
+        }
+    }
+    if let Some((name, at, false)) = section {
+        out.push((format!("[{name}]"), SxText::verbatim("", at)));
     }
     Ok(out)
 }
@@ -239,6 +312,34 @@ mod tests {
         assert_eq!(cfg.output_variables, vec!["x", "v"]);
         assert_eq!(cfg.ignored, vec!["scenario", "rel-err"]);
         assert_eq!(cfg.forbidden, None);
+    }
+
+    #[test]
+    fn spaceex_options_it_does_not_use_are_accepted_in_every_form() {
+        let cfg = SxConfig::parse(
+            "o.cfg",
+            "system = sys\ndirections = box\ndirections = oct\nzono.nTaylor = 4\n\
+             forbidden = \"\"\noutput-variables = \"x1[0,25], osc.osci.y t\"\n\
+             [nonlinear]\nlinearization = 0.1\n[empty]\n",
+        )
+        .unwrap();
+        assert_eq!(cfg.forbidden, None);
+        assert!(cfg.value_of("forbidden").is_none());
+        assert_eq!(cfg.output_variables, vec!["x1", "osc.osci.y", "t"]);
+        assert_eq!(
+            cfg.ignored,
+            vec![
+                "directions",
+                "zono.nTaylor",
+                "output-variables ranges",
+                "nonlinear.linearization",
+                "[empty]"
+            ]
+        );
+        // A used option twice is still an error.
+        let e = SxConfig::parse("o.cfg", "forbidden = \"x >= 1\"\nforbidden = \"x >= 2\"\n")
+            .unwrap_err();
+        assert!(e.to_string().contains("given twice"), "{e}");
     }
 
     #[test]

@@ -81,10 +81,13 @@ impl SxSystem {
             }
             let flow = match &m.flow {
                 SxFlow::Urgent => "false".to_string(),
+                // A free input has no flow, as in the file it came from.
                 SxFlow::Ode(rates) => rates
                     .iter()
                     .zip(&self.variables)
-                    .map(|(r, v)| format!("{v}' == {r}"))
+                    .enumerate()
+                    .filter(|(i, _)| !m.inputs.contains(i))
+                    .map(|(_, (r, v))| format!("{v}' == {r}"))
                     .collect::<Vec<_>>()
                     .join(" & "),
                 SxFlow::Map { .. } => {
@@ -119,11 +122,15 @@ impl SxSystem {
             if guard != "true" {
                 let _ = writeln!(s, "      <guard>{}</guard>", escape(&guard));
             }
-            if !e.reset.is_empty() {
+            if !(e.reset.is_empty() && e.ranges.is_empty()) {
                 let a = e
                     .reset
                     .iter()
                     .map(|(i, v)| format!("{} := {v}", self.variables[*i]))
+                    .chain(e.ranges.iter().map(|(i, lo, hi)| {
+                        let v = &self.variables[*i];
+                        format!("{v}' >= {lo} & {v}' <= {hi}")
+                    }))
                     .collect::<Vec<_>>()
                     .join(" & ");
                 let _ = writeln!(s, "      <assignment>{}</assignment>", escape(&a));

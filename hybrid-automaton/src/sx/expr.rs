@@ -77,25 +77,40 @@ impl Piece<'_> {
         let t = &self.text.as_str()[range.0..range.1];
         Expr::parse_condition(t).map_err(|e| self.parse_error(range.0, &e))
     }
+}
 
-    /// The assignments `x := e` or `x' == e` joined by `&`, each parsed by
-    /// [`Assignment::parse`] (which reads one), with the byte of the text
-    /// where it starts (spans in an assignment count from there).
-    pub(crate) fn assignments(&self) -> Result<Vec<(Assignment, usize)>, SxError> {
+impl Piece<'_> {
+    /// The parts of an assignment joined by `&`: the assignments `x := e`
+    /// and `x' == e`, and the relations on primed variables (`0 <= x' <=
+    /// 0.1`, `x' >= x - 1`), each with the byte where it starts.
+    pub(crate) fn assignments_and_relations(
+        &self,
+    ) -> Result<(Vec<(Assignment, usize)>, Vec<(Expr, usize)>), SxError> {
         let text = self.text.as_str();
+        let mut out = (Vec::new(), Vec::new());
         if text.trim() == "true" {
-            return Ok(Vec::new());
+            return Ok(out);
         }
-        let mut out = Vec::new();
         for (a, b) in split_top(text, b'&') {
             let part = &text[a..b];
             let lead = part.len() - part.trim_start().len();
-            let parsed =
-                Assignment::parse(part.trim()).map_err(|e| self.parse_error(a + lead, &e))?;
-            out.push((parsed, a + lead));
+            let at = a + lead;
+            match Assignment::parse(part.trim()) {
+                Ok(parsed) => out.0.push((parsed, at)),
+                Err(e) => match Expr::parse_condition(part.trim()) {
+                    Ok(rel) if has_primed(&rel) => out.1.push((rel, at)),
+                    _ => return Err(self.parse_error(at, &e)),
+                },
+            }
         }
         Ok(out)
     }
+}
+
+fn has_primed(e: &Expr) -> bool {
+    let mut found = false;
+    e.visit(&mut |x| found |= matches!(x.kind, ExprKind::Primed(_)));
+    found
 }
 
 /// The conjuncts of `e` (`a & b & c` gives `a`, `b`, `c`).

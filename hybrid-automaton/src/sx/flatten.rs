@@ -408,8 +408,10 @@ impl Flattener<'_> {
     ) -> Result<Binding, SxErrorKind> {
         let mismatch = |reason: String| SxErrorKind::KindMismatch { reason };
         match value {
+            // A variable mapped to a number is that constant in the
+            // instance (SpaceEx accepts it: the param is fixed there).
             MapValue::Number(v) => match kind {
-                ParamKind::Constant => Ok(Binding::Constant(*v)),
+                ParamKind::Constant | ParamKind::Variable { .. } => Ok(Binding::Constant(*v)),
                 _ => Err(mismatch(format!(
                     "{} `{name}` cannot be mapped to the number {v}",
                     kind.word()

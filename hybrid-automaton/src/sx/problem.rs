@@ -14,6 +14,7 @@ use super::component::{Body, SxDocument};
 use super::error::{SxError, SxErrorKind};
 use super::expr::{Piece, conjuncts, split_top};
 use super::flatten::FlatSystem;
+use super::source::SxText;
 use crate::automaton::{Cmp, LinearConstraint};
 use crate::expr::{AffineComparison, ExprKind, Names};
 use std::collections::BTreeMap;
@@ -105,6 +106,7 @@ pub(crate) fn raw_regions(
     let Some(text) = cfg.value_of(key) else {
         return Ok(None);
     };
+    let text = &undot(&cfg.source, key, text, flat)?;
     let piece = Piece {
         source: &cfg.source,
         text,
@@ -115,13 +117,12 @@ pub(crate) fn raw_regions(
     let n = names.len();
     let mut out = Vec::new();
     let s = text.as_str();
-    'regions: for (a, b) in split_top(s, b'|') {
+    'regions: for (a, b) in pieces(s, (0, s.len()), b'|') {
         let mut region = RawRegion {
             locations: Vec::new(),
             constraints: Vec::new(),
         };
-        for (c0, c1) in split_top(&s[a..b], b'&') {
-            let (c0, c1) = (a + c0, a + c1);
+        for (c0, c1) in pieces(s, (a, b), b'&') {
             let part = &s[c0..c1];
             let lead = part.len() - part.trim_start().len();
             let part = part.trim();
@@ -172,6 +173,146 @@ pub(crate) fn raw_regions(
         out.push(region);
     }
     Ok(Some(out))
+}
+
+/// Bytes `range` of `s` without white space and parentheses around all of
+/// it (`  ((x <= 1)) ` gives `x <= 1`).
+fn strip_outer(s: &str, range: (usize, usize)) -> (usize, usize) {
+    let (mut a, mut b) = range;
+    loop {
+        while a < b && s.as_bytes()[a].is_ascii_whitespace() {
+            a += 1;
+        }
+        while b > a && s.as_bytes()[b - 1].is_ascii_whitespace() {
+            b -= 1;
+        }
+        if !(b > a + 1 && s.as_bytes()[a] == b'(' && s.as_bytes()[b - 1] == b')') {
+            return (a, b);
+        }
+        // The first `(` must close at the last byte.
+        let mut depth = 0i64;
+        let mut closes_at = None;
+        for (k, c) in s[a..b].bytes().enumerate() {
+            match c {
+                b'(' => depth += 1,
+                b')' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        closes_at = Some(a + k);
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        if closes_at != Some(b - 1) {
+            return (a, b);
+        }
+        a += 1;
+        b -= 1;
+    }
+}
+
+/// The parts of bytes `range` of `s` between the separators `sep` outside
+/// parentheses, each without surrounding parentheses and split again where
+/// those hid more separators: `(loc(a) == l & x <= 1) | (...)` gives the
+/// two disjuncts, and each the two conjuncts. An empty part stays (empty),
+/// for its error.
+fn pieces(s: &str, range: (usize, usize), sep: u8) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let (a, b) = range;
+    for (p0, p1) in split_top(&s[a..b], sep) {
+        let (q0, q1) = strip_outer(s, (a + p0, a + p1));
+        let inner = split_top(&s[q0..q1], sep);
+        if inner.len() > 1 && (q0, q1) != (a + p0, a + p1) {
+            out.extend(pieces(s, (q0, q1), sep));
+        } else if q0 == q1 {
+            out.push((a + p0, a + p1));
+        } else {
+            out.push((q0, q1));
+        }
+    }
+    out
+}
+
+/// What the dotted name `path.param` (`osc.osci.y`: param `y` of the
+/// instance at bind path `osc.osci`, or of the one instance whose bind name
+/// is `osci`) stands for in the flattened system: the name of the variable
+/// it is, or the number its constant is mapped to. `Err` says why not.
+pub(crate) fn resolve_dotted(flat: &FlatSystem, name: &str) -> Result<String, String> {
+    use super::flatten::Binding;
+    let Some((path, param)) = name.rsplit_once('.') else {
+        return Ok(name.to_string());
+    };
+    let Some(i) = flat.instance(path) else {
+        let paths: Vec<&str> = flat.instances.iter().map(|i| i.path.as_str()).collect();
+        return Err(format!(
+            "`{name}`: no component instance `{path}` (instances: {})",
+            paths.join(", ")
+        ));
+    };
+    match flat.instances[i].scope.get(param) {
+        Some(Binding::Variable(v)) => Ok(flat.variables[*v].name.clone()),
+        Some(Binding::Constant(c)) => Ok(format!("({c:?})")),
+        Some(Binding::Label(_)) => Err(format!("`{name}` is a label, not a variable")),
+        None => Err(format!("`{name}`: instance `{path}` has no param `{param}`")),
+    }
+}
+
+/// `text` with every dotted name (`osc.osci.y`) replaced by what it
+/// stands for ([`resolve_dotted`]); the names inside `loc(...)` stay.
+fn undot(
+    source: &std::sync::Arc<super::source::Source>,
+    key: &str,
+    text: &SxText,
+    flat: &FlatSystem,
+) -> Result<SxText, SxError> {
+    let mut out = text.clone();
+    let mut i = 0;
+    loop {
+        let s = out.as_str();
+        let b = s.as_bytes();
+        if i >= b.len() {
+            return Ok(out);
+        }
+        let word = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+        if b[i].is_ascii_digit() {
+            // A number (`1.5e-3`): its dot is no path.
+            while i < b.len() && (word(b[i]) || b[i] == b'.') {
+                i += 1;
+            }
+            continue;
+        }
+        if !(b[i].is_ascii_alphabetic() || b[i] == b'_') {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < b.len()
+            && (word(b[i])
+                || (b[i] == b'.'
+                    && b.get(i + 1)
+                        .is_some_and(|c| c.is_ascii_alphabetic() || *c == b'_')))
+        {
+            i += 1;
+        }
+        let name = &s[start..i];
+        let in_loc = s[..start].trim_end().ends_with('(')
+            && s[..start].trim_end().trim_end_matches('(').trim_end().ends_with("loc");
+        if !name.contains('.') || in_loc {
+            continue;
+        }
+        let with = resolve_dotted(flat, name).map_err(|reason| {
+            SxErrorKind::Cfg { reason }.at(source, text_offset(&out, start), key)
+        })?;
+        let end = i;
+        out = out.replaced(start..end, &with);
+        i = start + with.len();
+    }
+}
+
+fn text_offset(t: &SxText, i: usize) -> usize {
+    t.file_offset(i)
 }
 
 /// `loc(instance) == location`, as (instance, location), if `part` is one.
@@ -379,6 +520,110 @@ impl super::SxModel {
             .collect();
         for d in &sys.discrete {
             out[d.index] = (d.min, d.max);
+        }
+        out
+    }
+}
+
+impl super::SxModel {
+    /// The bounds of the free inputs of mode `mode` ([`SxMode::inputs`]
+    /// (super::SxMode::inputs)): for each, `(variable, lo, hi)` from the
+    /// comparisons of the mode's invariant that bound it alone; where the
+    /// invariant leaves a side open, the hull of the initial regions' bounds
+    /// on it (SpaceEx models often bound an input only in `initially`; see
+    /// `docs/design/sx.md`); infinite where neither bounds it.
+    pub fn input_bounds(&self, mode: usize) -> Vec<(usize, f64, f64)> {
+        let sys = &self.system;
+        let n = sys.variables.len();
+        let names = Names::new(&sys.variables);
+        let m = &sys.modes[mode];
+        let mut lo = vec![f64::NEG_INFINITY; n];
+        let mut hi = vec![f64::INFINITY; n];
+        for c in conjuncts(&m.invariant) {
+            if let Ok(Some(AffineComparison::Linear(l))) = AffineComparison::of(c, &names, n) {
+                let r = Region {
+                    modes: Vec::new(),
+                    constraints: vec![l],
+                };
+                if let Ok((a, b)) = r.bounds(n) {
+                    for i in 0..n {
+                        lo[i] = lo[i].max(a[i]);
+                        hi[i] = hi[i].min(b[i]);
+                    }
+                }
+            }
+        }
+        let mut init_lo = vec![f64::INFINITY; n];
+        let mut init_hi = vec![f64::NEG_INFINITY; n];
+        for r in &self.problem.initial {
+            let single = Region {
+                modes: Vec::new(),
+                constraints: r
+                    .constraints
+                    .iter()
+                    .filter(|c| c.a.iter().filter(|&&x| x != 0.0).count() == 1)
+                    .cloned()
+                    .collect(),
+            };
+            if let Ok((a, b)) = single.bounds(n) {
+                for i in 0..n {
+                    init_lo[i] = init_lo[i].min(a[i]);
+                    init_hi[i] = init_hi[i].max(b[i]);
+                }
+            }
+        }
+        m.inputs
+            .iter()
+            .map(|&i| {
+                let l = if lo[i].is_finite() { lo[i] } else { init_lo[i] };
+                let h = if hi[i].is_finite() { hi[i] } else { init_hi[i] };
+                let l = if l.is_finite() { l + 0.0 } else { f64::NEG_INFINITY };
+                let h = if h.is_finite() { h + 0.0 } else { f64::INFINITY };
+                (i, l, h)
+            })
+            .collect()
+    }
+
+    /// What the analyses do with the free inputs and nondeterministic
+    /// resets of the system, one `note:` line each (none without them).
+    pub fn notes(&self) -> Vec<String> {
+        let sys = &self.system;
+        let mut out = Vec::new();
+        let mut by_var: BTreeMap<usize, (Vec<&str>, f64, f64)> = BTreeMap::new();
+        for (k, m) in sys.modes.iter().enumerate() {
+            for (i, lo, hi) in self.input_bounds(k) {
+                let e = by_var.entry(i).or_insert((Vec::new(), lo, hi));
+                e.0.push(&m.name);
+                e.1 = e.1.min(lo);
+                e.2 = e.2.max(hi);
+            }
+        }
+        for (i, (modes, lo, hi)) in by_var {
+            out.push(format!(
+                "note: `{}` has no flow in {} (a free input, bounded in [{lo}, {hi}]): simulate \
+                 holds it at the value each run starts with (drawn in the initial set), verify \
+                 takes it as any value, reach as any signal within the bounds",
+                sys.variables[i],
+                if modes.len() == sys.modes.len() {
+                    "any mode".to_string()
+                } else {
+                    format!("mode {}", modes.join(", "))
+                }
+            ));
+        }
+        let ranged: Vec<&str> = sys
+            .edges
+            .iter()
+            .filter(|e| !e.ranges.is_empty())
+            .map(|e| e.name.as_str())
+            .collect();
+        if !ranged.is_empty() {
+            out.push(format!(
+                "note: edges {} reset nondeterministically: simulate draws each value uniformly \
+                 in its bounds (seeded), verify reads those rows as not affine, reach takes \
+                 the whole range",
+                ranged.join(", ")
+            ));
         }
         out
     }

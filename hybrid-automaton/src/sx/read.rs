@@ -196,7 +196,7 @@ impl Reader<'_> {
                     }
                     binds.push(b);
                 }
-                "note" => {}
+                t if LAYOUT.contains(&t) => {}
                 _ => return Err(self.unexpected(c, &self.describe(n))),
             }
         }
@@ -344,16 +344,18 @@ impl Reader<'_> {
             match c.tag_name().name() {
                 "invariant" => self.expression(n, c, &mut invariant)?,
                 "flow" => self.expression(n, c, &mut flow)?,
-                "note" => {}
+                t if LAYOUT.contains(&t) => {}
                 _ => return Err(self.unexpected(c, &self.describe(n))),
             }
         }
+        // An empty `<invariant></invariant>` is `true`; an empty flow
+        // gives no derivative (every variable is a free input there).
         Ok(Location {
             id,
             name,
             offset: n.range().start,
-            invariant,
-            flow,
+            invariant: invariant.filter(|t| !t.as_str().is_empty()),
+            flow: flow.filter(|t| !t.as_str().is_empty()),
         })
     }
 
@@ -380,7 +382,7 @@ impl Reader<'_> {
                 }
                 "guard" => self.expression(n, c, &mut guard)?,
                 "assignment" => self.expression(n, c, &mut assignment)?,
-                "labelposition" | "middlepoint" | "note" => {}
+                t if LAYOUT.contains(&t) => {}
                 _ => return Err(self.unexpected(c, &self.describe(n))),
             }
         }
@@ -401,8 +403,8 @@ impl Reader<'_> {
             target,
             offset: n.range().start,
             label,
-            guard,
-            assignment,
+            guard: guard.filter(|t| !t.as_str().is_empty()),
+            assignment: assignment.filter(|t| !t.as_str().is_empty()),
             asap: self.flag(n, "asap")? || self.flag(n, "urgent")?,
             priority,
             ignored,
@@ -429,7 +431,7 @@ impl Reader<'_> {
                     }
                     maps.push(m);
                 }
-                "note" => {}
+                t if LAYOUT.contains(&t) => {}
                 _ => return Err(self.unexpected(c, &self.describe(n))),
             }
         }
@@ -471,6 +473,22 @@ impl Reader<'_> {
         })
     }
 }
+
+/// Elements SpaceEx's model editor writes for the drawing (and notes),
+/// which say nothing about the automaton: skipped with their content
+/// wherever they stand in a location, transition, bind or component.
+pub(crate) const LAYOUT: &[&str] = &[
+    "note",
+    "waypoints",
+    "waypoint",
+    "labelposition",
+    "middlepoint",
+    "position",
+    "point",
+    "bendpoints",
+    "nail",
+    "graphics",
+];
 
 /// Words of the SX expression grammar that cannot name a param.
 pub(crate) const RESERVED: &[&str] = &["true", "false", "loc"];

@@ -44,6 +44,14 @@ pub struct SimSettings {
     pub seed: u64,
 }
 
+/// A number in `[0, 1)` from the SplitMix64 state `k` (after its step).
+pub(crate) fn unit_draw(k: u64) -> f64 {
+    let mut z = k.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
 fn splitmix(state: &mut u64) -> f64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
@@ -88,6 +96,19 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
                 k + 1
             )
         })?;
+        let (mut lo, mut hi) = (lo, hi);
+        // A free input the initial set leaves open starts anywhere within
+        // the bounds its invariant gives it.
+        for &m in &region.modes {
+            for (i, a, b) in model.input_bounds(m) {
+                if !lo[i].is_finite() {
+                    lo[i] = a;
+                }
+                if !hi[i].is_finite() {
+                    hi[i] = b;
+                }
+            }
+        }
         for i in 0..n {
             if !(lo[i].is_finite() && hi[i].is_finite()) {
                 return Err(format!(

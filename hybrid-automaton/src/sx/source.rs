@@ -150,6 +150,20 @@ impl SxText {
         SxText { text, at }
     }
 
+    /// The text with bytes `range` replaced by `with`, whose bytes are
+    /// placed where the replaced ones began (so an error in the rest of the
+    /// text keeps its position).
+    pub(crate) fn replaced(&self, range: std::ops::Range<usize>, with: &str) -> SxText {
+        let mut text = String::with_capacity(self.text.len() + with.len());
+        text.push_str(&self.text[..range.start]);
+        text.push_str(with);
+        text.push_str(&self.text[range.end..]);
+        let mut at = self.at[..range.start].to_vec();
+        at.extend(std::iter::repeat_n(self.at[range.start], with.len()));
+        at.extend_from_slice(&self.at[range.end..]);
+        SxText { text, at }
+    }
+
     /// `self` followed by `other`.
     pub(crate) fn append(&mut self, other: &SxText) {
         self.at.pop();

@@ -5,12 +5,14 @@
 //!
 //! - **Flows** are conjunctions of `x' == expression` (in any component of
 //!   the product); `false` means no time may pass (an urgent location). A
-//!   variable whose derivative no component gives is refused, unless it is
-//!   a constant (derivative 0): SpaceEx reads it as a free input of any
-//!   rate, which a simulation cannot choose.
+//!   variable whose derivative no component gives is a free input there
+//!   ([`SxMode::inputs`]): SpaceEx lets it follow any signal within the
+//!   invariant. A constant (derivative 0) is none.
 //! - **Invariants** and **guards** are conditions; a missing one is `true`.
-//! - **Assignments** are conjunctions of `x := e` or `x' == e`; a variable
-//!   no participant assigns keeps its value, and `x := x` is dropped.
+//! - **Assignments** are conjunctions of `x := e` or `x' == e`, and of
+//!   bounds `lo <= x' <= hi` (a nondeterministic reset,
+//!   [`SxEdge::ranges`]); a variable no participant assigns keeps its
+//!   value, and `x := x` is dropped.
 
 use super::component::{Body, SxDocument};
 use super::error::{SxError, SxErrorKind};
@@ -104,6 +106,12 @@ pub struct SxMode {
     pub flow: SxFlow,
     /// The most flow steps of one visit, if declared (a termination cause).
     pub dwell_budget: Option<u64>,
+    /// The variables no flow of the mode gives a derivative (SpaceEx's free
+    /// inputs there: any signal within the invariant), by index, ascending.
+    /// Their entry in an ODE flow is `0`: a run holds the value it has (its
+    /// start's, drawn in the initial set); reachability bounds them by the
+    /// invariant; the verifier is not given the flow as affine.
+    pub inputs: Vec<usize>,
 }
 
 /// How a mode evolves.
@@ -142,6 +150,11 @@ pub struct SxEdge {
     /// `x_i := e`, by variable index, ascending; the others keep their
     /// values.
     pub reset: Vec<(usize, Expr)>,
+    /// Nondeterministic assignments `lo <= x' <= hi` (`x' >= x - 1 &
+    /// x' <= x`): `x_i` takes any value in `[lo, hi]`, both read in the
+    /// state before the jump; by variable index, ascending, none also in
+    /// `reset`.
+    pub ranges: Vec<(usize, Expr, Expr)>,
     /// `asap` (or `urgent`) in the file.
     pub asap: bool,
     /// The file's priority, if any.
@@ -306,6 +319,7 @@ impl Binder<'_> {
         );
         let n = self.variables.len();
         let mut rates: Vec<Option<Expr>> = vec![None; n];
+        let mut inputs = Vec::new();
         let mut urgent = false;
         for p in &loc.flow {
             let piece = self.piece(p);
@@ -318,9 +332,16 @@ impl Binder<'_> {
                         let ExprKind::Primed(target) = &lhs.kind else {
                             return Err(not_an_ode(&piece, c.span));
                         };
-                        let j = self.target(p, target, lhs.span, "a derivative")?;
                         let value = rebind(rhs, &|n| self.bound(p.instance, n))
                             .map_err(|(s, k)| piece.error_in(0, s, k))?;
+                        // `c' == 0` for a constant (a param mapped to a
+                        // number, or one no bind gives a value) says what it is.
+                        if self.is_constant_param(p.instance, target)
+                            && super::expr::value(&value) == Some(0.0)
+                        {
+                            continue;
+                        }
+                        let j = self.target(p, target, lhs.span, "a derivative")?;
                         if rates[j].is_some() {
                             return Err(piece.error_in(
                                 0,
@@ -347,7 +368,10 @@ impl Binder<'_> {
                 match r {
                     Some(r) => out.push(r),
                     None if self.is_constant(j) => out.push(Expr::num(0.0)),
-                    None => return Err(self.no_rate(l, j)),
+                    None => {
+                        inputs.push(j);
+                        out.push(Expr::num(0.0));
+                    }
                 }
             }
             SxFlow::Ode(out)
@@ -357,38 +381,23 @@ impl Binder<'_> {
             invariant,
             flow,
             dwell_budget: None,
+            inputs,
         })
+    }
+
+    /// Whether param `n` of instance `inst` is a constant (mapped to a
+    /// number, or a constant param no bind gives a value).
+    fn is_constant_param(&self, inst: usize, n: &str) -> bool {
+        match self.cx.flat.instances[inst].scope.get(n) {
+            Some(Binding::Constant(_)) => true,
+            Some(Binding::Variable(i)) => self.cx.flat.variables[*i].constant,
+            _ => false,
+        }
     }
 
     fn is_constant(&self, j: usize) -> bool {
         let flat = self.var_map.iter().position(|m| *m == Some(j));
         flat.is_some_and(|i| self.cx.flat.variables[i].constant)
-    }
-
-    /// The error for system variable `j` without a derivative in location `l`.
-    fn no_rate(&self, l: usize, j: usize) -> SxError {
-        let loc = &self.cx.flat.locations[l];
-        let (offset, element) = loc
-            .flow
-            .first()
-            .map(|p| (p.text.file_offset(0), p.element.clone()))
-            .unwrap_or_else(|| {
-                let inst = &self.cx.flat.instances[0];
-                let offset = match &self.cx.doc.components[inst.component].body {
-                    Body::Base { locations, .. } => locations[loc.parts[0]].offset,
-                    Body::Network { .. } => 0,
-                };
-                (offset, format!("<location name={:?}>", loc.name))
-            });
-        SxErrorKind::Unsupported {
-            what: format!(
-                "no flow gives the derivative of `{v}` in location `{l}`; SpaceEx reads that as a \
-                 free input of any rate, which a simulation cannot choose (give it one, e.g. `{v}' == 0`)",
-                v = self.variables[j],
-                l = loc.name
-            ),
-        }
-        .at(self.cx.source, offset, element)
     }
 
     /// The system variable that `target` of piece `p` names, for `what`.
@@ -438,9 +447,63 @@ impl Binder<'_> {
                 .collect::<Result<_, _>>()?,
         );
         let mut reset: BTreeMap<usize, Expr> = BTreeMap::new();
+        let mut ranges: BTreeMap<usize, (Option<Expr>, Option<Expr>, usize, crate::expr::Span)> =
+            BTreeMap::new();
         for p in &t.assignment {
             let piece = self.piece(p);
-            for (a, at) in piece.assignments()? {
+            let (assignments, relations) = piece.assignments_and_relations()?;
+            for (rel, at) in relations {
+                for c in conjuncts(&rel) {
+                    let bad = |reason: String| {
+                        piece.error_in(at, c.span, SxErrorKind::Unsupported { what: reason })
+                    };
+                    let ExprKind::Compare(cmp, l, r) = &c.kind else {
+                        return Err(bad(format!(
+                            "`{c}` in an assignment: a nondeterministic reset is a conjunction \
+                             of bounds `x' >= lo`, `x' <= hi` (or `lo <= x' <= hi`)"
+                        )));
+                    };
+                    let (name, other, upper) = match (&l.kind, &r.kind) {
+                        (ExprKind::Primed(n), _) => (n, r, matches!(cmp, Cmp::Le | Cmp::Lt)),
+                        (_, ExprKind::Primed(n)) => (n, l, matches!(cmp, Cmp::Ge | Cmp::Gt)),
+                        _ => {
+                            return Err(bad(format!(
+                                "`{c}`: one side of a bound of a nondeterministic reset must be \
+                                 a primed variable alone"
+                            )));
+                        }
+                    };
+                    let mut primed = false;
+                    other.visit(&mut |x| primed |= matches!(x.kind, ExprKind::Primed(_)));
+                    if primed {
+                        return Err(bad(format!(
+                            "`{c}`: a bound of a nondeterministic reset reads the state before \
+                             the jump only"
+                        )));
+                    }
+                    let j = self.target(p, name, c.span.shifted(at), "an assignment")?;
+                    let value = rebind(other, &|n| self.bound(p.instance, n))
+                        .map_err(|(s, k)| piece.error_in(at, s, k))?;
+                    let slot = ranges
+                        .entry(j)
+                        .or_insert((None, None, p.text.file_offset(at), c.span));
+                    let both = matches!(cmp, Cmp::Eq);
+                    for (is_upper, side) in [(true, &mut slot.1), (false, &mut slot.0)] {
+                        if !(both || is_upper == upper) {
+                            continue;
+                        }
+                        if side.is_some() {
+                            return Err(bad(format!(
+                                "a second {} bound for `{}'` (write one)",
+                                if is_upper { "upper" } else { "lower" },
+                                self.variables[j]
+                            )));
+                        }
+                        *side = Some(value.clone());
+                    }
+                }
+            }
+            for (a, at) in assignments {
                 let j = self.target(p, &a.target, a.target_span.shifted(at), "an assignment")?;
                 let mut primed = None;
                 a.value.visit(&mut |x| {
@@ -477,6 +540,29 @@ impl Binder<'_> {
                 }
             }
         }
+        let mut range_rows = Vec::new();
+        for (j, (lo, hi, offset, _)) in ranges {
+            let (Some(lo), Some(hi)) = (lo, hi) else {
+                return Err(SxErrorKind::Unsupported {
+                    what: format!(
+                        "a nondeterministic reset of `{}` with a bound on one side only \
+                         (give both: `lo <= {0}' <= hi`)",
+                        self.variables[j]
+                    ),
+                }
+                .at(self.cx.source, offset, "<assignment>"));
+            };
+            if reset.contains_key(&j) {
+                return Err(SxErrorKind::Conflict {
+                    reason: format!(
+                        "`{}` is assigned and bounded by one transition",
+                        self.variables[j]
+                    ),
+                }
+                .at(self.cx.source, offset, "<assignment>"));
+            }
+            range_rows.push((j, lo, hi));
+        }
         let label = t.parts.iter().find_map(|&(i, k)| {
             let comp = &self.cx.doc.components[self.cx.flat.instances[i].component];
             match &comp.body {
@@ -493,6 +579,7 @@ impl Binder<'_> {
             target,
             guard,
             reset: reset.into_iter().collect(),
+            ranges: range_rows,
             asap: t.asap,
             priority: t.priority,
         })
