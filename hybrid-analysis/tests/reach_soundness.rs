@@ -376,3 +376,138 @@ fn the_random_systems_jump_and_grow() {
     );
     assert!(unstable * 3 >= cases && multi_mode * 2 >= cases);
 }
+
+/// The tank of `hybrid-automaton/tests/sx_community/`: in `fill`,
+/// `x' = -0.5 x + u` with `u` a free input in [0, 1] (no flow there); the
+/// jump to `drain` (`x' = -x`) when `x >= 1.5` resets `y` to any value in
+/// [0, 0.5].
+fn tank() -> (AffineModel, ReachOptions) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../hybrid-automaton/tests/sx_community");
+    let sx = hybrid_automaton::sx::SxModel::load(
+        &dir.join("tank.xml"),
+        Some(&dir.join("tank.cfg")),
+        None,
+    )
+    .unwrap();
+    let im = hybrid_analysis::reach::import::from_sx("tank.xml", &sx).unwrap();
+    (im.model, ReachOptions::new(4.0, 0.01).max_jumps(3))
+}
+
+/// A run of the tank with the input switched to `signal[k]` every 0.1 time
+/// units, the jump taken `delay` steps after the guard first holds (while
+/// it holds), and `y` reset to `0.5 * choice`: RK4 with the input held
+/// constant within each step, which is exact up to RK4's error.
+fn tank_run(
+    model: &AffineModel,
+    x0: f64,
+    signal: &[f64],
+    delay: usize,
+    choice: f64,
+) -> hybrid_analysis::reach::Trajectory {
+    use hybrid_analysis::reach::{EdgeId, SimEnd, SimJump, SimPoint, Trajectory};
+    let dt = 0.01;
+    let fill = model.mode_id("fill").unwrap();
+    let drain = model.mode_id("drain").unwrap();
+    let mut x = vec![x0, signal[0], 0.0];
+    let mut mode = fill;
+    let mut points = vec![SimPoint {
+        t: 0.0,
+        mode,
+        x: x.clone(),
+    }];
+    let mut jumps = Vec::new();
+    let mut waited = 0;
+    for k in 0..400 {
+        let t = k as f64 * dt;
+        if mode == fill {
+            x[1] = signal[(k / 10) % signal.len()];
+            if x[0] >= 1.5 {
+                if waited == delay {
+                    let before = x.clone();
+                    x[2] = 0.5 * choice;
+                    jumps.push(SimJump {
+                        edge: EdgeId(0),
+                        t,
+                        before: before.clone(),
+                        after: x.clone(),
+                    });
+                    points.push(SimPoint {
+                        t,
+                        mode: fill,
+                        x: before,
+                    });
+                    mode = drain;
+                    points.push(SimPoint {
+                        t,
+                        mode,
+                        x: x.clone(),
+                    });
+                }
+                waited += 1;
+            }
+        }
+        let f = |s: &[f64]| -> Vec<f64> {
+            if mode == fill {
+                vec![-0.5 * s[0] + s[1], 0.0, 1.0]
+            } else {
+                vec![-s[0], 0.0, 1.0]
+            }
+        };
+        let add = |a: &[f64], b: &[f64], h: f64| -> Vec<f64> {
+            a.iter().zip(b).map(|(p, q)| p + h * q).collect()
+        };
+        let k1 = f(&x);
+        let k2 = f(&add(&x, &k1, dt / 2.0));
+        let k3 = f(&add(&x, &k2, dt / 2.0));
+        let k4 = f(&add(&x, &k3, dt));
+        for i in 0..3 {
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        points.push(SimPoint {
+            t: t + dt,
+            mode,
+            x: x.clone(),
+        });
+    }
+    Trajectory {
+        points,
+        jumps,
+        end: SimEnd::Horizon,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// Free inputs and set-valued resets: runs under random input signals
+    /// (switching every 0.1) and random reset choices stay in the sets.
+    #[test]
+    fn free_inputs_and_set_valued_resets_stay_in_their_reachable_sets(
+        x0 in 0.0f64..1.0,
+        signal in proptest::collection::vec(0.0f64..1.0, 40),
+        delay in 0usize..30,
+        choice in 0.0f64..1.0,
+    ) {
+        let (model, opts) = tank();
+        let report = analyse(&model, &opts.counterexample_runs(0)).unwrap();
+        let run = tank_run(&model, x0, &signal, delay, choice);
+        if let Err(e) = check_run(&model, &report, &run) {
+            prop_assert!(false, "{e}");
+        }
+    }
+}
+
+#[test]
+fn a_run_with_an_input_outside_its_bounds_leaves_the_sets() {
+    // The check above can fail: an input of 3 (outside [0, 1]) drives x
+    // where no computed set is.
+    let (model, opts) = tank();
+    let report = analyse(&model, &opts.counterexample_runs(0)).unwrap();
+    let run = tank_run(&model, 0.0, &[3.0; 40], 1000, 0.0);
+    assert!(check_run(&model, &report, &run).is_err());
+    // And a reset choice outside [0, 0.5] is not among the computed jumps.
+    let run = tank_run(&model, 1.0, &[1.0; 40], 0, 3.0);
+    assert_eq!(run.jumps.len(), 1);
+    assert!(check_run(&model, &report, &run).is_err());
+}
