@@ -113,15 +113,20 @@ fn a_map_key_the_component_does_not_have() {
 }
 
 #[test]
-fn a_variable_mapped_to_a_number_or_a_label() {
-    let e = error(
-        &with_system(
-            "    <bind component=\"ball\" as=\"b\"><map key=\"x\">3</map><map key=\"g\">1</map></bind>\n",
-        ),
-        None,
+fn a_variable_mapped_to_a_number_is_that_constant_so_it_has_no_derivative() {
+    // SpaceEx accepts a variable mapped to a number (the param is fixed in
+    // the instance); a flow that changes it is then the error, at its place.
+    let text = with_system(
+        "    <bind component=\"ball\" as=\"b\"><map key=\"x\">3</map><map key=\"g\">1</map></bind>\n",
     );
+    let file = SxFile::parse("bad.xml", &text).unwrap();
+    file.flatten(None).unwrap();
+    let e = hybrid_automaton::sx::SxModel::import(&file, None, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("bad.xml:6:"), "{e}");
     assert!(
-        e.contains("variable `x` cannot be mapped to the number 3"),
+        e.contains("`x` is a constant and cannot have a derivative"),
         "{e}"
     );
 }

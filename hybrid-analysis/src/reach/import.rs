@@ -706,6 +706,34 @@ mod tests {
     }
 
     #[test]
+    fn polyhedral_initial_sets_get_their_exact_box_hull() {
+        let init = |text: &str| import(BALL, &format!("initially = \"{text}\"\n"));
+        let im = init("x + v <= 1 & x >= 0 & v >= 0").unwrap();
+        let s = &im.model.initial()[0];
+        assert_eq!((s.lo.clone(), s.hi.clone()), (vec![0.0, 0.0], vec![1.0, 1.0]));
+        // The polytope itself is kept as constraints.
+        assert_eq!(s.constraints.constraints.len(), 1);
+        // Thin: a triangle of side 5e-8, bounded outward, never inward.
+        let im = init("x + v <= 5e-8 & x >= 0 & v >= 0").unwrap();
+        let s = &im.model.initial()[0];
+        assert!(s.hi[0] >= 5e-8 && s.hi[0] <= 5e-8 * (1.0 + 1e-15), "{:?}", s.hi);
+        // A slanted strip: 3x - v in [0, 1], v in [0, 2]: x in [0, 1].
+        let im = init("3*x - v >= 0 & 3*x - v <= 1 & v >= 0 & v <= 2").unwrap();
+        let s = &im.model.initial()[0];
+        assert_eq!(s.lo, vec![0.0, 0.0]);
+        assert!(s.hi[0] >= 1.0 && s.hi[0] < 1.0 + 1e-15 && s.hi[1] == 2.0, "{:?}", s.hi);
+        // Third of 1: rounded outward from 1/3 (no double is exact).
+        let im = init("3*x + 3*v <= 1 & x >= 0 & v >= 0").unwrap();
+        assert!(im.model.initial()[0].hi[0] * 3.0 >= 1.0);
+        // Unbounded (x + v <= 1, x >= 0 leaves x above and v below
+        // open): still an error.
+        let e = init("x + v <= 1 & x >= 0").unwrap_err();
+        assert!(e.to_string().contains("`x` has no upper bound"), "{e}");
+        // Empty: no vertex, so no box (an error, not a made-up set).
+        assert!(init("x + v <= -1 & x >= 0 & v >= 0").is_err());
+    }
+
+    #[test]
     fn non_affine_and_unbounded_are_errors_that_say_where() {
         let bad = BALL.replace("v' == -9.81", "v' == -x*v");
         let e = import(&bad, "initially = \"1 <= x <= 2 & v == 0\"\n").unwrap_err();
