@@ -40,19 +40,31 @@ fn the_tank_loads_with_its_input_its_layout_and_its_options() {
     };
     assert_eq!(rates[0].to_string(), "-0.5 * x + u");
     // The empty <invariant></invariant> is true.
-    assert!(matches!(s.modes[drain].invariant.kind, ExprKind::Bool(true)));
+    assert!(matches!(
+        s.modes[drain].invariant.kind,
+        ExprKind::Bool(true)
+    ));
     // The nondeterministic reset 0 <= y' <= 0.5.
     let e = &s.edges[0];
     assert!(e.reset.is_empty());
     assert_eq!(e.ranges.len(), 1);
     assert_eq!(e.ranges[0].0, 2);
-    assert_eq!((e.ranges[0].1.to_string(), e.ranges[0].2.to_string()), ("0".into(), "0.5".into()));
+    assert_eq!(
+        (e.ranges[0].1.to_string(), e.ranges[0].2.to_string()),
+        ("0".into(), "0.5".into())
+    );
     // Two parenthesised regions with loc() terms, one per mode.
     let p = &m.problem;
     assert_eq!(p.initial.len(), 2);
     assert_eq!(p.initial[0].modes, [fill]);
     assert_eq!(p.initial[1].modes, [drain]);
-    assert_eq!(p.initial[0].bounds(3).unwrap(), (vec![0.0, f64::NEG_INFINITY, 0.0], vec![1.0, f64::INFINITY, 0.0]));
+    assert_eq!(
+        p.initial[0].bounds(3).unwrap(),
+        (
+            vec![0.0, f64::NEG_INFINITY, 0.0],
+            vec![1.0, f64::INFINITY, 0.0]
+        )
+    );
     // forbidden = "" is no forbidden set; tank1.y is y.
     assert!(p.forbidden.is_empty());
     assert_eq!(p.output_variables, [0, 2]);
@@ -68,14 +80,30 @@ fn the_tank_loads_with_its_input_its_layout_and_its_options() {
     );
     let notes = m.notes();
     assert_eq!(notes.len(), 2, "{notes:?}");
-    assert!(notes[0].starts_with("note: `u` has no flow in mode fill (a free input, bounded in [0, 1])"), "{}", notes[0]);
-    assert!(notes[1].contains("to_drain reset nondeterministically"), "{}", notes[1]);
+    assert!(
+        notes[0]
+            .starts_with("note: `u` has no flow in mode fill (a free input, bounded in [0, 1])"),
+        "{}",
+        notes[0]
+    );
+    assert!(
+        notes[1].contains("to_drain reset nondeterministically"),
+        "{}",
+        notes[1]
+    );
 }
 
 #[test]
 fn simulation_holds_the_input_and_draws_the_reset_in_its_bounds() {
     let m = tank();
-    let runs = simulate(&m, SimSettings { samples: 30, seed: 7 }).unwrap();
+    let runs = simulate(
+        &m,
+        SimSettings {
+            samples: 30,
+            seed: 7,
+        },
+    )
+    .unwrap();
     let drain = m.system.mode("drain").unwrap();
     let mut jumped = 0;
     let mut ys = Vec::new();
@@ -118,13 +146,21 @@ fn a_5000_term_linear_flow_loads() {
         panic!("an ODE")
     };
     let names = hybrid_automaton::expr::Names::new(&m.system.variables);
-    let a = hybrid_automaton::expr::Affine::of(&rates[0], &names, 2).unwrap().unwrap();
-    assert!((a.coeffs[0] + 0.25).abs() < 1e-12 && (a.coeffs[1] + 0.25).abs() < 1e-12, "{a:?}");
+    let a = hybrid_automaton::expr::Affine::of(&rates[0], &names, 2)
+        .unwrap()
+        .unwrap();
+    assert!(
+        (a.coeffs[0] + 0.25).abs() < 1e-12 && (a.coeffs[1] + 0.25).abs() < 1e-12,
+        "{a:?}"
+    );
     // Parentheses nested past the limit keep one clear error, placed.
     let deep = format!("{}x0{}", "(".repeat(300), ")".repeat(300));
     let bad = xml.replace(&sum.join(" + "), &deep);
     let e = import(&bad, "").unwrap_err();
-    assert!(e.starts_with("m.xml:6:") && e.contains("nested deeper than 200"), "{e}");
+    assert!(
+        e.starts_with("m.xml:6:") && e.contains("nested deeper than 200"),
+        "{e}"
+    );
 }
 
 const NET: &str = r#"<?xml version="1.0"?>
@@ -160,23 +196,48 @@ fn dotted_names_in_the_cfg_name_a_variable_of_a_bound_instance() {
     assert_eq!((lo, hi), (vec![2.0, 0.25], vec![2.0, 0.25]));
     assert_eq!(m.problem.forbidden.len(), 2);
     // The shifted range x - 1 <= x' <= x.
-    let e = m.system.edges.iter().find(|e| !e.ranges.is_empty()).unwrap();
+    let e = m
+        .system
+        .edges
+        .iter()
+        .find(|e| !e.ranges.is_empty())
+        .unwrap();
     assert_eq!(e.ranges[0].1.to_string(), "x - 1");
     // A dotted name of no instance, or no param, is an error at its place.
     let e = import(NET, "system = sys\ninitially = \"osc.nosuch.y == 0\"\n").unwrap_err();
-    assert!(e.starts_with("m.cfg:2:14: initially: ") && e.contains("no component instance `osc.nosuch`"), "{e}");
-    let e = import(NET, "system = sys\ninitially = \"x == 0 & osc.osci.z == 0\"\n").unwrap_err();
-    assert!(e.contains("m.cfg:2:23") && e.contains("has no param `z`"), "{e}");
+    assert!(
+        e.starts_with("m.cfg:2:14: initially: ")
+            && e.contains("no component instance `osc.nosuch`"),
+        "{e}"
+    );
+    let e = import(
+        NET,
+        "system = sys\ninitially = \"x == 0 & osc.osci.z == 0\"\n",
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("m.cfg:2:23") && e.contains("has no param `z`"),
+        "{e}"
+    );
 }
 
 #[test]
 fn nondeterministic_resets_need_two_bounds_on_the_primed_variable() {
     let one_side = NET.replace("x' &gt;= x - 1 &amp; x' &lt;= x", "x' &gt;= x - 1");
     let e = import(&one_side, "system = sys\n").unwrap_err();
-    assert!(e.starts_with("m.xml:9:") && e.contains("bound on one side only"), "{e}");
-    let unprimed = NET.replace("x' &gt;= x - 1 &amp; x' &lt;= x", "x &gt;= x' - 1 &amp; y' &lt;= x'");
+    assert!(
+        e.starts_with("m.xml:9:") && e.contains("bound on one side only"),
+        "{e}"
+    );
+    let unprimed = NET.replace(
+        "x' &gt;= x - 1 &amp; x' &lt;= x",
+        "x &gt;= x' - 1 &amp; y' &lt;= x'",
+    );
     let e = import(&unprimed, "system = sys\n").unwrap_err();
-    assert!(e.contains("m.xml:9:") && e.contains("a primed variable alone"), "{e}");
+    assert!(
+        e.contains("m.xml:9:") && e.contains("a primed variable alone"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -188,8 +249,14 @@ fn verify_and_the_cli_accept_free_inputs_and_ranges() {
     assert_ne!(e.reset_kind, hybrid_automaton::automaton::ResetKind::Affine);
     // Exporting keeps the input without flow and the range.
     let xml = m.system.to_sx_xml().unwrap();
-    assert!(xml.contains("<flow>x&apos; == -0.5 * x + u &amp; y&apos; == 1</flow>"), "{xml}");
-    assert!(xml.contains("y&apos; &gt;= 0 &amp; y&apos; &lt;= 0.5"), "{xml}");
+    assert!(
+        xml.contains("<flow>x&apos; == -0.5 * x + u &amp; y&apos; == 1</flow>"),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("y&apos; &gt;= 0 &amp; y&apos; &lt;= 0.5"),
+        "{xml}"
+    );
     let file = SxFile::parse("rt.xml", &xml).unwrap();
     let back = SxModel::import(&file, None, None).unwrap();
     assert_eq!(back.system.modes[0].inputs, [1]);

@@ -194,7 +194,11 @@ impl Reader<'_> {
 
 /// The bounds of the free inputs of mode `mode` ([`SxModel::input_bounds`]),
 /// each finite, else an error naming the input.
-fn input_bounds(file: &str, sx: &SxModel, mode: usize) -> Result<Vec<(usize, f64, f64)>, ImportError> {
+fn input_bounds(
+    file: &str,
+    sx: &SxModel,
+    mode: usize,
+) -> Result<Vec<(usize, f64, f64)>, ImportError> {
     let bounds = sx.input_bounds(mode);
     for &(u, lo, hi) in &bounds {
         for (v, side) in [(lo, "lower"), (hi, "upper")] {
@@ -360,7 +364,11 @@ fn polytope_box(
             .iter()
             .map(|&r| {
                 let mut row = h[r].0.clone();
-                row.push(if homogeneous { zero.clone() } else { h[r].1.clone() });
+                row.push(if homogeneous {
+                    zero.clone()
+                } else {
+                    h[r].1.clone()
+                });
                 row
             })
             .collect();
@@ -405,9 +413,8 @@ fn polytope_box(
             Some((0..n).map(|r| a[r][n].clone()).collect())
         }
     };
-    let dot = |a: &[Rational], x: &[Rational]| {
-        a.iter().zip(x).fold(zero.clone(), |s, (p, v)| s + p * v)
-    };
+    let dot =
+        |a: &[Rational], x: &[Rational]| a.iter().zip(x).fold(zero.clone(), |s, (p, v)| s + p * v);
     // Bounded: no recession direction along a line of n - 1 tight rows.
     if n > 1 {
         let pairs = subsets(n - 1);
@@ -443,8 +450,14 @@ fn polytope_box(
         best = Some(match best {
             None => (x.clone(), x),
             Some((l, u)) => (
-                l.into_iter().zip(&x).map(|(a, b)| if *b < a { b.clone() } else { a }).collect(),
-                u.into_iter().zip(&x).map(|(a, b)| if *b > a { b.clone() } else { a }).collect(),
+                l.into_iter()
+                    .zip(&x)
+                    .map(|(a, b)| if *b < a { b.clone() } else { a })
+                    .collect(),
+                u.into_iter()
+                    .zip(&x)
+                    .map(|(a, b)| if *b > a { b.clone() } else { a })
+                    .collect(),
             ),
         });
     }
@@ -710,18 +723,29 @@ mod tests {
         let init = |text: &str| import(BALL, &format!("initially = \"{text}\"\n"));
         let im = init("x + v <= 1 & x >= 0 & v >= 0").unwrap();
         let s = &im.model.initial()[0];
-        assert_eq!((s.lo.clone(), s.hi.clone()), (vec![0.0, 0.0], vec![1.0, 1.0]));
+        assert_eq!(
+            (s.lo.clone(), s.hi.clone()),
+            (vec![0.0, 0.0], vec![1.0, 1.0])
+        );
         // The polytope itself is kept as constraints.
         assert_eq!(s.constraints.constraints.len(), 1);
         // Thin: a triangle of side 5e-8, bounded outward, never inward.
         let im = init("x + v <= 5e-8 & x >= 0 & v >= 0").unwrap();
         let s = &im.model.initial()[0];
-        assert!(s.hi[0] >= 5e-8 && s.hi[0] <= 5e-8 * (1.0 + 1e-15), "{:?}", s.hi);
+        assert!(
+            s.hi[0] >= 5e-8 && s.hi[0] <= 5e-8 * (1.0 + 1e-15),
+            "{:?}",
+            s.hi
+        );
         // A slanted strip: 3x - v in [0, 1], v in [0, 2]: x in [0, 1].
         let im = init("3*x - v >= 0 & 3*x - v <= 1 & v >= 0 & v <= 2").unwrap();
         let s = &im.model.initial()[0];
         assert_eq!(s.lo, vec![0.0, 0.0]);
-        assert!(s.hi[0] >= 1.0 && s.hi[0] < 1.0 + 1e-15 && s.hi[1] == 2.0, "{:?}", s.hi);
+        assert!(
+            s.hi[0] >= 1.0 && s.hi[0] < 1.0 + 1e-15 && s.hi[1] == 2.0,
+            "{:?}",
+            s.hi
+        );
         // Third of 1: rounded outward from 1/3 (no double is exact).
         let im = init("3*x + 3*v <= 1 & x >= 0 & v >= 0").unwrap();
         assert!(im.model.initial()[0].hi[0] * 3.0 >= 1.0);

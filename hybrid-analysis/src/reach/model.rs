@@ -486,10 +486,7 @@ impl AffineModel {
                 if let Some(i) = (0..n).find(|&i| lo[i] > hi[i]) {
                     return Err(ModelError::NonFinite {
                         place,
-                        what: format!(
-                            "reset choice of {} (lower above upper)",
-                            self.variables[i]
-                        ),
+                        what: format!("reset choice of {} (lower above upper)", self.variables[i]),
                     });
                 }
             }

@@ -179,7 +179,10 @@ fn long_flat_sums_have_no_depth_limit_and_keep_their_value() {
         let v = ((k % 7) + 1) as f64 * x[k % 3];
         want += if minus { -v } else { v };
     }
-    let text = text.replace("x0", "x").replace("x1", "y").replace("x2", "z");
+    let text = text
+        .replace("x0", "x")
+        .replace("x1", "y")
+        .replace("x2", "z");
     let e = Expr::parse(&text).unwrap();
     assert!(e.depth() < 30, "depth {}", e.depth());
     assert!((eval(&text, &x) - want).abs() < 1e-9 * want.abs().max(1.0));

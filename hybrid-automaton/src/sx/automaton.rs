@@ -421,9 +421,11 @@ impl SxSystem {
             .reset
             .iter()
             .map(|(i, v)| format!("{} := {v}", self.variables[*i]))
-            .chain(e.ranges.iter().map(|(i, lo, hi)| {
-                format!("{} := any in [{lo}, {hi}]", self.variables[*i])
-            }))
+            .chain(
+                e.ranges
+                    .iter()
+                    .map(|(i, lo, hi)| format!("{} := any in [{lo}, {hi}]", self.variables[*i])),
+            )
             .collect::<Vec<_>>()
             .join(", ");
         let bad = |err: crate::expr::CompileError| BuildError::BadOde {
@@ -444,7 +446,11 @@ impl SxSystem {
                 .ranges
                 .iter()
                 .map(|(i, lo, hi)| {
-                    Ok((*i, Program::compile(lo, names)?, Program::compile(hi, names)?))
+                    Ok((
+                        *i,
+                        Program::compile(lo, names)?,
+                        Program::compile(hi, names)?,
+                    ))
                 })
                 .collect::<Result<_, crate::expr::CompileError>>()
                 .map_err(bad)?;
@@ -476,7 +482,8 @@ impl SxSystem {
                     }
                     for (i, lo, hi) in &ranges {
                         let (a, b) = (lo.eval(&before), hi.eval(&before));
-                        let k = draws.fetch_add(0x9E37_79B9_7F4A_7C15, std::sync::atomic::Ordering::Relaxed);
+                        let k = draws
+                            .fetch_add(0x9E37_79B9_7F4A_7C15, std::sync::atomic::Ordering::Relaxed);
                         let u = super::simulate::unit_draw(k);
                         x[*i] = if a < b { a + (b - a) * u } else { a };
                     }

@@ -136,9 +136,8 @@ impl SxModel {
         let mut output_variables = Vec::new();
         if let Some(c) = cfg {
             for dotted in &c.output_variables {
-                let name = &problem::resolve_dotted(&flat, dotted).map_err(|reason| {
-                    c.error("output-variables", SxErrorKind::Cfg { reason })
-                })?;
+                let name = &problem::resolve_dotted(&flat, dotted)
+                    .map_err(|reason| c.error("output-variables", SxErrorKind::Cfg { reason }))?;
                 let i = system.variable(name).ok_or_else(|| {
                     c.error(
                         "output-variables",

@@ -255,7 +255,9 @@ pub(crate) fn resolve_dotted(flat: &FlatSystem, name: &str) -> Result<String, St
         Some(Binding::Variable(v)) => Ok(flat.variables[*v].name.clone()),
         Some(Binding::Constant(c)) => Ok(format!("({c:?})")),
         Some(Binding::Label(_)) => Err(format!("`{name}` is a label, not a variable")),
-        None => Err(format!("`{name}`: instance `{path}` has no param `{param}`")),
+        None => Err(format!(
+            "`{name}`: instance `{path}` has no param `{param}`"
+        )),
     }
 }
 
@@ -298,7 +300,11 @@ fn undot(
         }
         let name = &s[start..i];
         let in_loc = s[..start].trim_end().ends_with('(')
-            && s[..start].trim_end().trim_end_matches('(').trim_end().ends_with("loc");
+            && s[..start]
+                .trim_end()
+                .trim_end_matches('(')
+                .trim_end()
+                .ends_with("loc");
         if !name.contains('.') || in_loc {
             continue;
         }
@@ -577,8 +583,16 @@ impl super::SxModel {
             .map(|&i| {
                 let l = if lo[i].is_finite() { lo[i] } else { init_lo[i] };
                 let h = if hi[i].is_finite() { hi[i] } else { init_hi[i] };
-                let l = if l.is_finite() { l + 0.0 } else { f64::NEG_INFINITY };
-                let h = if h.is_finite() { h + 0.0 } else { f64::INFINITY };
+                let l = if l.is_finite() {
+                    l + 0.0
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let h = if h.is_finite() {
+                    h + 0.0
+                } else {
+                    f64::INFINITY
+                };
                 (i, l, h)
             })
             .collect()

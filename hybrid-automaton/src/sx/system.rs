@@ -484,9 +484,10 @@ impl Binder<'_> {
                     let j = self.target(p, name, c.span.shifted(at), "an assignment")?;
                     let value = rebind(other, &|n| self.bound(p.instance, n))
                         .map_err(|(s, k)| piece.error_in(at, s, k))?;
-                    let slot = ranges
-                        .entry(j)
-                        .or_insert((None, None, p.text.file_offset(at), c.span));
+                    let slot =
+                        ranges
+                            .entry(j)
+                            .or_insert((None, None, p.text.file_offset(at), c.span));
                     let both = matches!(cmp, Cmp::Eq);
                     for (is_upper, side) in [(true, &mut slot.1), (false, &mut slot.0)] {
                         if !(both || is_upper == upper) {
