@@ -69,6 +69,9 @@ pub enum Status {
     /// `run` stopped before a terminal mode (a budget, or any other
     /// termination cause that is not q5 or q6).
     Stopped,
+    /// `reach`: safe only up to a bound of the analysis's own (the jump
+    /// bound, the segment cap, a default horizon), which it names.
+    ReachBounded,
 }
 
 /// What a command prints and how it ended.

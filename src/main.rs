@@ -24,6 +24,8 @@ Exit codes:
   4  run: stopped before a terminal mode (a step or jump budget)
   5  verify: no check fails, but some check is unverified (its reason is printed);
      reach: unknown (the over-approximation meets the forbidden set, no run found)
+  6  reach: safe-bounded (safe only up to a bound of the analysis's own, named:
+     the jump bound, the segment cap, or the default horizon)
 (campaign --replay exits as run does)";
 
 /// Kinematic-free control of a deformable manipulator, as a hybrid
@@ -227,17 +229,22 @@ enum Command {
     /// model file).
     ///
     /// Computes a sound over-approximation of the states reachable from
-    /// the initial set up to the horizon and the jump bound (zonotope
-    /// flowpipes with every discretisation and rounding error bounded) and
-    /// checks it against the forbidden set: `safe` (the over-approximation
-    /// never meets it), `unsafe` (a simulated run enters it, re-checked at
-    /// half the step) or `unknown`. Prints the verdict, the bounds of each
-    /// variable over the horizon and the time intervals in which each mode
-    /// may be active; writes reach.svg (the flowpipe projected onto the
-    /// output variables, simulated runs on top) and reach.json to DIR.
+    /// the initial set up to the horizon (zonotope flowpipes with every
+    /// discretisation and rounding error bounded; a set after a jump inside
+    /// one explored before is not explored again) and checks it against
+    /// the forbidden set, strict constraints as written: `safe` (the
+    /// over-approximation never meets it), `safe-bounded` (the same, but
+    /// only up to a bound of the tool's own: the jump bound, the segment
+    /// cap, or the default horizon when none was given, each named),
+    /// `unsafe` (a simulated run enters it, re-checked at half the step,
+    /// its entry state re-checked exactly) or `unknown`. Prints the
+    /// verdict, the bounds of each variable over the horizon and the time
+    /// intervals in which each mode may be active; writes reach.svg (the
+    /// flowpipe projected onto the output variables, simulated runs on
+    /// top) and reach.json to DIR.
     ///
-    /// Exit codes: 0 safe (or no forbidden set), 1 unsafe, 5 unknown, 2 bad
-    /// input.
+    /// Exit codes: 0 safe (or no forbidden set), 1 unsafe, 5 unknown, 6
+    /// safe-bounded, 2 bad input.
     #[command(after_help = EXIT_CODES)]
     Reach {
         /// The model: a SpaceEx XML file or a model file (.toml).
@@ -246,14 +253,16 @@ enum Command {
         /// sampling-time, iter-max, output-variables.
         #[arg(long, value_name = "FILE.cfg")]
         cfg: Option<PathBuf>,
-        /// Time horizon [default: the .cfg's time-horizon, else 10].
+        /// Time horizon [default: the .cfg's time-horizon, else 10, a bound
+        /// of the tool's].
         #[arg(long, value_name = "T")]
         horizon: Option<f64>,
         /// Time step of the flowpipe [default: the .cfg's sampling-time,
         /// else a thousandth of the horizon].
         #[arg(long, value_name = "DT")]
         step: Option<f64>,
-        /// Most jumps along a run [default: the .cfg's iter-max, else 20].
+        /// Most jumps along a run [default: the .cfg's iter-max, else none
+        /// (iter-max = -1 is none)].
         #[arg(long, value_name = "N")]
         jumps: Option<usize>,
         /// Variables of the figure: two (a phase plane) or one (over time)
@@ -588,6 +597,7 @@ fn main() -> ExitCode {
                 Status::VerifyUnverified => 5,
                 Status::Infeasible => 3,
                 Status::Stopped => 4,
+                Status::ReachBounded => 6,
             })
         }
         Err(e) => {

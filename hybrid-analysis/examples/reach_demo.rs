@@ -62,7 +62,7 @@ fn main() {
             s.mode,
             &x0,
             &simulate::center_inputs(&model),
-            simulate::SimOptions::new(opts.step / 4.0, opts.horizon, opts.max_jumps),
+            simulate::SimOptions::new(opts.step / 4.0, opts.horizon, opts.simulation_jumps()),
         );
         let n = model.dim();
         let mut lo = vec![f64::INFINITY; n];

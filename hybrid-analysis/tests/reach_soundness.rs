@@ -224,7 +224,7 @@ fn runs_of(
             }
             for policy in [JumpPolicy::Eager, JumpPolicy::Lazy] {
                 let so =
-                    SimOptions::new(opts.step / 8.0, opts.horizon, opts.max_jumps).policy(policy);
+                    SimOptions::new(opts.step / 8.0, opts.horizon, opts.simulation_jumps()).policy(policy);
                 out.push(simulate(model, s.mode, &x0, &inputs, so));
             }
         }

@@ -1,17 +1,20 @@
 //! Verdicts on models whose answer is known: `safe` where the sound
-//! over-approximation stays away from the forbidden set, `unsafe` with a
+//! over-approximation stays away from the forbidden set (`safe-bounded`
+//! where the jump bound cut the analysis short), `unsafe` with a
 //! re-checked run that enters it, `unknown` where only the
 //! over-approximation touches it, and never `safe` from a flowpipe whose
 //! error bound was lost.
 
 use hybrid_analysis::reach::{
-    AffineFlow, AffineModel, LpUse, ModeId, Polytope, ReachOptions, Verdict, analyse, benchmarks,
+    AffineFlow, AffineModel, AnalysisBound, LpUse, ModeId, Polytope, ReachOptions, Verdict,
+    analyse, benchmarks,
 };
 
 fn ball_with(forbidden: Polytope) -> AffineModel {
     benchmarks::bouncing_ball().with_forbidden(vec![hybrid_analysis::reach::ForbiddenSet {
         mode: None,
         set: forbidden,
+        strict: Vec::new(),
     }])
 }
 
@@ -19,11 +22,19 @@ fn ball_options() -> ReachOptions {
     ReachOptions::new(40.0, 0.1).max_jumps(5)
 }
 
+/// The ball bounces more than 5 times in 40 s: with 5 jumps the analysis
+/// is cut short by its jump bound, and says so.
+fn bounded_by_5_jumps() -> Verdict {
+    Verdict::SafeBounded {
+        bounds: vec![AnalysisBound::Jumps { max: 5 }],
+    }
+}
+
 #[test]
 fn bouncing_ball_is_safe_and_its_bounds_contain_the_closed_form() {
     let model = benchmarks::bouncing_ball();
     let r = analyse(&model, &ball_options()).unwrap();
-    assert_eq!(r.verdict, Verdict::Safe);
+    assert_eq!(r.verdict, bounded_by_5_jumps());
     // Exact extremes: x in [0, 10.2]; the fastest fall from 10.2 hits the
     // ground at v = -sqrt(2 * 10.2) and bounces to 0.75 of it.
     let v_impact = (2.0f64 * 10.2).sqrt();
@@ -101,7 +112,7 @@ fn a_forbidden_set_touched_only_by_the_over_approximation_is_unknown() {
     assert!(r.hits.iter().all(|h| h.t_lo < 0.2), "{:?}", r.hits);
     // With a smaller step the over-approximation no longer meets it.
     let fine = analyse(&model, &ReachOptions::new(40.0, 0.01).max_jumps(5)).unwrap();
-    assert_eq!(fine.verdict, Verdict::Safe);
+    assert_eq!(fine.verdict, bounded_by_5_jumps());
 }
 
 #[test]
@@ -169,7 +180,7 @@ fn every_lp_setting_gives_the_same_verdicts() {
             analyse(&benchmarks::bouncing_ball(), &opts)
                 .unwrap()
                 .verdict,
-            Verdict::Safe
+            bounded_by_5_jumps()
         );
         let touched = ball_with(Polytope::everything().var_ge(2, 0, 10.2005));
         assert_eq!(analyse(&touched, &opts).unwrap().verdict.name(), "unknown");

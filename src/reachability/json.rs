@@ -13,7 +13,9 @@ fn named(model: &AffineModel, x: &[f64]) -> Value {
 }
 
 /// `{"verdict", "sets", "jumps", "time_s", "bounds", "modes", ...}`: the
-/// verdict (`safe`, `unsafe`, `unknown`, `not_checked`), the counts, the
+/// verdict (`safe`, `safe-bounded`, `unsafe`, `unknown`, `not_checked`),
+/// the bounds of the analysis's own that cut it short (`stopped_by`), the
+/// counts, the
 /// per-variable bounds `[lo, hi]` over the horizon, per mode the time
 /// intervals in which it may be active, the jumps after clustering, and
 /// the counterexample or the reason.
@@ -49,6 +51,7 @@ pub fn report_json(
                     "lo": named(model, &j.pre_lo),
                     "hi": named(model, &j.pre_hi),
                 },
+                "contained": j.contained_in.is_some(),
             })
         })
         .collect();
@@ -62,8 +65,12 @@ pub fn report_json(
         "time_s": r.time_s,
         "horizon": opts.horizon,
         "step": opts.step,
+        "default_horizon": opts.default_horizon,
         "max_jumps": opts.max_jumps,
         "jump_bound_reached": r.jump_bound_reached,
+        "stopped_by": r.stopped_by.iter().map(|b| b.to_string()).collect::<Vec<_>>(),
+        "contained": r.contained,
+        "boundary_only": r.boundary_only,
         "incomplete": r.incomplete,
         "bounds": bounds,
         "modes": modes,

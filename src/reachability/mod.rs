@@ -5,7 +5,8 @@
 //!
 //! Settings come from the command line, else from the `.cfg`
 //! (`time-horizon`, `sampling-time`, `iter-max`, `output-variables`), else
-//! the defaults: horizon 10, step a thousandth of the horizon, 20 jumps.
+//! the defaults: horizon 10 (the tool's, so a verdict it bounds is
+//! `safe-bounded`), step a thousandth of the horizon, no jump bound.
 
 mod figure;
 mod json;
@@ -31,10 +32,10 @@ pub const REACH_JSON: &str = "reach.json";
 /// File name of the affine model as analysed (after import), in JSON.
 pub const MODEL_JSON: &str = "affine-model.json";
 
-/// Default horizon when neither the command line nor the file gives one.
+/// Default horizon when neither the command line nor the file gives one
+/// (a bound of the tool's: a flowpipe that reaches it makes a `safe`
+/// verdict `safe-bounded`).
 pub const DEFAULT_HORIZON: f64 = 10.0;
-/// Default jump bound.
-pub const DEFAULT_JUMPS: usize = 20;
 /// Simulated runs drawn on the figure.
 pub const FIGURE_RUNS: usize = 12;
 
@@ -49,7 +50,7 @@ pub struct ReachArgs {
     pub horizon: Option<f64>,
     /// Time step.
     pub step: Option<f64>,
-    /// Jump bound.
+    /// Jump bound (`None`: the file's `iter-max`, else none).
     pub jumps: Option<usize>,
     /// The two variables of the figure (one: plotted over time).
     pub vars: Vec<String>,
@@ -96,18 +97,21 @@ fn positive(name: &str, v: f64) -> Result<f64, AppError> {
 }
 
 /// The analysis settings: the command line over the file over the defaults.
+/// A horizon from either is the question's; the default is the tool's. The
+/// jump bound is the command line's or the file's `iter-max`, else none.
 pub fn options(args: &ReachArgs, imported: &Imported) -> Result<ReachOptions, AppError> {
-    let horizon = match args.horizon {
-        Some(h) => positive("horizon", h)?,
-        None => imported.horizon.unwrap_or(DEFAULT_HORIZON),
+    let (horizon, default_horizon) = match args.horizon.or(imported.horizon) {
+        Some(h) if args.horizon.is_some() => (positive("horizon", h)?, false),
+        Some(h) => (h, false),
+        None => (DEFAULT_HORIZON, true),
     };
     let step = match args.step {
         Some(s) => positive("step", s)?,
         None => imported.step.unwrap_or(horizon / 1000.0),
     };
-    let jumps = args.jumps.or(imported.max_jumps).unwrap_or(DEFAULT_JUMPS);
     Ok(ReachOptions::new(horizon, step)
-        .max_jumps(jumps)
+        .default_horizon(default_horizon)
+        .jump_bound(args.jumps.or(imported.max_jumps))
         .lp(args.lp))
 }
 
@@ -147,8 +151,8 @@ pub fn figure_vars(args: &ReachArgs, imported: &Imported) -> Result<Vec<usize>, 
 /// set, eager, with the inputs at their centers.
 pub fn sample_runs(model: &AffineModel, opts: &ReachOptions, count: usize) -> Vec<Trajectory> {
     let inputs = simulate::center_inputs(model);
-    let so =
-        SimOptions::new(opts.step / 4.0, opts.horizon, opts.max_jumps).policy(JumpPolicy::Eager);
+    let so = SimOptions::new(opts.step / 4.0, opts.horizon, opts.simulation_jumps())
+        .policy(JumpPolicy::Eager);
     let mut out = Vec::new();
     for s in model.initial() {
         let n = s.lo.len();
@@ -179,8 +183,8 @@ pub fn sample_runs(model: &AffineModel, opts: &ReachOptions, count: usize) -> Ve
 }
 
 /// `reach`: load, analyse, write the figure and the JSON report, print.
-/// Exit status: safe 0, unsafe 1, unknown 5 (also without a forbidden set
-/// the bounds are printed and the status is 0).
+/// Exit status: safe 0, unsafe 1, unknown 5, safe-bounded 6 (also without
+/// a forbidden set the bounds are printed and the status is 0).
 pub fn reach(args: &ReachArgs) -> Result<Outcome, AppError> {
     let imported = load(&args.model, args.cfg.as_deref())?;
     let opts = options(args, &imported)?;
@@ -194,7 +198,7 @@ pub fn reach(args: &ReachArgs) -> Result<Outcome, AppError> {
             cex.mode,
             &cex.x0,
             &cex.inputs,
-            SimOptions::new(cex.dt, opts.horizon, opts.max_jumps)
+            SimOptions::new(cex.dt, opts.horizon, opts.simulation_jumps())
                 .policy(cex.policy)
                 .stop_at_forbidden(true),
         )),
@@ -238,6 +242,7 @@ pub fn status(v: &Verdict) -> Status {
     match v {
         Verdict::Unsafe(_) => Status::VerifyFailed,
         Verdict::Unknown { .. } => Status::VerifyUnverified,
+        Verdict::SafeBounded { .. } => Status::ReachBounded,
         _ => Status::Ok,
     }
 }
@@ -254,12 +259,20 @@ pub fn summary(model: &AffineModel, r: &ReachReport, opts: &ReachOptions, dir: &
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{}: {} (horizon {}, step {}, at most {} jumps)",
+        "{}: {} (horizon {}{}, step {}, {})",
         model.name(),
         r.verdict.name(),
         opts.horizon,
+        if opts.default_horizon {
+            " by default"
+        } else {
+            ""
+        },
         opts.step,
-        opts.max_jumps
+        match opts.max_jumps {
+            Some(n) => format!("at most {n} jumps"),
+            None => "no jump bound".to_string(),
+        }
     );
     match &r.verdict {
         Verdict::Unsafe(c) => {
@@ -274,11 +287,12 @@ pub fn summary(model: &AffineModel, r: &ReachReport, opts: &ReachOptions, dir: &
                 .zip(&c.x0)
                 .map(|(v, x)| format!("{v} = {x}"))
                 .collect();
+            // Every digit: the state printed is the one re-checked exactly.
             let at: Vec<String> = model
                 .variables()
                 .iter()
                 .zip(&c.entry.x)
-                .map(|(v, x)| format!("{v} = {x:.6}"))
+                .map(|(v, x)| format!("{v} = {x}"))
                 .collect();
             let _ = writeln!(
                 s,
@@ -297,15 +311,25 @@ pub fn summary(model: &AffineModel, r: &ReachReport, opts: &ReachOptions, dir: &
         Verdict::Unknown { reason } => {
             let _ = writeln!(s, "why: {reason}");
         }
+        Verdict::SafeBounded { bounds } => {
+            for b in bounds {
+                let _ = writeln!(s, "bounded by the {b}");
+            }
+        }
         _ => {}
     }
     let _ = writeln!(
         s,
-        "{} sets in {} flowpipes, {} jumps (from {} guard steps, clustered){}{}, {:.3} s",
+        "{} sets in {} flowpipes, {} jumps (from {} guard steps, clustered){}{}{}, {:.3} s",
         r.segments.len(),
         r.flowpipes.len(),
         r.jumps.len(),
         r.guard_steps,
+        if r.contained > 0 {
+            format!(", {} of them inside sets explored before", r.contained)
+        } else {
+            String::new()
+        },
         if r.jump_bound_reached {
             ", jump bound reached"
         } else {

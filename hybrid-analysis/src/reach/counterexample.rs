@@ -9,9 +9,13 @@
 //! initial set that leads to such a segment; then seeded random points.
 //! Each start is run eagerly and lazily (RK4 at a quarter of the analysis
 //! step), and a run that enters the forbidden set is run again at half that
-//! step from the same start: only a run confirmed this way is reported.
+//! step from the same start: only a run confirmed this way is reported, and
+//! only if its entry state lies in the forbidden polytope as written
+//! (strict constraints strictly) and in its mode's invariant, re-checked in
+//! exact rational arithmetic on the state's and the model's doubles.
 
 use super::engine::{ReachOptions, initial_zonotope};
+use super::intersect::exact;
 use super::lp;
 use super::model::{AffineModel, Halfspace};
 use super::report::{Counterexample, ReachReport};
@@ -31,6 +35,30 @@ fn inside_initial(model: &AffineModel, index: usize, x: &[f64]) -> bool {
         .all(|(v, (l, h))| v >= l && v <= h)
         && s.constraints.contains(x, 0.0)
         && model.mode(s.mode).invariant.contains(x, 0.0)
+}
+
+/// Whether `x` lies in forbidden polytope `index` and in the invariant of
+/// `mode`, in exact rational arithmetic (strict constraints strictly).
+pub(crate) fn forbidden_exactly(
+    model: &AffineModel,
+    index: usize,
+    mode: super::model::ModeId,
+    x: &[f64],
+) -> bool {
+    let f = &model.forbidden()[index];
+    f.mode.is_none_or(|m| m == mode)
+        && f
+            .set
+            .constraints
+            .iter()
+            .enumerate()
+            .all(|(i, h)| exact::satisfies(h, x, f.is_strict(i)))
+        && model
+            .mode(mode)
+            .invariant
+            .constraints
+            .iter()
+            .all(|h| exact::satisfies(h, x, false))
 }
 
 /// The initial set at the root of segment `seg`'s flowpipe.
@@ -176,7 +204,7 @@ pub fn search(
                 return (None, tried);
             }
             tried += 1;
-            let so = SimOptions::new(dt, opts.horizon, opts.max_jumps)
+            let so = SimOptions::new(dt, opts.horizon, opts.simulation_jumps())
                 .policy(policy)
                 .stop_at_forbidden(true);
             let run = simulate(model, mode, &start.x0, &inputs, so);
@@ -198,9 +226,30 @@ pub fn search(
                 .last()
                 .cloned()
                 .expect("a run has its initial state");
-            if !model.is_forbidden(index, entry.mode, &entry.x) {
-                continue;
-            }
+            let (entry, mut jumps) = if forbidden_exactly(model, index, entry.mode, &entry.x) {
+                (entry, run.jumps)
+            } else {
+                // The first state inside as evaluated may fail exactly (a
+                // boundary, or a state within the run's tolerance outside
+                // the invariant): look further along the same run for one
+                // that holds exactly.
+                let full = simulate(
+                    model,
+                    mode,
+                    &start.x0,
+                    &inputs,
+                    so.stop_at_forbidden(false),
+                );
+                let Some(p) = full
+                    .points
+                    .iter()
+                    .find(|p| p.t >= entry.t && forbidden_exactly(model, index, p.mode, &p.x))
+                else {
+                    continue;
+                };
+                (p.clone(), full.jumps)
+            };
+            jumps.retain(|j| j.t <= entry.t);
             let recheck_t = again.points.last().map_or(f64::NAN, |p| p.t);
             return (
                 Some(Counterexample {
@@ -210,7 +259,7 @@ pub fn search(
                     policy,
                     forbidden: index,
                     entry,
-                    jumps: run.jumps,
+                    jumps,
                     dt,
                     recheck_t,
                 }),

@@ -10,17 +10,22 @@
 //! consecutive segments with a non-empty guard set are clustered into one
 //! box (their template hull in the axis directions, from rigorous support
 //! bounds), the reset maps the box to a zonotope, and that zonotope enters
-//! the waiting list with the run's time interval. Forbidden polytopes are
-//! tested against every segment; the verdict is `safe` only when every test
-//! proved emptiness, no flowpipe lost its error bound and no cap cut the
-//! analysis short.
+//! the waiting list with the run's time interval, unless an entry set
+//! explored before (same mode, entered no later, no more jumps before it)
+//! contains it (exact box comparisons, see [`EntryShape`]). Forbidden
+//! polytopes are tested against every segment; the verdict is `safe` only
+//! when every test proved emptiness (a strict constraint's boundary
+//! excluded exactly), no flowpipe lost its error bound and no bound of the
+//! analysis's own (the jump bound, the segment cap, a default horizon)
+//! cut it short; with such a bound it is `safe-bounded`, naming it.
 
 use super::counterexample;
 use super::flowpipe::{Discretisation, Propagation, to_matrix};
-use super::intersect::{Cut, Exactness};
-use super::model::{AffineModel, AffineReset, EdgeId, Halfspace, ModeId};
+use super::intersect::{Cut, Exactness, exact};
+use super::model::{AffineModel, AffineReset, EdgeId, ForbiddenSet, Halfspace, ModeId};
 use super::report::{
-    FlowpipeEnd, FlowpipeRecord, Hit, JumpRecord, ReachReport, Segment, VariableBounds, Verdict,
+    AnalysisBound, EntrySet, FlowpipeEnd, FlowpipeRecord, Hit, JumpRecord, ReachReport, Segment,
+    VariableBounds, Verdict,
 };
 use super::rounding::{gamma, up};
 use super::zonotope::Zonotope;
@@ -35,12 +40,17 @@ type GuardRun = Vec<(usize, Vec<Halfspace>)>;
 /// Settings of an analysis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReachOptions {
-    /// Time horizon `T`.
+    /// Time horizon `T`: part of the question (safety on `[0, T]`) unless
+    /// [`ReachOptions::default_horizon`] says no one asked for it.
     pub horizon: f64,
+    /// The horizon is the tool's default, not asked for: a flowpipe that
+    /// reaches it bounds the verdict ([`AnalysisBound::DefaultHorizon`]).
+    pub default_horizon: bool,
     /// Time step `r` of the flowpipes.
     pub step: f64,
-    /// Most jumps along a run.
-    pub max_jumps: usize,
+    /// Most jumps along a run (`None`: no bound). Reaching it bounds the
+    /// verdict ([`AnalysisBound::Jumps`]).
+    pub max_jumps: Option<usize>,
     /// Cap on the number of segments over all flowpipes.
     pub max_segments: usize,
     /// Where linear programs are used.
@@ -51,13 +61,19 @@ pub struct ReachOptions {
     pub seed: u64,
 }
 
+/// Most jumps of a simulated run when the analysis has no jump bound (the
+/// runs only look for counterexamples and draw figures: a bound there
+/// costs a counterexample at most, never a proof).
+pub const SIMULATION_JUMPS: usize = 10_000;
+
 impl ReachOptions {
-    /// Horizon `T` and step `r`, at most 20 jumps.
+    /// Horizon `T` (asked for) and step `r`, no jump bound.
     pub fn new(horizon: f64, step: f64) -> ReachOptions {
         ReachOptions {
             horizon,
+            default_horizon: false,
             step,
-            max_jumps: 20,
+            max_jumps: None,
             max_segments: 2_000_000,
             lp: LpUse::Emptiness,
             counterexample_runs: 200,
@@ -68,8 +84,28 @@ impl ReachOptions {
     /// At most `n` jumps.
     #[must_use]
     pub fn max_jumps(mut self, n: usize) -> ReachOptions {
+        self.max_jumps = Some(n);
+        self
+    }
+
+    /// At most `n` jumps, or no bound.
+    #[must_use]
+    pub fn jump_bound(mut self, n: Option<usize>) -> ReachOptions {
         self.max_jumps = n;
         self
+    }
+
+    /// Whether the horizon is the tool's default rather than asked for.
+    #[must_use]
+    pub fn default_horizon(mut self, yes: bool) -> ReachOptions {
+        self.default_horizon = yes;
+        self
+    }
+
+    /// The jump bound of simulated runs: the analysis's, else
+    /// [`SIMULATION_JUMPS`].
+    pub fn simulation_jumps(&self) -> usize {
+        self.max_jumps.unwrap_or(SIMULATION_JUMPS)
     }
 
     /// At most `n` segments in all.
@@ -184,6 +220,109 @@ struct Task {
     depth: usize,
     from_jump: Option<usize>,
     initial: Option<usize>,
+}
+
+/// What is known exactly of an entry set, for containment: every state
+/// that enters lies in it, and the zonotope the flowpipe starts from
+/// contains all of it.
+#[derive(Debug, Clone)]
+enum EntryShape {
+    /// The box `[lo, hi]` (an initial set's box hull; the set after an
+    /// identity reset).
+    Box { lo: Vec<f64>, hi: Vec<f64> },
+    /// The image `R [lo, hi] + c` of a box under the reset of `edge`.
+    Image {
+        edge: EdgeId,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    },
+}
+
+/// An entry set whose flowpipe is computed (or queued).
+struct Explored {
+    mode: ModeId,
+    t_lo: f64,
+    depth: usize,
+    shape: EntryShape,
+    id: EntrySet,
+}
+
+/// `[lo2, hi2] ⊆ [lo1, hi1]`, compared exactly.
+fn box_in(lo2: &[f64], hi2: &[f64], lo1: &[f64], hi1: &[f64]) -> bool {
+    lo2.iter().zip(lo1).all(|(a, b)| a >= b) && hi2.iter().zip(hi1).all(|(a, b)| a <= b)
+}
+
+/// Whether every state entering by `new` (the zonotope `set`, of shape
+/// `shape`) lies in the explored entry set `old`, by a sufficient test:
+/// boxes in boxes; images of boxes under the same reset, by their boxes
+/// (`R B2 + c ⊆ R B1 + c` when `B2 ⊆ B1`); an image in a box by the image
+/// zonotope's outward-rounded box. Other pairs are not compared (a miss
+/// costs only time).
+fn contained(model: &AffineModel, shape: &EntryShape, set: &Zonotope, old: &EntryShape) -> bool {
+    match (old, shape) {
+        (EntryShape::Box { lo: l1, hi: h1 }, EntryShape::Box { lo: l2, hi: h2 }) => {
+            box_in(l2, h2, l1, h1)
+        }
+        (
+            EntryShape::Image {
+                edge: e1,
+                lo: l1,
+                hi: h1,
+            },
+            EntryShape::Image {
+                edge: e2,
+                lo: l2,
+                hi: h2,
+            },
+        ) if e1 == e2 || model.edge(*e1).reset == model.edge(*e2).reset => box_in(l2, h2, l1, h1),
+        (EntryShape::Box { lo: l1, hi: h1 }, EntryShape::Image { .. }) => {
+            let (l2, h2) = set.bounds();
+            box_in(&l2, &h2, l1, h1)
+        }
+        _ => false,
+    }
+}
+
+/// Per mode, the modes reachable from it through edges (itself included).
+fn successors(model: &AffineModel) -> Vec<Vec<ModeId>> {
+    let q = model.modes().len();
+    (0..q)
+        .map(|m| {
+            let mut seen = vec![false; q];
+            seen[m] = true;
+            let mut stack = vec![m];
+            while let Some(a) = stack.pop() {
+                for e in model.edges().iter().filter(|e| e.source.0 == a) {
+                    if !seen[e.target.0] {
+                        seen[e.target.0] = true;
+                        stack.push(e.target.0);
+                    }
+                }
+            }
+            (0..q).filter(|&b| seen[b]).map(ModeId).collect()
+        })
+        .collect()
+}
+
+/// Whether the segment `seg` (in a mode with invariant `inv`) meets
+/// forbidden polytope `f` only where a strict constraint fails: for some
+/// strict row `h·x < k`, `h·x >= k` on `seg ∩ inv ∩` the other rows,
+/// proved in exact arithmetic ([`exact::strict_part_empty`]).
+fn misses_strict_part(seg: &Zonotope, inv: &[Halfspace], f: &ForbiddenSet, how: Exactness) -> bool {
+    f.strict.iter().any(|&s| {
+        let closed: Vec<&Halfspace> = inv
+            .iter()
+            .chain(
+                f.set
+                    .constraints
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != s)
+                    .map(|(_, h)| h),
+            )
+            .collect();
+        exact::strict_part_empty(seg, &closed, &f.set.constraints[s], how)
+    })
 }
 
 fn check_options(opts: &ReachOptions) -> Result<(), OptionsError> {
@@ -333,17 +472,28 @@ pub(crate) fn initial_zonotope(
     rows: &[Halfspace],
     how: Exactness,
 ) -> Option<Zonotope> {
-    let b = Zonotope::from_box(lo, hi);
+    let (l, h) = initial_hull(lo, hi, rows, how)?;
+    Some(Zonotope::from_box(&l, &h))
+}
+
+/// The box hull `(lo, hi)` of the initial set `[lo, hi] ∩ P`.
+fn initial_hull(
+    lo: &[f64],
+    hi: &[f64],
+    rows: &[Halfspace],
+    how: Exactness,
+) -> Option<(Vec<f64>, Vec<f64>)> {
     if rows.is_empty() {
-        return Some(b);
+        return Some((lo.to_vec(), hi.to_vec()));
     }
+    let b = Zonotope::from_box(lo, hi);
     let (l, h) = hull(&[(&b, rows)], how)?;
     let l: Vec<f64> = l.iter().zip(lo).map(|(a, b)| a.max(*b)).collect();
     let h: Vec<f64> = h.iter().zip(hi).map(|(a, b)| a.min(*b)).collect();
     if l.iter().zip(&h).any(|(a, b)| a > b) {
         return None;
     }
-    Some(Zonotope::from_box(&l, &h))
+    Some((l, h))
 }
 
 fn merge_intervals(mut v: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
@@ -371,15 +521,39 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
         .map(|m| Discretisation::new(&m.flow, opts.step))
         .collect();
     let edges = edge_rows(model);
+    let reachable_modes = successors(model);
     let mut queue: VecDeque<Task> = VecDeque::new();
+    let mut explored: Vec<Explored> = Vec::new();
     let mut incomplete = false;
+    let mut segment_cap = false;
+    // Time intervals of modes that pruned entry sets may make active (their
+    // runs are those of an explored set, shifted later in time).
+    let mut pruned_activity: Vec<Vec<(f64, f64)>> = vec![Vec::new(); model.modes().len()];
     for (si, s) in model.initial().iter().enumerate() {
         let mut rows = s.constraints.constraints.clone();
         rows.extend(model.mode(s.mode).invariant.constraints.iter().cloned());
-        if let Some(z) = initial_zonotope(&s.lo, &s.hi, &rows, how) {
+        if let Some((lo, hi)) = initial_hull(&s.lo, &s.hi, &rows, how) {
+            let shape = EntryShape::Box {
+                lo: lo.clone(),
+                hi: hi.clone(),
+            };
+            let set = Zonotope::from_box(&lo, &hi);
+            if explored
+                .iter()
+                .any(|o| o.mode == s.mode && contained(model, &shape, &set, &o.shape))
+            {
+                continue;
+            }
+            explored.push(Explored {
+                mode: s.mode,
+                t_lo: 0.0,
+                depth: 0,
+                shape,
+                id: EntrySet::Initial(si),
+            });
             queue.push_back(Task {
                 mode: s.mode,
-                set: z,
+                set,
                 t_lo: 0.0,
                 t_hi: 0.0,
                 depth: 0,
@@ -394,6 +568,8 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
     let mut hits: Vec<Hit> = Vec::new();
     let mut guard_steps = 0usize;
     let mut jump_bound_reached = false;
+    let mut contained_count = 0usize;
+    let mut boundary_only = 0usize;
 
     while let Some(task) = queue.pop_front() {
         let fp_index = flowpipes.len();
@@ -442,7 +618,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             }
             if segments.len() >= opts.max_segments {
                 record.end = FlowpipeEnd::SegmentCap;
-                incomplete = true;
+                segment_cap = true;
                 break;
             }
             let Some(seg) = prop.segment() else {
@@ -474,7 +650,12 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                     continue;
                 }
                 let rows = inv.iter().chain(&f.set.constraints);
-                if !Cut::new(&seg, rows).is_none_or(|c| c.proved_empty(how)) {
+                if Cut::new(&seg, rows).is_none_or(|c| c.proved_empty(how)) {
+                    continue;
+                }
+                if !f.strict.is_empty() && misses_strict_part(&seg, inv, f, how) {
+                    boundary_only += 1;
+                } else {
                     hits.push(Hit {
                         forbidden: fi,
                         mode: task.mode,
@@ -518,7 +699,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
         // Clusters: one box per run.
         for (ei, run) in closed {
             let e = my_edges[ei];
-            if task.depth >= opts.max_jumps {
+            if opts.max_jumps.is_some_and(|m| task.depth >= m) {
                 jump_bound_reached = true;
                 continue;
             }
@@ -533,10 +714,50 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                 continue;
             }
             let post = reset_box(&lo, &hi, &e.reset);
+            let shape = if e.reset.is_some() {
+                EntryShape::Image {
+                    edge: e.id,
+                    lo: lo.clone(),
+                    hi: hi.clone(),
+                }
+            } else {
+                EntryShape::Box {
+                    lo: lo.clone(),
+                    hi: hi.clone(),
+                }
+            };
             let first = &segments[run[0].0];
             let last = &segments[run[run.len() - 1].0];
             let (t_lo, t_hi) = (first.t_lo, last.t_hi);
+            let depth = task.depth + 1;
+            // Runs from a set inside an explored one, entered no earlier
+            // and after no fewer jumps, are runs of that set shifted in
+            // time: within the horizon and the jump bound they reach no
+            // state it does not.
+            let inside = explored
+                .iter()
+                .find(|o| {
+                    o.mode == e.target
+                        && t_lo >= o.t_lo
+                        && (opts.max_jumps.is_none() || depth >= o.depth)
+                        && contained(model, &shape, &post, &o.shape)
+                })
+                .map(|o| o.id);
             let jump_index = jumps.len();
+            if inside.is_some() {
+                contained_count += 1;
+                for m in &reachable_modes[e.target.0] {
+                    pruned_activity[m.0].push((t_lo, opts.horizon));
+                }
+            } else {
+                explored.push(Explored {
+                    mode: e.target,
+                    t_lo,
+                    depth,
+                    shape,
+                    id: EntrySet::Jump(jump_index),
+                });
+            }
             jumps.push(JumpRecord {
                 edge: e.id,
                 source: task.mode,
@@ -549,14 +770,18 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                 pre_lo: lo,
                 pre_hi: hi,
                 flowpipe: None,
+                contained_in: inside,
                 post: post.clone(),
             });
+            if inside.is_some() {
+                continue;
+            }
             queue.push_back(Task {
                 mode: e.target,
                 set: post,
                 t_lo,
                 t_hi,
-                depth: task.depth + 1,
+                depth,
                 from_jump: Some(jump_index),
                 initial: None,
             });
@@ -578,7 +803,24 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
         }
         activity[s.mode.0].push((s.t_lo, s.t_hi.min(opts.horizon)));
     }
+    for (a, p) in activity.iter_mut().zip(pruned_activity) {
+        a.extend(p);
+    }
     let activity = activity.into_iter().map(merge_intervals).collect();
+    let mut stopped_by = Vec::new();
+    if jump_bound_reached && let Some(max) = opts.max_jumps {
+        stopped_by.push(AnalysisBound::Jumps { max });
+    }
+    if segment_cap {
+        stopped_by.push(AnalysisBound::Segments {
+            max: opts.max_segments,
+        });
+    }
+    if opts.default_horizon && flowpipes.iter().any(|f| f.end == FlowpipeEnd::Horizon) {
+        stopped_by.push(AnalysisBound::DefaultHorizon {
+            horizon: opts.horizon,
+        });
+    }
 
     let mut report = ReachReport {
         verdict: Verdict::NotChecked,
@@ -590,6 +832,9 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
         bounds,
         activity,
         jump_bound_reached,
+        stopped_by,
+        contained: contained_count,
+        boundary_only,
         incomplete,
         time_s: 0.0,
         runs_tried: 0,
@@ -621,7 +866,11 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                 }
             }
             None if report.incomplete => Verdict::Unknown {
-                reason: "a flowpipe stopped before the horizon without a sound bound (error bound not finite, or the segment cap)".to_string(),
+                reason: "a flowpipe lost its error bound (not finite) before the horizon"
+                    .to_string(),
+            },
+            None if !report.stopped_by.is_empty() => Verdict::SafeBounded {
+                bounds: report.stopped_by.clone(),
             },
             None => Verdict::Safe,
         }

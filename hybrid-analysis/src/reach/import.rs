@@ -5,14 +5,15 @@
 //! (or a condition that is not a conjunction of affine comparisons) is an
 //! error naming the file, the mode or edge, and the expression.
 //!
-//! Strict comparisons (`v < 0`) become their closures (`v <= 0`): the
-//! reachable set of the closed model contains that of the open one, so a
-//! `safe` verdict carries over; a counterexample is re-checked against the
-//! closed forbidden set, which is where it could differ (only on its
-//! boundary).
+//! Strict comparisons (`v < 0`) in invariants, guards and initial sets become
+//! their closures (`v <= 0`): the reachable set of the closed model
+//! contains that of the open one, so a `safe` verdict carries over. The
+//! forbidden set keeps them ([`ForbiddenSet::strict`]): it is decided as
+//! written.
 
 use super::model::{
-    AffineFlow, AffineModel, AffineReset, Halfspace, InitialSet, ModeId, ModelError, Polytope,
+    AffineFlow, AffineModel, AffineReset, ForbiddenSet, Halfspace, InitialSet, ModeId, ModelError,
+    Polytope,
 };
 use hybrid_automaton::automaton::{Cmp, LinearConstraint};
 use hybrid_automaton::expr::{Affine, AffineComparison, Expr, ExprKind, Names};
@@ -280,15 +281,29 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
         }
     }
     for region in &sx.problem.forbidden {
-        let set = Polytope {
-            constraints: r.region_rows(region),
-        };
-        if region.modes.len() == sys.modes.len() {
-            b.forbidden(None, set);
-        } else {
-            for &m in &region.modes {
-                b.forbidden(Some(ModeId(m)), set.clone());
+        // The forbidden set keeps its strict comparisons (as indices of its
+        // rows): the analysis decides them as written.
+        let mut strict = Vec::new();
+        let mut rows = Vec::new();
+        for c in &region.constraints {
+            let hs = half_spaces(c);
+            if matches!(c.cmp, Cmp::Lt | Cmp::Gt) {
+                strict.extend(rows.len()..rows.len() + hs.len());
             }
+            rows.extend(hs);
+        }
+        let set = Polytope { constraints: rows };
+        let modes: Vec<Option<ModeId>> = if region.modes.len() == sys.modes.len() {
+            vec![None]
+        } else {
+            region.modes.iter().map(|&m| Some(ModeId(m))).collect()
+        };
+        for mode in modes {
+            b.forbidden_set(ForbiddenSet {
+                mode,
+                set: set.clone(),
+                strict: strict.clone(),
+            });
         }
     }
     let model = b.build().map_err(model_err)?;

@@ -316,6 +316,212 @@ pub fn support(z: &Zonotope, d: &[f64], rows: &[&Halfspace], how: Exactness) -> 
     })
 }
 
+/// Exact rational evaluation of eq. 9, for the questions a floating-point
+/// bound cannot settle: whether a set that meets only the boundary of a
+/// strict constraint misses the constraint itself (`h·x >= k` on the set
+/// holds with equality somewhere, and an upper-rounded bound is always a
+/// little too weak to show it).
+pub mod exact {
+    use super::{Cut, Exactness, lp};
+    use crate::reach::model::Halfspace;
+    use crate::reach::zonotope::Zonotope;
+    use hybrid_automaton::certificate::{Rational, rational_of_f64};
+
+    fn zero() -> Rational {
+        Rational::from_integer(0.into())
+    }
+
+    fn abs(r: Rational) -> Rational {
+        if r < zero() { -r } else { r }
+    }
+
+    /// The exact rational value of a finite double.
+    pub fn q(v: f64) -> Option<Rational> {
+        rational_of_f64(v)
+    }
+
+    /// `h·x` exactly, for a state of doubles.
+    pub fn value(h: &Halfspace, x: &[f64]) -> Option<Rational> {
+        let mut s = zero();
+        for (a, v) in h.normal.iter().zip(x) {
+            s += q(*a)? * q(*v)?;
+        }
+        Some(s)
+    }
+
+    /// Whether `x` satisfies `h·x <= k` (`strict`: `h·x < k`) exactly.
+    pub fn satisfies(h: &Halfspace, x: &[f64], strict: bool) -> bool {
+        let (Some(v), Some(k)) = (value(h, x), q(h.offset)) else {
+            return false;
+        };
+        if strict { v < k } else { v <= k }
+    }
+
+    /// `ρ(d, Z) = d·c + Σ_j |d·g_j| + Σ_i |d_i| r_i` exactly.
+    fn support(z: &Zonotope, d: &[Rational]) -> Option<Rational> {
+        let n = z.dim();
+        let mut s = zero();
+        for i in 0..n {
+            if d[i] != zero() {
+                s += &d[i] * q(z.center[i])?;
+                s += abs(d[i].clone()) * q(z.radius[i])?;
+            }
+        }
+        for j in 0..z.order() {
+            let mut p = zero();
+            for i in 0..n {
+                let g = z.generators[(i, j)];
+                if g != 0.0 && d[i] != zero() {
+                    p += &d[i] * q(g)?;
+                }
+            }
+            s += abs(p);
+        }
+        Some(s)
+    }
+
+    /// `ρ(d - Σ w_i h_i, Z) + Σ w_i k_i` exactly (`w_i >= 0`): an upper
+    /// bound on `max d·x` over `Z ∩ P`.
+    fn weighted(z: &Zonotope, d: &[Rational], rows: &[&Halfspace], w: &[Rational]) -> Option<Rational> {
+        let mut e = d.to_vec();
+        let mut wk = zero();
+        for (h, wi) in rows.iter().zip(w) {
+            if *wi == zero() {
+                continue;
+            }
+            for (ei, a) in e.iter_mut().zip(&h.normal) {
+                if *a != 0.0 {
+                    *ei -= wi * q(*a)?;
+                }
+            }
+            wk += wi * q(h.offset)?;
+        }
+        Some(support(z, &e)? + wk)
+    }
+
+    /// The multiplier `1/μ` of a row `a·x <= b` whose normal is exactly
+    /// `-μ h` with `μ > 0` (the row says `h·x >= -b/μ`).
+    fn opposite(a: &Halfspace, h: &Halfspace) -> Option<Rational> {
+        let j = h.normal.iter().position(|v| *v != 0.0)?;
+        let mu = -(q(a.normal[j])? / q(h.normal[j])?);
+        if mu <= zero() {
+            return None;
+        }
+        for (ai, hi) in a.normal.iter().zip(&h.normal) {
+            if q(*ai)? != -(&mu * q(*hi)?) {
+                return None;
+            }
+        }
+        Some(Rational::from_integer(1.into()) / mu)
+    }
+
+    /// Whether `Z ∩ C ∩ { x : h·x < k }` is proved empty: some `λ >= 0`
+    /// over the rows of `C` makes eq. 9 in direction `-h` at most `-k` in
+    /// exact arithmetic, so `h·x >= k` on all of `Z ∩ C`. The multipliers
+    /// tried: none; `1/μ` on a row that is exactly `-μ h` (the strict row's
+    /// complement, as a location's invariant `t >= 120` is for `t < 120`);
+    /// coordinate descent; and, with `how.lp`, a linear program's duals.
+    /// They are only candidates: the exact evaluation decides.
+    pub fn strict_part_empty(
+        z: &Zonotope,
+        closed: &[&Halfspace],
+        strict: &Halfspace,
+        how: Exactness,
+    ) -> bool {
+        let Some(k) = q(strict.offset) else {
+            return false;
+        };
+        let Some(d) = strict
+            .normal
+            .iter()
+            .map(|v| q(-v))
+            .collect::<Option<Vec<Rational>>>()
+        else {
+            return false;
+        };
+        let target = -k;
+        let proves = |rows: &[&Halfspace], w: &[Rational]| {
+            weighted(z, &d, rows, w).is_some_and(|b| b <= target)
+        };
+        if proves(&[], &[]) {
+            return true;
+        }
+        for (i, a) in closed.iter().enumerate() {
+            if let Some(l) = opposite(a, strict) {
+                let mut w = vec![zero(); closed.len()];
+                w[i] = l;
+                if proves(closed, &w) {
+                    return true;
+                }
+            }
+        }
+        let Some(cut) = Cut::new(z, closed.iter().copied()) else {
+            // A row misses Z: Z ∩ C is empty (rounded bounds, sound).
+            return true;
+        };
+        if cut.rows.is_empty() {
+            return false;
+        }
+        let neg: Vec<f64> = strict.normal.iter().map(|v| -v).collect();
+        // Each floating-point candidate as it is and with its entries
+        // snapped to nearby small fractions (an equality such as t >= 120
+        // from t - y >= 120 and y >= 0 needs multipliers of exactly 1).
+        let try_floats = |l: &[f64]| -> bool {
+            let plain: Vec<Rational> = l
+                .iter()
+                .map(|v| {
+                    if v.is_finite() && *v > 0.0 {
+                        q(*v).unwrap_or_else(zero)
+                    } else {
+                        zero()
+                    }
+                })
+                .collect();
+            let snapped: Vec<Rational> = l.iter().map(|v| snap(*v)).collect();
+            proves(&cut.rows, &plain) || proves(&cut.rows, &snapped)
+        };
+        if try_floats(&cut.descend(&neg, None)) {
+            return true;
+        }
+        how.lp
+            && lp::support_multipliers(z, &neg, &cut.rows).is_some_and(|l| try_floats(&l))
+    }
+
+    /// The fraction with denominator at most 4096 nearest `v` (by continued
+    /// fractions) when it is within `1e-7 (1 + |v|)` of it; else `v` itself
+    /// (0 for a value that is not positive and finite).
+    fn snap(v: f64) -> Rational {
+        if !(v.is_finite() && v > 0.0) {
+            return zero();
+        }
+        let exact = q(v).unwrap_or_else(zero);
+        if v > 1e12 {
+            return exact;
+        }
+        let (mut h0, mut h1) = (0i128, 1i128);
+        let (mut k0, mut k1) = (1i128, 0i128);
+        let mut x = v;
+        for _ in 0..40 {
+            let a = x.floor();
+            let ai = a as i128;
+            let (h2, k2) = (ai * h1 + h0, ai * k1 + k0);
+            if k2 > 4096 {
+                break;
+            }
+            (h0, h1, k0, k1) = (h1, h2, k1, k2);
+            if (h1 as f64 / k1 as f64 - v).abs() <= 1e-7 * (1.0 + v) {
+                return Rational::new(h1.into(), k1.into());
+            }
+            let frac = x - a;
+            if frac <= 0.0 {
+                break;
+            }
+            x = 1.0 / frac;
+        }
+        exact
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -368,6 +574,47 @@ mod tests {
             // max y on the triangle x >= 0.5 + |y|, x <= 1: y = 0.5.
             assert!((0.5..0.5 + 1e-6).contains(&s), "lp {lp}: {s}");
         }
+    }
+
+    #[test]
+    fn a_strict_row_against_its_closed_complement_is_empty_exactly() {
+        // The box t in [119, 121] cut by t >= 120 meets t < 120 only in its
+        // closure t <= 120 (at t = 120): the strict part is empty, and
+        // exactly so; no rounded bound could show it.
+        let z = Zonotope::from_box(&[119.0, -1.0], &[121.0, 1.0]);
+        let inv = Halfspace::new(vec![-1.0, 0.0], -120.0);
+        let strict = Halfspace::new(vec![1.0, 0.0], 120.0);
+        for lp in [false, true] {
+            let how = Exactness { lp, lp_hulls: lp };
+            assert!(exact::strict_part_empty(&z, &[&inv], &strict, how));
+            // Rounded bounds leave it open: the closure is not empty.
+            assert!(!Cut::new(&z, [&inv, &strict]).unwrap().proved_empty(how));
+            // Moved by 5e-8 below 120, the invariant lets t < 120 in.
+            let thin = Halfspace::new(vec![-1.0, 0.0], -(120.0 - 5e-8));
+            assert!(!exact::strict_part_empty(&z, &[&thin], &strict, how));
+            // A scaled complement (-2 t <= -240) is found as well.
+            let scaled = Halfspace::new(vec![-2.0, 0.0], -240.0);
+            assert!(exact::strict_part_empty(&z, &[&scaled], &strict, how));
+        }
+        // A complement that only holds with the other rows: t >= 120 from
+        // t - y >= 120 and y >= 0 (the syntactic match does not see it, the
+        // coordinate descent stalls where the bound is flat; the LP's duals,
+        // snapped to 1, prove it).
+        let a = Halfspace::new(vec![-1.0, 1.0], -120.0);
+        let b = Halfspace::new(vec![0.0, -1.0], 0.0);
+        let how = Exactness {
+            lp: true,
+            lp_hulls: false,
+        };
+        assert!(exact::strict_part_empty(&z, &[&a, &b], &strict, how));
+        assert!(!exact::strict_part_empty(&z, &[&a], &strict, how));
+        // 5e-8 short of the equality, the LP's duals no longer prove it.
+        let b_thin = Halfspace::new(vec![0.0, -1.0], 5e-8);
+        assert!(!exact::strict_part_empty(&z, &[&a, &b_thin], &strict, how));
+        // Exact evaluation of a strict and a closed row at a boundary point.
+        assert!(!exact::satisfies(&strict, &[120.0, 0.0], true));
+        assert!(exact::satisfies(&strict, &[120.0, 0.0], false));
+        assert!(exact::satisfies(&strict, &[120.0f64.next_down(), 0.0], true));
     }
 
     #[test]

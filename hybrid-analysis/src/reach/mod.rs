@@ -45,13 +45,13 @@ mod rounding;
 pub mod simulate;
 mod zonotope;
 
-pub use engine::{LpUse, OptionsError, ReachOptions, analyse};
+pub use engine::{LpUse, OptionsError, ReachOptions, SIMULATION_JUMPS, analyse};
 pub use model::{
     AffineEdge, AffineFlow, AffineMode, AffineModel, AffineModelBuilder, AffineReset, EdgeId,
     ForbiddenSet, Halfspace, InitialSet, ModeId, ModelError, Polytope,
 };
 pub use report::{
-    Counterexample, FlowpipeEnd, FlowpipeRecord, Hit, JumpRecord, ReachReport, Segment,
-    VariableBounds, Verdict, projection,
+    AnalysisBound, Counterexample, EntrySet, FlowpipeEnd, FlowpipeRecord, Hit, JumpRecord,
+    ReachReport, Segment, VariableBounds, Verdict, projection,
 };
 pub use simulate::{JumpPolicy, SimEnd, SimJump, SimOptions, SimPoint, Trajectory, simulate};

@@ -258,8 +258,32 @@ pub struct InitialSet {
 pub struct ForbiddenSet {
     /// The mode it applies to (`None`: every mode).
     pub mode: Option<ModeId>,
-    /// The polytope.
+    /// The polytope (its closure, when some constraints are strict).
     pub set: Polytope,
+    /// Indices into `set.constraints` of the strict ones (`h·x < k`): the
+    /// forbidden set is then `set` without those boundaries.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub strict: Vec<usize>,
+}
+
+impl ForbiddenSet {
+    /// Whether constraint `i` of `set` is strict.
+    pub fn is_strict(&self, i: usize) -> bool {
+        self.strict.contains(&i)
+    }
+
+    /// Whether `x` satisfies every constraint as written (floating point,
+    /// no tolerance; strict ones strictly).
+    pub fn contains(&self, x: &[f64]) -> bool {
+        self.set.constraints.iter().enumerate().all(|(i, h)| {
+            let v = h.value(x);
+            if self.is_strict(i) {
+                v < h.offset
+            } else {
+                v <= h.offset
+            }
+        })
+    }
 }
 
 /// Why a model was refused.
@@ -319,6 +343,16 @@ pub enum ModelError {
         name: String,
         /// `empty` or `used twice`.
         problem: &'static str,
+    },
+    /// A forbidden set marks as strict a constraint it does not have.
+    #[error("{place}: strict constraint #{index} does not exist (the polytope has {len})")]
+    StrictIndex {
+        /// Which forbidden set.
+        place: String,
+        /// The index.
+        index: usize,
+        /// Number of constraints.
+        len: usize,
     },
     /// The model has no variable, no mode or no initial set.
     #[error("the model has no {0}")]
@@ -417,10 +451,11 @@ impl AffineModel {
     }
 
     /// Whether the state `x` lies in forbidden polytope `index` when in
-    /// `mode` (exact evaluation, no tolerance).
+    /// `mode` (floating-point evaluation, no tolerance).
+    /// Strict constraints are evaluated strictly.
     pub fn is_forbidden(&self, index: usize, mode: ModeId, x: &[f64]) -> bool {
         let f = &self.forbidden[index];
-        f.mode.is_none_or(|m| m == mode) && f.set.contains(x, 0.0)
+        f.mode.is_none_or(|m| m == mode) && f.contains(x)
     }
 
     fn check(&self) -> Result<(), ModelError> {
@@ -496,6 +531,13 @@ impl AffineModel {
                 mode_ok(&place, m)?;
             }
             polytope_ok(&place, "polytope", &f.set, n)?;
+            if let Some(&i) = f.strict.iter().find(|&&i| i >= f.set.constraints.len()) {
+                return Err(ModelError::StrictIndex {
+                    place,
+                    index: i,
+                    len: f.set.constraints.len(),
+                });
+            }
         }
         Ok(())
     }
@@ -628,7 +670,16 @@ impl AffineModelBuilder {
 
     /// Adds a forbidden polytope (in `mode`, or in every mode).
     pub fn forbidden(&mut self, mode: Option<ModeId>, set: Polytope) -> &mut Self {
-        self.model.forbidden.push(ForbiddenSet { mode, set });
+        self.forbidden_set(ForbiddenSet {
+            mode,
+            set,
+            strict: Vec::new(),
+        })
+    }
+
+    /// Adds a forbidden polytope whose constraints may be strict.
+    pub fn forbidden_set(&mut self, set: ForbiddenSet) -> &mut Self {
+        self.model.forbidden.push(set);
         self
     }
 

@@ -12,10 +12,20 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case", tag = "verdict")]
 #[non_exhaustive]
 pub enum Verdict {
-    /// No run with at most `max_jumps` jumps enters the forbidden set
-    /// before the horizon: the sound over-approximation never meets it.
+    /// No run enters the forbidden set before the horizon, whatever its
+    /// number of jumps: the sound over-approximation never meets it (or
+    /// meets only the boundary of a strict constraint, proved exactly),
+    /// and no bound of the analysis's own cut it short.
     Safe,
-    /// A simulated run enters it (re-checked at half the step).
+    /// As [`Verdict::Safe`], but only for the runs the analysis covered
+    /// before one of its own bounds stopped it (each named).
+    #[serde(rename = "safe-bounded")]
+    SafeBounded {
+        /// The bounds that stopped the analysis.
+        bounds: Vec<AnalysisBound>,
+    },
+    /// A simulated run enters it (re-checked at half the step, its entry
+    /// state re-checked in the forbidden set in exact rational arithmetic).
     Unsafe(Box<Counterexample>),
     /// Neither was shown.
     Unknown {
@@ -28,15 +38,69 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    /// `safe`, `unsafe`, `unknown` or `not_checked`.
+    /// `safe`, `safe-bounded`, `unsafe`, `unknown` or `not_checked`.
     pub fn name(&self) -> &'static str {
         match self {
             Verdict::Safe => "safe",
+            Verdict::SafeBounded { .. } => "safe-bounded",
             Verdict::Unsafe(_) => "unsafe",
             Verdict::Unknown { .. } => "unknown",
             Verdict::NotChecked => "not_checked",
         }
     }
+}
+
+/// A bound of the analysis's own (not of the question asked) that cut it
+/// short.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "bound")]
+#[non_exhaustive]
+pub enum AnalysisBound {
+    /// Sets that could still jump were not followed past `max` jumps.
+    Jumps {
+        /// The jump bound.
+        max: usize,
+    },
+    /// The cap on the number of segments over all flowpipes was reached.
+    Segments {
+        /// The cap.
+        max: usize,
+    },
+    /// A flowpipe reached a horizon that no one asked for (the tool's
+    /// default).
+    DefaultHorizon {
+        /// The horizon used.
+        horizon: f64,
+    },
+}
+
+impl std::fmt::Display for AnalysisBound {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnalysisBound::Jumps { max } => write!(
+                f,
+                "jump bound {max}: sets that could still jump were not followed further"
+            ),
+            AnalysisBound::Segments { max } => write!(
+                f,
+                "segment cap {max}: the analysis stopped before every flowpipe was computed"
+            ),
+            AnalysisBound::DefaultHorizon { horizon } => write!(
+                f,
+                "default horizon {horizon}: no horizon was given and runs continue past it"
+            ),
+        }
+    }
+}
+
+/// An entry set of a flowpipe: an initial set or the set after a jump.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EntrySet {
+    /// Initial set `i` (index into [`super::AffineModel::initial`]).
+    Initial(usize),
+    /// The set after jump `j` (index into [`ReachReport::jumps`]).
+    Jump(usize),
 }
 
 /// A simulated run that enters the forbidden set.
@@ -52,8 +116,9 @@ pub struct Counterexample {
     pub policy: JumpPolicy,
     /// The forbidden polytope entered.
     pub forbidden: usize,
-    /// The first state found inside it (every constraint holds there as
-    /// evaluated).
+    /// The first computed state of the run inside it exactly: every
+    /// constraint holds there (strict ones strictly) in rational arithmetic
+    /// on the state's and the model's doubles, as does the mode's invariant.
     pub entry: SimPoint,
     /// The jumps before it.
     pub jumps: Vec<SimJump>,
@@ -235,8 +300,13 @@ pub struct JumpRecord {
     pub pre_lo: Vec<f64>,
     /// Upper box bounds before the reset.
     pub pre_hi: Vec<f64>,
-    /// The flowpipe it starts (`None` at the jump bound).
+    /// The flowpipe it starts (`None` at the jump bound, or when the set
+    /// after it is contained in one explored before).
     pub flowpipe: Option<usize>,
+    /// The entry set already explored that contains the set after this
+    /// jump (same mode, entered no earlier, no fewer jumps before): its
+    /// flowpipe is not computed again.
+    pub contained_in: Option<EntrySet>,
     #[serde(skip)]
     pub(crate) post: Zonotope,
 }
@@ -306,8 +376,16 @@ pub struct ReachReport {
     /// Whether some set could still jump at the jump bound (then the
     /// verdict holds for runs with at most `max_jumps` jumps only).
     pub jump_bound_reached: bool,
-    /// Whether some flowpipe stopped before the horizon for a reason other
-    /// than leaving its invariant (not sound, or a cap).
+    /// The bounds of the analysis's own that cut it short (empty: none).
+    pub stopped_by: Vec<AnalysisBound>,
+    /// Jumps whose set after the reset is contained in an entry set
+    /// explored before (not explored again).
+    pub contained: usize,
+    /// Segments that meet only the boundary of a strict forbidden
+    /// constraint, proved exactly to miss the forbidden set itself.
+    pub boundary_only: usize,
+    /// Whether some flowpipe lost its error bound (its sets after that are
+    /// not sound).
     pub incomplete: bool,
     /// Wall time of the analysis, seconds.
     pub time_s: f64,

@@ -72,8 +72,25 @@ pub const TOL: f64 = 1e-6;
 /// plus those just before and after every jump.
 pub const SAMPLES: usize = 30;
 
+/// The time from which `run` may be covered only by sets explored for an
+/// earlier entry: that of its first jump that some computed jump covers
+/// only as a set contained in one explored before (the analysis does not
+/// explore it again, so the states after it are in the sets of the
+/// explored one at earlier times). `+∞` when there is none.
+pub fn contained_from(report: &ReachReport, run: &Trajectory) -> f64 {
+    run.jumps
+        .iter()
+        .find(|j| {
+            let covering: Vec<_> = report.jumps.iter().filter(|r| r.covers(j, TOL)).collect();
+            !covering.is_empty() && covering.iter().all(|r| r.contained_in.is_some())
+        })
+        .map_or(f64::INFINITY, |j| j.t)
+}
+
 /// `Err` with the first sampled state or jump of `run` that the report
-/// misses.
+/// misses. A state is covered by a set of its mode at its time; after the
+/// run entered a set the analysis found inside one explored before
+/// ([`contained_from`]), by a set of its mode at its time or earlier.
 pub fn check_run(
     model: &AffineModel,
     report: &ReachReport,
@@ -90,11 +107,12 @@ pub fn check_run(
     }
     picks.sort_unstable();
     picks.dedup();
+    let shifted = contained_from(report, run);
     for p in picks.into_iter().map(|i| &run.points[i]) {
         let found = report.segments.iter().any(|s| {
             s.mode == p.mode
                 && p.t >= s.t_lo - 1e-9 * (1.0 + s.t_lo.abs())
-                && p.t <= s.t_hi + 1e-9 * (1.0 + s.t_hi.abs())
+                && (p.t <= s.t_hi + 1e-9 * (1.0 + s.t_hi.abs()) || p.t >= shifted)
                 && s.may_contain(&p.x, TOL)
         });
         if !found {
@@ -115,7 +133,19 @@ pub fn check_run(
         }
     }
     for j in &run.jumps {
-        if !report.jumps.iter().any(|r| r.covers(j, TOL)) {
+        let covered = |r: &hybrid_analysis::reach::JumpRecord| {
+            r.covers(j, TOL)
+                || (j.t > shifted
+                    && j.t >= r.t_lo
+                    && r.covers(
+                        &hybrid_analysis::reach::SimJump {
+                            t: r.t_lo,
+                            ..j.clone()
+                        },
+                        TOL,
+                    ))
+        };
+        if !report.jumps.iter().any(covered) {
             let same: Vec<String> = report
                 .jumps
                 .iter()
