@@ -1,6 +1,6 @@
 //! `reach` through the binary: the verdicts and their exit codes (0 safe,
-//! 1 unsafe, 5 unknown, 2 bad input), the JSON report's keys, the files it
-//! writes (all or nothing), and one error per bad input.
+//! 1 unsafe, 5 unknown, 6 safe-bounded, 2 bad input), the JSON report's
+//! keys, the files it writes (all or nothing), and one error per bad input.
 
 mod cli_support;
 use cli_support::{Ran, hybrid_robot_in};
@@ -214,4 +214,119 @@ fn bad_input_is_one_error_and_exit_2_with_nothing_written() {
         r.stderr
     );
     assert!(!tmp.path().join("o").exists());
+}
+
+fn reach_model(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/reach_models")
+        .join(name)
+}
+
+/// `reach` of `tests/reach_models/NAME.xml` with the `.cfg` text `cfg`,
+/// JSON on stdout.
+fn model_with_cfg(name: &str, cfg: &str, extra: &[&str]) -> Ran {
+    let tmp = tempfile::tempdir().unwrap();
+    fs::write(tmp.path().join("m.cfg"), cfg).unwrap();
+    let xml = reach_model(&format!("{name}.xml"));
+    let mut args = vec![
+        "reach",
+        xml.to_str().unwrap(),
+        "--cfg",
+        "m.cfg",
+        "--out",
+        "o",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    hybrid_robot_in(tmp.path(), &args)
+}
+
+fn shipped_cfg(name: &str) -> String {
+    fs::read_to_string(reach_model(&format!("{name}.cfg"))).unwrap()
+}
+
+#[test]
+fn a_strict_forbidden_set_touched_only_at_its_boundary_is_safe_and_a_closed_one_unsafe() {
+    let r = model_with_cfg("threshold", &shipped_cfg("threshold"), &[]);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    let v = json(&r);
+    assert_eq!(v["verdict"], "safe");
+    assert!(v["boundary_only"].as_u64().unwrap() > 0, "{v}");
+    // `t <= 120` is entered at t = 120, and the printed state is in it.
+    let closed = shipped_cfg("threshold").replace("t < 120", "t <= 120");
+    let r = model_with_cfg("threshold", &closed, &[]);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    let v = json(&r);
+    assert_eq!(v["counterexample"]["entry"]["t"].as_f64(), Some(120.0), "{v}");
+}
+
+#[test]
+fn without_iter_max_there_is_no_jump_bound_and_with_it_the_verdict_is_safe_bounded() {
+    // The counter enters c >= 25 after 25 jumps, at t = 25 of 40.
+    let r = model_with_cfg("counter", &shipped_cfg("counter"), &[]);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    let v = json(&r);
+    assert_eq!(v["verdict"], "unsafe");
+    assert!(v["max_jumps"].is_null(), "{v}");
+    assert_eq!(v["counterexample"]["jumps"].as_array().unwrap().len(), 25);
+    assert!(v["counterexample"]["entry"]["c"].as_f64().unwrap() >= 25.0);
+    // iter-max = 20: safe only up to the bound, exit 6, the bound named.
+    let cfg = format!("{}iter-max = 20\n", shipped_cfg("counter"));
+    let r = model_with_cfg("counter", &cfg, &[]);
+    assert_eq!(r.code, Some(6), "{}{}", r.stdout, r.stderr);
+    let v = json(&r);
+    assert_eq!(v["verdict"], "safe-bounded");
+    let why = v["stopped_by"].as_array().unwrap();
+    assert_eq!(why.len(), 1, "{v}");
+    assert!(why[0].as_str().unwrap().starts_with("jump bound 20"), "{v}");
+    // --jumps on the command line is such a bound too.
+    let r = model_with_cfg("counter", &shipped_cfg("counter"), &["--jumps", "10"]);
+    assert_eq!(r.code, Some(6), "{}{}", r.stdout, r.stderr);
+    // The human summary names the verdict and the bound.
+    let tmp = tempfile::tempdir().unwrap();
+    fs::write(tmp.path().join("m.cfg"), &cfg).unwrap();
+    let xml = reach_model("counter.xml");
+    let r = hybrid_robot_in(tmp.path(), &["reach", xml.to_str().unwrap(), "--cfg", "m.cfg"]);
+    assert_eq!(r.code, Some(6), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout
+            .starts_with("sys: safe-bounded (horizon 40, step 0.05, at most 20 jumps)\nbounded by the jump bound 20"),
+        "{}",
+        r.stdout
+    );
+}
+
+#[test]
+fn the_horizon_of_the_cfg_is_the_question_and_the_default_horizon_a_bound() {
+    // c >= 1000 is never reached; the jump tree never closes.
+    let far = shipped_cfg("counter").replace("c >= 25", "c >= 1000");
+    let r = model_with_cfg("counter", &far, &[]);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    assert_eq!(json(&r)["verdict"], "safe");
+    // --horizon is asked for as well.
+    let r = model_with_cfg("counter", &far, &["--horizon", "12"]);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    // Without a horizon, the default 10 is the tool's: safe-bounded.
+    let none = far.replace("time-horizon = 40\n", "");
+    assert!(!none.contains("time-horizon"));
+    let r = model_with_cfg("counter", &none, &[]);
+    assert_eq!(r.code, Some(6), "{}{}", r.stdout, r.stderr);
+    let v = json(&r);
+    assert_eq!(v["verdict"], "safe-bounded");
+    assert_eq!(v["default_horizon"], true);
+    assert!(
+        v["stopped_by"][0].as_str().unwrap().starts_with("default horizon 10"),
+        "{v}"
+    );
+}
+
+#[test]
+fn a_cycling_model_with_iter_max_minus_one_answers_by_containment() {
+    let r = model_with_cfg("pingpong", &shipped_cfg("pingpong"), &[]);
+    assert_eq!(r.code, Some(0), "{}{}", r.stdout, r.stderr);
+    let v = json(&r);
+    assert_eq!(v["verdict"], "safe");
+    assert!(v["max_jumps"].is_null());
+    assert!(v["contained"].as_u64().unwrap() >= 1, "{v}");
+    assert!(v["flowpipes"].as_u64().unwrap() <= 10, "{v}");
 }
