@@ -24,7 +24,15 @@ fn the_top_level_help_lists_every_subcommand_and_the_exit_codes() {
             "{sub} missing:\n{h}"
         );
     }
-    for code in ["0  ok", "1  verify", "2  bad input", "3  run", "4  run"] {
+    for code in [
+        "0  ok",
+        "1  verify",
+        "2  bad input",
+        "3  run",
+        "4  run",
+        "5  verify",
+        "6  reach",
+    ] {
         assert!(h.contains(code), "exit code `{code}` undocumented");
     }
 }
