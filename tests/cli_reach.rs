@@ -257,7 +257,11 @@ fn a_strict_forbidden_set_touched_only_at_its_boundary_is_safe_and_a_closed_one_
     let r = model_with_cfg("threshold", &closed, &[]);
     assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
     let v = json(&r);
-    assert_eq!(v["counterexample"]["entry"]["t"].as_f64(), Some(120.0), "{v}");
+    assert_eq!(
+        v["counterexample"]["entry"]["t"].as_f64(),
+        Some(120.0),
+        "{v}"
+    );
 }
 
 #[test]
@@ -286,7 +290,10 @@ fn without_iter_max_there_is_no_jump_bound_and_with_it_the_verdict_is_safe_bound
     let tmp = tempfile::tempdir().unwrap();
     fs::write(tmp.path().join("m.cfg"), &cfg).unwrap();
     let xml = reach_model("counter.xml");
-    let r = hybrid_robot_in(tmp.path(), &["reach", xml.to_str().unwrap(), "--cfg", "m.cfg"]);
+    let r = hybrid_robot_in(
+        tmp.path(),
+        &["reach", xml.to_str().unwrap(), "--cfg", "m.cfg"],
+    );
     assert_eq!(r.code, Some(6), "{}{}", r.stdout, r.stderr);
     assert!(
         r.stdout
@@ -315,7 +322,10 @@ fn the_horizon_of_the_cfg_is_the_question_and_the_default_horizon_a_bound() {
     assert_eq!(v["verdict"], "safe-bounded");
     assert_eq!(v["default_horizon"], true);
     assert!(
-        v["stopped_by"][0].as_str().unwrap().starts_with("default horizon 10"),
+        v["stopped_by"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("default horizon 10"),
         "{v}"
     );
 }

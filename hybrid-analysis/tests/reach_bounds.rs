@@ -106,10 +106,7 @@ fn a_strict_forbidden_set_entered_5e_8_inside_is_unsafe_with_an_exact_witness() 
     // t in [119.99999995, 120): `t < 120` there is really entered.
     let thin = |x: String| {
         x.replace("<guard>t &gt;= 120", "<guard>t &gt;= 119.99999995")
-            .replace(
-                "<invariant>t &gt;= 120",
-                "<invariant>t &gt;= 119.99999995",
-            )
+            .replace("<invariant>t &gt;= 120", "<invariant>t &gt;= 119.99999995")
     };
     let im = load("threshold", thin, &cfg("threshold"));
     let r = analyse(&im.model, &options(&im)).unwrap();

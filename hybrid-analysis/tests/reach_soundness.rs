@@ -223,8 +223,8 @@ fn runs_of(
                 continue;
             }
             for policy in [JumpPolicy::Eager, JumpPolicy::Lazy] {
-                let so =
-                    SimOptions::new(opts.step / 8.0, opts.horizon, opts.simulation_jumps()).policy(policy);
+                let so = SimOptions::new(opts.step / 8.0, opts.horizon, opts.simulation_jumps())
+                    .policy(policy);
                 out.push(simulate(model, s.mode, &x0, &inputs, so));
             }
         }

@@ -47,8 +47,7 @@ pub(crate) fn forbidden_exactly(
 ) -> bool {
     let f = &model.forbidden()[index];
     f.mode.is_none_or(|m| m == mode)
-        && f
-            .set
+        && f.set
             .constraints
             .iter()
             .enumerate()
@@ -233,13 +232,7 @@ pub fn search(
                 // boundary, or a state within the run's tolerance outside
                 // the invariant): look further along the same run for one
                 // that holds exactly.
-                let full = simulate(
-                    model,
-                    mode,
-                    &start.x0,
-                    &inputs,
-                    so.stop_at_forbidden(false),
-                );
+                let full = simulate(model, mode, &start.x0, &inputs, so.stop_at_forbidden(false));
                 let Some(p) = full
                     .points
                     .iter()

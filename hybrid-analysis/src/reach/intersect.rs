@@ -382,7 +382,12 @@ pub mod exact {
 
     /// `ρ(d - Σ w_i h_i, Z) + Σ w_i k_i` exactly (`w_i >= 0`): an upper
     /// bound on `max d·x` over `Z ∩ P`.
-    fn weighted(z: &Zonotope, d: &[Rational], rows: &[&Halfspace], w: &[Rational]) -> Option<Rational> {
+    fn weighted(
+        z: &Zonotope,
+        d: &[Rational],
+        rows: &[&Halfspace],
+        w: &[Rational],
+    ) -> Option<Rational> {
         let mut e = d.to_vec();
         let mut wk = zero();
         for (h, wi) in rows.iter().zip(w) {
@@ -483,8 +488,7 @@ pub mod exact {
         if try_floats(&cut.descend(&neg, None)) {
             return true;
         }
-        how.lp
-            && lp::support_multipliers(z, &neg, &cut.rows).is_some_and(|l| try_floats(&l))
+        how.lp && lp::support_multipliers(z, &neg, &cut.rows).is_some_and(|l| try_floats(&l))
     }
 
     /// The fraction with denominator at most 4096 nearest `v` (by continued
@@ -614,7 +618,11 @@ mod tests {
         // Exact evaluation of a strict and a closed row at a boundary point.
         assert!(!exact::satisfies(&strict, &[120.0, 0.0], true));
         assert!(exact::satisfies(&strict, &[120.0, 0.0], false));
-        assert!(exact::satisfies(&strict, &[120.0f64.next_down(), 0.0], true));
+        assert!(exact::satisfies(
+            &strict,
+            &[120.0f64.next_down(), 0.0],
+            true
+        ));
     }
 
     #[test]
