@@ -5,8 +5,8 @@
 
 mod cli_support;
 use cli_support::hybrid_robot_here;
-use hybrid_automaton::certificate::{Rational, parse_rational, rational_of_f64};
 use hybrid_automaton::automaton::eq_margin_exact;
+use hybrid_automaton::certificate::{Rational, parse_rational, rational_of_f64};
 
 fn overlap_point(model: &str) -> serde_json::Map<String, serde_json::Value> {
     let path = format!("{}/tests/defects/{model}", env!("CARGO_MANIFEST_DIR"));
@@ -34,8 +34,14 @@ fn the_overlap_of_an_equality_and_a_tiny_strict_bound_is_in_the_band() {
     let x = value(&overlap_point("eq_tiny_strict.toml"), "x");
     let zero = Rational::from_integer(0.into());
     // x == 0 within δ(0) = 1/10^9, x > fl(1e-10), x <= 1 (the invariant).
-    assert_eq!(eq_margin_exact(&zero), parse_rational("1/1000000000").unwrap());
-    assert!(x <= eq_margin_exact(&zero) && x >= -eq_margin_exact(&zero), "{x}");
+    assert_eq!(
+        eq_margin_exact(&zero),
+        parse_rational("1/1000000000").unwrap()
+    );
+    assert!(
+        x <= eq_margin_exact(&zero) && x >= -eq_margin_exact(&zero),
+        "{x}"
+    );
     assert!(x > rational_of_f64(1e-10).unwrap(), "{x}");
 }
 
@@ -52,5 +58,9 @@ fn a_real_counter_overlaps_its_equality_band_and_an_integer_one_does_not() {
     );
     let ran = hybrid_robot_here(&["verify", &path]);
     assert_eq!(ran.code, Some(0), "{}{}", ran.stdout, ran.stderr);
-    assert!(ran.stdout.contains("[pass] disjointness, mode `idle`"), "{}", ran.stdout);
+    assert!(
+        ran.stdout.contains("[pass] disjointness, mode `idle`"),
+        "{}",
+        ran.stdout
+    );
 }

@@ -317,7 +317,10 @@ mod tests {
         use crate::certificate::{Rational, parse_rational};
         let r = |s: &str| parse_rational(s).unwrap();
         // 1e-9 exactly (the double 1e-9 is not 1/10^9).
-        assert_eq!(eq_margin_exact(&Rational::from_integer(0.into())), r("1/1000000000"));
+        assert_eq!(
+            eq_margin_exact(&Rational::from_integer(0.into())),
+            r("1/1000000000")
+        );
         assert_ne!(
             eq_margin_exact(&Rational::from_integer(0.into())),
             crate::certificate::rational_of_f64(EQ_TOLERANCE).unwrap()

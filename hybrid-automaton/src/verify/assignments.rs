@@ -116,8 +116,12 @@ impl Theory for FullLp<'_, '_> {
         }
         self.refuted += 1;
         let found = named.unwrap_or_else(|| core(&key, &mut |s| self.ask(s)));
-        let index: HashMap<u32, usize> =
-            self.atoms.iter().enumerate().map(|(p, &a)| (a, p)).collect();
+        let index: HashMap<u32, usize> = self
+            .atoms
+            .iter()
+            .enumerate()
+            .map(|(p, &a)| (a, p))
+            .collect();
         self.clause.clear();
         for (a, v) in found {
             self.clause.push(if v {
@@ -243,8 +247,7 @@ pub(crate) fn feasible_assignments<'l>(
         }
     }
     if full {
-        out.found
-            .sort_by(|a, b| mask_order(&a.values, &b.values));
+        out.found.sort_by(|a, b| mask_order(&a.values, &b.values));
     }
     out.checked = th.checked;
     out.refuted = th.refuted;
@@ -307,7 +310,8 @@ mod tests {
         (0u32..(1 << cs.len()))
             .map(|m| (0..cs.len()).map(|p| (m >> p) & 1 == 1).collect::<Vec<_>>())
             .filter(|v| {
-                let lits: Vec<(&LinearConstraint, bool)> = cs.iter().zip(v).map(|(c, &v)| (c, v)).collect();
+                let lits: Vec<(&LinearConstraint, bool)> =
+                    cs.iter().zip(v).map(|(c, &v)| (c, v)).collect();
                 !matches!(decide(dim, &lits, 1e-7), LpResult::Infeasible)
             })
             .collect()
@@ -340,7 +344,10 @@ mod tests {
         // fewer LPs than bisection.
         let (named, fewer) = run_named(&cs, &[&f]);
         assert_eq!(named.found, one.found);
-        assert!(fewer < asked, "{fewer} LPs with named cores, {asked} by bisection");
+        assert!(
+            fewer < asked,
+            "{fewer} LPs with named cores, {asked} by bisection"
+        );
         // Without the formula: the 21 intervals of the line, each one
         // assignment, the same as counting through all 2^20 would give.
         let (all, _) = run(&cs, &[], None, usize::MAX);
@@ -421,7 +428,10 @@ mod tests {
         ];
         let (p, _) = run(&cs, &[], Some(&[2]), usize::MAX);
         let got: Vec<Vec<bool>> = p.found.iter().map(|a| a.values.clone()).collect();
-        assert_eq!(got, vec![vec![false, false, false], vec![false, false, true]]);
+        assert_eq!(
+            got,
+            vec![vec![false, false, false], vec![false, false, true]]
+        );
         // With x >= 1 required, the least completion has x >= 2 false.
         let f = Expr::Atom(0);
         let (q, _) = run(&cs, &[&f], Some(&[2]), usize::MAX);

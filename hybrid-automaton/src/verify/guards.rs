@@ -197,7 +197,9 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             let core = core.iter().map(|&i| key[i]).collect();
             self.lp_cores.borrow_mut().insert(key.to_vec(), core);
         }
-        self.lp_cache.borrow_mut().insert(key.to_vec(), d.result.clone());
+        self.lp_cache
+            .borrow_mut()
+            .insert(key.to_vec(), d.result.clone());
         d.result
     }
 

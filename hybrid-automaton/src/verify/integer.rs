@@ -97,10 +97,7 @@ pub(crate) fn decide_exact(
             LpResult::Infeasible => {}
             LpResult::Undecided(why) => why_undecided = Some(why.clone()),
             LpResult::Feasible(x) => {
-                let Some(k) = node
-                    .iter()
-                    .position(|&(lo, hi)| lo.is_none() || lo != hi)
-                else {
+                let Some(k) = node.iter().position(|&(lo, hi)| lo.is_none() || lo != hi) else {
                     // Every integer coordinate is held at an integer by the
                     // branch's own bounds, and the exact decision found a
                     // point: an integral point, with nothing rounded.
@@ -130,7 +127,11 @@ pub(crate) fn decide_exact(
                 };
                 let below = (lo.is_none_or(|l| l <= r - 1.0)).then(|| with(lo, Some(r - 1.0)));
                 let above = (hi.is_none_or(|h| h >= r + 1.0)).then(|| with(Some(r + 1.0), hi));
-                let (near, far) = if v < r { (below, above) } else { (above, below) };
+                let (near, far) = if v < r {
+                    (below, above)
+                } else {
+                    (above, below)
+                };
                 stack.extend(far);
                 stack.extend(near);
                 stack.push(with(Some(r), Some(r)));
@@ -200,7 +201,12 @@ mod tests {
         let lits = [(&eq, true), (&gt, true)];
         let real = lp::decide_exact(1, &lits, 1e-7);
         let x = real.point.expect("a real point in the band");
-        assert!(!x[0].is_integer() && lits.iter().all(|&(c, v)| lp::literal_holds_exactly(c, v, &x)));
+        assert!(
+            !x[0].is_integer()
+                && lits
+                    .iter()
+                    .all(|&(c, v)| lp::literal_holds_exactly(c, v, &x))
+        );
         assert_eq!(decide(1, &lits, &[0], 1e-7), LpResult::Infeasible);
         // n == 3 with x > n - 1e-10 beside it: n = 3, and the point is exact.
         let x_eq = c(&[1.0, 0.0], Cmp::Eq, 3.0);
@@ -209,7 +215,10 @@ mod tests {
         let d = decide_exact(2, &lits, &[0], 1e-7);
         let p = d.point.expect("an integral point");
         assert_eq!(p[0], crate::certificate::Rational::from_integer(3.into()));
-        assert!(lits.iter().all(|&(c, v)| lp::literal_holds_exactly(c, v, &p)));
+        assert!(
+            lits.iter()
+                .all(|&(c, v)| lp::literal_holds_exactly(c, v, &p))
+        );
     }
 
     #[test]
@@ -217,7 +226,10 @@ mod tests {
         let lo = c(&[1.0], Cmp::Gt, 0.0);
         let hi = c(&[1.0], Cmp::Lt, 1.0);
         let lits = [(&lo, true), (&hi, true)];
-        assert!(matches!(decide(1, &lits, &[3], 1e-7), LpResult::Feasible(_)));
+        assert!(matches!(
+            decide(1, &lits, &[3], 1e-7),
+            LpResult::Feasible(_)
+        ));
     }
 
     #[test]

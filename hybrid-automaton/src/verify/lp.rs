@@ -236,7 +236,8 @@ pub(crate) fn exactly_equal(a: Vec<f64>, b: f64) -> [LinearConstraint; 2] {
 
 /// Whether the coordinates `ints` of `x` are integers.
 pub(crate) fn integral_at(x: &[Rational], ints: &[usize]) -> bool {
-    ints.iter().all(|&i| x.get(i).is_some_and(|v| v.is_integer()))
+    ints.iter()
+        .all(|&i| x.get(i).is_some_and(|v| v.is_integer()))
 }
 
 /// `rows` with each pair `a·x <= b`, `-a·x <= -b` written as the one row
@@ -983,10 +984,20 @@ mod tests {
         assert!(!at("3000000008/1000000000"));
         assert!(!at("2999999992/1000000000"));
         // Just past the band's edge, by far less than a double can show.
-        assert!(!at("3000000004000000000000000000001/1000000000000000000000000000000"));
+        assert!(!at(
+            "3000000004000000000000000000001/1000000000000000000000000000000"
+        ));
         // The false literal is the complement, edges excluded.
-        assert!(!literal_holds_exactly(&eq, false, &[q("3000000004/1000000000")]));
-        assert!(literal_holds_exactly(&eq, false, &[q("3000000008/1000000000")]));
+        assert!(!literal_holds_exactly(
+            &eq,
+            false,
+            &[q("3000000004/1000000000")]
+        ));
+        assert!(literal_holds_exactly(
+            &eq,
+            false,
+            &[q("3000000008/1000000000")]
+        ));
     }
 
     #[test]
@@ -1039,14 +1050,18 @@ mod tests {
         assert_eq!(asked.len(), 1);
         let rows = &asked[0].question.rows;
         let d = q("2/1000000000");
-        assert!(rows.iter().any(|r| r.rel == Rel::Le
-            && r.coeffs == vec![(0, q("2"))]
-            && r.rhs == q("1") + &d));
+        assert!(
+            rows.iter()
+                .any(|r| r.rel == Rel::Le && r.coeffs == vec![(0, q("2"))] && r.rhs == q("1") + &d)
+        );
         assert!(rows.iter().any(|r| r.rel == Rel::Le
             && r.coeffs == vec![(0, q("-2"))]
             && r.rhs == -(q("1") - &d)));
         let cert = asked[0].certificate.as_ref().expect("a certificate");
-        assert_eq!(certificate::check(&asked[0].question, cert), Ok(Answer::Unsat));
+        assert_eq!(
+            certificate::check(&asked[0].question, cert),
+            Ok(Answer::Unsat)
+        );
     }
 
     #[test]

@@ -447,14 +447,8 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
         // dwell checks use the linear literals of each.
         hold.truncate(n_rels);
         hold.push(&stay);
-        let found = feasible_assignments(
-            &atoms,
-            &linear,
-            &hold,
-            None,
-            &mut lp,
-            SKELETON_ASSIGNMENTS,
-        );
+        let found =
+            feasible_assignments(&atoms, &linear, &hold, None, &mut lp, SKELETON_ASSIGNMENTS);
         complete &= found.complete;
         for a in &found.found {
             let lits: Lits = shown.iter().map(|&p| (atoms[p], a.values[p])).collect();

@@ -788,7 +788,10 @@ mod tests {
         assert_eq!(both.answer, Answer::Sat);
         let text = script(&both.question, true, "");
         assert!(text.contains("(assert (<= x (/ 1 1000000000)))"), "{text}");
-        assert!(text.contains("(assert (<= (- x) (/ 1 1000000000)))"), "{text}");
+        assert!(
+            text.contains("(assert (<= (- x) (/ 1 1000000000)))"),
+            "{text}"
+        );
         assert!(!text.contains("(assert (= "), "{text}");
     }
 }

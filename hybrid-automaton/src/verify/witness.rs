@@ -456,7 +456,11 @@ mod tests {
         let e = make_exact_in(&[(&half, true)], vec![0.5, 0.0], &[0]);
         assert!(e.rational.is_none() && e.worst.is_some(), "{e:?}");
         // Without the counter, n = 0.5 is a point.
-        assert!(make_exact(&[(&half, true)], vec![0.5, 0.0]).rational.is_some());
+        assert!(
+            make_exact(&[(&half, true)], vec![0.5, 0.0])
+                .rational
+                .is_some()
+        );
     }
 
     #[test]
