@@ -67,7 +67,7 @@ fn bench_campaign(c: &mut Criterion) {
         let t = &r.controllers[&mode];
         println!(
             "campaign {} paths ({}): {:.0} paths/s, success {:.4} of {} feasible, \
-             {} as predicted, {} control periods (lower bound {}), {} probe moves (lower bound {}), \
+             {} as predicted, {} control periods (path bound {}), {} probe moves (booked {}), \
              {} bends",
             PATHS,
             mode.name(),
@@ -76,22 +76,22 @@ fn bench_campaign(c: &mut Criterion) {
             t.feasible_paths,
             t.as_predicted,
             t.control_periods,
-            t.lower_bound_control_periods,
+            t.path_bound,
             t.probe_moves,
-            t.lower_bound_probe_moves,
+            t.consistency.lower_bound_probe_moves,
             t.bends
         );
         for (kind, per) in &r.by_kind {
             if let Some(k) = per.get(&mode) {
                 println!(
-                    "  {kind}: {} paths, {} succeeded, {} control periods (lower bound {}), \
-                     {} probe moves (lower bound {}), {} bends",
+                    "  {kind}: {} paths, {} succeeded, {} control periods (path bound {}), \
+                     {} probe moves (booked {}), {} bends",
                     k.paths,
                     k.succeeded,
                     k.control_periods,
-                    k.lower_bound_control_periods,
+                    k.path_bound,
                     k.probe_moves,
-                    k.lower_bound_probe_moves,
+                    k.consistency.lower_bound_probe_moves,
                     k.bends
                 );
             }

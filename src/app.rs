@@ -806,8 +806,23 @@ pub fn campaign_replay(args: &ReplayArgs) -> Result<Outcome, AppError> {
         );
         let _ = writeln!(
             out.stdout,
-            "bounds      at least {} control periods and {} probe moves (proved); the path's reference is {} periods",
-            r.lower_bound_control_periods, r.lower_bound_probe_moves, r.reference_control_periods
+            "path bound  {} control periods from the path alone ({} proved for this run, {}); the path's reference is {} periods",
+            r.path_bound,
+            r.path_bound_for_run,
+            if r.covered_by_path_bound() {
+                "no period over the cap, no motion outside the periods".to_string()
+            } else {
+                format!(
+                    "largest period motion {:.2} mm, {:.1} mm outside the periods",
+                    r.max_period_motion_mm, r.outside_motion_mm
+                )
+            },
+            r.reference_control_periods
+        );
+        let _ = writeln!(
+            out.stdout,
+            "booked      at least {} control periods and {} probe moves from the run's own motion (a bookkeeping check)",
+            r.lower_bound_control_periods, r.lower_bound_probe_moves
         );
     }
     Ok(out)

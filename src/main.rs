@@ -135,13 +135,19 @@ enum Command {
     /// (oracle, then paper), e.g. default/oracle, on the paths where both
     /// ended as predicted.
     ///
-    /// Bounds are proved for every run: control periods >= the sum over the
-    /// targets reached of ceil((|P_j - P_{j-1}| - M_j) / s_j), with P_j the
-    /// reach points, M_j the tool's motion outside control periods (probes,
-    /// bends, resets) and s_j the larger of the step cap and the largest
-    /// motion of one period; probe moves >= 4 (1 + bends) (0 for the
-    /// oracle). `runs_below_bound` counts the runs below either (0 unless a
-    /// proof is wrong). The reference is not a bound: the periods of an
+    /// The path bound depends on the paths alone, the same for every
+    /// controller: the fewest periods a tool that moves at most the step cap
+    /// s per period (and only in periods) needs to enter every target's
+    /// r_th-ball in order, the larger of ceil(L / s), with L the shortest
+    /// visiting path's length certified by its SOCP dual, and the legs'
+    /// count. `runs_exceeding_cap` counts the runs with a period over s;
+    /// those and runs that probe or bend are held to the bound weakened by
+    /// their own motion (`path_bound_for_runs`), and `runs_below_path_bound`
+    /// counts runs under what it proves (0 unless it is wrong). The
+    /// `consistency` section checks each run's bookkeeping: periods >= the
+    /// sum over the targets reached of ceil((|P_j - P_{j-1}| - M_j) / s_j)
+    /// from its reach points and motion, probe moves >= 4 (1 + bends) (0
+    /// for the oracle). The reference is not a bound: the periods of an
     /// ideal walker that starts each target at the previous one and steps
     /// 3 mm straight at it until within r_th.
     ///

@@ -1,8 +1,9 @@
-//! The campaign's bounds and its reference:
+//! The campaign's bookkeeping checks and its reference:
 //!
 //! - no run of any controller, on seeded campaigns of every path kind, uses
-//!   fewer control periods or probe moves than its proved lower bounds
-//!   (`runs_below_bound` is 0);
+//!   fewer control periods or probe moves than the lower bounds booked from
+//!   its own motion (`consistency.runs_below_bound` is 0), nor fewer than
+//!   the path bound proves for it (`runs_below_path_bound` is 0);
 //! - the period bound each run reports is recomputed here independently from
 //!   the run's full trace (every camera reading, mode by mode), so a motion
 //!   the controller forgot to book would show;
@@ -38,18 +39,21 @@ fn no_run_of_any_controller_is_below_its_proved_bounds_on_any_kind_of_path() {
             .unwrap();
             for (mode, t) in &report.controllers {
                 assert_eq!(t.paths, 8);
+                let c = &t.consistency;
                 assert_eq!(
-                    t.runs_below_bound, 0,
+                    c.runs_below_bound, 0,
                     "{mode} on {kind} paths, seed {seed}: {t:?}"
                 );
-                assert!(t.control_periods >= t.lower_bound_control_periods);
-                assert!(t.probe_moves >= t.lower_bound_probe_moves);
+                assert_eq!(t.runs_below_path_bound, 0, "{mode} on {kind}, seed {seed}");
+                assert!(t.control_periods >= c.lower_bound_control_periods);
+                assert!(t.probe_moves >= c.lower_bound_probe_moves);
+                assert!(t.control_periods >= t.path_bound_for_runs);
             }
             // The oracle's bound on probes is 0 (it never probes); the
             // kinematic-free ones probe 4 times per estimation, at least at
             // the start and after each bend.
             let d = &report.controllers[&ControllerMode::Default];
-            assert_eq!(d.lower_bound_probe_moves, 4 * (8 + d.bends));
+            assert_eq!(d.consistency.lower_bound_probe_moves, 4 * (8 + d.bends));
         }
     }
 }

@@ -82,13 +82,30 @@ fn a_small_campaign_reports_every_kind_with_totals_that_add_up() {
         "bends",
         "succeeded",
         "reference_control_periods",
-        "lower_bound_control_periods",
-        "lower_bound_probe_moves",
-        "runs_below_bound",
+        "path_bound",
+        "path_bound_for_runs",
+        "runs_exceeding_cap",
+        "runs_below_path_bound",
     ] {
         let sum: u64 = kinds.values().map(|c| u(&c["default"][key])).sum();
         assert_eq!(sum, u(&t[key]), "{key} adds up over the kinds");
     }
+    for (k, c) in kinds {
+        assert_eq!(u(&c["default"]["path_bound"]), u(&j["path_bound"]["by_kind"][k]));
+    }
+    for key in [
+        "lower_bound_control_periods",
+        "lower_bound_probe_moves",
+        "runs_below_bound",
+    ] {
+        let sum: u64 = kinds
+            .values()
+            .map(|c| u(&c["default"]["consistency"][key]))
+            .sum();
+        assert_eq!(sum, u(&t["consistency"][key]), "{key} adds up over the kinds");
+    }
+    assert_eq!(u(&j["path_bound"]["all"]), u(&t["path_bound"]));
+    assert_eq!(u(&t["runs_below_path_bound"]), 0, "no run beats the path bound");
     let modes: u64 = t["final_modes"].as_object().unwrap().values().map(u).sum();
     let ended = t["ended"].as_object().unwrap();
     let causes: u64 = ended.values().map(u).sum();
@@ -104,13 +121,17 @@ fn a_small_campaign_reports_every_kind_with_totals_that_add_up() {
             "`{key}` is a run end"
         );
     }
-    assert_eq!(u(&t["runs_below_bound"]), 0, "no run beats a proved bound");
+    assert_eq!(
+        u(&t["consistency"]["runs_below_bound"]),
+        0,
+        "no run is below what its own motion books"
+    );
     assert_eq!(
         t["success_rate"].as_f64().unwrap(),
         u(&t["succeeded"]) as f64 / 15.0
     );
     assert_eq!(
-        u(&t["lower_bound_probe_moves"]),
+        u(&t["consistency"]["lower_bound_probe_moves"]),
         4 * (20 + u(&t["bends"])),
         "4 (1 + bends) per path"
     );
@@ -164,15 +185,24 @@ fn compare_gives_every_controller_and_each_pair_its_ratios() {
             "bends",
             "wall_time_ms",
             "reference_control_periods",
-            "lower_bound_control_periods",
-            "lower_bound_probe_moves",
-            "runs_below_bound",
+            "path_bound",
+            "control_periods_over_path_bound",
+            "runs_exceeding_cap",
+            "runs_below_path_bound",
+            "consistency",
             "ended",
         ] {
             assert!(t.get(key).is_some(), "controllers.{c}.{key}");
         }
         assert_eq!(u(&t["paths"]), 20, "every controller ran the 20 paths");
-        assert_eq!(u(&t["runs_below_bound"]), 0, "{c}");
+        assert_eq!(u(&t["consistency"]["runs_below_bound"]), 0, "{c}");
+        assert_eq!(u(&t["runs_below_path_bound"]), 0, "{c}");
+        // The path bound is the paths', whichever controller ran them.
+        assert_eq!(
+            u(&t["path_bound"]),
+            u(&j["controllers"]["paper"]["path_bound"]),
+            "{c}"
+        );
     }
     assert_eq!(
         u(&j["controllers"]["oracle"]["probe_moves"]),

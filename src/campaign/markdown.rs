@@ -49,9 +49,9 @@ impl CampaignReport {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "| kind | controller | paths | success | ended | control periods | / reference | / bound | below bound | probe moves | bends |"
+            "| kind | controller | paths | success | ended | control periods | path bound | / path bound | below path bound | over cap | / reference | probe moves | bends |"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         let mut rows: Vec<(String, &super::tally::PerController)> = self
             .by_kind
             .iter()
@@ -73,13 +73,15 @@ impl CampaignReport {
                 };
                 let _ = writeln!(
                     s,
-                    "| {kind} | {mode} | {} | {success} | {} | {} | {} | {} | {} | {} | {} |",
+                    "| {kind} | {mode} | {} | {success} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     count(t.paths),
                     ended(t),
                     count(t.control_periods),
+                    count(t.path_bound),
+                    times(t.control_periods_over_path_bound),
+                    count(t.runs_below_path_bound),
+                    count(t.runs_exceeding_cap),
                     times(t.control_periods_over_reference),
-                    times(t.control_periods_over_lower_bound),
-                    count(t.runs_below_bound),
                     count(t.probe_moves),
                     count(t.bends),
                 );
@@ -137,11 +139,33 @@ impl CampaignReport {
                 format!("{m} {n}")
             })
             .collect();
+        let booked: Vec<String> = h
+            .controllers
+            .iter()
+            .filter_map(|m| {
+                self.controllers
+                    .get(m)
+                    .map(|t| format!("{m} {}", count(t.consistency.runs_below_bound)))
+            })
+            .collect();
+        let uncertified: u64 = h
+            .controllers
+            .first()
+            .and_then(|m| self.controllers.get(m))
+            .map_or(0, |t| t.paths_without_length_certificate);
         let _ = writeln!(s);
         let _ = writeln!(
             s,
             "Runs that ended other than as their kind predicts: {}; edges of Fig. 3 never taken: {never}.",
             unexpected.join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "Path bound: step cap {} mm, balls of {} mm; paths whose bound rests on the leg count alone (no length certificate): {}. Consistency, runs below the counts booked from their own motion: {}.",
+            h.path_bound_step_mm,
+            h.r_th_mm,
+            count(uncertified),
+            booked.join(", ")
         );
         s
     }

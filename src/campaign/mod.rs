@@ -55,6 +55,7 @@ mod bounds;
 mod compare;
 mod end;
 mod markdown;
+mod path_bound;
 mod paths;
 mod report;
 mod run;
@@ -64,13 +65,19 @@ mod tally;
 pub use bounds::reference_control_periods;
 pub use compare::{PairComparison, PairTotals, Side, pairs_of};
 pub use end::RunEnd;
+pub use path_bound::{
+    DualRejected, GAP_TOLERANCE, PathBound, PathBoundError, check_dual, check_dual_against,
+    legs_bound, path_bound,
+};
 pub use paths::{
     PathKind, RandomPath, generate_from_seed, generate_path, index_of_position, kind_of, path_seed,
 };
-pub use report::{CampaignHeader, CampaignReport, EDGES, Unexpected};
-pub use run::{CampaignSettings, MAX_TARGETS, PathResult, Replay, replay, run_campaign, run_path};
+pub use report::{CampaignHeader, CampaignReport, EDGES, PathBoundTotals, Unexpected};
+pub use run::{
+    CampaignSettings, MAX_TARGETS, PathResult, Replay, bound_for_run, replay, run_campaign, run_path,
+};
 pub use shard::Shard;
-pub use tally::{ControllerTotals, PerController};
+pub use tally::{Consistency, ControllerTotals, PerController};
 
 use crate::controller::ControllerError;
 

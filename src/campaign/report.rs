@@ -27,6 +27,11 @@ pub struct CampaignHeader {
     pub kinds: Vec<PathKind>,
     /// The controllers run on every path.
     pub controllers: Vec<ControllerMode>,
+    /// The step cap of the path bound, mm: the largest any controller
+    /// commands under the campaign's parameters.
+    pub path_bound_step_mm: f64,
+    /// The radius of each target's ball, mm.
+    pub r_th_mm: f64,
     /// The shard this report covers (`None`: the whole campaign).
     pub shard: Option<Shard>,
     /// Paths this report covers.
@@ -91,6 +96,20 @@ pub const EDGES: [&str; 10] = [
     "q4->q5",
 ];
 
+/// The path bound of a campaign's paths: the fewest control periods any
+/// tool that moves at most `header.path_bound_step_mm` per period, and only
+/// in periods, needs to enter every target's ball in order, summed over the
+/// paths (it depends on the paths alone, so every controller's totals carry
+/// the same figure).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathBoundTotals {
+    /// Over every path.
+    pub all: u64,
+    /// Per kind of path.
+    pub by_kind: BTreeMap<PathKind, u64>,
+}
+
 /// A campaign's report (what `campaign --json` prints).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -101,6 +120,8 @@ pub struct CampaignReport {
     pub controllers: PerController,
     /// The same per kind of path (`inside`, `needs_bend`, `beyond`).
     pub by_kind: BTreeMap<PathKind, PerController>,
+    /// The paths' bound on control periods, per kind and over all.
+    pub path_bound: PathBoundTotals,
     /// Each controller against those ranked before it (`default/oracle`,
     /// `paper/oracle`, `default/paper`), on the paths where both ended as
     /// predicted.
@@ -150,6 +171,13 @@ impl CampaignReport {
             })
             .map(|e| e.to_string())
             .collect();
+        // The bound is each path's, so any controller's totals carry it.
+        let first = header.controllers.first();
+        let bound_of = |per: &PerController| first.and_then(|m| per.get(m)).map_or(0, |t| t.path_bound);
+        let path_bound = PathBoundTotals {
+            all: bound_of(&all),
+            by_kind: by_kind.iter().map(|(k, per)| (*k, bound_of(per))).collect(),
+        };
         let paths_per_second = if wall_time_s > 0.0 {
             header.paths_run as f64 / wall_time_s
         } else {
@@ -159,6 +187,7 @@ impl CampaignReport {
             header,
             controllers: all,
             by_kind,
+            path_bound,
             pairs,
             edges_never_taken,
             unexpected,
@@ -278,20 +307,20 @@ impl fmt::Display for CampaignReport {
         }
         writeln!(
             f,
-            "{:<11} {:<10} {:>6} {:>8} {:>9} {:>9} {:>7} {:>9} {:>7} {:>8} {:>7} {:>6} {:>6}",
+            "{:<11} {:<10} {:>6} {:>8} {:>9} {:>9} {:>7} {:>6} {:>6} {:>9} {:>7} {:>8} {:>6}",
             "kind",
             "controller",
             "paths",
             "success",
             "periods",
+            "path bnd",
+            "x path",
+            "below",
+            "> cap",
             "reference",
             "x ref",
-            "bound",
-            "x bound",
             "probes",
-            "x bound",
-            "bends",
-            "below"
+            "bends"
         )?;
         let mut rows: Vec<(String, &PerController)> = self
             .by_kind
@@ -306,27 +335,49 @@ impl fmt::Display for CampaignReport {
                 };
                 writeln!(
                     f,
-                    "{:<11} {:<10} {:>6} {:>8} {:>9} {:>9} {:>7} {:>9} {:>7} {:>8} {:>7} {:>6} {:>6}",
+                    "{:<11} {:<10} {:>6} {:>8} {:>9} {:>9} {:>7} {:>6} {:>6} {:>9} {:>7} {:>8} {:>6}",
                     kind,
                     name.name(),
                     t.paths,
                     pct(t.success_rate),
                     t.control_periods,
+                    t.path_bound,
+                    times(t.control_periods_over_path_bound),
+                    t.runs_below_path_bound,
+                    t.runs_exceeding_cap,
                     t.reference_control_periods,
                     times(t.control_periods_over_reference),
-                    t.lower_bound_control_periods,
-                    times(t.control_periods_over_lower_bound),
                     t.probe_moves,
-                    times(t.probe_moves_over_lower_bound),
-                    t.bends,
-                    t.runs_below_bound
+                    t.bends
                 )?;
             }
         }
         writeln!(
             f,
-            "(reference: the ideal 3 mm walker from each previous target, not a bound; \
-             bound: each run's proved lower bound; below: runs under a proved bound)"
+            "(path bnd: the fewest periods of {} mm to enter every {} mm ball in order, from the paths alone; \
+             below: runs within the cap under it; > cap: runs with a period over {} mm, which it does not cover; \
+             reference: the ideal walker from each previous target, not a bound)",
+            h.path_bound_step_mm, h.r_th_mm, h.path_bound_step_mm
+        )?;
+        let consistency: Vec<String> = h
+            .controllers
+            .iter()
+            .filter_map(|m| {
+                self.controllers.get(m).map(|t| {
+                    format!(
+                        "{m} {} of {} runs (periods {}, probes {})",
+                        t.consistency.runs_below_bound,
+                        t.paths,
+                        times(t.consistency.control_periods_over_lower_bound),
+                        times(t.consistency.probe_moves_over_lower_bound)
+                    )
+                })
+            })
+            .collect();
+        writeln!(
+            f,
+            "consistency: runs below the counts booked from their own motion: {}",
+            consistency.join(", ")
         )?;
         for (key, p) in &self.pairs {
             let r = |t: &super::compare::PairTotals, k: &str| {

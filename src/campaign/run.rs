@@ -2,6 +2,7 @@
 //! and the parallel loop that tallies paths as they end.
 
 use super::bounds::reference_control_periods;
+use super::path_bound::path_bound;
 use super::paths::{PathKind, RandomPath, generate_from_seed, generate_path, index_of_position};
 use super::report::{CampaignHeader, CampaignReport};
 use super::shard::Shard;
@@ -61,9 +62,33 @@ pub struct PathResult {
     /// The path's reference periods ([`reference_control_periods`], not a
     /// bound).
     pub reference_control_periods: u64,
-    /// The run's proved lower bound on its periods (the summary's).
+    /// The path's bound on control periods over its tracked targets
+    /// ([`path_bound`](super::path_bound()); from the path alone, the same
+    /// for every controller).
+    pub path_bound: u64,
+    /// The path bound of the targets this run reached (the first
+    /// `targets_reached`), what the run's periods are checked against.
+    pub path_bound_of_reached: u64,
+    /// Whether the path bound's length certificate was accepted (otherwise
+    /// only the leg-by-leg count stands).
+    pub path_bound_certified: bool,
+    /// Whether some DSM period moved the tool more than the step cap of the
+    /// path bound, which the bound does not cover.
+    pub exceeded_cap: bool,
+    /// The end effector's total motion outside DSM periods (probe moves,
+    /// bends, eq. 11 resets), mm, which the bound does not cover either.
+    pub outside_motion_mm: f64,
+    /// What the path bound proves for this run's periods
+    /// ([`bound_for_run`]): `path_bound_of_reached` when the run is covered
+    /// (no period over the cap, no motion outside the periods), otherwise
+    /// the length bound of the reached targets less the outside motion,
+    /// over the run's largest period motion.
+    pub path_bound_for_run: u64,
+    /// The run's booked lower bound on its periods (the summary's), a
+    /// bookkeeping check.
     pub lower_bound_control_periods: u64,
-    /// The run's proved lower bound on its probe moves (the summary's).
+    /// The run's booked lower bound on its probe moves (the summary's), a
+    /// bookkeeping check.
     pub lower_bound_probe_moves: u64,
     /// The largest end-effector motion of one DSM period, mm.
     pub max_period_motion_mm: f64,
@@ -80,11 +105,24 @@ impl PathResult {
         )
     }
 
-    /// Whether the run used fewer periods or probe moves than its proved
-    /// lower bounds (never, if the proofs and their implementation are right).
+    /// Whether the run used fewer periods or probe moves than the lower
+    /// bounds booked from its own motion (never, if the bookkeeping and its
+    /// proofs are right).
     pub fn below_bound(&self) -> bool {
         self.control_periods < self.lower_bound_control_periods
             || self.probe_moves < self.lower_bound_probe_moves
+    }
+
+    /// Whether the path bound covers the run as it stands: no period moved
+    /// the tool more than the cap and nothing moved it outside the periods.
+    pub fn covered_by_path_bound(&self) -> bool {
+        !self.exceeded_cap && self.outside_motion_mm == 0.0
+    }
+
+    /// Whether the run used fewer periods than the path bound proves for it
+    /// (never, if the bound and the run's bookkeeping are right).
+    pub fn below_path_bound(&self) -> bool {
+        self.control_periods < self.path_bound_for_run
     }
 }
 
@@ -185,6 +223,17 @@ impl CampaignSettings {
         self.params.max_step_mm.max(self.params.step_far_mm)
     }
 
+    /// The step cap of the path bound: the largest step cap any controller
+    /// commands under these parameters (3 mm by default), whichever
+    /// controllers the campaign runs, so that the bound depends on the path
+    /// and the parameters alone.
+    pub fn path_bound_step(&self) -> f64 {
+        ControllerMode::ALL
+            .iter()
+            .map(|&m| self.params_for(m).step_cap_mm())
+            .fold(0.0, f64::max)
+    }
+
     /// The parameters with `mode` as the controller.
     fn params_for(&self, mode: ControllerMode) -> ControllerParams {
         ControllerParams {
@@ -202,8 +251,105 @@ pub fn run_path(
     path: &RandomPath,
     mode: ControllerMode,
 ) -> Result<PathResult, ControllerError> {
+    let bound = PathBoundOf::new(settings, start, path)?;
+    run_path_bounded(aut, settings, start, path, mode, &bound)
+}
+
+/// [`run_path`] with the path's bound computed once for all controllers.
+fn run_path_bounded(
+    aut: &controller::KfAutomaton,
+    settings: &CampaignSettings,
+    start: Vector3<f64>,
+    path: &RandomPath,
+    mode: ControllerMode,
+    bound: &PathBoundOf,
+) -> Result<PathResult, ControllerError> {
     let (out, cfg) = run_one(aut, settings, path, mode, TraceLevel::Off)?;
-    Ok(path_result(settings, start, path, &out, &cfg))
+    path_result(settings, start, path, &out, &cfg, bound)
+}
+
+/// A path's bound over its tracked targets, and how to get the bound of a
+/// shorter prefix (a run that stopped early).
+struct PathBoundOf {
+    tracked: usize,
+    periods: u64,
+    length_mm: f64,
+    certified: bool,
+}
+
+/// What the path bound proves for one run that reached targets whose path
+/// bound is `periods` and whose visiting paths are all at least `length_mm`
+/// long, given the run's largest period motion `m` and its motion outside
+/// the periods `outside`, with `step` the bound's cap.
+///
+/// A covered run (`m <= step`, `outside == 0`) needs `periods`. Otherwise
+/// the camera's readings from the start to the last reach point are a
+/// chain of `n` period moves of at most `max(step, m)` each and other moves
+/// of total `outside`, so `length_mm <= n max(step, m) + outside` by the
+/// triangle inequality, and `n >= (length_mm - outside) / max(step, m)`.
+/// `outside` and `m` are float sums and norms (relative error far below
+/// 1e-12 for runs of this size), so they are taken 1e-12 larger and 1e-9 mm
+/// more is subtracted before rounding up: the result can only be lower.
+pub fn bound_for_run(periods: u64, length_mm: f64, step: f64, m: f64, outside: f64) -> u64 {
+    if m <= step && outside == 0.0 {
+        return periods;
+    }
+    let s = step.max(m) * (1.0 + 1e-12);
+    let left = length_mm - outside * (1.0 + 1e-12) - 1e-9;
+    if !(left > 0.0 && s > 0.0) {
+        return 0;
+    }
+    let q = (left / s).ceil();
+    if q.is_finite() { q as u64 } else { 0 }
+}
+
+fn bound_error(e: super::path_bound::PathBoundError) -> ControllerError {
+    ControllerError::Path(e.to_string())
+}
+
+impl PathBoundOf {
+    fn new(
+        settings: &CampaignSettings,
+        start: Vector3<f64>,
+        path: &RandomPath,
+    ) -> Result<PathBoundOf, ControllerError> {
+        let tracked = path.tracked_targets();
+        let b = path_bound(
+            &start,
+            &path.points()[..tracked],
+            settings.params.r_th_mm,
+            settings.path_bound_step(),
+        )
+        .map_err(bound_error)?;
+        Ok(PathBoundOf {
+            tracked,
+            periods: b.periods,
+            length_mm: b.length_lower_bound_mm(),
+            certified: b.length_lower_mm.is_some(),
+        })
+    }
+
+    /// The bound and the length bound of the first `reached` targets.
+    fn of_prefix(
+        &self,
+        settings: &CampaignSettings,
+        start: Vector3<f64>,
+        targets: &[Vector3<f64>],
+        reached: usize,
+    ) -> Result<(u64, f64), ControllerError> {
+        if reached == self.tracked {
+            return Ok((self.periods, self.length_mm));
+        }
+        let reached = reached.min(targets.len());
+        path_bound(
+            &start,
+            &targets[..reached],
+            settings.params.r_th_mm,
+            settings.path_bound_step(),
+        )
+        .map(|b| (b.periods, b.length_lower_bound_mm()))
+        .map_err(bound_error)
+    }
 }
 
 fn run_one(
@@ -232,13 +378,17 @@ fn path_result(
     path: &RandomPath,
     out: &controller::Outcome,
     cfg: &RunConfig,
-) -> PathResult {
+    bound: &PathBoundOf,
+) -> Result<PathResult, ControllerError> {
     let s = &out.report.summary;
     let as_predicted = s.final_mode == path.expected_mode
         && (path.kind != PathKind::Beyond
             || s.infeasible_target == path.expected_infeasible_target)
         && (path.kind != PathKind::Inside || s.bends.is_empty());
-    PathResult {
+    let (path_bound_of_reached, length_of_reached) =
+        bound.of_prefix(settings, start, &cfg.path, s.targets_reached)?;
+    let step = settings.path_bound_step();
+    Ok(PathResult {
         index: path.index,
         seed: path.seed,
         kind: path.kind,
@@ -264,11 +414,23 @@ fn path_result(
             cfg.params.r_th_mm,
             settings.reference_step(),
         ),
+        path_bound: bound.periods,
+        path_bound_of_reached,
+        path_bound_certified: bound.certified,
+        exceeded_cap: !(s.max_period_motion_mm <= step),
+        outside_motion_mm: s.outside_motion_mm,
+        path_bound_for_run: bound_for_run(
+            path_bound_of_reached,
+            length_of_reached,
+            step,
+            s.max_period_motion_mm,
+            s.outside_motion_mm,
+        ),
         lower_bound_control_periods: s.lower_bound_control_periods,
         lower_bound_probe_moves: s.lower_bound_probe_moves,
         max_period_motion_mm: s.max_period_motion_mm,
         wall_time_ms: s.wall_time_ms,
-    }
+    })
 }
 
 /// One path run again from its seed and kind, with the full trace.
@@ -304,8 +466,9 @@ pub fn replay(
     let spec = crate::controller::kinematic_free_spec().map_err(ControllerError::from)?;
     let aut = controller::build_automaton(&spec, &params, settings.targets)?;
     let path = generate_from_seed(&arm, kind, path_seed, settings.targets);
+    let bound = PathBoundOf::new(settings, start, &path)?;
     let (outcome, cfg) = run_one(&aut, settings, &path, mode, TraceLevel::Full)?;
-    let result = path_result(settings, start, &path, &outcome, &cfg);
+    let result = path_result(settings, start, &path, &outcome, &cfg, &bound)?;
     Ok(Replay {
         path,
         result,
@@ -358,10 +521,14 @@ pub(super) fn run_campaign_in_chunks(
                 .map(|pos| {
                     let index = index_of_position(pos, &kinds).unwrap_or(pos);
                     let path = generate_path(&arm, settings.seed, index, settings.targets);
-                    let r = automata
-                        .iter()
-                        .map(|(m, aut)| run_path(aut, settings, start, &path, *m))
-                        .collect::<Result<Vec<_>, _>>();
+                    let r = PathBoundOf::new(settings, start, &path).and_then(|bound| {
+                        automata
+                            .iter()
+                            .map(|(m, aut)| {
+                                run_path_bounded(aut, settings, start, &path, *m, &bound)
+                            })
+                            .collect::<Result<Vec<_>, _>>()
+                    });
                     progress();
                     r
                 })
@@ -389,6 +556,8 @@ pub(super) fn run_campaign_in_chunks(
             seed: settings.seed,
             kinds,
             controllers,
+            path_bound_step_mm: settings.path_bound_step(),
+            r_th_mm: settings.params.r_th_mm,
             shard: (!settings.shard.whole()).then_some(settings.shard),
             paths_run: positions.end - positions.start,
         },

@@ -11,6 +11,50 @@ use crate::controller::{ControllerMode, KfMode};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// The runs' own bookkeeping against their counts: each run's lower bounds
+/// built from its reach points, its motion outside DSM periods and its
+/// largest period motion (proofs on `KfState::target_reached` and
+/// `Counters::lower_bound_probe_moves`). A run below them means its motion
+/// was booked wrong; they depend on the run, so they compare no controllers.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Consistency {
+    /// Total of the runs' booked lower bounds on control periods.
+    pub lower_bound_control_periods: u64,
+    /// Total of the runs' booked lower bounds on probe moves.
+    pub lower_bound_probe_moves: u64,
+    /// `control_periods / lower_bound_control_periods`.
+    pub control_periods_over_lower_bound: Option<f64>,
+    /// `probe_moves / lower_bound_probe_moves`.
+    pub probe_moves_over_lower_bound: Option<f64>,
+    /// Runs that used fewer control periods or probe moves than their
+    /// booked lower bounds: 0 unless the bookkeeping or a proof is wrong.
+    pub runs_below_bound: u64,
+}
+
+impl Consistency {
+    fn add(&mut self, r: &PathResult) {
+        self.lower_bound_control_periods += r.lower_bound_control_periods;
+        self.lower_bound_probe_moves += r.lower_bound_probe_moves;
+        self.runs_below_bound += u64::from(r.below_bound());
+    }
+
+    fn absorb(&mut self, o: &Consistency) {
+        self.lower_bound_control_periods += o.lower_bound_control_periods;
+        self.lower_bound_probe_moves += o.lower_bound_probe_moves;
+        self.runs_below_bound += o.runs_below_bound;
+    }
+
+    fn finish(&mut self, control_periods: u64, probe_moves: u64) {
+        self.control_periods_over_lower_bound = ratio(
+            control_periods as f64,
+            self.lower_bound_control_periods as f64,
+        );
+        self.probe_moves_over_lower_bound =
+            ratio(probe_moves as f64, self.lower_bound_probe_moves as f64);
+    }
+}
+
 /// Aggregates for one controller over a set of paths. The counts add up
 /// over disjoint sets of paths; the rates and ratios are derived from them.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -34,25 +78,41 @@ pub struct ControllerTotals {
     pub jacobian_estimations: u64,
     /// Total bends.
     pub bends: u64,
+    /// Total of the paths' bounds on control periods (`path_bound`, from
+    /// each path alone: the same for every controller on the same paths).
+    pub path_bound: u64,
+    /// `control_periods / path_bound`.
+    pub control_periods_over_path_bound: Option<f64>,
+    /// Runs with a DSM period that moved the tool more than the path
+    /// bound's step cap (which the bound does not cover).
+    pub runs_exceeding_cap: u64,
+    /// Total of what the path bound proves for each run
+    /// (`PathResult::path_bound_for_run`).
+    pub path_bound_for_runs: u64,
+    /// Runs the path bound covers as they stand: no period over the cap
+    /// and no motion outside the periods.
+    pub runs_covered_by_path_bound: u64,
+    /// Runs whose tool moved outside the periods (probes, bends, resets),
+    /// which the path bound does not cover.
+    pub runs_moving_outside_periods: u64,
+    /// Runs that used fewer control periods than the path bound proves for
+    /// them (`PathResult::path_bound_for_run`): 0 unless the bound or the
+    /// run's bookkeeping is wrong.
+    pub runs_below_path_bound: u64,
+    /// Paths whose bound rests on the leg-by-leg count alone: the solve gave
+    /// no dual point the exact check accepted.
+    pub paths_without_length_certificate: u64,
     /// Total of the paths' reference periods (the ideal walker of
     /// `reference_control_periods`; not a bound).
     pub reference_control_periods: u64,
-    /// Total of the runs' proved lower bounds on control periods.
-    pub lower_bound_control_periods: u64,
-    /// Total of the runs' proved lower bounds on probe moves.
-    pub lower_bound_probe_moves: u64,
     /// `control_periods / reference_control_periods`.
     pub control_periods_over_reference: Option<f64>,
-    /// `control_periods / lower_bound_control_periods`.
-    pub control_periods_over_lower_bound: Option<f64>,
-    /// `probe_moves / lower_bound_probe_moves`.
-    pub probe_moves_over_lower_bound: Option<f64>,
-    /// Runs that used fewer control periods or probe moves than their
-    /// proved lower bounds: 0 unless a proof or its implementation is wrong.
-    pub runs_below_bound: u64,
     /// Runs ended as predicted that used fewer control periods than the
     /// path's reference (possible: the reference is not a bound).
     pub runs_below_reference: u64,
+    /// Checks of the runs' own bookkeeping: figures built from each run's
+    /// reach points and motion, not yardsticks of performance.
+    pub consistency: Consistency,
     /// The largest end-effector motion of one DSM period in any run, mm.
     pub max_period_motion_mm: f64,
     /// Mean probe moves per path.
@@ -93,10 +153,15 @@ impl ControllerTotals {
         self.jacobian_estimations += r.jacobian_estimations;
         self.bends += r.bends;
         self.wall_time_ms += r.wall_time_ms;
+        self.path_bound += r.path_bound;
+        self.runs_exceeding_cap += u64::from(r.exceeded_cap);
+        self.path_bound_for_runs += r.path_bound_for_run;
+        self.runs_covered_by_path_bound += u64::from(r.covered_by_path_bound());
+        self.runs_moving_outside_periods += u64::from(r.outside_motion_mm > 0.0);
+        self.runs_below_path_bound += u64::from(r.below_path_bound());
+        self.paths_without_length_certificate += u64::from(!r.path_bound_certified);
         self.reference_control_periods += r.reference_control_periods;
-        self.lower_bound_control_periods += r.lower_bound_control_periods;
-        self.lower_bound_probe_moves += r.lower_bound_probe_moves;
-        self.runs_below_bound += u64::from(r.below_bound());
+        self.consistency.add(r);
         self.runs_below_reference +=
             u64::from(r.as_predicted && r.control_periods < r.reference_control_periods);
         self.max_period_motion_mm = self.max_period_motion_mm.max(r.max_period_motion_mm);
@@ -117,10 +182,15 @@ impl ControllerTotals {
         self.jacobian_estimations += o.jacobian_estimations;
         self.bends += o.bends;
         self.wall_time_ms += o.wall_time_ms;
+        self.path_bound += o.path_bound;
+        self.runs_exceeding_cap += o.runs_exceeding_cap;
+        self.path_bound_for_runs += o.path_bound_for_runs;
+        self.runs_covered_by_path_bound += o.runs_covered_by_path_bound;
+        self.runs_moving_outside_periods += o.runs_moving_outside_periods;
+        self.runs_below_path_bound += o.runs_below_path_bound;
+        self.paths_without_length_certificate += o.paths_without_length_certificate;
         self.reference_control_periods += o.reference_control_periods;
-        self.lower_bound_control_periods += o.lower_bound_control_periods;
-        self.lower_bound_probe_moves += o.lower_bound_probe_moves;
-        self.runs_below_bound += o.runs_below_bound;
+        self.consistency.absorb(&o.consistency);
         self.runs_below_reference += o.runs_below_reference;
         self.max_period_motion_mm = self.max_period_motion_mm.max(o.max_period_motion_mm);
         for (q, v) in &o.final_modes {
@@ -142,12 +212,10 @@ impl ControllerTotals {
             self.control_periods as f64,
             self.reference_control_periods as f64,
         );
-        self.control_periods_over_lower_bound = ratio(
-            self.control_periods as f64,
-            self.lower_bound_control_periods as f64,
-        );
-        self.probe_moves_over_lower_bound =
-            ratio(self.probe_moves as f64, self.lower_bound_probe_moves as f64);
+        self.control_periods_over_path_bound =
+            ratio(self.control_periods as f64, self.path_bound as f64);
+        self.consistency
+            .finish(self.control_periods, self.probe_moves);
         self.probe_moves_per_path = ratio(self.probe_moves as f64, paths);
         self.control_periods_per_path = ratio(self.control_periods as f64, paths);
         self.bends_per_path = ratio(self.bends as f64, paths);

@@ -254,6 +254,7 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
         lower_bound_control_periods: c.lower_bound_control_periods,
         lower_bound_probe_moves: c.lower_bound_probe_moves(cfg.params.mode),
         max_period_motion_mm: c.max_period_motion_mm,
+        outside_motion_mm: c.outside_motion_mm,
         edges,
         max_error_at_reach_mm: c.max_error_at_reach_mm,
         wall_time_ms,

@@ -128,6 +128,10 @@ pub struct Summary {
     /// The largest end-effector motion of one DSM period, mm (the step cap
     /// bounds the desired motion only; this is what the camera saw).
     pub max_period_motion_mm: f64,
+    /// The end effector's total motion outside DSM periods (probe moves,
+    /// bends, eq. 11 resets), mm.
+    #[serde(default)]
+    pub outside_motion_mm: f64,
     /// Edge label to the number of times it was taken.
     pub edges: BTreeMap<String, u64>,
     /// Largest `|x_tar - x|` at the moment a target counted as reached, mm.

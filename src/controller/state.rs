@@ -64,6 +64,9 @@ pub struct Counters {
     /// The largest end-effector motion of one DSM period so far, mm (as the
     /// camera saw it).
     pub max_period_motion_mm: f64,
+    /// The end effector's total motion outside DSM periods so far (probe
+    /// moves, bends, eq. 11 resets), mm, as the camera saw it.
+    pub outside_motion_mm: f64,
 }
 
 impl Counters {
@@ -295,7 +298,10 @@ impl KfState {
                 self.target_period_motion_mm = self.target_period_motion_mm.max(moved);
                 self.counters.max_period_motion_mm = self.counters.max_period_motion_mm.max(moved);
             }
-            Motion::Outside => self.outside_motion_mm += moved,
+            Motion::Outside => {
+                self.outside_motion_mm += moved;
+                self.counters.outside_motion_mm += moved;
+            }
         }
     }
 

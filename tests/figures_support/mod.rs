@@ -183,6 +183,7 @@ pub fn report(bends: bool) -> RunReport {
         lower_bound_control_periods: sim.period / 2,
         lower_bound_probe_moves: 4 * (1 + bend_records.len() as u64),
         max_period_motion_mm: 3.0,
+        outside_motion_mm: 0.0,
         bends: bend_records,
         edges: sim.edges,
         max_error_at_reach_mm: 2.9,
