@@ -1,8 +1,9 @@
-//! The campaign's yardsticks for control periods: the proved lower bounds
-//! come with each run (`Summary::lower_bound_control_periods` and
+//! The campaign's reference for control periods: computed from the path
+//! alone like the path bound (`path_bound.rs`), but a *reference*, not a
+//! bound (runs beat it). The runs' own bookkeeping checks come with each
+//! run (`Summary::lower_bound_control_periods` and
 //! `Summary::lower_bound_probe_moves`, proofs on `KfState::target_reached`
-//! and `Counters::lower_bound_probe_moves`); what this module computes from
-//! the path alone is a *reference*, not a bound.
+//! and `Counters::lower_bound_probe_moves`).
 
 use nalgebra::Vector3;
 

@@ -24,25 +24,29 @@
 //!
 //! # Bounds and references
 //!
-//! A **bound** here is a theorem for every run, proved where it is
-//! computed; a figure that is not is called a **reference**.
+//! A **bound** here is a theorem, proved where it is computed, for the
+//! runs it says it covers; a figure that is not is called a **reference**.
 //!
-//! - `lower_bound_control_periods` (each run's, from its summary): over the
-//!   targets reached, `ceil((|P_j - P_{j-1}| - M_j) / s_j)` with `P_j` the
-//!   reach points, `M_j` the end effector's motion outside DSM periods and
-//!   `s_j` the larger of the step cap and the largest period motion (proof
-//!   on `KfState::target_reached`).
-//! - `lower_bound_probe_moves` (each run's): `n (1 + bends)` for the
-//!   kinematic-free semantics, 0 for the oracle (proof on
-//!   `Counters::lower_bound_probe_moves`).
+//! - `path_bound` ([`path_bound()`]): from the path alone, the same for
+//!   every controller: the fewest periods a tool that moves at most the step
+//!   cap per period, and only in periods, needs to enter every target's
+//!   `r_th`-ball in order (the larger of the certified shortest visiting
+//!   path over the cap and the legs' count). A run with a period over the
+//!   cap (`runs_exceeding_cap`) or motion outside the periods is held to
+//!   the bound weakened by its own motion ([`bound_for_run`]);
+//!   `runs_below_path_bound` counts runs below what it proves for them.
+//! - `consistency`: each run's own bookkeeping, built from its reach points
+//!   and motion (`lower_bound_control_periods`, proof on
+//!   `KfState::target_reached`; `lower_bound_probe_moves`, proof on
+//!   `Counters::lower_bound_probe_moves`) and `runs_below_bound` (0 unless
+//!   the bookkeeping is wrong). They depend on the run, so they compare no
+//!   controllers.
 //! - `reference_control_periods` ([`reference_control_periods`]): the ideal
 //!   walker that starts every target at the previous one and steps 3 mm
-//!   straight at it; it depends on the path alone, so every controller is
-//!   measured against the same figure, but runs can beat it.
+//!   straight at it; runs can beat it.
 //!
-//! The report counts, per controller, the runs below a proved bound
-//! (`runs_below_bound`, 0 unless a proof or its implementation is wrong)
-//! and the runs below the reference (`runs_below_reference`).
+//! Why each is sound, and what the runs do that the path bound does not
+//! cover: `docs/design/comparisons.md`.
 //!
 //! # Comparisons
 //!
