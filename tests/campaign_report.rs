@@ -91,7 +91,10 @@ fn a_small_campaign_reports_every_kind_with_totals_that_add_up() {
         assert_eq!(sum, u(&t[key]), "{key} adds up over the kinds");
     }
     for (k, c) in kinds {
-        assert_eq!(u(&c["default"]["path_bound"]), u(&j["path_bound"]["by_kind"][k]));
+        assert_eq!(
+            u(&c["default"]["path_bound"]),
+            u(&j["path_bound"]["by_kind"][k])
+        );
     }
     for key in [
         "lower_bound_control_periods",
@@ -102,10 +105,18 @@ fn a_small_campaign_reports_every_kind_with_totals_that_add_up() {
             .values()
             .map(|c| u(&c["default"]["consistency"][key]))
             .sum();
-        assert_eq!(sum, u(&t["consistency"][key]), "{key} adds up over the kinds");
+        assert_eq!(
+            sum,
+            u(&t["consistency"][key]),
+            "{key} adds up over the kinds"
+        );
     }
     assert_eq!(u(&j["path_bound"]["all"]), u(&t["path_bound"]));
-    assert_eq!(u(&t["runs_below_path_bound"]), 0, "no run beats the path bound");
+    assert_eq!(
+        u(&t["runs_below_path_bound"]),
+        0,
+        "no run beats the path bound"
+    );
     let modes: u64 = t["final_modes"].as_object().unwrap().values().map(u).sum();
     let ended = t["ended"].as_object().unwrap();
     let causes: u64 = ended.values().map(u).sum();

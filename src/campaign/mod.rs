@@ -78,7 +78,8 @@ pub use paths::{
 };
 pub use report::{CampaignHeader, CampaignReport, EDGES, PathBoundTotals, Unexpected};
 pub use run::{
-    CampaignSettings, MAX_TARGETS, PathResult, Replay, bound_for_run, replay, run_campaign, run_path,
+    CampaignSettings, MAX_TARGETS, PathResult, Replay, bound_for_run, replay, run_campaign,
+    run_path,
 };
 pub use shard::Shard;
 pub use tally::{Consistency, ControllerTotals, PerController};

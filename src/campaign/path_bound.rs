@@ -205,7 +205,10 @@ fn check_inputs(
     if start.iter().any(|c| !c.is_finite()) {
         return Err(PathBoundError::Input("the start is not finite".into()));
     }
-    if let Some(k) = targets.iter().position(|t| t.iter().any(|c| !c.is_finite())) {
+    if let Some(k) = targets
+        .iter()
+        .position(|t| t.iter().any(|c| !c.is_finite()))
+    {
         return Err(PathBoundError::Input(format!(
             "target {} is not finite",
             k + 1

@@ -173,7 +173,8 @@ impl CampaignReport {
             .collect();
         // The bound is each path's, so any controller's totals carry it.
         let first = header.controllers.first();
-        let bound_of = |per: &PerController| first.and_then(|m| per.get(m)).map_or(0, |t| t.path_bound);
+        let bound_of =
+            |per: &PerController| first.and_then(|m| per.get(m)).map_or(0, |t| t.path_bound);
         let path_bound = PathBoundTotals {
             all: bound_of(&all),
             by_kind: by_kind.iter().map(|(k, per)| (*k, bound_of(per))).collect(),
