@@ -299,7 +299,7 @@ pub fn check_dual_against(
     let value = check_dual(start, targets, r_th, y)?;
     let dual = down_to_f64(&value);
     let gap = primal - dual;
-    if !(gap <= GAP_TOLERANCE * primal.abs().max(1.0)) {
+    if gap.is_nan() || gap > GAP_TOLERANCE * primal.abs().max(1.0) {
         return Err(DualRejected::Gap { dual, primal, gap });
     }
     Ok(value)
@@ -574,6 +574,12 @@ mod tests {
         let targets = [v(12.0, 0.0, 0.0)];
         let b = path_bound(&start, &targets, 3.0, 3.0).unwrap();
         assert_eq!((b.by_legs, b.periods), (3, 3));
+        // The start on the closed ball's rim needs no period; 5e-8 outside
+        // it needs one.
+        let b = path_bound(&start, &[v(3.0, 0.0, 0.0)], 3.0, 3.0).unwrap();
+        assert_eq!(b.periods, 0);
+        let b = path_bound(&start, &[v(3.0 + 5e-8, 0.0, 0.0)], 3.0, 3.0).unwrap();
+        assert_eq!((b.by_legs, b.periods), (1, 1));
     }
 
     #[test]

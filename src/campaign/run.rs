@@ -417,7 +417,7 @@ fn path_result(
         path_bound: bound.periods,
         path_bound_of_reached,
         path_bound_certified: bound.certified,
-        exceeded_cap: !(s.max_period_motion_mm <= step),
+        exceeded_cap: s.max_period_motion_mm.is_nan() || s.max_period_motion_mm > step,
         outside_motion_mm: s.outside_motion_mm,
         path_bound_for_run: bound_for_run(
             path_bound_of_reached,
