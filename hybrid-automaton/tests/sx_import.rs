@@ -288,12 +288,11 @@ fn flows_the_executor_cannot_run_are_refused() {
         e.contains("unsupported: a flow conjunct that is not an equation"),
         "{e}"
     );
+    // A variable with no flow is not refused: SpaceEx reads it as a free
+    // input of that location (tests/sx_community.rs has the rest).
     let y = r#"<param name="y" type="real" local="false" d1="1" d2="1" dynamics="any"/>"#;
-    let e = error(&single(y, "x' == 1", "true", "x := 0"), None);
-    assert!(
-        e.contains("no flow gives the derivative of `y` in location `a`"),
-        "{e}"
-    );
+    let m = import(&single(y, "x' == 1", "true", "x := 0"), None).unwrap();
+    assert_eq!(m.system.modes[0].inputs, [1]);
     let e = error(&single("", "x' == 1 &amp; x' == 2", "true", "x := 0"), None);
     assert!(e.contains("a second flow for `x` in location `a`"), "{e}");
     assert!(matches!(

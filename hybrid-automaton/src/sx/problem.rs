@@ -305,7 +305,16 @@ fn undot(
                 .trim_end_matches('(')
                 .trim_end()
                 .ends_with("loc");
-        if !name.contains('.') || in_loc {
+        // The location of `loc(a) == name` is a location's name, which a
+        // flattened export writes as `filling.wait_high`: no path either.
+        let is_location = s[..start]
+            .trim_end()
+            .strip_suffix("==")
+            .map(str::trim_end)
+            .and_then(|t| t.strip_suffix(')'))
+            .and_then(|t| t.rfind('(').map(|k| &t[..k]))
+            .is_some_and(|t| t.trim_end().ends_with("loc"));
+        if !name.contains('.') || in_loc || is_location {
             continue;
         }
         let with = resolve_dotted(flat, name).map_err(|reason| {

@@ -245,7 +245,17 @@ pub(crate) fn integral_at(x: &[Rational], ints: &[usize]) -> bool {
 /// on the hyperplane (an equality constraint), and the exact point is
 /// projected onto it, instead of a slab of width zero found by margins.
 fn merge_equalities(rows: Vec<XRow>) -> Vec<XRow> {
-    let mut out: Vec<XRow> = Vec::with_capacity(rows.len());
+    merge_equalities_from(rows.into_iter().map(|r| (r, 0)).collect())
+        .into_iter()
+        .map(|(r, _)| r)
+        .collect()
+}
+
+/// [`merge_equalities`] of rows tagged with the literal each came from; a
+/// merged row keeps both tags.
+fn merge_equalities_from(tagged: Vec<(XRow, usize)>) -> Vec<(XRow, Vec<usize>)> {
+    let (rows, tags): (Vec<XRow>, Vec<usize>) = tagged.into_iter().unzip();
+    let mut out: Vec<(XRow, Vec<usize>)> = Vec::with_capacity(rows.len());
     let mut used = vec![false; rows.len()];
     for i in 0..rows.len() {
         if used[i] {
@@ -270,13 +280,16 @@ fn merge_equalities(rows: Vec<XRow>) -> Vec<XRow> {
         match partner {
             Some(j) => {
                 used[j] = true;
-                out.push(XRow {
-                    coeffs: r.coeffs.clone(),
-                    rel: Rel::Eq,
-                    rhs: r.rhs.clone(),
-                });
+                out.push((
+                    XRow {
+                        coeffs: r.coeffs.clone(),
+                        rel: Rel::Eq,
+                        rhs: r.rhs.clone(),
+                    },
+                    vec![tags[i], tags[j]],
+                ));
             }
-            None => out.push(r.clone()),
+            None => out.push((r.clone(), vec![tags[i]])),
         }
     }
     out
@@ -309,7 +322,7 @@ pub(crate) fn decide_exact(
     };
     let mut fixed = Vec::new();
     let mut splits = Vec::new();
-    for &(c, v) in literals {
+    for (l, &(c, v)) in literals.iter().enumerate() {
         if c.a.len() != dim {
             return undecided(format!(
                 "a constraint over {} reals in a question over {dim}",
@@ -317,7 +330,7 @@ pub(crate) fn decide_exact(
             ));
         }
         match exact_rows_of(c, v) {
-            Some(Rows::All(r)) => fixed.extend(r),
+            Some(Rows::All(r)) => fixed.extend(r.into_iter().map(|r| (r, l))),
             Some(Rows::Either(branches)) => splits.push(branches),
             None => return undecided("a coefficient is not finite".into()),
         }
@@ -325,7 +338,9 @@ pub(crate) fn decide_exact(
     // 2^k branches for k negated equalities; beyond 16 the rest are left
     // out of the questions (a subset with no point proves the whole has
     // none), and a point found is checked against them.
-    let fixed = merge_equalities(fixed);
+    // Each row's literals, to name an infeasible answer's core.
+    let (fixed, origin): (Vec<XRow>, Vec<Vec<usize>>) =
+        merge_equalities_from(fixed).into_iter().unzip();
     let k = splits.len().min(16);
     let mut why_undecided = None;
     let mut core = None;
@@ -357,15 +372,17 @@ pub(crate) fn decide_exact(
                     Some("a point was found for the first 16 negated equalities only".into());
             }
             (Answer::Unsat, Some(Certificate::Farkas { multipliers })) if splits.is_empty() => {
-                // One question, its rows the literals in order.
-                core = Some(
-                    multipliers
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, y)| !y.is_zero())
-                        .map(|(i, _)| i)
-                        .collect(),
-                );
+                // One question: each row with a nonzero multiplier names
+                // the literals it came from.
+                let mut named: Vec<usize> = multipliers
+                    .iter()
+                    .zip(&origin)
+                    .filter(|(y, _)| !y.is_zero())
+                    .flat_map(|(_, o)| o.iter().copied())
+                    .collect();
+                named.sort_unstable();
+                named.dedup();
+                core = Some(named);
             }
             (Answer::Unsat, _) => {}
             _ => why_undecided = Some(why),
@@ -1002,36 +1019,41 @@ mod tests {
 
     #[test]
     fn the_band_decides_questions_at_its_edge() {
-        // x == 0 holds on [-1e-9, 1e-9] with 1e-9 the decimal; fl(1e-9) is
-        // above it, the double before fl(1e-9) below.
+        // x == 0 holds on [-1e-9, 1e-9], 1e-9 the decimal; a constant is the
+        // decimal written (fl(1e-9) is read back as 1e-9), so the band's
+        // edge is closed and the next double up is past it.
         let eq = c(vec![1.0], Cmp::Eq, 0.0);
         let tiny = c(vec![1.0], Cmp::Gt, 1e-10);
         let x = exactly(decide_exact(1, &[(&eq, true), (&tiny, true)], 1e-7));
         assert!(literal_holds_exactly(&eq, true, &x) && x[0] > q("1/10000000000"));
-        let past = c(vec![1.0], Cmp::Ge, 1e-9);
-        assert!(rational_of_f64(1e-9).unwrap() > q("1/1000000000"));
+        let edge = c(vec![1.0], Cmp::Ge, 1e-9);
+        let x = exactly(decide_exact(1, &[(&eq, true), (&edge, true)], 1e-7));
+        assert_eq!(x, vec![q("1/1000000000")]);
+        let past = c(vec![1.0], Cmp::Ge, 1e-9f64.next_up());
         assert_eq!(
             decide(1, &[(&eq, true), (&past, true)], 1e-7),
             LpResult::Infeasible
         );
-        let below = c(vec![1.0], Cmp::Ge, 1e-9f64.next_down());
-        let x = exactly(decide_exact(1, &[(&eq, true), (&below, true)], 1e-7));
-        assert!(x[0] <= q("1/1000000000"), "{x:?}");
-        // !(x == 0) with 0 <= x <= fl(1e-9): the strip (1e-9, fl(1e-9)], some
-        // 6e-26 wide, has a point; below the double before fl(1e-9), none.
+        let open_edge = c(vec![1.0], Cmp::Gt, 1e-9);
+        assert_eq!(
+            decide(1, &[(&eq, true), (&open_edge, true)], 1e-7),
+            LpResult::Infeasible
+        );
+        // !(x == 0) with 0 <= x <= hi: the strip (1e-9, hi] is empty at
+        // hi = 1e-9 and has a point at the next double up, some 2e-25 wide.
         let lo = c(vec![1.0], Cmp::Ge, 0.0);
         let hi = c(vec![1.0], Cmp::Le, 1e-9);
+        assert_eq!(
+            decide(1, &[(&eq, false), (&lo, true), (&hi, true)], 1e-7),
+            LpResult::Infeasible
+        );
+        let hi = c(vec![1.0], Cmp::Le, 1e-9f64.next_up());
         let x = exactly(decide_exact(
             1,
             &[(&eq, false), (&lo, true), (&hi, true)],
             1e-7,
         ));
         assert!(literal_holds_exactly(&eq, false, &x) && literal_holds_exactly(&hi, true, &x));
-        let hi = c(vec![1.0], Cmp::Le, 1e-9f64.next_down());
-        assert_eq!(
-            decide(1, &[(&eq, false), (&lo, true), (&hi, true)], 1e-7),
-            LpResult::Infeasible
-        );
     }
 
     #[test]

@@ -254,7 +254,17 @@ fn literal_halves(c: &DiscreteConstraint, value: bool, ints: &[bool]) -> Vec<Vec
         (Cmp::Lt, true) | (Cmp::Ge, false) => vec![vec![strict(e.clone())]],
         (Cmp::Ge, true) | (Cmp::Lt, false) => vec![vec![neg]],
         (Cmp::Gt, true) | (Cmp::Le, false) => vec![vec![strict(neg)]],
-        (Cmp::Eq, true) => vec![vec![e.clone(), neg]],
+        // The model's `==` is the band `|e| <= δ`; over the integers with
+        // integral constants it holds at `e = 0` only. Elsewhere the band
+        // is widened by its double rounding, which only adds points.
+        (Cmp::Eq, true) if integral => vec![vec![e.clone(), neg]],
+        (Cmp::Eq, true) => {
+            let d = -2.0 * crate::automaton::eq_margin(e.constant);
+            vec![vec![
+                e.plus(1.0, &Affine::constant(d)),
+                neg.plus(1.0, &Affine::constant(d)),
+            ]]
+        }
         (Cmp::Eq, false) => vec![vec![strict(e.clone())], vec![strict(neg)]],
     }
 }

@@ -57,6 +57,13 @@ fn unit_row(dim: usize, i: usize, cmp: Cmp, b: f64) -> LinearConstraint {
     LinearConstraint { a, cmp, b }
 }
 
+/// `a·x = b` exactly, as two closed rows: the equalities the analysis
+/// writes itself (an update, a measure, a flow, a pinned counter) are not
+/// the model's `==` and get no band.
+fn exact_eq(a: Vec<f64>, b: f64) -> [Lit; 2] {
+    super::lp::exactly_equal(a, b).map(|c| (c, true))
+}
+
 /// The row `f(v) (cmp) 0` (`f` over the first variables) as
 /// `terms·v (cmp) -constant`: negating a double is exact.
 fn affine_row(dim: usize, f: &Affine, cmp: Cmp) -> LinearConstraint {
@@ -131,7 +138,7 @@ fn update_rows<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32, dim: usize) -> Vec<L
     let n = sk.n_vars();
     let upd = &sk.aut.discrete.updates[e as usize];
     (0..n)
-        .map(|i| {
+        .flat_map(|i| {
             let mut a = vec![0.0; dim];
             let b = match upd.iter().find(|(j, _)| *j == i) {
                 Some((_, f)) => {
@@ -146,27 +153,20 @@ fn update_rows<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, e: u32, dim: usize) -> Vec<L
                 }
             };
             a[n + i] += 1.0;
-            (LinearConstraint { a, cmp: Cmp::Eq, b }, true)
+            exact_eq(a, b)
         })
         .collect()
 }
 
 /// `z = m(v)` (`z` at index `2n`): `z - Σ m_i v_i = m_0`.
-fn measure_row(n: usize, m: &Affine) -> Lit {
+fn measure_row(n: usize, m: &Affine) -> [Lit; 2] {
     let dim = 2 * n + 1;
     let mut a = vec![0.0; dim];
     for &(i, c) in &m.terms {
         a[i] = -c;
     }
     a[2 * n] = 1.0;
-    (
-        LinearConstraint {
-            a,
-            cmp: Cmp::Eq,
-            b: m.constant,
-        },
-        true,
-    )
+    exact_eq(a, m.constant)
 }
 
 /// `m(w) - m(v) (cmp) b`, the change of `m` along a jump.
@@ -287,8 +287,11 @@ fn ask<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, dim: usize, rows: &[Lit], branch: bo
                         .iter()
                         .filter_map(|&k| {
                             let v = crate::certificate::f64_of_rational(&round(x.get(k)?));
-                            Some(unit_row(sub, k, Cmp::Eq, v))
+                            let mut a = vec![0.0; sub];
+                            a[k] = 1.0;
+                            Some(super::lp::exactly_equal(a, v))
                         })
+                        .flatten()
                         .collect();
                     let mut all = refs.clone();
                     all.extend(pins.iter().map(|c| (c, true)));
@@ -574,7 +577,8 @@ fn lower_bound<Q: Mode, X>(
     'tries: for _ in 0..3 {
         for &e in edges {
             let below = (unit_row(dim, 2 * n, Cmp::Lt, l), true);
-            match on_edge(sk, e, dim, &[measure_row(n, m), below]) {
+            let [m0, m1] = measure_row(n, m);
+            match on_edge(sk, e, dim, &[m0, m1, below]) {
                 Found::Nothing => {}
                 Found::Point(x) => {
                     l = round_down(x[2 * n].min(l) - l.abs().max(1.0) * 1e-6);
@@ -1463,20 +1467,13 @@ fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
     };
     // y_i - Σ_j a_ij x_j = b_i.
     let flow_rows: Vec<Lit> = (0..dim)
-        .map(|i| {
+        .flat_map(|i| {
             let mut a = vec![0.0; 2 * dim];
             for (j, &v) in flow.a[i].iter().enumerate() {
                 a[j] = -v;
             }
             a[dim + i] += 1.0;
-            (
-                LinearConstraint {
-                    a,
-                    cmp: Cmp::Eq,
-                    b: flow.b[i],
-                },
-                true,
-            )
+            exact_eq(a, flow.b[i])
         })
         .collect();
     let mut rate_row = vec![0.0; 2 * dim];
@@ -1587,14 +1584,7 @@ fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
                     lits.iter().map(|&(lc, v)| (pad(lc, dim + 1), v)).collect();
                 let mut a: Vec<f64> = c.iter().map(|v| -v).collect();
                 a.push(1.0);
-                rows.push((
-                    LinearConstraint {
-                        a,
-                        cmp: Cmp::Eq,
-                        b: 0.0,
-                    },
-                    true,
-                ));
+                rows.extend(exact_eq(a, 0.0));
                 rows.push((unit_row(dim + 1, dim, Cmp::Lt, bound), true));
                 let refs: Vec<(&LinearConstraint, bool)> =
                     rows.iter().map(|(l, v)| (l, *v)).collect();
@@ -2086,7 +2076,8 @@ mod tests {
 
     #[test]
     fn a_dwell_rate_met_exactly_is_proved() {
-        assert_eq!(dwell(&timer(1.0, 1.0)), Verdict::ResolvedByVariant);
+        let r0 = timer(1.0, 1.0);
+        assert_eq!(dwell(&r0), Verdict::ResolvedByVariant, "{r0}");
         let r = timer(1.0, 1.0);
         let d = r.find(CheckKind::Dwell, "mode `wait`").unwrap();
         assert!(
