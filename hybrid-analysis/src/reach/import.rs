@@ -67,7 +67,7 @@ pub enum ImportError {
     /// A nondeterministic reset whose bounds are not affine with a constant
     /// width.
     #[error(
-        "{file}: transition `{edge}`: the nondeterministic reset of `{variable}` between `{lo}` and `{hi}` is not a constant-width affine range ({why})"
+        "{file}: transition `{edge}`: the nondeterministic reset of `{variable}` between {between} is not a constant-width affine range ({why})"
     )]
     Range {
         /// The model file.
@@ -76,10 +76,8 @@ pub enum ImportError {
         edge: String,
         /// The variable.
         variable: String,
-        /// The lower bound, printed.
-        lo: String,
-        /// The upper bound, printed.
-        hi: String,
+        /// Its two bounds, printed: `` `lo` and `hi` ``.
+        between: String,
         /// Why not.
         why: &'static str,
     },
@@ -579,8 +577,7 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
                 file: file.to_string(),
                 edge: e.name.clone(),
                 variable: sys.variables[*i].clone(),
-                lo: lo.to_string(),
-                hi: hi.to_string(),
+                between: format!("`{lo}` and `{hi}`"),
                 why,
             };
             if l.coeffs != h.coeffs {

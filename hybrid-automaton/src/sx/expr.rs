@@ -79,13 +79,14 @@ impl Piece<'_> {
     }
 }
 
+/// Assignments and relations on primed variables, each with its byte.
+type AssignmentParts = (Vec<(Assignment, usize)>, Vec<(Expr, usize)>);
+
 impl Piece<'_> {
     /// The parts of an assignment joined by `&`: the assignments `x := e`
     /// and `x' == e`, and the relations on primed variables (`0 <= x' <=
     /// 0.1`, `x' >= x - 1`), each with the byte where it starts.
-    pub(crate) fn assignments_and_relations(
-        &self,
-    ) -> Result<(Vec<(Assignment, usize)>, Vec<(Expr, usize)>), SxError> {
+    pub(crate) fn assignments_and_relations(&self) -> Result<AssignmentParts, SxError> {
         let text = self.text.as_str();
         let mut out = (Vec::new(), Vec::new());
         if text.trim() == "true" {

@@ -541,8 +541,8 @@ impl super::SxModel {
 }
 
 impl super::SxModel {
-    /// The bounds of the free inputs of mode `mode` ([`SxMode::inputs`]
-    /// (super::SxMode::inputs)): for each, `(variable, lo, hi)` from the
+    /// The bounds of the free inputs of mode `mode`
+    /// ([`SxMode::inputs`](super::SxMode::inputs)): for each, `(variable, lo, hi)` from the
     /// comparisons of the mode's invariant that bound it alone; where the
     /// invariant leaves a side open, the hull of the initial regions' bounds
     /// on it (SpaceEx models often bound an input only in `initially`; see

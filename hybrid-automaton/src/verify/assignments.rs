@@ -49,8 +49,10 @@ pub(crate) fn mask_order(a: &[bool], b: &[bool]) -> Ordering {
 
 /// The LP's verdict on a sorted set of linear literals and, when it is
 /// infeasible and the LP named one, an infeasible subset of it.
-pub(crate) type LpCoreOf<'l> =
-    dyn FnMut(&[(u32, bool)]) -> (LpResult, Option<Vec<(u32, bool)>>) + 'l;
+pub(crate) type LpCoreOf<'l> = dyn FnMut(&[(u32, bool)]) -> LpAnswer + 'l;
+
+/// The LP's verdict on a literal set and the infeasible subset it named.
+pub(crate) type LpAnswer = (LpResult, Option<Vec<(u32, bool)>>);
 
 /// The LP as the theory on full assignments, with a cache of its answers
 /// by literal set (a core's bisection asks the same sets again).
@@ -61,7 +63,7 @@ struct FullLp<'l, 'o> {
     position: Vec<Option<usize>>,
     lits: Vec<Lit>,
     lp: &'l mut LpCoreOf<'l>,
-    cache: HashMap<Vec<(u32, bool)>, (LpResult, Option<Vec<(u32, bool)>>)>,
+    cache: HashMap<Vec<(u32, bool)>, LpAnswer>,
     levels: usize,
     checked: u64,
     refuted: u64,

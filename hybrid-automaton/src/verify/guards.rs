@@ -7,6 +7,7 @@
 use super::cubes::{Cube, Formula, Found, search, search_with};
 use super::integer;
 use super::lp::LpResult;
+use super::skeleton::Lits;
 use super::witness::{Point, Violation, literal_text, make_exact_in};
 use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Witness};
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
@@ -32,7 +33,7 @@ pub(crate) struct Context<'a, Q, X> {
     pub(crate) cases: u32,
     lp_cache: RefCell<HashMap<Vec<(u32, bool)>, LpResult>>,
     /// Of the infeasible keys, the literals the checked multipliers rest on.
-    lp_cores: RefCell<HashMap<Vec<(u32, bool)>, Vec<(u32, bool)>>>,
+    lp_cores: RefCell<HashMap<Lits, Lits>>,
     /// Linear constraints of image atoms (id `n·(1 + edge) + atom`): the
     /// target invariant's linear atoms pulled back through the edge's
     /// affine reset.
