@@ -125,6 +125,12 @@ pub fn rational_of_decimal(v: f64) -> Option<Rational> {
     if !v.is_finite() {
         return None;
     }
+    // An integral double below 2^53 is its own shortest decimal (every
+    // decimal with fewer digits is another integer, and one with a
+    // fraction has more), and converts exactly: no printing and parsing.
+    if v.trunc() == v && v.abs() < 9_007_199_254_740_992.0 {
+        return Some(Rational::from_integer(num_bigint::BigInt::from(v as i64)));
+    }
     parse_rational(&format!("{v:e}"))
 }
 
@@ -235,6 +241,34 @@ mod text {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn integral_doubles_read_as_their_printed_decimal() {
+        // The shortcut for integers agrees with printing and parsing,
+        // up to 2^53 and at its edge; past it, the printed decimal decides.
+        let mut vals = vec![0.0, -0.0, 1.0, -1.0, 3.0, 1e15, 123_456_789.0];
+        vals.extend([
+            2f64.powi(53) - 1.0,
+            -(2f64.powi(53) - 1.0),
+            2f64.powi(53),
+            1e22,
+        ]);
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..2000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            vals.push(((x >> 11) as f64) * if x & 1 == 0 { 1.0 } else { -1.0 });
+            vals.push(((x >> 40) as f64) - 8_000_000.0);
+        }
+        for v in vals {
+            assert_eq!(
+                rational_of_decimal(v),
+                parse_rational(&format!("{v:e}")),
+                "{v:e}"
+            );
+        }
+    }
+
     use super::*;
 
     fn r(s: &str) -> Rational {

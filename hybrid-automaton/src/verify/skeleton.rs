@@ -67,6 +67,10 @@ pub(crate) struct Skeleton<'a, Q, X> {
     pub(crate) max_states: usize,
     /// Where the LP's search starts (never what decides).
     pub(crate) lp_tolerance: f64,
+    /// The termination questions' answers by block
+    /// (`termination::ask`).
+    pub(crate) asked:
+        std::cell::RefCell<std::collections::HashMap<super::termination::AskKey, LpResult>>,
 }
 
 /// A polyhedron over the variables: a box and half-spaces `h(v) <= 0`
@@ -290,6 +294,7 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
             relations,
             max_states,
             lp_tolerance,
+            asked: Default::default(),
         };
         s.modes = aut
             .graph

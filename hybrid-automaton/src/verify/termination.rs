@@ -263,19 +263,75 @@ fn ask<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, dim: usize, rows: &[Lit], branch: bo
             names.push("unused".into());
         }
         let refs: Vec<(&LinearConstraint, bool)> = local.iter().map(|(c, v)| (c, *v)).collect();
+        // The same block is asked again and again (a region's box rows on
+        // a variable no other row touches, the same jump from two checks):
+        // its answer is a function of its rows, kept by their bits.
+        let key: AskKey = (
+            local
+                .iter()
+                .map(|(c, v)| {
+                    (
+                        c.a.iter().map(|a| a.to_bits()).collect(),
+                        c.cmp as u8,
+                        c.b.to_bits(),
+                        *v,
+                    )
+                })
+                .collect(),
+            ints.clone(),
+            branch,
+        );
+        let cached = sk.asked.borrow().get(&key).cloned();
+        let r = match cached {
+            Some(r) => r,
+            None => {
+                let r = decide_block(sk, sub, &refs, &ints, &names, branch);
+                sk.asked.borrow_mut().insert(key, r.clone());
+                r
+            }
+        };
+        match r {
+            LpResult::Infeasible => return Found::Nothing,
+            LpResult::Undecided(why) => undecided = Some(why),
+            LpResult::Feasible(x) => {
+                for (k, &j) in vars.iter().enumerate() {
+                    point[j] = x[k];
+                }
+            }
+        }
+    }
+    undecided.map_or(Found::Point(point), Found::Undecided)
+}
+
+/// A block of [`ask`]'s rows, by its rows' bits, its integer coordinates
+/// and whether it branches.
+pub(crate) type AskKey = (Vec<(Vec<u64>, u8, u64, bool)>, Vec<usize>, bool);
+
+/// One block of [`ask`]: the exact relaxation, then (with `branch`) the
+/// counters pinned and branch and bound.
+fn decide_block<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    sub: usize,
+    refs: &[(&LinearConstraint, bool)],
+    ints: &[usize],
+    names: &[String],
+    branch: bool,
+) -> LpResult {
+    {
         // The relaxation first: no real point is no integral one, and a
         // rational point integral on the counters is one.
-        let relaxed = super::lp::with_names(&names, || {
-            super::lp::decide_exact(sub, &refs, sk.lp_tolerance)
+        let relaxed = super::lp::with_names(names, || {
+            super::lp::decide_exact(sub, refs, sk.lp_tolerance)
         });
         let integral = |x: &[Rational]| ints.iter().all(|&k| x[k].is_integer());
-        let r = match relaxed.result {
+        match relaxed.result {
             LpResult::Feasible(_)
                 if !ints.is_empty() && !relaxed.point.as_deref().is_some_and(integral) =>
             {
                 if !branch {
-                    undecided = Some("the relaxation's point is not integral".to_string());
-                    continue;
+                    return LpResult::Undecided(
+                        "the relaxation's point is not integral".to_string(),
+                    );
                 }
                 // The relaxation's point with the counters pinned at its
                 // floor, nearest integer or ceiling (one LP each), before
@@ -293,9 +349,9 @@ fn ask<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, dim: usize, rows: &[Lit], branch: bo
                         })
                         .flatten()
                         .collect();
-                    let mut all = refs.clone();
+                    let mut all = refs.to_vec();
                     all.extend(pins.iter().map(|c| (c, true)));
-                    let r = super::lp::with_names(&names, || {
+                    let r = super::lp::with_names(names, || {
                         super::lp::decide(sub, &all, sk.lp_tolerance)
                     });
                     if let LpResult::Feasible(p) = r {
@@ -305,24 +361,14 @@ fn ask<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, dim: usize, rows: &[Lit], branch: bo
                 }
                 match pinned {
                     Some(r) => r,
-                    None => super::lp::with_names(&names, || {
-                        integer::decide(sub, &refs, &ints, sk.lp_tolerance)
+                    None => super::lp::with_names(names, || {
+                        integer::decide(sub, refs, ints, sk.lp_tolerance)
                     }),
                 }
             }
             other => other,
-        };
-        match r {
-            LpResult::Infeasible => return Found::Nothing,
-            LpResult::Undecided(why) => undecided = Some(why),
-            LpResult::Feasible(x) => {
-                for (k, &j) in vars.iter().enumerate() {
-                    point[j] = x[k];
-                }
-            }
         }
     }
-    undecided.map_or(Found::Point(point), Found::Undecided)
 }
 
 /// Whether a point of the region of `node` satisfies `lits` and `extra`:
