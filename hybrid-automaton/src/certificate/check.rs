@@ -1,7 +1,7 @@
 //! The checker: an answer is accepted only when its certificate holds in
 //! exact rational arithmetic. Nothing here uses a floating-point number.
 
-use super::{Answer, Certificate, Question, Rational, Rel};
+use super::{Answer, Certificate, Question, Rational, Rel, compare_dot};
 use num_traits::{Signed, Zero};
 
 /// Why a certificate was refused.
@@ -98,11 +98,11 @@ fn check_point(q: &Question, x: &[Rational]) -> Result<Answer, CheckError> {
         }
     }
     for (i, row) in q.rows.iter().enumerate() {
-        let lhs: Rational = row.coeffs.iter().map(|(v, c)| c * &x[*v]).sum();
+        let lhs = compare_dot(row.coeffs.iter().map(|(v, c)| (c, &x[*v])), &row.rhs);
         let holds = match row.rel {
-            Rel::Le => lhs <= row.rhs,
-            Rel::Lt => lhs < row.rhs,
-            Rel::Eq => lhs == row.rhs,
+            Rel::Le => lhs.is_le(),
+            Rel::Lt => lhs.is_lt(),
+            Rel::Eq => lhs.is_eq(),
         };
         if !holds {
             return Err(CheckError::RowMissed { row: i });
@@ -118,8 +118,8 @@ fn check_farkas(q: &Question, y: &[Rational]) -> Result<Answer, CheckError> {
             want: q.rows.len(),
         });
     }
-    let mut column = vec![Rational::zero(); q.vars.len()];
-    let mut yb = Rational::zero();
+    // Each column of yᵀA and yᵀb as sums of products, compared with 0.
+    let mut column: Vec<Vec<(&Rational, &Rational)>> = vec![Vec::new(); q.vars.len()];
     let mut strict_used = false;
     for (i, (row, yi)) in q.rows.iter().zip(y).enumerate() {
         if row.rel != Rel::Eq && yi.is_negative() {
@@ -129,17 +129,22 @@ fn check_farkas(q: &Question, y: &[Rational]) -> Result<Answer, CheckError> {
             strict_used = true;
         }
         for (v, c) in &row.coeffs {
-            column[*v] += yi * c;
+            column[*v].push((yi, c));
         }
-        yb += yi * &row.rhs;
     }
-    if let Some(var) = column.iter().position(|c| !c.is_zero()) {
+    let zero = Rational::zero();
+    if let Some(var) = column
+        .into_iter()
+        .position(|terms| compare_dot(terms, &zero).is_ne())
+    {
         return Err(CheckError::NotCancelled { var });
     }
-    if yb.is_negative() || (yb.is_zero() && strict_used) {
+    let yb = compare_dot(y.iter().zip(q.rows.iter().map(|r| &r.rhs)), &zero);
+    if yb.is_lt() || (yb.is_eq() && strict_used) {
         Ok(Answer::Unsat)
     } else {
-        Err(CheckError::NoContradiction(yb.to_string()))
+        let value: Rational = y.iter().zip(&q.rows).map(|(y, r)| y * &r.rhs).sum();
+        Err(CheckError::NoContradiction(value.to_string()))
     }
 }
 
@@ -176,6 +181,19 @@ mod tests {
         Certificate::Farkas {
             multipliers: v.iter().map(|s| r(s)).collect(),
         }
+    }
+
+    #[test]
+    fn sums_over_one_denominator_compare_exactly() {
+        use std::cmp::Ordering;
+        let (third, three, one) = (r("1/3"), r("3"), r("1"));
+        assert_eq!(compare_dot([(&third, &three)], &one), Ordering::Equal);
+        // 1/2 * 1/3 - 1/6 * 1 = 0 < 1e-30; a zero term is skipped.
+        let (half, sixth, m1, zero, tiny) = (r("1/2"), r("1/6"), r("-1"), r("0"), r("1e-30"));
+        let terms = [(&half, &third), (&sixth, &m1), (&zero, &three)];
+        assert_eq!(compare_dot(terms, &tiny), Ordering::Less);
+        assert_eq!(compare_dot(terms, &zero), Ordering::Equal);
+        assert_eq!(compare_dot(terms, &-tiny.clone()), Ordering::Greater);
     }
 
     #[test]

@@ -105,6 +105,32 @@ pub struct Decided {
     pub context: String,
 }
 
+/// How `Σ c·x` compares with `r`, in exact arithmetic: the sum is kept
+/// over one denominator and reduced never (a product of small integers
+/// costs less than the greatest common divisor each rational operation
+/// takes to stay in lowest terms).
+pub fn compare_dot<'a>(
+    terms: impl IntoIterator<Item = (&'a Rational, &'a Rational)>,
+    r: &Rational,
+) -> std::cmp::Ordering {
+    use num_bigint::BigInt;
+    use num_traits::One;
+    let mut num = BigInt::from(0);
+    let mut den = BigInt::one();
+    for (c, x) in terms {
+        if c.numer().sign() == num_bigint::Sign::NoSign
+            || x.numer().sign() == num_bigint::Sign::NoSign
+        {
+            continue;
+        }
+        let d = c.denom() * x.denom();
+        num = num * &d + c.numer() * x.numer() * &den;
+        den *= d;
+    }
+    // Denominators are positive: compare num / den with r.numer / r.denom.
+    (num * r.denom()).cmp(&(r.numer() * den))
+}
+
 /// The exact rational value of a finite `f64` (every double is a dyadic
 /// rational); `None` for NaN and infinities.
 pub fn rational_of_f64(v: f64) -> Option<Rational> {

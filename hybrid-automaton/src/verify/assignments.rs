@@ -132,6 +132,16 @@ impl Theory for FullLp<'_, '_> {
                 self.lits[index[&a]]
             });
         }
+        // batsat's conflict analysis needs a literal of the current
+        // decision level in a theory conflict, and a small core may have
+        // none (the LP is asked only at full assignments). The last literal
+        // on the trail is of that level: with its negation added the clause
+        // is still implied (it holds wherever the core's does) and false now.
+        if let Some(&last) = acts.model().last()
+            && !self.clause.contains(&!last)
+        {
+            self.clause.push(!last);
+        }
         acts.raise_conflict(&self.clause, true);
     }
 

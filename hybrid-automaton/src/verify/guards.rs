@@ -13,6 +13,9 @@ use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Wit
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
 use crate::certificate::Rational;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+
+/// A sorted set of linear literals, as the LP is asked it.
+type Key = Vec<(u32, bool)>;
 use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -32,6 +35,8 @@ pub(crate) struct Context<'a, Q, X> {
     pub(crate) drawn: Vec<Drawn<X>>,
     pub(crate) cases: u32,
     lp_cache: RefCell<HashMap<Vec<(u32, bool)>, LpResult>>,
+    /// The checked rational point of each feasible key of `lp_cache`.
+    lp_points: RefCell<HashMap<Key, Vec<Rational>>>,
     /// Of the infeasible keys, the literals the checked multipliers rest on.
     lp_cores: RefCell<HashMap<Lits, Lits>>,
     /// Linear constraints of image atoms (id `n·(1 + edge) + atom`): the
@@ -78,6 +83,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             drawn,
             cases,
             lp_cache: RefCell::new(HashMap::new()),
+            lp_points: RefCell::new(HashMap::new()),
             lp_cores: RefCell::new(HashMap::new()),
             images,
             satisfiable: Cell::new(None),
@@ -194,6 +200,9 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             .collect();
         let dim = self.aut.dimension.unwrap_or(0);
         let d = integer::decide_exact(dim, &literals, &self.ints, self.opts.config.lp_tolerance);
+        if let Some(p) = d.point.filter(|_| literals.len() == key.len()) {
+            self.lp_points.borrow_mut().insert(key.to_vec(), p);
+        }
         if let Some(core) = d.core.filter(|_| literals.len() == key.len()) {
             let core = core.iter().map(|&i| key[i]).collect();
             self.lp_cores.borrow_mut().insert(key.to_vec(), core);
@@ -352,7 +361,19 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
             return None;
         }
         let lits = self.linear_literals(&cube.lits);
-        let e = make_exact_in(&lits, p.clone(), &self.ints);
+        // The LP's own rational point, where it answered these literals.
+        let mut key: Vec<(u32, bool)> = cube
+            .lits
+            .iter()
+            .copied()
+            .filter(|&(a, _)| self.linear(a).is_some())
+            .collect();
+        key.sort_unstable();
+        let known = self.lp_points.borrow().get(&key).cloned();
+        let e = match known {
+            Some(r) => super::witness::exact_at(&lits, r, &self.ints),
+            None => make_exact_in(&lits, p.clone(), &self.ints),
+        };
         let violation = e.worst.map(|(i, by)| Violation {
             constraint: literal_text(lits[i].0, lits[i].1, self.aut.variables()),
             by,

@@ -26,6 +26,7 @@
 //! its reason. The `hint` a caller passes only orders the search (below
 //! it, multipliers are tried first); no number decides.
 
+use super::simplex;
 use crate::automaton::{Cmp, LinearConstraint, eq_margin_exact};
 use crate::certificate::{
     self, Answer, Certificate, Decided, Question, Rational, Rel, Row as XRow, f64_of_rational,
@@ -208,13 +209,16 @@ pub(crate) fn literal_holds_exactly(c: &LinearConstraint, want: bool, x: &[Ratio
     if x.len() != a.len() {
         return false;
     }
-    let l: Rational = a.iter().zip(x).map(|(a, x)| a * x).sum();
+    let cmp = |r: &Rational| certificate::compare_dot(a.iter().zip(x), r);
     let v = match c.cmp {
-        Cmp::Le => l <= b,
-        Cmp::Lt => l < b,
-        Cmp::Ge => l >= b,
-        Cmp::Gt => l > b,
-        Cmp::Eq => (&l - &b).abs() <= eq_margin_exact(&b),
+        Cmp::Le => cmp(&b).is_le(),
+        Cmp::Lt => cmp(&b).is_lt(),
+        Cmp::Ge => cmp(&b).is_ge(),
+        Cmp::Gt => cmp(&b).is_gt(),
+        Cmp::Eq => {
+            let d = eq_margin_exact(&b);
+            cmp(&(&b + &d)).is_le() && cmp(&(&b - &d)).is_ge()
+        }
     };
     v == want
 }
@@ -500,6 +504,20 @@ fn decide_question(q: &Question, hint: f64) -> (Answer, Option<Certificate>, Str
             }
         }
     }
+    // The exact simplex first; the float search where it gives up.
+    if let Some((answer, c)) = simplex::decide(q) {
+        return (answer, Some(c), String::new());
+    }
+    decide_by_search(q, hint)
+}
+
+/// [`decide_question`] by the float search and the exact reconstruction
+/// of its answer alone (the questions the exact simplex leaves).
+pub(super) fn decide_by_search(q: &Question, hint: f64) -> (Answer, Option<Certificate>, String) {
+    let checked = |c: Certificate| match certificate::check(q, &c) {
+        Ok(a) => Some((a, Some(c), String::new())),
+        Err(_) => None,
+    };
     let rows = float_rows(q);
     let dim = q.vars.len();
     if rows.is_empty() {

@@ -141,6 +141,7 @@ mod integer;
 mod jumps;
 mod lp;
 mod sat;
+mod simplex;
 mod skeleton;
 pub mod smtlib;
 mod termination;

@@ -209,6 +209,16 @@ impl<Q: Mode, X: 'static> Theory for Lp<'_, '_, '_, Q, X> {
         for (a, v) in core {
             self.clause.push(Lit::new(self.var[&a], !v));
         }
+        // batsat's conflict analysis needs a literal of the current
+        // decision level in a theory conflict, and a small core may have
+        // none (the LP is asked only at full assignments). The last literal
+        // on the trail is of that level: with its negation added the clause
+        // is still implied (it holds wherever the core's does) and false now.
+        if let Some(&last) = acts.model().last()
+            && !self.clause.contains(&!last)
+        {
+            self.clause.push(!last);
+        }
         acts.raise_conflict(&self.clause, true);
     }
 

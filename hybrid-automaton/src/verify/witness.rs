@@ -274,13 +274,7 @@ pub(crate) fn make_exact_in(
     p: Vec<f64>,
     ints: &[usize],
 ) -> Exact {
-    // The doubles shown: the rational's nearest, moved (as below) until the
-    // model's own evaluation in doubles agrees where that is possible.
-    let shown = |r: &[Rational]| {
-        let f: Vec<f64> = r.iter().map(f64_of_rational).collect();
-        let e = make_float_exact(lits, f.clone(), ints);
-        if e.worst.is_none() { e.point } else { f }
-    };
+    let shown = |r: &[Rational]| shown_at(lits, r, ints);
     if let Some(r) = super::lp::exact_point_near_in(lits, &p, ints) {
         return Exact {
             point: shown(&r),
@@ -304,6 +298,30 @@ pub(crate) fn make_exact_in(
         e.worst = Some((missed.unwrap_or(0), 0.0));
     }
     e
+}
+
+/// The doubles shown for the rational point `r`: its nearest, moved (as in
+/// [`make_exact_in`]) until the model's own evaluation in doubles agrees
+/// where that is possible.
+fn shown_at(lits: &[(&LinearConstraint, bool)], r: &[Rational], ints: &[usize]) -> Vec<f64> {
+    let f: Vec<f64> = r.iter().map(f64_of_rational).collect();
+    let e = make_float_exact(lits, f.clone(), ints);
+    if e.worst.is_none() { e.point } else { f }
+}
+
+/// The witness at `r`, a rational point at which every literal of `lits`
+/// holds exactly (one the LP's certificate already checked on them), with
+/// its doubles as [`make_exact_in`] shows them.
+pub(crate) fn exact_at(
+    lits: &[(&LinearConstraint, bool)],
+    r: Vec<Rational>,
+    ints: &[usize],
+) -> Exact {
+    Exact {
+        point: shown_at(lits, &r, ints),
+        worst: None,
+        rational: Some(r),
+    }
 }
 
 /// [`make_exact`] in doubles only: the model's own evaluation.
