@@ -118,13 +118,15 @@ pub(crate) fn collect_take() -> Vec<Decided> {
     COLLECT.with(|c| c.borrow_mut().take().map(|c| c.decided).unwrap_or_default())
 }
 
-fn record(question: &Question, answer: Answer, certificate: Option<Certificate>, why: &str) {
+fn record(question: &Question, answer: Answer, certificate: Option<&Certificate>, why: &str) {
     COLLECT.with(|c| {
         if let Some(c) = c.borrow_mut().as_mut() {
             let mut q = question.clone();
+            let certificate = certificate.cloned();
             for (i, v) in q.vars.iter_mut().enumerate() {
-                if let Some(n) = c.names.get(i) {
-                    v.clone_from(n);
+                match c.names.get(i) {
+                    Some(n) => v.clone_from(n),
+                    None => *v = format!("x{i}"),
                 }
             }
             let context = if why.is_empty() {
@@ -299,9 +301,12 @@ fn merge_equalities_from(tagged: Vec<(XRow, usize)>) -> Vec<(XRow, Vec<usize>)> 
     out
 }
 
+/// The question of `rows` over `dim` reals, left unnamed: [`record`]
+/// names them (`x{i}` past the names it was given), and nothing else
+/// reads a name.
 fn question(dim: usize, rows: Vec<XRow>) -> Question {
     Question {
-        vars: (0..dim).map(|i| format!("x{i}")).collect(),
+        vars: vec![String::new(); dim],
         integer: vec![false; dim],
         rows,
     }
@@ -355,7 +360,7 @@ pub(crate) fn decide_exact(
         }
         let q = question(dim, rows);
         let (answer, cert, why) = decide_question(&q, hint);
-        record(&q, answer, cert.clone(), &why);
+        record(&q, answer, cert.as_ref(), &why);
         match (answer, cert) {
             (Answer::Sat, Some(Certificate::Point(x))) => {
                 // With every negated equality branched on, the question's
