@@ -891,7 +891,41 @@ pub enum ExportFormat {
 
 /// `export`: the kinematic-free automaton in `format`.
 pub fn export(format: ExportFormat) -> Result<Outcome, AppError> {
-    let aut = automaton(None)?;
+    export_spec(format, None)
+}
+
+/// `export SPEC.toml`: the automaton of the bound model file `spec`
+/// (the kinematic-free controller's format; the shipped one when `None`)
+/// in `format`.
+pub fn export_spec(format: ExportFormat, spec: Option<&Path>) -> Result<Outcome, AppError> {
+    if format == ExportFormat::Sx {
+        return Err(AppError::BadInput(
+            "the kinematic-free model's flows and atoms are Rust functions, which SX cannot \
+             express; `export MODEL.xml --format sx` exports an SX model"
+                .to_string(),
+        ));
+    }
+    Ok(Outcome::ok(render(&automaton(spec)?, format)?))
+}
+
+/// `export MODEL --format F` for a model file or an SX model in a format
+/// other than SX: the automaton `verify` analyses (its invariants
+/// declared), drawn or written as for any automaton.
+pub fn export_model(args: &SxArgs, format: ExportFormat) -> Result<Outcome, AppError> {
+    let m = load_sx(args)?;
+    let step = hybrid_automaton::sx::simulate::step_of(&m);
+    let (aut, _) = m
+        .automaton_to_verify(step, step * 1e-7)
+        .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
+    Ok(Outcome::ok(render(&aut, format)?))
+}
+
+/// `aut` in `format` (not SX, which only an SX model has), ending with a
+/// newline.
+fn render<Q: hybrid_automaton::automaton::Mode, X: 'static>(
+    aut: &hybrid_automaton::automaton::HybridAutomaton<Q, X>,
+    format: ExportFormat,
+) -> Result<String, AppError> {
     let mut text = match format {
         ExportFormat::Dot => aut.to_dot(),
         ExportFormat::Mermaid => aut.to_mermaid(),
@@ -902,16 +936,24 @@ pub fn export(format: ExportFormat) -> Result<Outcome, AppError> {
             .map_err(|e| AppError::BadInput(format!("cannot write Promela: {e}")))?,
         ExportFormat::Sx => {
             return Err(AppError::BadInput(
-                "the kinematic-free model's flows and atoms are Rust functions, which SX cannot \
-                 express; `export MODEL.xml --format sx` exports an SX model"
-                    .to_string(),
+                "only an SX model exports as SX".to_string(),
             ));
         }
     };
     if !text.ends_with('\n') {
         text.push('\n');
     }
-    Ok(Outcome::ok(text))
+    Ok(text)
+}
+
+/// Whether `path` is a `.toml` that is not a model file (no `[model]`
+/// table): a bound model file of the kinematic-free controller, such as
+/// `spec/kinematic-free.toml`. `false` when it cannot be read (the loader
+/// then says why).
+pub fn is_bound_spec(path: &Path) -> bool {
+    is_toml(path)
+        && std::fs::read_to_string(path)
+            .is_ok_and(|text| !hybrid_automaton::model_file::is_model_file(&text))
 }
 
 fn default_arm() -> Result<DeformableArm, AppError> {

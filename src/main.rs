@@ -77,8 +77,9 @@ enum Command {
     /// none fails but some check is unverified.
     Verify {
         /// A model to verify instead of the kinematic-free automaton: a
-        /// model file (MODEL.toml) or an SpaceEx model (MODEL.xml, its
-        /// namesake .cfg read if present).
+        /// model file (MODEL.toml), an SpaceEx model (MODEL.xml, its
+        /// namesake .cfg read if present), or a bound model file of the
+        /// kinematic-free controller (spec/kinematic-free.toml).
         #[arg(value_name = "MODEL")]
         model: Option<PathBuf>,
         /// Set a parameter of a model file.
@@ -157,10 +158,13 @@ enum Command {
     /// into the unsharded report (equal but for wall times).
     #[command(after_help = EXIT_CODES)]
     Campaign(CampaignCommand),
-    /// Print the automaton as a graph, or an SX model as SX.
+    /// Print the automaton of any model as a graph, JSON or Promela, or an
+    /// SX model as SX.
     Export {
         /// A model to export instead of the kinematic-free automaton: a
-        /// model file (MODEL.toml) or an SpaceEx model (MODEL.xml).
+        /// model file (MODEL.toml), an SpaceEx model (MODEL.xml), or a
+        /// bound model file of the kinematic-free controller
+        /// (spec/kinematic-free.toml).
         #[arg(value_name = "MODEL")]
         model: Option<PathBuf>,
         /// Set a parameter of a model file.
@@ -427,6 +431,24 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             monitor,
         }),
         Command::Verify {
+            model: Some(spec),
+            set,
+            cfg,
+            system,
+            json,
+            certificates,
+            smtlib,
+            ..
+        } if app::is_bound_spec(&spec) => {
+            only_models(&spec, &set, cfg.as_deref(), system.as_deref())?;
+            app::verify(
+                json,
+                Some(&spec),
+                certificates.as_deref(),
+                smtlib.as_deref(),
+            )
+        }
+        Command::Verify {
             model: Some(xml),
             set,
             cfg,
@@ -486,13 +508,30 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             system,
             cfg_out,
             format,
+        } if app::is_bound_spec(&xml) => {
+            only_models(&xml, &set, cfg.as_deref(), system.as_deref())?;
+            if cfg_out.is_some() {
+                return Err(AppError::BadInput(
+                    "--cfg-out goes with --format sx of an SX model".to_string(),
+                ));
+            }
+            app::export_spec(format, Some(&xml))
+        }
+        Command::Export {
+            model: Some(xml),
+            set,
+            cfg,
+            system,
+            cfg_out,
+            format,
         } => match format {
             ExportFormat::Sx => {
                 app::export_sx(&sx_args(xml, cfg, system, set)?, cfg_out.as_deref())
             }
-            _ => Err(AppError::BadInput(
-                "a model file or an SX model exports with --format sx".to_string(),
+            _ if cfg_out.is_some() => Err(AppError::BadInput(
+                "--cfg-out goes with --format sx of an SX model".to_string(),
             )),
+            _ => app::export_model(&sx_args(xml, cfg, system, set)?, format),
         },
         Command::Export { format, .. } => app::export(format),
         Command::Simulate {
@@ -582,6 +621,24 @@ fn sx_args(
         system,
         set,
     })
+}
+
+/// Refuses the options of model files and SX models (`--set`, `--cfg`,
+/// `--system`) on a bound model file, which has none of them.
+fn only_models(
+    spec: &std::path::Path,
+    set: &[(String, f64)],
+    cfg: Option<&std::path::Path>,
+    system: Option<&str>,
+) -> Result<(), AppError> {
+    if !set.is_empty() || cfg.is_some() || system.is_some() {
+        return Err(AppError::BadInput(format!(
+            "{}: a bound model file (no [model] table) takes no --set, --cfg or --system; \
+             those are for model files and SX models",
+            spec.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Writes to a stream, ignoring a closed pipe (`hybrid-robot export | head`).

@@ -276,12 +276,92 @@ fn set_names_a_declared_parameter() {
         "{}",
         r.stderr
     );
-    // The robot's own TOML is not a model file.
-    let kf = spec("kinematic-free.toml");
-    let r = hybrid_robot_here(&["verify", kf.to_str().unwrap()]);
+    // A TOML that is neither a model file nor a bound model file (the
+    // arm's parameters): refused at its place.
+    let arm = spec("arm.toml");
+    let r = hybrid_robot_here(&["verify", arm.to_str().unwrap()]);
     assert_eq!(r.code, Some(2));
     assert!(
-        r.stderr.contains("not a model file (no [model] table)"),
+        r.stderr.contains("arm.toml:39:1: unknown field `base`"),
+        "{}",
+        r.stderr
+    );
+    assert!(r.stdout.is_empty(), "{}", r.stdout);
+    // A bound model file takes none of the model files' options.
+    let kf = spec("kinematic-free.toml");
+    let r = hybrid_robot_here(&["verify", kf.to_str().unwrap(), "--set", "a=1"]);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains("takes no --set"), "{}", r.stderr);
+}
+
+#[test]
+fn every_command_takes_the_kinematic_free_spec_by_its_path() {
+    // `verify` and `export` of spec/kinematic-free.toml are those of the
+    // automaton the binary ships, byte for byte.
+    let kf = spec("kinematic-free.toml");
+    let kf = kf.to_str().unwrap();
+    let by_path = hybrid_robot_here(&["verify", kf]);
+    let shipped = hybrid_robot_here(&["verify"]);
+    assert_eq!(by_path.code, Some(0), "{}", by_path.stderr);
+    assert!(
+        by_path
+            .stdout
+            .contains("verification of `kinematic-free`: 47 checks, 0 failed"),
+        "{}",
+        by_path.stdout
+    );
+    assert_eq!(by_path.stdout, shipped.stdout);
+    for format in ["promela", "dot", "mermaid", "json"] {
+        let by_path = hybrid_robot_here(&["export", kf, "--format", format]);
+        let shipped = hybrid_robot_here(&["export", "--format", format]);
+        assert_eq!(by_path.code, Some(0), "{format}: {}", by_path.stderr);
+        assert_eq!(by_path.stdout, shipped.stdout, "{format}");
+    }
+    let r = hybrid_robot_here(&["export", kf, "--format", "sx"]);
+    assert_eq!(r.code, Some(2));
+    assert!(r.stderr.contains("SX cannot express"), "{}", r.stderr);
+}
+
+#[test]
+fn model_files_and_sx_models_export_in_every_format() {
+    for (model, mode) in [
+        ("walker.toml", "swing"),
+        ("examples/counted_ball.toml", "bounces_left"),
+        ("sx/thermostat.xml", "heating"),
+    ] {
+        let path = spec(model);
+        let path = path.to_str().unwrap();
+        let dot = hybrid_robot_here(&["export", path, "--format", "dot"]);
+        assert_eq!(dot.code, Some(0), "{model}: {}", dot.stderr);
+        assert!(
+            dot.stdout.starts_with("digraph "),
+            "{model}: {}",
+            dot.stdout
+        );
+        let mermaid = hybrid_robot_here(&["export", path, "--format", "mermaid"]);
+        assert!(
+            mermaid.stdout.starts_with("stateDiagram-v2"),
+            "{model}: {}",
+            mermaid.stdout
+        );
+        let j = json(&hybrid_robot_here(&["export", path, "--format", "json"]));
+        assert!(j.is_object(), "{model}: {j}");
+        let promela = hybrid_robot_here(&["export", path, "--format", "promela"]);
+        assert_eq!(promela.code, Some(0), "{model}: {}", promela.stderr);
+        assert!(
+            promela.stdout.contains("proctype"),
+            "{model}: {}",
+            promela.stdout
+        );
+        let all = [dot.stdout, mermaid.stdout, j.to_string(), promela.stdout].concat();
+        assert!(all.contains(mode), "{model}: no `{mode}` in {all}");
+    }
+    // --cfg-out belongs to --format sx.
+    let walker = spec("walker.toml");
+    let r = hybrid_robot_here(&["export", walker.to_str().unwrap(), "--cfg-out", "x.cfg"]);
+    assert_eq!(r.code, Some(2));
+    assert!(
+        r.stderr.contains("--cfg-out goes with --format sx"),
         "{}",
         r.stderr
     );
