@@ -1429,7 +1429,7 @@ pub fn simulate_sx(
     out: &Path,
     json: bool,
 ) -> Result<Outcome, AppError> {
-    use hybrid_automaton::sx::simulate::{SimSettings, simulate};
+    use hybrid_automaton::sx::simulate::{SimSettings, horizon_of, simulate};
     let mut m = load_sx(args)?;
     fix_initial(&mut m, init)?;
     let runs = simulate(&m, SimSettings { samples, seed })
@@ -1469,6 +1469,8 @@ pub fn simulate_sx(
         let mut s = serde_json::to_string_pretty(&serde_json::json!({
             "system": m.system.name,
             "variables": vars,
+            "horizon": horizon_of(&m),
+            "horizon_declared": m.problem.time_horizon.is_some(),
             "runs": v,
             "ignored": m.problem.ignored,
         }))
@@ -1477,6 +1479,17 @@ pub fn simulate_sx(
         s
     } else {
         let mut s = sx_header(args, &m);
+        let _ = writeln!(
+            s,
+            "horizon {}: {}",
+            horizon_of(&m),
+            if m.problem.time_horizon.is_some() {
+                "declared by the model"
+            } else {
+                "the model declares none (a model file's `horizon`, a .cfg's `time-horizon`); \
+                 this is the default"
+            }
+        );
         for (k, r) in runs.iter().enumerate() {
             let times: Vec<String> = r.jumps.iter().map(|(t, _)| format!("{t:.6}")).collect();
             let _ = writeln!(

@@ -772,3 +772,72 @@ fn a_discrete_time_map_steps_and_is_refused_where_only_flows_fit() {
         assert_eq!(r.stdout, "");
     }
 }
+
+#[test]
+fn simulate_says_whether_its_horizon_is_the_models_or_the_default() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ball = std::fs::read_to_string(spec("examples/counted_ball.toml")).unwrap();
+    let declared = hybrid_robot_in(
+        tmp.path(),
+        &[
+            "simulate",
+            spec("examples/counted_ball.toml").to_str().unwrap(),
+            "--samples",
+            "0",
+            "--out",
+            "a",
+        ],
+    );
+    assert_eq!(declared.code, Some(0), "{}", declared.stderr);
+    assert!(
+        declared
+            .stdout
+            .contains("horizon 30: declared by the model"),
+        "{}",
+        declared.stdout
+    );
+    // The same model without `horizon = 30.0`.
+    assert!(ball.contains("horizon = 30.0\n"));
+    std::fs::write(
+        tmp.path().join("b.toml"),
+        ball.replace("horizon = 30.0\n", ""),
+    )
+    .unwrap();
+    let none = hybrid_robot_in(
+        tmp.path(),
+        &["simulate", "b.toml", "--samples", "0", "--out", "b"],
+    );
+    assert_eq!(none.code, Some(0), "{}", none.stderr);
+    assert!(
+        none.stdout.contains("horizon 10: the model declares none"),
+        "{}",
+        none.stdout
+    );
+    let j = json(&hybrid_robot_in(
+        tmp.path(),
+        &[
+            "simulate",
+            "b.toml",
+            "--samples",
+            "0",
+            "--out",
+            "c",
+            "--json",
+        ],
+    ));
+    assert_eq!(j["horizon"], 10.0, "{j}");
+    assert_eq!(j["horizon_declared"], false, "{j}");
+    // A sample count whose traces cannot be held is refused, nothing written.
+    let r = hybrid_robot_in(
+        tmp.path(),
+        &["simulate", "b.toml", "--samples", "100000000", "--out", "d"],
+    );
+    assert_eq!(r.code, Some(2), "{}", r.stdout);
+    assert!(
+        r.stderr
+            .contains("b.toml: 100000000 random samples would take about"),
+        "{}",
+        r.stderr
+    );
+    assert!(!tmp.path().join("d").exists());
+}

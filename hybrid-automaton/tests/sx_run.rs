@@ -317,3 +317,28 @@ fn an_edge_that_can_never_land_in_its_target_is_dead() {
     let c = report.find(CheckKind::DeadEdge, "edge `to_b`").unwrap();
     assert_eq!(c.verdict, Verdict::Fail, "{c}");
 }
+
+#[test]
+fn a_sample_count_whose_traces_cannot_fit_in_memory_is_refused_before_running() {
+    let m = load("thermostat");
+    let err = simulate(
+        &m,
+        SimSettings {
+            samples: 100_000_000,
+            seed: 1,
+        },
+    )
+    .unwrap_err();
+    assert!(err.contains("random samples would take about"), "{err}");
+    assert!(err.contains("GiB") && err.contains("fit in 4 GiB"), "{err}");
+    // A count that fits runs.
+    let runs = simulate(
+        &m,
+        SimSettings {
+            samples: 3,
+            seed: 1,
+        },
+    )
+    .unwrap();
+    assert!(!runs.is_empty());
+}

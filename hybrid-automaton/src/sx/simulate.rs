@@ -18,6 +18,16 @@ use crate::automaton::{Budget, Executor, Termination, TraceLevel};
 /// At most this many vertices per initial region.
 pub const MAX_VERTICES: usize = 64;
 
+/// The most memory the runs' samples may take, in bytes (4 GiB): a sample
+/// count whose traces would not fit is refused before any run starts.
+pub const MAX_TRACE_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// The memory one sample takes: the time, the mode, the state's vector
+/// (its header and `n` doubles) and the allocator's overhead.
+fn sample_bytes(n: usize) -> f64 {
+    (8 + 8 + 24 + 16 + 8 * n) as f64
+}
+
 /// One simulated run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SxRun {
@@ -87,6 +97,28 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
         .automaton(step, step * 1e-7)
         .map_err(|e| format!("the model does not build: {e}"))?;
     let names = crate::expr::Names::new(&sys.variables);
+    // What the traces will take, from the number of runs (at most every
+    // vertex and sample in every initial mode) and the samples of each.
+    let starts: f64 = model
+        .problem
+        .initial
+        .iter()
+        .map(|r| (MAX_VERTICES + settings.samples) as f64 * r.modes.len() as f64)
+        .sum();
+    let per_run = ((horizon / step).ceil() + max_jumps as f64 + 2.0) * sample_bytes(n);
+    if starts * per_run > MAX_TRACE_BYTES {
+        let fit = (MAX_TRACE_BYTES / per_run / model.problem.initial.len().max(1) as f64).floor()
+            as usize;
+        return Err(format!(
+            "{} random samples would take about {:.0} GiB of traces ({} samples of {n} \
+             variables per run, horizon {horizon} at step {step}); at most {} fit in {} GiB",
+            settings.samples,
+            starts * per_run / 1024f64.powi(3),
+            ((horizon / step).ceil() + max_jumps as f64 + 2.0) as u64,
+            fit.saturating_sub(MAX_VERTICES),
+            MAX_TRACE_BYTES / 1024f64.powi(3),
+        ));
+    }
     let mut rng = settings.seed;
     let mut runs = Vec::new();
     for (k, region) in model.problem.initial.iter().enumerate() {
