@@ -60,28 +60,38 @@ const Z_T: usize = 2;
 /// entry over `den`; the objective rows `z = ζ - Σ_j o[j] n_j` in the same
 /// form. Variables: `0..n` the reals, then `s`, `t`, `x₀`, then the slack
 /// of each row.
-struct Dictionary {
+struct Dictionary<T> {
     n: usize,
     cols: usize,
     /// Rows (the constraint rows, then the objectives), `cols + 1`
     /// entries each, the last one `β` (or `ζ`).
-    t: Vec<i128>,
+    t: Vec<T>,
     rows: usize,
-    den: i128,
+    den: T,
     basic: Vec<usize>,
     nonbasic: Vec<usize>,
     /// Where a real's column was negated (it stands for `-x`).
     flipped: Vec<bool>,
     /// The pivot row's copy, kept between pivots.
-    scratch: Vec<i128>,
+    scratch: Vec<T>,
 }
 
-impl Dictionary {
-    fn at(&self, i: usize, j: usize) -> i128 {
+/// The integers a dictionary is kept in: `i64` first (its arithmetic is
+/// native), `i128` where that overflows.
+trait Int:
+    num_traits::PrimInt + num_traits::Signed + num_traits::CheckedNeg + TryFrom<i128> + Into<i128>
+{
+}
+
+impl Int for i64 {}
+impl Int for i128 {}
+
+impl<T: Int> Dictionary<T> {
+    fn at(&self, i: usize, j: usize) -> T {
         self.t[i * (self.cols + 1) + j]
     }
 
-    fn beta(&self, i: usize) -> i128 {
+    fn beta(&self, i: usize) -> T {
         self.at(i, self.cols)
     }
 
@@ -104,7 +114,7 @@ impl Dictionary {
     fn pivot(&mut self, r: usize, c: usize) -> Option<()> {
         let w = self.cols + 1;
         let p = self.at(r, c);
-        if p == 0 {
+        if p.is_zero() {
             return None;
         }
         let d = self.den;
@@ -117,7 +127,7 @@ impl Dictionary {
             }
             let row = &mut self.t[i * w..(i + 1) * w];
             let tic = row[c];
-            if tic == 0 && p == d {
+            if tic.is_zero() && p == d {
                 // (t·p - 0)/d = t: the row does not change.
                 continue;
             }
@@ -125,15 +135,15 @@ impl Dictionary {
                 if j == c {
                     continue;
                 }
-                let mut num = row[j].checked_mul(p)?;
-                if tic != 0 && pivot_row[j] != 0 {
-                    num = num.checked_sub(tic.checked_mul(pivot_row[j])?)?;
+                let mut num = row[j].checked_mul(&p)?;
+                if !tic.is_zero() && !pivot_row[j].is_zero() {
+                    num = num.checked_sub(&tic.checked_mul(&pivot_row[j])?)?;
                 }
-                if d != 1 {
-                    if num % d != 0 {
+                if !d.is_one() {
+                    if !(num % d).is_zero() {
                         return None;
                     }
-                    num /= d;
+                    num = num / d;
                 }
                 row[j] = num;
             }
@@ -145,7 +155,7 @@ impl Dictionary {
         std::mem::swap(&mut self.basic[r], &mut self.nonbasic[c]);
         // Keep the denominator positive, so that a stored entry has the
         // sign of the value it stands for.
-        if self.den < 0 {
+        if self.den.is_negative() {
             for v in &mut self.t {
                 *v = v.checked_neg()?;
             }
@@ -180,7 +190,11 @@ impl Dictionary {
                     continue;
                 }
                 let o = self.at(z, c);
-                let improves = if self.is_real(var) { o != 0 } else { o < 0 };
+                let improves = if self.is_real(var) {
+                    !o.is_zero()
+                } else {
+                    o.is_negative()
+                };
                 if improves && enter.is_none_or(|e| var < self.nonbasic[e]) {
                     enter = Some(c);
                 }
@@ -188,7 +202,7 @@ impl Dictionary {
             let Some(c) = enter else {
                 return Some(());
             };
-            if self.at(z, c) > 0 {
+            if self.at(z, c).is_positive() {
                 self.flip(c);
             }
             // Leaving: the smallest ratio `β_i / t_ic` over rows with
@@ -197,14 +211,14 @@ impl Dictionary {
             let mut leave: Option<usize> = None;
             for i in 0..self.rows {
                 let tic = self.at(i, c);
-                if tic <= 0 || self.is_real(self.basic[i]) {
+                if !tic.is_positive() || self.is_real(self.basic[i]) {
                     continue;
                 }
                 leave = match leave {
                     None => Some(i),
                     Some(k) => {
-                        let lhs = self.beta(i).checked_mul(self.at(k, c))?;
-                        let rhs = self.beta(k).checked_mul(tic)?;
+                        let lhs = self.beta(i).checked_mul(&self.at(k, c))?;
+                        let rhs = self.beta(k).checked_mul(&tic)?;
                         if lhs < rhs || (lhs == rhs && self.basic[i] < self.basic[k]) {
                             Some(i)
                         } else {
@@ -230,7 +244,7 @@ impl Dictionary {
         for c in 0..self.cols {
             let var = self.nonbasic[c];
             if let Some(i) = var.checked_sub(self.slack(0)).filter(|&i| i < body) {
-                y[i] = self.at(z, c);
+                y[i] = self.at(z, c).into();
             }
         }
         y
@@ -242,7 +256,10 @@ impl Dictionary {
         for i in 0..self.rows {
             let var = self.basic[i];
             if self.is_real(var) {
-                let v = Rational::new(BigInt::from(self.beta(i)), BigInt::from(self.den));
+                let v = Rational::new(
+                    BigInt::from(self.beta(i).into()),
+                    BigInt::from(self.den.into()),
+                );
                 x[var] = if self.flipped[var] { -v } else { v };
             }
         }
@@ -309,42 +326,44 @@ enum Outcome {
 /// Phase 1 on `body`; then the margin `t <= 1` of `a_i·x + weights[i] t
 /// <= b_i`; where that is 0 and some row is strict, the margin `s <= 1` of
 /// the strict rows.
-fn run(n: usize, body: &[Body], weights: &[i128]) -> Option<Outcome> {
+fn run<T: Int>(n: usize, body: &[Body], weights: &[i128]) -> Option<Outcome> {
     let strict = body.iter().any(|r| r.strict);
     let margin = weights.iter().any(|&w| w > 0);
     let caps = usize::from(strict) + usize::from(margin);
     let rows = body.len() + caps;
     let cols = n + 3;
     let w = cols + 1;
-    let mut t = vec![0i128; (rows + OBJECTIVES) * w];
+    let int = |v: i128| T::try_from(v).ok();
+    let (zero, one) = (T::zero(), T::one());
+    let mut t = vec![zero; (rows + OBJECTIVES) * w];
     let (s_col, t_col, x0_col) = (n, n + 1, n + 2);
     for (i, (r, &weight)) in body.iter().zip(weights).enumerate() {
         for &(j, v) in &r.a {
-            t[i * w + j] = v;
+            t[i * w + j] = int(v)?;
         }
-        t[i * w + s_col] = i128::from(r.strict);
-        t[i * w + t_col] = weight;
-        t[i * w + x0_col] = -1;
-        t[i * w + cols] = r.b;
+        t[i * w + s_col] = if r.strict { one } else { zero };
+        t[i * w + t_col] = int(weight)?;
+        t[i * w + x0_col] = -one;
+        t[i * w + cols] = int(r.b)?;
     }
     let mut i = body.len();
     for (on, col) in [(strict, s_col), (margin, t_col)] {
         if on {
-            t[i * w + col] = 1;
-            t[i * w + cols] = 1;
+            t[i * w + col] = one;
+            t[i * w + cols] = one;
             i += 1;
         }
     }
     // The objectives -x0, s, t.
-    t[(rows + Z_X0) * w + x0_col] = 1;
-    t[(rows + Z_S) * w + s_col] = -1;
-    t[(rows + Z_T) * w + t_col] = -1;
+    t[(rows + Z_X0) * w + x0_col] = one;
+    t[(rows + Z_S) * w + s_col] = -one;
+    t[(rows + Z_T) * w + t_col] = -one;
     let mut d = Dictionary {
         n,
         cols,
         t,
         rows,
-        den: 1,
+        den: one,
         basic: (0..rows).map(|i| n + 3 + i).collect(),
         nonbasic: (0..cols).collect(),
         flipped: vec![false; n],
@@ -354,20 +373,20 @@ fn run(n: usize, body: &[Body], weights: &[i128]) -> Option<Outcome> {
     let (s_var, t_var, x0_var) = (n, n + 1, n + 2);
     // Phase 1, when the origin misses a row.
     let worst = (0..body.len())
-        .filter(|&i| d.beta(i) < 0)
+        .filter(|&i| d.beta(i).is_negative())
         .min_by_key(|&i| (d.beta(i), i));
     let mut x0_barred = true;
     if let Some(r) = worst {
         d.pivot(r, x0_col)?;
         d.optimise(Z_X0, &[], &mut pivots)?;
-        if d.beta(d.z(Z_X0)) < 0 {
+        if d.beta(d.z(Z_X0)).is_negative() {
             return Some(Outcome::Multipliers(d.multipliers(Z_X0, body.len())));
         }
         // x0 is at 0: out of the basis where a column can take its place
         // (a degenerate pivot), else its row is identically 0.
         if let Some(r) = (0..rows).find(|&i| d.basic[i] == x0_var) {
             if let Some(c) = (0..cols)
-                .filter(|&c| d.at(r, c) != 0)
+                .filter(|&c| !d.at(r, c).is_zero())
                 .min_by_key(|&c| d.nonbasic[c])
             {
                 d.pivot(r, c)?;
@@ -380,14 +399,14 @@ fn run(n: usize, body: &[Body], weights: &[i128]) -> Option<Outcome> {
     let mut face = Vec::new();
     if margin {
         d.optimise(Z_T, &[x0, &[s_var]].concat(), &mut pivots)?;
-        if d.beta(d.z(Z_T)) > 0 {
+        if d.beta(d.z(Z_T)).is_positive() {
             return Some(Outcome::Inside(d.point()));
         }
         face = d.multipliers(Z_T, body.len());
     }
     if strict {
         d.optimise(Z_S, &[x0, &[t_var]].concat(), &mut pivots)?;
-        if d.beta(d.z(Z_S)) <= 0 {
+        if !d.beta(d.z(Z_S)).is_positive() {
             return Some(Outcome::Multipliers(d.multipliers(Z_S, body.len())));
         }
     }
@@ -435,13 +454,16 @@ pub(crate) fn decide(q: &Question) -> Option<(Answer, Certificate)> {
             });
         }
     }
+    // Every strict row carries the margin (a constant one `0 < b` too), so
+    // that a positive margin shows every strict row strict.
     let mut weights: Vec<i128> = body
         .iter()
-        .map(|r| i128::from(!r.half && !r.a.is_empty()))
+        .map(|r| i128::from(!r.half && (r.strict || !r.a.is_empty())))
         .collect();
     let mut first_face = None;
     for _ in 0..=body.len() {
-        match run(n, &body, &weights)? {
+        let outcome = run::<i64>(n, &body, &weights).or_else(|| run::<i128>(n, &body, &weights));
+        match outcome? {
             Outcome::Multipliers(y) => {
                 let mut m = vec![BigInt::zero(); q.rows.len()];
                 for (y, o) in y.iter().zip(&origins) {
@@ -581,6 +603,55 @@ mod tests {
         );
         rows.push(row(&[], Rel::Le, q(-1)));
         assert_eq!(decide(&question(2, rows)).unwrap().0, Answer::Unsat);
+    }
+
+    #[test]
+    fn what_overflows_i64_is_solved_in_i128() {
+        // Three equalities of six-digit coefficients: all three reals are
+        // pivoted in, and the products of 2x2 minors pass 2^63 (those of
+        // 3x3 minors stay below 2^127).
+        let (a, b, c) = (q(100_003), q(99_991), q(99_989));
+        let rows = vec![
+            row(
+                &[(0, a.clone()), (1, b.clone()), (2, c.clone())],
+                Rel::Eq,
+                q(100_000),
+            ),
+            row(
+                &[(0, b.clone()), (1, c.clone()), (2, a.clone())],
+                Rel::Eq,
+                q(99_999),
+            ),
+            row(
+                &[(0, c.clone()), (1, a.clone()), (2, b.clone())],
+                Rel::Eq,
+                q(-99_998),
+            ),
+        ];
+        let qq = question(3, rows);
+        let mut body = Vec::new();
+        for r in &qq.rows {
+            let (a, b, _) = integral(&r.coeffs, &r.rhs).unwrap();
+            for sign in [1i128, -1] {
+                body.push(Body {
+                    a: a.iter().map(|&(j, v)| (j, v * sign)).collect(),
+                    b: b * sign,
+                    strict: false,
+                    half: true,
+                });
+            }
+        }
+        let weights = vec![0; body.len()];
+        assert!(
+            run::<i64>(3, &body, &weights).is_none(),
+            "i64 should overflow"
+        );
+        assert!(matches!(
+            run::<i128>(3, &body, &weights),
+            Some(Outcome::Face(..))
+        ));
+        let (answer, _) = decide(&qq).unwrap();
+        assert_eq!(answer, Answer::Sat);
     }
 
     #[test]
