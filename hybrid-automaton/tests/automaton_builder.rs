@@ -335,3 +335,78 @@ fn every_defect_kind_is_exercised() {
         assert!(expected(&e), "{defect:?} gave {e:?}");
     }
 }
+
+/// A builder over `x, d_obs` with atom `a` written as `text`.
+fn linear(text: &str) -> Result<HybridAutomaton<&'static str, [f64; 2]>, BuildError> {
+    HybridAutomaton::builder("linear")
+        .variables(&["x", "d_obs"])
+        .linear("a", text)
+        .mode("go", |_: &mut [f64; 2]| Step::Advanced { dt: 0.1 })
+        .initial("go")
+        .build()
+}
+
+#[test]
+fn a_linear_atom_by_name_is_the_atom_of_its_coefficients() {
+    use hybrid_automaton::automaton::{AtomKind, LinearConstraint};
+    let coeffs = |h: &HybridAutomaton<&'static str, [f64; 2]>| match h.atoms().next().unwrap().kind
+    {
+        AtomKind::Linear(c) => c.clone(),
+        other => panic!("not linear: {other:?}"),
+    };
+    let by_name = coeffs(&linear("d_obs <= 0.5").unwrap());
+    assert_eq!(
+        by_name,
+        LinearConstraint {
+            a: vec![0.0, 1.0],
+            cmp: Cmp::Le,
+            b: 0.5
+        }
+    );
+    // Both sides, products by constants, every comparison.
+    let c = coeffs(&linear("2*x + 1 > d_obs - 3").unwrap());
+    assert_eq!(
+        c,
+        LinearConstraint {
+            a: vec![2.0, -1.0],
+            cmp: Cmp::Gt,
+            b: -4.0
+        }
+    );
+    let c = coeffs(&linear("x == 0").unwrap());
+    assert_eq!(c.cmp, Cmp::Eq);
+}
+
+#[test]
+fn a_linear_atom_that_is_not_one_is_refused_by_build() {
+    for (text, says) in [
+        ("x*x <= 1", "not one comparison affine in the variables"),
+        ("y <= 1", "unknown"),
+        ("1 <= 2", "names no variable"),
+        ("x <=", "expected"),
+        ("x + 1", "condition"),
+    ] {
+        match linear(text) {
+            Err(BuildError::BadLinearAtom {
+                atom,
+                text: t,
+                reason,
+            }) => {
+                assert_eq!((atom.as_str(), t.as_str()), ("a", text));
+                assert!(reason.contains(says), "{text}: {reason}");
+            }
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+    // Without declared variables.
+    let r = HybridAutomaton::<&str, [f64; 2]>::builder("none")
+        .linear("a", "x <= 1")
+        .mode("go", |_: &mut [f64; 2]| Step::Advanced { dt: 0.1 })
+        .initial("go")
+        .build();
+    assert!(
+        matches!(&r, Err(BuildError::BadLinearAtom { reason, .. }) if reason.contains("no variables are declared")),
+        "{:?}",
+        r.err()
+    );
+}

@@ -36,6 +36,7 @@ impl<Q: Mode, X: 'static> HybridAutomaton<Q, X> {
             ending: Ending::Terminal,
             time: super::invariant::TimeDecl::default(),
             discrete: DiscreteDecl::default(),
+            pending: Vec::new(),
         }
     }
 }
@@ -115,6 +116,8 @@ pub struct Builder<Q, X> {
     pub(crate) ending: Ending,
     pub(crate) time: super::invariant::TimeDecl<Q>,
     pub(crate) discrete: DiscreteDecl<Q, X>,
+    /// What a builder method could not take, reported by `build`.
+    pub(crate) pending: Vec<BuildError>,
 }
 
 impl<Q: Mode, X: 'static> Builder<Q, X> {
@@ -273,7 +276,11 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             ending,
             time,
             discrete,
+            pending,
         } = self;
+        if let Some(e) = pending.into_iter().next() {
+            return Err(e);
+        }
         ending.check()?;
         let names = super::variables::declared_names(variables, reals)?;
 

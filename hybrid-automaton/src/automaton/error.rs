@@ -72,6 +72,17 @@ pub enum BuildError {
         /// The limit.
         max: usize,
     },
+    /// A linear atom written as text ([`Builder::linear`](super::Builder::linear))
+    /// is not a comparison affine in the declared variables.
+    #[error("linear atom `{atom}`: `{text}`: {reason}")]
+    BadLinearAtom {
+        /// The atom.
+        atom: String,
+        /// Its text.
+        text: String,
+        /// Why it is not a linear atom.
+        reason: String,
+    },
     /// A linear atom has a non-finite coefficient or bound.
     #[error("linear atom `{atom}` has a non-finite coefficient or bound")]
     NonFiniteAtom {

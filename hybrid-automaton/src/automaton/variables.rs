@@ -29,6 +29,62 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
     }
 }
 
+impl<Q: Mode, X: RealVector + 'static> Builder<Q, X> {
+    /// A linear atom written over the declared variables
+    /// ([`Builder::variables`] first): `d_obs <= 0.5`, `x + 2*y > 1`,
+    /// `v == 0`. It is the atom [`Builder::linear_atom`] makes of the same
+    /// coefficients; the constants are read as the decimals written.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hybrid_automaton::automaton::{HybridAutomaton, Step};
+    ///
+    /// let h = HybridAutomaton::<&str, [f64; 2]>::builder("approach")
+    ///     .variables(&["x", "d_obs"])
+    ///     .linear("near", "d_obs <= 0.5")
+    ///     .mode("go", |_: &mut [f64; 2]| Step::Advanced { dt: 0.1 })
+    ///     .initial("go")
+    ///     .build()
+    ///     .unwrap();
+    /// assert_eq!(h.atoms().next().unwrap().name, "near");
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`Builder::build`] fails with [`BuildError::BadLinearAtom`] when
+    /// the text does not parse, names a variable not declared, or is not
+    /// one comparison affine in the variables (`x*x <= 1`, `1 <= 2`).
+    pub fn linear(self, name: &str, text: &str) -> Self {
+        use crate::expr::{AffineComparison, Expr, Names};
+        let vars = self.variables.clone().unwrap_or_default();
+        let reason = if vars.is_empty() {
+            "no variables are declared (call `variables` first)".to_string()
+        } else {
+            match Expr::parse_condition(text) {
+                Err(e) => e.to_string(),
+                Ok(e) => match AffineComparison::of(&e, &Names::new(&vars), vars.len()) {
+                    Ok(Some(AffineComparison::Linear(c))) => {
+                        return self.linear_atom(name, None, c.a, c.cmp, c.b);
+                    }
+                    Ok(Some(AffineComparison::Constant(_))) => {
+                        format!("it names no variable (variables: {})", vars.join(", "))
+                    }
+                    Ok(None) => "it is not one comparison affine in the variables".to_string(),
+                    Err(e) => format!("{e} (variables: {})", vars.join(", ")),
+                },
+            }
+        };
+        let mut b = self;
+        b.pending.push(BuildError::BadLinearAtom {
+            atom: name.to_string(),
+            text: text.to_string(),
+            reason,
+        });
+        b
+    }
+}
+
 /// The names of the reals known before the atoms are read: the declared
 /// ones (checked, and checked against the type's), else the type's.
 pub(crate) fn declared_names<X>(
