@@ -913,11 +913,19 @@ pub fn export_spec(format: ExportFormat, spec: Option<&Path>) -> Result<Outcome,
 /// declared), drawn or written as for any automaton.
 pub fn export_model(args: &SxArgs, format: ExportFormat) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
-    let step = hybrid_automaton::sx::simulate::step_of(&m);
-    let (aut, _) = m
-        .automaton_to_verify(step, step * 1e-7)
-        .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
-    Ok(Outcome::ok(render(&aut, format)?))
+    Ok(Outcome::ok(render(&to_verify(args, &m)?, format)?))
+}
+
+/// The automaton `verify` analyses of the model `m` loaded from `args`
+/// (its step from the model, jumps located to a ten-millionth of it).
+fn to_verify(
+    args: &SxArgs,
+    m: &hybrid_automaton::sx::SxModel,
+) -> Result<hybrid_automaton::sx::SxAutomaton, AppError> {
+    let step = hybrid_automaton::sx::simulate::step_of(m);
+    m.automaton_to_verify(step, step * 1e-7)
+        .map(|(aut, _)| aut)
+        .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))
 }
 
 /// `aut` in `format` (not SX, which only an SX model has), ending with a
@@ -1279,10 +1287,7 @@ pub fn verify_sx(
     smtlib: Option<&Path>,
 ) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
-    let step = hybrid_automaton::sx::simulate::step_of(&m);
-    let (aut, _) = m
-        .automaton_to_verify(step, step * 1e-7)
-        .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
+    let aut = to_verify(args, &m)?;
     // What the LP cannot decide (a nonlinear comparison, a reset that is not
     // affine where the target's invariant reads it) is searched on states
     // drawn in a box around the model's own numbers; the search is seeded,

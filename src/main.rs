@@ -502,19 +502,22 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             }),
         },
         Command::Export {
+            model: Some(_),
+            cfg_out: Some(_),
+            format,
+            ..
+        } if format != ExportFormat::Sx => Err(AppError::BadInput(
+            "--cfg-out goes with --format sx of an SX model".to_string(),
+        )),
+        Command::Export {
             model: Some(xml),
             set,
             cfg,
             system,
-            cfg_out,
             format,
+            ..
         } if app::is_bound_spec(&xml) => {
             only_models(&xml, &set, cfg.as_deref(), system.as_deref())?;
-            if cfg_out.is_some() {
-                return Err(AppError::BadInput(
-                    "--cfg-out goes with --format sx of an SX model".to_string(),
-                ));
-            }
             app::export_spec(format, Some(&xml))
         }
         Command::Export {
@@ -528,9 +531,6 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             ExportFormat::Sx => {
                 app::export_sx(&sx_args(xml, cfg, system, set)?, cfg_out.as_deref())
             }
-            _ if cfg_out.is_some() => Err(AppError::BadInput(
-                "--cfg-out goes with --format sx of an SX model".to_string(),
-            )),
             _ => app::export_model(&sx_args(xml, cfg, system, set)?, format),
         },
         Command::Export { format, .. } => app::export(format),

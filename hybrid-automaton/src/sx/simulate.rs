@@ -105,7 +105,8 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
         .iter()
         .map(|r| (MAX_VERTICES + settings.samples) as f64 * r.modes.len() as f64)
         .sum();
-    let per_run = ((horizon / step).ceil() + max_jumps as f64 + 2.0) * sample_bytes(n);
+    let samples_per_run = (horizon / step).ceil() + max_jumps as f64 + 2.0;
+    let per_run = samples_per_run * sample_bytes(n);
     if starts * per_run > MAX_TRACE_BYTES {
         let fit = (MAX_TRACE_BYTES / per_run / model.problem.initial.len().max(1) as f64).floor()
             as usize;
@@ -114,7 +115,7 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
              variables per run, horizon {horizon} at step {step}); at most {} fit in {} GiB",
             settings.samples,
             starts * per_run / 1024f64.powi(3),
-            ((horizon / step).ceil() + max_jumps as f64 + 2.0) as u64,
+            samples_per_run as u64,
             fit.saturating_sub(MAX_VERTICES),
             MAX_TRACE_BYTES / 1024f64.powi(3),
         ));

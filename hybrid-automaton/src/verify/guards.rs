@@ -13,11 +13,11 @@ use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Wit
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
 use crate::certificate::Rational;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use std::cell::{Cell, RefCell};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// A sorted set of linear literals, as the LP is asked it.
 type Key = Vec<(u32, bool)>;
-use std::cell::{Cell, RefCell};
-use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// A state drawn by the concrete search, with the truth of every atom on it
 /// (`None` where an atom cannot be evaluated).
@@ -34,7 +34,7 @@ pub(crate) struct Context<'a, Q, X> {
     pub(crate) opts: &'a VerifyOptions<X>,
     pub(crate) drawn: Vec<Drawn<X>>,
     pub(crate) cases: u32,
-    lp_cache: RefCell<HashMap<Vec<(u32, bool)>, LpResult>>,
+    lp_cache: RefCell<HashMap<Key, LpResult>>,
     /// The checked rational point of each feasible key of `lp_cache`.
     lp_points: RefCell<HashMap<Key, Vec<Rational>>>,
     /// Of the infeasible keys, the literals the checked multipliers rest on.
@@ -183,6 +183,18 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
         } else {
             format!("{base}'")
         }
+    }
+
+    /// The linear literals of `lits`, sorted: the key [`Context::lp_key`]
+    /// is asked.
+    pub(crate) fn linear_key(&self, lits: &[(u32, bool)]) -> Key {
+        let mut key: Key = lits
+            .iter()
+            .copied()
+            .filter(|&(a, _)| self.linear(a).is_some())
+            .collect();
+        key.sort_unstable();
+        key
     }
 
     /// The LP verdict on the literals `key` (sorted, all linear), the
@@ -362,14 +374,11 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
         }
         let lits = self.linear_literals(&cube.lits);
         // The LP's own rational point, where it answered these literals.
-        let mut key: Vec<(u32, bool)> = cube
-            .lits
-            .iter()
-            .copied()
-            .filter(|&(a, _)| self.linear(a).is_some())
-            .collect();
-        key.sort_unstable();
-        let known = self.lp_points.borrow().get(&key).cloned();
+        let known = self
+            .lp_points
+            .borrow()
+            .get(&self.linear_key(&cube.lits))
+            .cloned();
         let e = match known {
             Some(r) => super::witness::exact_at(&lits, r, &self.ints),
             None => make_exact_in(&lits, p.clone(), &self.ints),

@@ -374,13 +374,7 @@ pub(crate) fn search<Q: Mode, X: 'static>(
             .zip(&value)
             .filter_map(|(&a, v)| v.map(|v| (a, v)))
             .collect();
-        let mut key: Vec<(u32, bool)> = lits
-            .iter()
-            .copied()
-            .filter(|&(a, _)| ctx.linear(a).is_some())
-            .collect();
-        key.sort_unstable();
-        let lp = ctx.lp_key(&key);
+        let lp = ctx.lp_key(&ctx.linear_key(&lits));
         // Block every completion of the cube.
         let block: Vec<Lit> = assume.iter().map(|&l| !l).collect();
         if block.is_empty() || !enc.solver.add_clause_reuse(&mut block.clone()) {
