@@ -342,3 +342,124 @@ fn a_sample_count_whose_traces_cannot_fit_in_memory_is_refused_before_running() 
     .unwrap();
     assert!(!runs.is_empty());
 }
+
+/// Whether `x` satisfies `guard` as the verifier reads it: every linear
+/// atom exactly (`LinearConstraint::holds_exactly`), opaque atoms as the
+/// automaton evaluates them.
+fn holds_exactly(
+    aut: &hybrid_automaton::sx::SxAutomaton,
+    guard: &hybrid_automaton::automaton::Guard,
+    x: &Vec<f64>,
+) -> bool {
+    use hybrid_automaton::automaton::AtomKind;
+    guard.eval(&mut |name| match aut.atom(name).map(|a| a.kind) {
+        Some(AtomKind::Linear(c)) => c.holds_exactly(x).expect("finite state"),
+        _ => aut.holds(name, x).expect("an atom of the automaton"),
+    })
+}
+
+/// A run of an SX import takes each jump where the edge's guard (with its
+/// landing in the target's invariant) holds exactly, and enters the target
+/// where its invariant holds exactly: the executor lands located events on
+/// the boundary, so the sets it reads are the ones `verify` decides, with
+/// no margin. The shipped models meet their guards on the faces of their
+/// invariants (`x <= 0` against `x >= 0`, `y <= 0 & x >= 0`), the case a
+/// margin used to paper over.
+#[test]
+fn every_jump_of_a_run_is_taken_where_its_guard_holds_exactly() {
+    use hybrid_automaton::automaton::{Budget, Executor, TraceLevel};
+    let mut checked = 0;
+    for name in [
+        "bouncing_ball",
+        "switched_oscillator",
+        "thermostat",
+        "water_tank",
+    ] {
+        let m = load(name);
+        let n = m.system.variables.len();
+        let step = m.problem.sampling_time.unwrap_or(0.01).min(0.05);
+        let (aut, ids) = m.system.automaton(step, step * 1e-7).unwrap();
+        let region = &m.problem.initial[0];
+        let (lo, _) = region.bounds(n).unwrap();
+        let run = Executor::new(&aut)
+            .budget(Budget {
+                max_steps: 1_000_000,
+                max_jumps: 30,
+            })
+            .trace(TraceLevel::Jumps)
+            .run(ids[region.modes[0]], lo, |x| x.clone());
+        assert!(
+            run.trace.jumps.len() >= 4,
+            "{name}: {} jumps, end {:?}",
+            run.trace.jumps.len(),
+            run.termination
+        );
+        for j in &run.trace.jumps {
+            let edge = aut.edge(&j.edge).unwrap();
+            assert!(
+                holds_exactly(&aut, edge.guard(), &j.before),
+                "{name}: `{}` at t = {} from {:?}",
+                j.edge,
+                j.t,
+                j.before
+            );
+            // An SX location's invariant is its mode's stay condition.
+            let inv = aut.stay_guard(j.to).unwrap();
+            assert!(
+                holds_exactly(&aut, inv, &j.after),
+                "{name}: `{}` lands at {:?}, outside `{}`'s invariant",
+                j.edge,
+                j.after,
+                j.to
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 40, "{checked} jumps checked");
+}
+
+/// A jump whose landing misses its target's invariant by 5e-7 is never
+/// taken, by the run or by the verifier: the run stops in the source at
+/// the boundary and `verify` fails the edge as dead. (With the 1e-6
+/// landing margin the runs once had, the run took it while `verify`
+/// called it dead.) Its twin that lands on the face exactly is taken by
+/// both, at x = 1.
+#[test]
+fn a_landing_a_hair_outside_the_target_is_taken_by_neither_run_nor_verifier() {
+    use hybrid_automaton::automaton::{Budget, Executor, Termination, TraceLevel};
+    for (reset, taken) in [("x := x + 0.0000005", false), ("x := x", true)] {
+        let m = one_component(
+            &format!(
+                r#"<location id="1" name="a"><invariant>x &lt;= 1</invariant><flow>x' == 1 &amp; y' == 0</flow></location>
+    <location id="2" name="b"><invariant>x &lt;= 1</invariant><flow>x' == 0 &amp; y' == 0</flow></location>
+    <transition source="1" target="2"><guard>x &gt;= 1</guard><assignment>{reset}</assignment></transition>"#
+            ),
+            None,
+        );
+        let (aut, ids) = m.system.automaton(0.01, 1e-9).unwrap();
+        let run = Executor::new(&aut)
+            .budget(Budget {
+                max_steps: 1_000,
+                max_jumps: 5,
+            })
+            .trace(TraceLevel::Jumps)
+            .run(ids[0], vec![0.0, 0.0], |x| x.clone());
+        assert_eq!(run.jumps == 1, taken, "{reset}: {:?}", run.termination);
+        if taken {
+            assert_eq!(run.trace.jumps[0].before[0], 1.0, "landed on the face");
+        } else {
+            assert!(
+                matches!(run.termination, Termination::NoEdgeEnabled { .. }),
+                "{reset}: {:?}",
+                run.termination
+            );
+            assert!(run.state[0] > 1.0 && run.state[0] < 1.0 + 1e-6);
+        }
+        let c = verified(&m)
+            .find(CheckKind::DeadEdge, "edge `to_b`")
+            .unwrap()
+            .clone();
+        let dead = c.verdict == Verdict::Fail;
+        assert_eq!(dead, !taken, "{reset}: {c}");
+    }
+}

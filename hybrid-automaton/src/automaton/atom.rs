@@ -198,6 +198,64 @@ impl LinearConstraint {
             .collect::<Option<Vec<_>>>()?;
         Some((a, crate::certificate::rational_of_decimal(self.b)?))
     }
+
+    /// Whether `x`, each double read as the exact rational it is, satisfies
+    /// the constraint as the verifier reads it: the constants as the
+    /// decimals the model wrote ([`LinearConstraint::exact`]) and `==` as
+    /// the band `|a·x - b| <= δ(b)` exactly ([`eq_margin_exact`]). `None`
+    /// when a number is not finite or `x` has another length.
+    ///
+    /// [`LinearConstraint::holds`] reads the same constraint in doubles;
+    /// the two can differ by a rounding (`0.1 x + 0.2 y >= 0.3` near the
+    /// face).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hybrid_automaton::automaton::{Cmp, LinearConstraint};
+    /// let c = LinearConstraint { a: vec![3.0], cmp: Cmp::Ge, b: 1.0 };
+    /// // 3 · fl(1/3) rounds to 1 in doubles, but fl(1/3) < 1/3.
+    /// assert!(c.holds(&[1.0 / 3.0]));
+    /// assert_eq!(c.holds_exactly(&[1.0 / 3.0]), Some(false));
+    /// ```
+    pub fn holds_exactly(&self, x: &[f64]) -> Option<bool> {
+        if x.len() != self.a.len() {
+            return None;
+        }
+        let (a, b) = self.exact()?;
+        let x = x
+            .iter()
+            .map(|&v| crate::certificate::rational_of_f64(v))
+            .collect::<Option<Vec<_>>>()?;
+        Some(compare_exactly(&a, self.cmp, &b, &x))
+    }
+}
+
+/// `a·x (cmp) b` at the rational point `x`, exactly, with `==` the band
+/// `|a·x - b| <= δ(b)`: the one reading of a linear literal shared by the
+/// executor's landing, [`LinearConstraint::holds_exactly`] and the
+/// verifier's witness checks.
+pub(crate) fn compare_exactly(
+    a: &[crate::certificate::Rational],
+    cmp: Cmp,
+    b: &crate::certificate::Rational,
+    x: &[crate::certificate::Rational],
+) -> bool {
+    if x.len() != a.len() {
+        return false;
+    }
+    let order =
+        |r: &crate::certificate::Rational| crate::certificate::compare_dot(a.iter().zip(x), r);
+    match cmp {
+        Cmp::Le => order(b).is_le(),
+        Cmp::Lt => order(b).is_lt(),
+        Cmp::Ge => order(b).is_ge(),
+        Cmp::Gt => order(b).is_gt(),
+        Cmp::Eq => {
+            let d = eq_margin_exact(b);
+            order(&(b + &d)).is_le() && order(&(b - &d)).is_ge()
+        }
+    }
 }
 
 /// The names `x0 … x{n-1}` used when a model does not name its reals.

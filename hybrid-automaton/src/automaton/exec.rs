@@ -618,7 +618,22 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
             }
             // Guards.
             ev.next_round();
-            let choice = self.choose(m, &x, &mut ev);
+            let mut choice = self.choose(m, &x, &mut ev);
+            if matches!(choice, Choice::None)
+                && rk.reach > 0.0
+                && matches!(&m.kind, ModeKind::Ode(ode) if ode.lands_on_boundary)
+                && !(ev.eval(aut, &m.invariant_expr, &x) && ev.eval(aut, &m.stay_expr, &x))
+                && self.land(m, &mut x, rk.reach, &mut ev)
+            {
+                ev.next_round();
+                choice = self.choose(m, &x, &mut ev);
+                if self.trace == TraceLevel::Full
+                    && let Some(last) = trace.samples.last_mut()
+                {
+                    last.state = observe(&x);
+                }
+            }
+            rk.reach = 0.0;
             let none = matches!(choice, Choice::None);
             let inside = !none || ev.eval(aut, &m.invariant_expr, &x);
             let stay = none && inside && ev.eval(aut, &m.stay_expr, &x);
@@ -840,13 +855,20 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
             Ok(())
         };
         let tol = ode.event_tolerance;
+        rk.reach = 0.0;
         let h = if entered && self.event(m, x, ev) {
             tol
         } else {
             ode.step
         };
         advance(x, rk, h)?;
-        if h <= tol || !self.event(m, x, ev) {
+        if h <= tol {
+            if ode.lands_on_boundary {
+                rk.reach = super::landing::distance(&rk.out, &rk.x0);
+            }
+            return Ok(h);
+        }
+        if !self.event(m, x, ev) {
             return Ok(h);
         }
         // The event is false at 0 and true at `hi`: bisect.
@@ -860,8 +882,74 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 lo = mid;
             }
         }
+        if ode.lands_on_boundary {
+            advance(x, rk, lo)?;
+            std::mem::swap(&mut rk.lo, &mut rk.out);
+        }
         advance(x, rk, hi)?;
+        if ode.lands_on_boundary {
+            rk.reach = super::landing::distance(&rk.out, &rk.lo);
+        }
         Ok(hi)
+    }
+
+    /// Moves `x` onto the guard of the first edge out of `m`, in priority
+    /// order, whose guard is a conjunction of linear literals (and of
+    /// opaque ones that already hold) with a point no farther than
+    /// `2 · reach` from `x` ([`landing::nearest`](super::landing::nearest));
+    /// `true` when it did.
+    fn land(&self, m: &ModeRec<Q, X>, x: &mut X, reach: f64, ev: &mut Evaluator) -> bool {
+        let aut = self.aut;
+        let Some(access) = aut.reals else {
+            return false;
+        };
+        let mut reals = Vec::new();
+        (access.get)(x, &mut reals);
+        let floor = reals.iter().fold(0.0f64, |s, v| s.max(v.abs())) * 4.0 * f64::EPSILON;
+        let reach = 2.0 * reach + floor;
+        for &e in &m.out {
+            let mut literals = Vec::new();
+            if !conjunction(&aut.edge_rec(e).expr, true, &mut literals) {
+                continue;
+            }
+            let mut linear = Vec::new();
+            let mut opaque_hold = true;
+            for &(atom, want) in &literals {
+                match &aut.atoms[atom as usize].sem {
+                    AtomSem::Linear(c) => linear.push((c, want)),
+                    AtomSem::Opaque(_) => {
+                        ev.next_round();
+                        opaque_hold &= ev.eval(aut, &Expr::Atom(atom), x) == want;
+                    }
+                }
+            }
+            if !opaque_hold {
+                continue;
+            }
+            if let Some(p) = super::landing::nearest(&linear, &reals, reach) {
+                (access.set)(x, &p);
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// Appends the literals of `e` (atom, wanted truth value) when `e` is a
+/// conjunction of atoms and negated atoms; `false` when it is not.
+fn conjunction(e: &Expr, want: bool, out: &mut Vec<(u32, bool)>) -> bool {
+    match e {
+        Expr::True => want,
+        Expr::False => !want,
+        Expr::Atom(i) => {
+            out.push((*i, want));
+            true
+        }
+        Expr::Not(a) => conjunction(a, !want, out),
+        Expr::And(a, b) if want => conjunction(a, true, out) && conjunction(b, true, out),
+        Expr::Or(a, b) if !want => conjunction(a, false, out) && conjunction(b, false, out),
+        Expr::Diff(a, b) if want => conjunction(a, true, out) && conjunction(b, false, out),
+        _ => false,
     }
 }
 

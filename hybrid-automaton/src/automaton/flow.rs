@@ -56,6 +56,9 @@ pub struct Ode {
     pub(crate) event_tolerance: f64,
     /// `A` and `b` when the field is known to be `A x + b`.
     pub(crate) affine: Option<super::discrete::AffineFlow>,
+    /// Whether a located event where no edge holds and the mode may not
+    /// stay lands on the nearest point of a guard ([`Ode::lands_on_boundary`]).
+    pub(crate) lands_on_boundary: bool,
 }
 
 impl Ode {
@@ -67,12 +70,29 @@ impl Ode {
             step,
             event_tolerance: step * 1e-6,
             affine: None,
+            lands_on_boundary: false,
         }
     }
 
     /// Sets the time tolerance of jump location (must be in `(0, step]`).
     pub fn event_tolerance(mut self, tol: f64) -> Ode {
         self.event_tolerance = tol;
+        self
+    }
+
+    /// Lands located events on the boundary: where bisection stops at a
+    /// state at which the mode may not stay and no outgoing guard holds,
+    /// the executor moves the state to the nearest point of the first guard,
+    /// in priority order, that is a conjunction of linear literals
+    /// satisfied there exactly (in doubles and in rationals), if that point
+    /// is no farther than twice the distance the flow moved over the
+    /// bisection's last bracket. Without it such a run ends with its
+    /// invariant violated. For models whose guards and stay conditions
+    /// meet on one face, as SpaceEx writes them (`x >= 0` to stay,
+    /// `x <= 0` to jump): a jump is then taken where its guard holds
+    /// exactly, never within a margin of it.
+    pub fn lands_on_boundary(mut self) -> Ode {
+        self.lands_on_boundary = true;
         self
     }
 
@@ -124,6 +144,11 @@ pub(crate) struct Rk4Scratch {
     k3: Vec<f64>,
     k4: Vec<f64>,
     tmp: Vec<f64>,
+    /// The state at the bisection bracket's lower end, and how far
+    /// (Euclidean) the flow moved from it to the located event: set by
+    /// the executor when a step ends at an event, `0` otherwise.
+    pub(crate) lo: Vec<f64>,
+    pub(crate) reach: f64,
 }
 
 impl Rk4Scratch {

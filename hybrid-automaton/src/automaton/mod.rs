@@ -51,12 +51,14 @@ mod export;
 mod flow;
 mod guard;
 mod invariant;
+mod landing;
 mod model;
 mod records;
 mod variables;
 
 pub use affine::{Affine, DiscreteConstraint, ExprError};
 pub use affine_reset::{AffineMap, ResetKind};
+pub(crate) use atom::compare_exactly;
 pub use atom::{
     AtomId, AtomKind, AtomView, Cmp, EQ_TOLERANCE, LinearConstraint, RealVector, eq_margin,
     eq_margin_exact,

@@ -1,8 +1,6 @@
-//! Rewriting trees: substituting expressions for names, and widening a
-//! condition by a margin.
+//! Rewriting trees: substituting expressions for names.
 
-use super::ast::{BinOp, Expr, ExprKind};
-use crate::automaton::Cmp;
+use super::ast::{Expr, ExprKind};
 
 impl Expr {
     /// The tree with each name `n` for which `by(n)` is `Some(e)` replaced
@@ -37,84 +35,12 @@ impl Expr {
             span: self.span,
         }
     }
-
-    /// The condition widened by `margin`: each comparison `l (cmp) r` moved
-    /// by `margin` in the direction that makes the whole condition easier
-    /// to satisfy (`l >= r` becomes `l + margin >= r` where it holds
-    /// positively, `l - margin >= r` under a `!`; `l == r` becomes
-    /// `r - margin <= l <= r + margin`). A state within `margin` of the set
-    /// (in each comparison's `l - r`) satisfies the widened condition.
-    pub fn widened(&self, margin: f64) -> Expr {
-        self.widen(margin, true, false)
-    }
-
-    /// The condition with only its equalities widened by `margin` (as in
-    /// [`Expr::widened`]): the comparisons that a state located by
-    /// bisection almost never satisfies exactly.
-    pub fn widened_equalities(&self, margin: f64) -> Expr {
-        self.widen(margin, true, true)
-    }
-
-    fn widen(&self, margin: f64, positive: bool, only_eq: bool) -> Expr {
-        let w = |e: &Expr, p: bool| Box::new(e.widen(margin, p, only_eq));
-        let kind = match &self.kind {
-            ExprKind::Compare(c, l, r) => {
-                let shift = |by: f64| {
-                    let (op, k) = if by < 0.0 {
-                        (BinOp::Sub, -by)
-                    } else {
-                        (BinOp::Add, by)
-                    };
-                    Box::new(Expr::new(ExprKind::Binary(
-                        op,
-                        l.clone(),
-                        Box::new(Expr::num(k)),
-                    )))
-                };
-                // `+ margin` helps `>=`/`>`, `- margin` helps `<=`/`<`.
-                let up = matches!(c, Cmp::Ge | Cmp::Gt) == positive;
-                match c {
-                    Cmp::Eq if positive => ExprKind::And(
-                        Box::new(Expr::new(ExprKind::Compare(
-                            Cmp::Le,
-                            shift(-margin),
-                            r.clone(),
-                        ))),
-                        Box::new(Expr::new(ExprKind::Compare(
-                            Cmp::Ge,
-                            shift(margin),
-                            r.clone(),
-                        ))),
-                    ),
-                    Cmp::Eq => self.kind.clone(),
-                    _ if only_eq => self.kind.clone(),
-                    _ => ExprKind::Compare(*c, shift(if up { margin } else { -margin }), r.clone()),
-                }
-            }
-            ExprKind::Not(a) => ExprKind::Not(w(a, !positive)),
-            ExprKind::And(a, b) => ExprKind::And(w(a, positive), w(b, positive)),
-            ExprKind::Or(a, b) => ExprKind::Or(w(a, positive), w(b, positive)),
-            ExprKind::Diff(a, b) => ExprKind::Diff(w(a, positive), w(b, !positive)),
-            _ => self.kind.clone(),
-        };
-        Expr {
-            kind,
-            span: self.span,
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::expr::{Names, Program};
-
-    fn holds(text: &str, x: &[f64]) -> bool {
-        let e = Expr::parse_condition(text).unwrap();
-        Program::compile(&e, &Names::new(&["x", "y"]))
-            .unwrap()
-            .holds(x)
-    }
 
     fn holds_expr(e: &Expr, x: &[f64]) -> bool {
         Program::compile(e, &Names::new(&["x", "y"]))
@@ -135,35 +61,5 @@ mod tests {
         // (x, y) = (-3, -1) maps to (1, -2): inside.
         assert!(holds_expr(&pulled, &[-3.0, -1.0]));
         assert!(!holds_expr(&pulled, &[0.0, 1.0]));
-    }
-
-    #[test]
-    fn widening_admits_states_within_the_margin_and_no_further() {
-        for (text, inside, near, far) in [
-            ("x >= 0", [0.0, 0.0], [-0.5e-6, 0.0], [-2e-6, 0.0]),
-            ("x < 1", [0.0, 0.0], [1.0 + 0.5e-6, 0.0], [1.0 + 2e-6, 0.0]),
-            ("!(x > 0)", [0.0, 0.0], [0.5e-6, 0.0], [2e-6, 0.0]),
-            ("x == y", [1.0, 1.0], [1.0, 1.0 + 0.5e-6], [1.0, 1.0 + 2e-6]),
-            (
-                "x >= 0 | y >= 0",
-                [1.0, -1.0],
-                [-0.5e-6, -1.0],
-                [-2e-6, -1.0],
-            ),
-        ] {
-            let w = Expr::parse_condition(text).unwrap().widened(1e-6);
-            assert!(holds(text, &inside) && holds_expr(&w, &inside), "{text}");
-            assert!(!holds(text, &near) && holds_expr(&w, &near), "{text}: {w}");
-            assert!(!holds_expr(&w, &far), "{text}: {w}");
-        }
-    }
-
-    #[test]
-    fn widening_equalities_leaves_inequalities_alone() {
-        let e = Expr::parse_condition("x == 0 & y < 1").unwrap();
-        let w = e.widened_equalities(1e-6);
-        assert_eq!(w.to_string(), "x - 1e-6 <= 0 & x + 1e-6 >= 0 & y < 1");
-        assert!(holds_expr(&w, &[0.5e-6, 0.0]));
-        assert!(!holds_expr(&w, &[0.5e-6, 1.0]));
     }
 }

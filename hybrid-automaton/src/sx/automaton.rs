@@ -58,13 +58,6 @@ impl fmt::Display for SxModeId {
     }
 }
 
-/// How far the automaton that runs an SX import lets a state be outside an
-/// invariant (each comparison's `l - r`, in the model's units): a jump is
-/// located by bisection to the event tolerance in time, so it lands just
-/// past a boundary, never on it. SpaceEx semantics asks for the invariant
-/// exactly; the verifier decides it exactly.
-pub const LANDING_MARGIN: f64 = 1e-6;
-
 /// The automaton of an imported system.
 pub type SxAutomaton = HybridAutomaton<SxModeId, Vec<f64>>;
 
@@ -98,9 +91,10 @@ impl SxSystem {
     /// ([`Builder::invariant`](crate::automaton::Builder::invariant)): the
     /// one to verify, so that the guard checks are decided where the system
     /// can be and every jump is checked to land in its target's invariant.
-    /// It is not the one to run: the executor checks a declared invariant
-    /// exactly on entry, and a jump located by bisection lands within the
-    /// event tolerance past a boundary.
+    /// Both read the same guards, landings and stay conditions, exactly;
+    /// the one to run leaves the invariants undeclared, since every guard
+    /// already holds the landing in its target's invariant and each stay
+    /// condition is its location's invariant.
     pub fn automaton_to_verify(
         &self,
         step: f64,
@@ -119,22 +113,15 @@ impl SxSystem {
         let names = Names::new(&self.variables);
         let n = self.variables.len();
         let mut atoms = Atoms::default();
-        // The automaton that runs widens what SpaceEx semantics asks to
-        // hold exactly (the invariants, each jump's landing in its target's,
-        // and the guards' equalities) by `LANDING_MARGIN`, which a jump
-        // located by bisection needs; the one to verify keeps them exact.
-        let widen = self.jumps_need_target_invariant && !declare_invariants;
-        let loose = |e: &Expr| {
-            if widen {
-                e.widened(LANDING_MARGIN)
-            } else {
-                e.clone()
-            }
-        };
+        // SpaceEx semantics asks the invariants, each jump's landing in its
+        // target's and the guards to hold exactly; the automaton that runs
+        // keeps them exact and lands each located event on the boundary it
+        // crossed (`Ode::lands_on_boundary`), so both automata read the
+        // same sets.
         let stays: Vec<Guard> = self
             .modes
             .iter()
-            .map(|m| atoms.guard(&loose(&m.invariant), &names, n))
+            .map(|m| atoms.guard(&m.invariant, &names, n))
             .collect();
         // Where the system can be, for the verifier: each mode's invariant
         // and the discrete variables' bounds (which the verifier proves
@@ -167,16 +154,11 @@ impl SxSystem {
             .edges
             .iter()
             .map(|e| {
-                let own = if widen {
-                    e.guard.widened_equalities(LANDING_MARGIN)
-                } else {
-                    e.guard.clone()
-                };
                 let guard = match self.landing(e) {
                     Some(landing) => {
-                        Expr::new(ExprKind::And(Box::new(own), Box::new(loose(&landing))))
+                        Expr::new(ExprKind::And(Box::new(e.guard.clone()), Box::new(landing)))
                     }
-                    None => own,
+                    None => e.guard.clone(),
                 };
                 atoms.guard(&guard, &names, n)
             })
@@ -294,7 +276,8 @@ impl SxSystem {
                             *d = p.eval(x);
                         }
                     })
-                    .event_tolerance(event_tolerance);
+                    .event_tolerance(event_tolerance)
+                    .lands_on_boundary();
                     // The verifier reads an affine ODE (dwell, deadlock, time
                     // progress); the run evaluates the same rates compiled.
                     let affine: Option<Vec<crate::expr::Affine>> = rates

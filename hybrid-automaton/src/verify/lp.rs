@@ -208,21 +208,7 @@ pub(crate) fn literal_holds_exactly(c: &LinearConstraint, want: bool, x: &[Ratio
     let Some((a, b)) = exact_of(c) else {
         return false;
     };
-    if x.len() != a.len() {
-        return false;
-    }
-    let cmp = |r: &Rational| certificate::compare_dot(a.iter().zip(x), r);
-    let v = match c.cmp {
-        Cmp::Le => cmp(&b).is_le(),
-        Cmp::Lt => cmp(&b).is_lt(),
-        Cmp::Ge => cmp(&b).is_ge(),
-        Cmp::Gt => cmp(&b).is_gt(),
-        Cmp::Eq => {
-            let d = eq_margin_exact(&b);
-            cmp(&(&b + &d)).is_le() && cmp(&(&b - &d)).is_ge()
-        }
-    };
-    v == want
+    x.len() == a.len() && crate::automaton::compare_exactly(&a, c.cmp, &b, x) == want
 }
 
 /// `a·x = b` exactly, as the two closed constraints `a·x <= b` and

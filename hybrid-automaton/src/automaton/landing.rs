@@ -1,0 +1,227 @@
+//! Landing a located event on the boundary it crossed.
+//!
+//! Bisection brackets the instant an ODE mode's flow must stop between a
+//! state where it may go on and one where it may not, a tolerance apart in
+//! time; neither is on the boundary. Where a guard and the mode's stay
+//! condition meet on one face (`x >= 0` to stay, `x <= 0` to jump) no state
+//! of the bracket satisfies the guard while the run may still be in the
+//! mode, and the run would end with its invariant violated. [`nearest`]
+//! moves the state to a point that satisfies a conjunction of linear
+//! literals both in doubles (as the executor reads them) and in exact
+//! rationals (as the verifier reads them), no farther than the flow moved
+//! over the bracket: the jump is then taken where the model's own guard
+//! holds, not within a margin of it. Why, and what a run then means:
+//! `docs/design/verify.md`, "What `==` means".
+
+use super::atom::{Cmp, LinearConstraint, compare_exactly};
+use crate::certificate::{self, Rational};
+
+/// Iterations of the cyclic projection before it gives up.
+const MAX_ROUNDS: usize = 200;
+
+/// One literal of a guard: the constraint and whether it must hold (`true`)
+/// or fail (`false`).
+pub(crate) type Literal<'a> = (&'a LinearConstraint, bool);
+
+/// The literal's comparison after its polarity: `not (a·x <= b)` is
+/// `a·x > b`. `None` for a false `==`, which is a disjunction.
+fn effective(c: &LinearConstraint, want: bool) -> Option<Cmp> {
+    Some(match (c.cmp, want) {
+        (cmp, true) => cmp,
+        (Cmp::Le, false) => Cmp::Gt,
+        (Cmp::Lt, false) => Cmp::Ge,
+        (Cmp::Ge, false) => Cmp::Lt,
+        (Cmp::Gt, false) => Cmp::Le,
+        (Cmp::Eq, false) => return None,
+    })
+}
+
+fn holds_in_doubles(a: &[f64], cmp: Cmp, b: f64, p: &[f64]) -> bool {
+    LinearConstraint {
+        a: a.to_vec(),
+        cmp,
+        b,
+    }
+    .holds(p)
+}
+
+/// The Euclidean distance between two points of one length.
+pub(crate) fn distance(x: &[f64], y: &[f64]) -> f64 {
+    x.iter()
+        .zip(y)
+        .map(|(a, b)| (a - b) * (a - b))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// A point within `reach` (Euclidean) of `x` at which every literal holds,
+/// in doubles and exactly, found by cyclic projection onto the literal
+/// missed by most, each time a little further inside where rounding keeps
+/// it out; `None` when there is none so near, when a literal is a false
+/// `==` or has a constant that is not finite, or when the projection does
+/// not settle.
+pub(crate) fn nearest(literals: &[Literal<'_>], x: &[f64], reach: f64) -> Option<Vec<f64>> {
+    struct Row<'a> {
+        a: &'a [f64],
+        cmp: Cmp,
+        b: f64,
+        exact: (Vec<Rational>, Rational),
+        pushes: i32,
+    }
+    let mut rows = Vec::with_capacity(literals.len());
+    for &(c, want) in literals {
+        if c.a.len() != x.len() || c.a.iter().all(|&v| v == 0.0) {
+            return None;
+        }
+        rows.push(Row {
+            a: &c.a,
+            cmp: effective(c, want)?,
+            b: c.b,
+            exact: c.exact()?,
+            pushes: 0,
+        });
+    }
+    let mut p = x.to_vec();
+    for _ in 0..MAX_ROUNDS {
+        let exact: Vec<Rational> = p
+            .iter()
+            .map(|&v| certificate::rational_of_f64(v))
+            .collect::<Option<_>>()?;
+        // The literal missed by most, in doubles (a miss seen only
+        // exactly counts as the smallest one).
+        let mut worst: Option<(usize, f64)> = None;
+        for (i, r) in rows.iter().enumerate() {
+            if holds_in_doubles(r.a, r.cmp, r.b, &p)
+                && compare_exactly(&r.exact.0, r.cmp, &r.exact.1, &exact)
+            {
+                continue;
+            }
+            let l: f64 = r.a.iter().zip(&p).map(|(a, v)| a * v).sum();
+            let miss = match r.cmp {
+                Cmp::Le | Cmp::Lt => l - r.b,
+                Cmp::Ge | Cmp::Gt => r.b - l,
+                Cmp::Eq => (l - r.b).abs(),
+            }
+            .max(0.0);
+            if worst.is_none_or(|(_, m)| miss > m) {
+                worst = Some((i, miss));
+            }
+        }
+        let Some((i, _)) = worst else {
+            return (distance(&p, x) <= reach).then_some(p);
+        };
+        let r = &mut rows[i];
+        // Past the boundary by a few units in the last place of the
+        // terms, doubling on every return to this literal; a strict
+        // literal from the first time.
+        let scale =
+            r.a.iter()
+                .zip(&p)
+                .map(|(a, v)| (a * v).abs())
+                .fold(r.b.abs(), f64::max)
+                .max(f64::MIN_POSITIVE);
+        let strict = matches!(r.cmp, Cmp::Lt | Cmp::Gt);
+        let steps = if strict { r.pushes + 1 } else { r.pushes };
+        let inside = if steps == 0 {
+            0.0
+        } else {
+            scale * f64::EPSILON * 2f64.powi(steps.min(60))
+        };
+        r.pushes += 1;
+        let target = match r.cmp {
+            Cmp::Le | Cmp::Lt => r.b - inside,
+            Cmp::Ge | Cmp::Gt => r.b + inside,
+            // The band's middle: δ(b) dwarfs a rounding.
+            Cmp::Eq => r.b,
+        };
+        let l: f64 = r.a.iter().zip(&p).map(|(a, v)| a * v).sum();
+        let norm: f64 = r.a.iter().map(|a| a * a).sum();
+        let t = (l - target) / norm;
+        for (v, a) in p.iter_mut().zip(r.a) {
+            *v -= t * a;
+        }
+        if !p.iter().all(|v| v.is_finite()) || distance(&p, x) > 2.0 * reach {
+            return None;
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(a: &[f64], cmp: Cmp, b: f64) -> LinearConstraint {
+        LinearConstraint {
+            a: a.to_vec(),
+            cmp,
+            b,
+        }
+    }
+
+    fn exactly(lits: &[Literal<'_>], p: &[f64]) -> bool {
+        let x: Vec<Rational> = p
+            .iter()
+            .map(|&v| certificate::rational_of_f64(v).unwrap())
+            .collect();
+        lits.iter().all(|&(c, want)| {
+            let (a, b) = c.exact().unwrap();
+            compare_exactly(&a, c.cmp, &b, &x) == want
+        })
+    }
+
+    #[test]
+    fn a_ball_just_below_the_floor_lands_on_it() {
+        // x <= 0 & v < 0 & x >= 0 (the guard and the landing in x >= 0).
+        let (le, lt, ge) = (
+            c(&[1.0, 0.0], Cmp::Le, 0.0),
+            c(&[0.0, 1.0], Cmp::Lt, 0.0),
+            c(&[1.0, 0.0], Cmp::Ge, 0.0),
+        );
+        let lits = [(&le, true), (&lt, true), (&ge, true)];
+        let x = [-3e-10, -4.2];
+        let p = nearest(&lits, &x, 1e-9).expect("lands");
+        assert_eq!(p, vec![0.0, -4.2]);
+        assert!(exactly(&lits, &p));
+        // Not when the flow moved less than the distance to the floor.
+        assert_eq!(nearest(&lits, &x, 1e-10), None);
+    }
+
+    #[test]
+    fn a_slanted_face_is_met_exactly_not_within_a_rounding() {
+        // 0.714285 x + y == 0 is a band; 0.1 x + 0.2 y >= 0.3 is not: the
+        // double point on it must satisfy it as the decimals 1/10, 2/10,
+        // 3/10 say, where 0.1 x + 0.2 y in doubles can read 0.3 while the
+        // rational sum is below it.
+        let g = c(&[0.1, 0.2], Cmp::Ge, 0.3);
+        let h = c(&[1.0, 0.0], Cmp::Le, 1.0);
+        let lits = [(&g, true), (&h, true)];
+        for k in 0..200 {
+            let x0 = 0.3 + 0.003 * k as f64;
+            let y0 = (0.3 - 0.1 * x0) / 0.2 - 1e-9;
+            let p = nearest(&lits, &[x0, y0], 1e-8).expect("lands");
+            assert!(exactly(&lits, &p), "{p:?}");
+            assert!(g.holds(&p) && h.holds(&p));
+        }
+    }
+
+    #[test]
+    fn strict_literals_are_left_strictly_and_false_equalities_refused() {
+        let gt = c(&[1.0], Cmp::Le, 2.0);
+        // not (x <= 2) is x > 2: from just below, a point above 2.
+        let p = nearest(&[(&gt, false)], &[2.0 - 1e-12], 1e-11).expect("lands");
+        assert!(p[0] > 2.0);
+        let eq = c(&[1.0], Cmp::Eq, 0.0);
+        assert_eq!(nearest(&[(&eq, false)], &[0.0], 1.0), None);
+        // An empty intersection never lands.
+        let (a, b) = (c(&[1.0], Cmp::Ge, 1.0), c(&[1.0], Cmp::Le, 0.0));
+        assert_eq!(nearest(&[(&a, true), (&b, true)], &[0.5], 10.0), None);
+    }
+
+    #[test]
+    fn an_equality_lands_in_its_band() {
+        let eq = c(&[1.0, 1.0], Cmp::Eq, 3.0);
+        let p = nearest(&[(&eq, true)], &[1.5, 1.5 + 1e-7], 1e-6).expect("lands");
+        assert!(eq.holds(&p) && exactly(&[(&eq, true)], &p));
+    }
+}
