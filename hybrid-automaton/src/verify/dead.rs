@@ -65,7 +65,11 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
             continue;
         }
         let edges = vec![rec.label.clone()];
-        let found = ctx.cubes(&main, 16);
+        // One satisfiable case is the witness where every atom is linear
+        // (its exact point realises it); with opaque atoms a drawn state
+        // must realise one, so more cases give it more chances.
+        let limit = if ctx.all_linear(&main) { 1 } else { 16 };
+        let found = ctx.cubes(&main, limit);
         if found.cubes.is_empty() {
             out.push(Check {
                 kind: CheckKind::DeadEdge,

@@ -458,12 +458,21 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
             out.blocked
                 .push(shown.iter().map(|&p| (atoms[p], a.values[p])).collect());
         }
-        // Where it stays: every assignment, in counting order, since the
-        // dwell checks use the linear literals of each.
+        // Where it stays: every assignment, in counting order, where the
+        // mode's flow is affine, since the dwell checks then read the linear
+        // literals of each; otherwise one per set of literals over the
+        // variables, like the edges (no check reads more of them).
         hold.truncate(n_rels);
         hold.push(&stay);
-        let found =
-            feasible_assignments(&atoms, &linear, &hold, None, &mut lp, SKELETON_ASSIGNMENTS);
+        let every = aut.discrete.flows[n.index()].is_some();
+        let found = feasible_assignments(
+            &atoms,
+            &linear,
+            &hold,
+            (!every).then_some(&shown[..]),
+            &mut lp,
+            SKELETON_ASSIGNMENTS,
+        );
         complete &= found.complete;
         for a in &found.found {
             let lits: Lits = shown.iter().map(|&p| (atoms[p], a.values[p])).collect();
