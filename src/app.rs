@@ -112,6 +112,9 @@ pub struct RunArgs {
     pub mcap: bool,
     /// Run with the executor's monitor on (release builds too).
     pub monitor: bool,
+    /// Settings of the scenario's `[controller]` and `[arm]` tables to
+    /// override (`controller.probe_rad`, `0.001`), in order.
+    pub set: Vec<(String, String)>,
 }
 
 /// The default output directory of a scenario: `out/<name>` (relative to
@@ -145,7 +148,10 @@ pub fn run_with(
     args: &RunArgs,
     runner: impl FnOnce(&Scenario) -> Result<RunReport, AppError>,
 ) -> Result<Outcome, AppError> {
-    let scenario = Scenario::load(&args.scenario)?;
+    let mut scenario = Scenario::load(&args.scenario)?;
+    for (key, value) in &args.set {
+        scenario.set(key, value)?;
+    }
     let report = runner(&scenario)?;
     let dir = args
         .out
@@ -235,12 +241,115 @@ pub fn run_scenario_monitored(
     Ok(controller::run(&cfg)?.report)
 }
 
+/// `sensitivity`: the scenario run once as written and once per value of
+/// each setting in `vary` (`controller.probe_rad` with `0.001`, `0.02`),
+/// every other setting as the scenario has it; one row per run with how it
+/// ended, the targets reached, its control periods and its bends, as a
+/// Markdown table.
+///
+/// # Errors
+///
+/// The scenario does not load, a setting is not one of its tables' keys or
+/// its value does not fit ([`AppError::BadInput`], exit 2), before any run
+/// is printed.
+pub fn sensitivity(
+    scenario: &Path,
+    controller: Option<ControllerMode>,
+    vary: &[(String, Vec<String>)],
+) -> Result<Outcome, AppError> {
+    let base = Scenario::load(scenario)?;
+    let mut runs: Vec<(String, String, Scenario)> = vec![("-".into(), "-".into(), base.clone())];
+    for (key, values) in vary {
+        for value in values {
+            let mut s = base.clone();
+            s.set(key, value)?;
+            // Checked now, so that a bad setting stops before any run.
+            s.run_config()?;
+            runs.push((key.clone(), value.clone(), s));
+        }
+    }
+    let mut out = String::new();
+    let mode = controller.map_or_else(|| "the scenario's".to_string(), |c| format!("`{c}`"));
+    out.push_str(&format!(
+        "sensitivity of `{}`, controller {mode}: the first row as the scenario is written, \
+         each other with one setting changed\n\n",
+        base.name
+    ));
+    out.push_str(
+        "| setting | value | end | targets reached | control periods | bends (target, cause) |\n",
+    );
+    out.push_str("|---|---|---|---|---|---|\n");
+    for (key, value, s) in &runs {
+        let r = run_scenario_monitored(s, controller, false)?;
+        let m = &r.summary;
+        // Each bend as `target cause`, repeats of one counted: `1 Q2, 1 Q1 x2`.
+        let mut groups: Vec<(usize, String, usize)> = Vec::new();
+        for b in &m.bends {
+            let cause = format!("{:?}", b.cause);
+            match groups.last_mut() {
+                Some((t, c, n)) if *t == b.target && *c == cause => *n += 1,
+                _ => groups.push((b.target, cause, 1)),
+            }
+        }
+        let bends = if groups.is_empty() {
+            "none".to_string()
+        } else {
+            let list: Vec<String> = groups
+                .iter()
+                .map(|(t, c, n)| {
+                    if *n > 1 {
+                        format!("{t} {c} x{n}")
+                    } else {
+                        format!("{t} {c}")
+                    }
+                })
+                .collect();
+            format!("{}: {}", m.bends.len(), list.join(", "))
+        };
+        out.push_str(&format!(
+            "| {key} | {value} | {} | {} of {} | {} | {bends} |\n",
+            m.final_mode, m.targets_reached, m.targets_total, m.control_periods
+        ));
+    }
+    Ok(Outcome::ok(out))
+}
+
+/// Parses `KEY=V1;V2;...` (`controller.probe_rad=0.001;0.02`) for
+/// `sensitivity --vary`: `;` separates the values, since a value may be an
+/// array with commas.
+pub fn parse_vary(s: &str) -> Result<(String, Vec<String>), String> {
+    let (key, values) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected KEY=VALUE;VALUE;..."))?;
+    let values: Vec<String> = values
+        .split(';')
+        .map(|v| v.trim().to_string())
+        .filter(|v| !v.is_empty())
+        .collect();
+    if values.is_empty() {
+        return Err(format!("`{s}`: no value after `=`"));
+    }
+    Ok((key.trim().to_string(), values))
+}
+
+/// Parses `KEY=VALUE` (`controller.probe_rad=0.001`) for `run --set`.
+pub fn parse_setting(s: &str) -> Result<(String, String), String> {
+    let (key, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected KEY=VALUE"))?;
+    Ok((key.trim().to_string(), value.trim().to_string()))
+}
+
 // ------------------------------------------------------------------ verify
 
 /// The kinematic-free automaton, from the shipped spec or from `spec_file`,
 /// with the default parameters (for paths of 20 targets: that only sizes
-/// the re-estimation budget).
-fn automaton(spec_file: Option<&Path>) -> Result<controller::KfAutomaton, AppError> {
+/// the re-estimation budget); with `as_printed`, the paper's automaton as
+/// printed ([`ModelSpec::as_printed`], the paper's parameters).
+fn automaton(
+    spec_file: Option<&Path>,
+    as_printed: bool,
+) -> Result<controller::KfAutomaton, AppError> {
     let spec = match spec_file {
         None => crate::controller::kinematic_free_spec().map_err(ControllerError::from)?,
         Some(file) => {
@@ -254,6 +363,18 @@ fn automaton(spec_file: Option<&Path>) -> Result<controller::KfAutomaton, AppErr
                 .map_err(ControllerError::from)?
         }
     };
+    if as_printed {
+        let (printed, removed) = spec.as_printed();
+        return Ok(controller::build_automaton_without(
+            &printed,
+            &removed,
+            &ControllerParams {
+                mode: crate::controller::ControllerMode::Paper,
+                ..ControllerParams::default()
+            },
+            20,
+        )?);
+    }
     Ok(controller::build_automaton(
         &spec,
         &ControllerParams::default(),
@@ -274,10 +395,11 @@ pub const VERIFY_CASES: u32 = 2_000;
 pub fn verify(
     json: bool,
     spec_file: Option<&Path>,
+    as_printed: bool,
     certificates: Option<&Path>,
     smtlib: Option<&Path>,
 ) -> Result<Outcome, AppError> {
-    let aut = automaton(spec_file)?;
+    let aut = automaton(spec_file, as_printed)?;
     // The opaque atoms' symbolic witnesses are searched for concrete states
     // (and the relations, if any, for counterexamples) over drawn controller
     // states; the search is seeded, so the report is reproducible.
@@ -891,13 +1013,17 @@ pub enum ExportFormat {
 
 /// `export`: the kinematic-free automaton in `format`.
 pub fn export(format: ExportFormat) -> Result<Outcome, AppError> {
-    export_spec(format, None)
+    export_spec(format, None, false)
 }
 
 /// `export SPEC.toml`: the automaton of the bound model file `spec`
 /// (the kinematic-free controller's format; the shipped one when `None`)
-/// in `format`.
-pub fn export_spec(format: ExportFormat, spec: Option<&Path>) -> Result<Outcome, AppError> {
+/// in `format`; with `as_printed`, the paper's automaton as printed.
+pub fn export_spec(
+    format: ExportFormat,
+    spec: Option<&Path>,
+    as_printed: bool,
+) -> Result<Outcome, AppError> {
     if format == ExportFormat::Sx {
         return Err(AppError::BadInput(
             "the kinematic-free model's flows and atoms are Rust functions, which SX cannot \
@@ -905,7 +1031,7 @@ pub fn export_spec(format: ExportFormat, spec: Option<&Path>) -> Result<Outcome,
                 .to_string(),
         ));
     }
-    Ok(Outcome::ok(render(&automaton(spec)?, format)?))
+    Ok(Outcome::ok(render(&automaton(spec, as_printed)?, format)?))
 }
 
 /// `export MODEL --format F` for a model file or an SX model in a format

@@ -59,6 +59,11 @@ enum Command {
         /// scenario's `[controller] mode`.
         #[arg(long, value_name = "C", value_parser = app::parse_controller)]
         controller: Option<ControllerMode>,
+        /// Override a setting of the scenario's [controller] or [arm] table
+        /// (`--set controller.probe_rad=0.001`, `--set
+        /// 'arm.tool_offset_mm=[0, 0, 30]'`); repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = app::parse_setting)]
+        set: Vec<(String, String)>,
         /// Also write run.mcap: the run as an MCAP log with Foxglove's JSON
         /// schemas (open it in Foxglove).
         #[arg(long)]
@@ -94,6 +99,12 @@ enum Command {
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
+        /// Whose automaton: `paper` verifies the paper's automaton as
+        /// printed (the spec without the atoms and resets it marks as ours,
+        /// `as_printed` and `addition`); `default` or `oracle` (the default)
+        /// the shipped one, which both run.
+        #[arg(long, value_name = "C", value_parser = app::parse_controller)]
+        controller: Option<ControllerMode>,
         /// Verify the automaton of another spec file (same atoms, flows and
         /// resets as spec/kinematic-free.toml) instead of the shipped one.
         #[arg(long, value_name = "FILE", hide = true)]
@@ -109,6 +120,25 @@ enum Command {
         /// stderr.
         #[arg(long, value_name = "DIR")]
         smtlib: Option<PathBuf>,
+    },
+    /// Run a scenario once as written and once per value of each varied
+    /// setting, and print how each run ended as a Markdown table.
+    ///
+    /// Each `--vary KEY=V1;V2` changes one setting of the scenario's
+    /// [controller] or [arm] table, one value per run, every other setting
+    /// as written: what the outcome owes to a number the paper does not
+    /// give. Writes no files.
+    Sensitivity {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// The controller (paper, default or oracle) instead of the
+        /// scenario's `[controller] mode`.
+        #[arg(long, value_name = "C", value_parser = app::parse_controller)]
+        controller: Option<ControllerMode>,
+        /// A setting and its values, `;`-separated
+        /// (`controller.probe_rad=0.001;0.02`); repeatable.
+        #[arg(long, value_name = "KEY=V1;V2", value_parser = app::parse_vary, required = true)]
+        vary: Vec<(String, Vec<String>)>,
     },
     /// Re-check every certificate file (`*.json`) in DIR with the float-free
     /// checker.
@@ -182,6 +212,11 @@ enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = ExportFormat::Dot)]
         format: ExportFormat,
+        /// Whose automaton: `paper` exports the paper's automaton as
+        /// printed (see `verify --controller`); `default` or `oracle` (the
+        /// default) the shipped one.
+        #[arg(long, value_name = "C", value_parser = app::parse_controller)]
+        controller: Option<ControllerMode>,
     },
     /// Simulate a model file or an SpaceEx model from its initial set.
     ///
@@ -422,6 +457,7 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             controller,
             mcap,
             monitor,
+            set,
         } => app::run(&RunArgs {
             scenario,
             out,
@@ -429,7 +465,13 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             controller,
             mcap,
             monitor,
+            set,
         }),
+        Command::Sensitivity {
+            scenario,
+            controller,
+            vary,
+        } => app::sensitivity(&scenario, controller, &vary),
         Command::Verify {
             model: Some(spec),
             set,
@@ -438,16 +480,28 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             json,
             certificates,
             smtlib,
+            controller,
             ..
         } if app::is_bound_spec(&spec) => {
             only_models(&spec, &set, cfg.as_deref(), system.as_deref())?;
             app::verify(
                 json,
                 Some(&spec),
+                as_printed(controller),
                 certificates.as_deref(),
                 smtlib.as_deref(),
             )
         }
+        Command::Verify {
+            model: Some(model),
+            controller: Some(_),
+            ..
+        }
+        | Command::Export {
+            model: Some(model),
+            controller: Some(_),
+            ..
+        } => Err(not_a_controller_model(&model)),
         Command::Verify {
             model: Some(xml),
             set,
@@ -468,10 +522,12 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             spec,
             certificates,
             smtlib,
+            controller,
             ..
         } => app::verify(
             json,
             spec.as_deref(),
+            as_printed(controller),
             certificates.as_deref(),
             smtlib.as_deref(),
         ),
@@ -515,10 +571,11 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             cfg,
             system,
             format,
+            controller,
             ..
         } if app::is_bound_spec(&xml) => {
             only_models(&xml, &set, cfg.as_deref(), system.as_deref())?;
-            app::export_spec(format, Some(&xml))
+            app::export_spec(format, Some(&xml), as_printed(controller))
         }
         Command::Export {
             model: Some(xml),
@@ -527,13 +584,16 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             system,
             cfg_out,
             format,
+            ..
         } => match format {
             ExportFormat::Sx => {
                 app::export_sx(&sx_args(xml, cfg, system, set)?, cfg_out.as_deref())
             }
             _ => app::export_model(&sx_args(xml, cfg, system, set)?, format),
         },
-        Command::Export { format, .. } => app::export(format),
+        Command::Export {
+            format, controller, ..
+        } => app::export_spec(format, None, as_printed(controller)),
         Command::Simulate {
             model,
             set,
@@ -639,6 +699,20 @@ fn only_models(
         )));
     }
     Ok(())
+}
+
+/// Whether `--controller` asks for the paper's automaton as printed.
+fn as_printed(controller: Option<ControllerMode>) -> bool {
+    controller == Some(ControllerMode::Paper)
+}
+
+/// `--controller` with a model file or an SX model, which have no
+/// controllers.
+fn not_a_controller_model(model: &std::path::Path) -> AppError {
+    AppError::BadInput(format!(
+        "{}: --controller chooses among the kinematic-free controllers; it goes with          no MODEL or with a bound model file (spec/kinematic-free.toml)",
+        model.display()
+    ))
 }
 
 /// Writes to a stream, ignoring a closed pipe (`hybrid-robot export | head`).

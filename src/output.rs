@@ -298,6 +298,20 @@ fn write_files_with(
     })
 }
 
+/// Each bend as `target 1 (Q2, L1 500.0 -> 354.5 mm)`, comma-separated.
+pub fn bends_text(bends: &[crate::controller::report::BendRecord]) -> String {
+    bends
+        .iter()
+        .map(|b| {
+            format!(
+                "target {} ({:?}, L1 {:.1} -> {:.1} mm)",
+                b.target, b.cause, b.l1_before_mm, b.l1_after_mm
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// A short human summary of a run (what `run` prints without `--json`).
 pub fn human_summary(summary: &Summary, written: Option<&Written>) -> String {
     let mut s = String::new();
@@ -334,20 +348,10 @@ pub fn human_summary(summary: &Summary, written: Option<&Written>) -> String {
     if summary.bends.is_empty() {
         s.push_str("bends       none\n");
     } else {
-        let list: Vec<String> = summary
-            .bends
-            .iter()
-            .map(|b| {
-                format!(
-                    "target {} ({:?}, L1 {:.1} -> {:.1} mm)",
-                    b.target, b.cause, b.l1_before_mm, b.l1_after_mm
-                )
-            })
-            .collect();
         s.push_str(&format!(
             "bends       {}: {}\n",
             summary.bends.len(),
-            list.join(", ")
+            bends_text(&summary.bends)
         ));
     }
     s.push_str(&format!("wall time   {:.1} ms\n", summary.wall_time_ms));

@@ -340,3 +340,122 @@ fn urdf_is_xml_with_the_four_joints_and_out_writes_the_same_document() {
     assert_eq!(w.stdout, format!("wrote {}\n", file.display()));
     assert_eq!(fs::read_to_string(&file).unwrap(), r.stdout);
 }
+
+/// `verify --controller paper`: the paper's automaton as printed fails
+/// with its bend cycle and a state (exit 1), while the shipped automaton,
+/// which both controllers run, is proved (exit 0); `export --controller
+/// paper` draws the printed guards; a model file has no controllers.
+#[test]
+fn verify_controller_paper_refutes_the_papers_automaton_as_printed() {
+    let r = hybrid_robot(&["verify", "--controller", "paper"]);
+    assert_eq!(r.code, Some(1), "{}{}", r.stdout, r.stderr);
+    assert!(
+        r.stdout
+            .starts_with("verification of `kinematic-free (as printed)`: "),
+        "{}",
+        r.stdout
+    );
+    let livelock = r
+        .stdout
+        .lines()
+        .position(|l| l.contains("[FAIL] livelock"))
+        .unwrap_or_else(|| panic!("{}", r.stdout));
+    let lines: Vec<&str> = r.stdout.lines().collect();
+    assert!(
+        lines[livelock].contains("the cycle q1 -> q3 -> q1"),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        lines[livelock + 2].contains("for ever q1 -(q1->q3)-> q3 -(q3->q1)->")
+            && lines[livelock + 2].contains("targets_left = 20"),
+        "{}",
+        r.stdout
+    );
+    for default in [
+        hybrid_robot(&["verify", "--controller", "default"]),
+        hybrid_robot(&["verify"]),
+    ] {
+        assert_eq!(default.code, Some(0), "{}", default.stdout);
+    }
+    let printed = hybrid_robot(&["export", "--controller", "paper", "--format", "json"]);
+    assert_eq!(printed.code, Some(0), "{}", printed.stderr);
+    let shipped = hybrid_robot(&["export", "--format", "json"]);
+    assert!(shipped.stdout.contains("BEND_LEFT") && shipped.stdout.contains("ESTIMATION_LEFT"));
+    assert!(
+        !printed.stdout.contains("BEND_LEFT")
+            && !printed.stdout.contains("ESTIMATION_LEFT")
+            && !printed.stdout.contains("estimations_left"),
+        "{}",
+        printed.stdout
+    );
+    let walker = concat!(env!("CARGO_MANIFEST_DIR"), "/spec/walker.toml");
+    let refused = hybrid_robot(&["verify", walker, "--controller", "paper"]);
+    assert_eq!(refused.code, Some(2), "{}", refused.stdout);
+    assert!(
+        refused.stderr.contains("--controller"),
+        "{}",
+        refused.stderr
+    );
+}
+
+/// `run --set` overrides one setting of the scenario's tables as the file
+/// would, and `sensitivity` prints one row per run; a key the tables do
+/// not have, or a section other than controller and arm, is refused with
+/// exit 2 naming it, before any run.
+#[test]
+fn run_set_and_sensitivity_change_one_setting_and_refuse_unknown_keys() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/spec/scenarios/type2-long-line.toml"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let small = hybrid_robot(&[
+        "run",
+        scenario,
+        "--controller",
+        "paper",
+        "--set",
+        "controller.probe_rad=0.001",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // The smaller probe leaves the paper's run in q2 (exit 4).
+    assert_eq!(small.code, Some(4), "{}{}", small.stdout, small.stderr);
+    assert!(small.stdout.contains("final mode  q2"), "{}", small.stdout);
+    let table = hybrid_robot(&[
+        "sensitivity",
+        scenario,
+        "--controller",
+        "paper",
+        "--vary",
+        "controller.probe_rad=0.001;0.005",
+    ]);
+    assert_eq!(table.code, Some(0), "{}", table.stderr);
+    let rows: Vec<&str> = table
+        .stdout
+        .lines()
+        .filter(|l| l.starts_with("| "))
+        .collect();
+    assert_eq!(rows.len(), 4, "{}", table.stdout);
+    assert!(
+        rows[2].starts_with("| controller.probe_rad | 0.001 | q2 |"),
+        "{}",
+        rows[2]
+    );
+    // 0.005 is the default: the same run as the scenario as written.
+    let tail = |r: &str| r.splitn(4, '|').nth(3).unwrap_or_default().to_string();
+    assert_eq!(tail(rows[1]), tail(rows[3]), "{}", table.stdout);
+    for bad in [
+        "controller.nope=1",
+        "camera.sigma=1",
+        "controller.probe_rad=abc",
+    ] {
+        let r = hybrid_robot(&["sensitivity", scenario, "--vary", bad]);
+        assert_eq!(r.code, Some(2), "{bad}: {}", r.stdout);
+        assert!(r.stdout.is_empty(), "{bad}: {}", r.stdout);
+        let key = bad.split('=').next().unwrap();
+        assert!(r.stderr.contains(key), "{bad}: {}", r.stderr);
+    }
+}

@@ -23,6 +23,7 @@ fn args(out: &Path, json: bool) -> RunArgs {
         controller: None,
         mcap: false,
         monitor: false,
+        set: Vec::new(),
     }
 }
 

@@ -387,3 +387,66 @@ fn spin_agrees_on_the_promela_export_of_the_shipped_model_and_of_the_mutant_with
     modes.dedup();
     assert_eq!(modes, ["q1", "q2"], "{}", out.log);
 }
+
+/// The livelock check of the spec's automaton as printed with the atoms in
+/// `keep` left in (their `as_printed` mark taken off the spec's text first).
+fn livelock_as_printed(keep: &[&str]) -> (Verdict, String, String) {
+    let mut text = shipped();
+    for atom in keep {
+        let at = text.find(&format!("name = \"{atom}\"")).unwrap();
+        let mark = text[at..].find("as_printed = ").unwrap() + at;
+        let end = text[mark..].find('\n').unwrap() + mark;
+        text.replace_range(mark..=end, "");
+    }
+    let spec = ModelSpec::from_toml_str(&text, "kinematic-free.toml").unwrap();
+    let (printed, removed) = spec.as_printed();
+    let params = ControllerParams {
+        mode: ControllerMode::Paper,
+        ..ControllerParams::default()
+    };
+    let aut =
+        hybrid_robot::controller::build_automaton_without(&printed, &removed, &params, 20).unwrap();
+    let report = verify(&aut, &VerifyOptions::new());
+    let l = report
+        .checks
+        .iter()
+        .find(|c| c.kind == CheckKind::Livelock)
+        .unwrap();
+    let guards = printed
+        .edges
+        .iter()
+        .map(|e| format!("{}: {}", e.label(), e.guard))
+        .collect::<Vec<_>>()
+        .join("; ");
+    (l.verdict, l.summary.clone(), guards)
+}
+
+/// The paper's automaton as printed (no bend or re-estimation counter, the
+/// guards of eqs. 2, 8, 9 and 19 as the paper prints them) does not
+/// terminate: its livelock check fails on the bend cycle. Each counter is
+/// needed: with only the bend counter the re-estimation cycle q1 -> q2 ->
+/// q1 remains, with only the re-estimation counter the bend cycle q1 -> q3
+/// -> q1, and with both (the shipped automaton) no livelock is left.
+#[test]
+fn the_papers_automaton_as_printed_does_not_terminate_and_each_counter_is_needed() {
+    let (v, summary, guards) = livelock_as_printed(&[]);
+    assert_eq!(v, Verdict::Fail, "{summary}");
+    assert!(summary.contains("q1 -> q3 -> q1"), "{summary}");
+    for printed in [
+        "q1->q6: FAR;",
+        "q2->q6: FAR;",
+        "q1->q3: (Q1 | Q2) \\ FAR;",
+        "q2->q1: JACOBIAN_BAD;",
+    ] {
+        assert!(guards.contains(printed), "{printed} in {guards}");
+    }
+    assert!(!guards.contains("BEND_LEFT") && !guards.contains("ESTIMATION_LEFT"));
+    let (v, summary, _) = livelock_as_printed(&["BEND_LEFT"]);
+    assert_eq!(v, Verdict::Fail, "{summary}");
+    assert!(summary.contains("q1 -> q2 -> q1"), "{summary}");
+    let (v, summary, _) = livelock_as_printed(&["ESTIMATION_LEFT"]);
+    assert_eq!(v, Verdict::Fail, "{summary}");
+    assert!(summary.contains("q1 -> q3 -> q1"), "{summary}");
+    let (v, summary, _) = livelock_as_printed(&["BEND_LEFT", "ESTIMATION_LEFT"]);
+    assert_eq!(v, Verdict::ResolvedByVariant, "{summary}");
+}

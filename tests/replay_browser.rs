@@ -253,6 +253,7 @@ fn check_page(scenario: &Path, dir: &Path, docs: Option<&Path>) -> (u64, u64) {
         mcap: false,
         controller: None,
         monitor: false,
+        set: Vec::new(),
     })
     .unwrap();
     let page = out.join("replay.html");
@@ -336,6 +337,7 @@ fn a_page_error_is_reported_not_missed() {
         mcap: false,
         controller: None,
         monitor: false,
+        set: Vec::new(),
     })
     .unwrap();
     let html = std::fs::read_to_string(out.join("replay.html")).unwrap();

@@ -242,6 +242,7 @@ fn run_with_mcap_writes_the_log_next_to_the_page() {
         mcap: true,
         controller: None,
         monitor: false,
+        set: Vec::new(),
     })
     .unwrap();
     assert!(o.stdout.contains("run.mcap"), "{}", o.stdout);

@@ -333,6 +333,7 @@ fn run_writes_the_page_next_to_the_figures() {
         mcap: false,
         controller: None,
         monitor: false,
+        set: Vec::new(),
     })
     .unwrap();
     assert!(o.stdout.contains("replay.html"), "{}", o.stdout);

@@ -121,6 +121,23 @@ pub fn build_automaton(
     Ok(spec.build(&spec::registry(params, targets), KfMode::from_id)?)
 }
 
+/// [`build_automaton`] for a spec from which `removed` was taken
+/// (`ModelSpec::as_printed`): the registry without those bindings.
+pub fn build_automaton_without(
+    spec: &ModelSpec,
+    removed: &hybrid_automaton::model_file::bound::Removed,
+    params: &ControllerParams,
+    targets: usize,
+) -> Result<KfAutomaton, ControllerError> {
+    let registry = removed
+        .bindings()
+        .into_iter()
+        .fold(spec::registry(params, targets), |r, (kind, name)| {
+            r.without(kind, name)
+        });
+    Ok(spec.build(&registry, KfMode::from_id)?)
+}
+
 /// Everything one run needs.
 #[derive(Debug, Clone)]
 pub struct RunConfig {

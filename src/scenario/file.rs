@@ -216,6 +216,58 @@ impl Scenario {
         apply_overrides(default, &self.controller, "controller", &self.source)
     }
 
+    /// Sets `key` (`controller.probe_rad`, `arm.tool_offset_mm`,
+    /// `controller.bend.max_iterations`) to `value`, a TOML value (`0.001`,
+    /// `[0.0, 0.0, 30.0]`, `true`), as if the file wrote it in its
+    /// `[controller]` or `[arm]` table. Whether the key exists and the value
+    /// has its type is checked where the tables are applied
+    /// ([`Scenario::run_config`]), like a key of the file.
+    ///
+    /// # Errors
+    ///
+    /// A key outside `controller.` and `arm.`, or a value that is no TOML
+    /// value, naming the key.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), ScenarioError> {
+        let parsed: toml::Table = toml::from_str(&format!("v = {value}")).map_err(|_| {
+            self.source.invalid(
+                key,
+                format!("`{value}` is not a TOML value (a number, array, true or false)"),
+            )
+        })?;
+        let Some(value) = parsed.get("v").cloned() else {
+            return Err(self.source.invalid(key, "no value".to_string()));
+        };
+        let mut parts = key.split('.');
+        let table = match parts.next() {
+            Some("controller") => &mut self.controller,
+            Some("arm") => &mut self.arm,
+            _ => {
+                return Err(self.source.invalid(
+                    key,
+                    "a setting is `controller.KEY` or `arm.KEY`".to_string(),
+                ));
+            }
+        };
+        let path: Vec<&str> = parts.collect();
+        let Some((last, inner)) = path.split_last() else {
+            return Err(self
+                .source
+                .invalid(key, "no key after the section".to_string()));
+        };
+        let mut at = table;
+        for name in inner {
+            let entry = at
+                .entry(name.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let toml::Value::Table(t) = entry else {
+                return Err(self.source.invalid(key, format!("`{name}` is not a table")));
+            };
+            at = t;
+        }
+        at.insert(last.to_string(), value);
+        Ok(())
+    }
+
     /// The arm's configuration: `default` with this scenario's `[arm]` table
     /// applied (see [`apply_overrides`]).
     pub fn arm_with<T: Serialize + DeserializeOwned>(

@@ -84,6 +84,47 @@ pub enum Guard {
 }
 
 impl Guard {
+    /// The guard with each atom for which `value` gives a truth value
+    /// replaced by it, and the constants folded away (`A & true` is `A`,
+    /// `A | false` is `A`, `A \ false` is `A`, `!true` is `false`).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hybrid_automaton::automaton::Guard;
+    /// let g = Guard::parse("FAR | ((Q1 | Q2) & NO_BEND_LEFT)").unwrap();
+    /// let printed = g.with_atoms(&|a| (a == "NO_BEND_LEFT").then_some(false));
+    /// assert_eq!(printed.to_string(), "FAR");
+    /// ```
+    pub fn with_atoms(&self, value: &dyn Fn(&str) -> Option<bool>) -> Guard {
+        let lit = |b: bool| if b { Guard::True } else { Guard::False };
+        match self {
+            Guard::True | Guard::False => self.clone(),
+            Guard::Atom(a) => value(a).map_or_else(|| self.clone(), lit),
+            Guard::Not(g) => match g.with_atoms(value) {
+                Guard::True => Guard::False,
+                Guard::False => Guard::True,
+                g => Guard::Not(Box::new(g)),
+            },
+            Guard::And(a, b) => match (a.with_atoms(value), b.with_atoms(value)) {
+                (Guard::False, _) | (_, Guard::False) => Guard::False,
+                (Guard::True, g) | (g, Guard::True) => g,
+                (a, b) => Guard::And(Box::new(a), Box::new(b)),
+            },
+            Guard::Or(a, b) => match (a.with_atoms(value), b.with_atoms(value)) {
+                (Guard::True, _) | (_, Guard::True) => Guard::True,
+                (Guard::False, g) | (g, Guard::False) => g,
+                (a, b) => Guard::Or(Box::new(a), Box::new(b)),
+            },
+            Guard::Diff(a, b) => match (a.with_atoms(value), b.with_atoms(value)) {
+                (Guard::False, _) | (_, Guard::True) => Guard::False,
+                (g, Guard::False) => g,
+                (Guard::True, b) => Guard::Not(Box::new(b)),
+                (a, b) => Guard::Diff(Box::new(a), Box::new(b)),
+            },
+        }
+    }
+
     /// Parses the grammar above; nesting deeper than [`MAX_GUARD_DEPTH`] is
     /// an error.
     pub fn parse(text: &str) -> Result<Guard, GuardParseError> {

@@ -89,9 +89,11 @@
 //! [`ModelFileError`] does for model files with expressions.
 
 mod build;
+mod printed;
 mod raw;
 mod registry;
 
+pub use printed::Removed;
 pub use registry::{BindingKind, Registry};
 
 use super::{Decision, ModelFileError, Reader};
@@ -171,6 +173,10 @@ pub struct BoundAtom {
     /// For an atom over the declared variables, its comparison; `None` for
     /// an atom bound to Rust.
     pub over: Option<String>,
+    /// For an atom that is an addition of ours, not of the model's source:
+    /// the truth value the source's automaton has in its place
+    /// ([`BoundModel::as_printed`]); `None` for an atom of the source.
+    pub as_printed: Option<bool>,
     pub(crate) at: At,
     pub(crate) over_at: Option<At>,
 }
@@ -231,6 +237,9 @@ pub struct BoundReset {
     pub reference: Option<String>,
     /// What it does.
     pub meaning: String,
+    /// Whether it is an addition of ours: the source's automaton has the
+    /// identity in its place ([`BoundModel::as_printed`]).
+    pub addition: bool,
     pub(crate) at: At,
 }
 
@@ -481,6 +490,7 @@ impl Reader<'_> {
                     reference: a.reference,
                     meaning: a.meaning,
                     over: a.over.map(Spanned::into_inner),
+                    as_printed: a.as_printed,
                 })
                 .collect(),
             edges: raw
@@ -518,6 +528,7 @@ impl Reader<'_> {
                     name: r.name.into_inner(),
                     reference: r.reference,
                     meaning: r.meaning,
+                    addition: r.addition,
                 })
                 .collect(),
             variants: raw.variants.into_iter().map(|c| self.cover(c)).collect(),

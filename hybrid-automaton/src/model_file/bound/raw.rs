@@ -58,6 +58,8 @@ pub(crate) struct RawAtom {
     pub(crate) meaning: String,
     #[serde(default)]
     pub(crate) over: Option<Spanned<String>>,
+    #[serde(default)]
+    pub(crate) as_printed: Option<bool>,
 }
 
 /// `[[edge]]`.
@@ -98,6 +100,8 @@ pub(crate) struct RawReset {
     pub(crate) reference: Option<String>,
     #[serde(default)]
     pub(crate) meaning: String,
+    #[serde(default)]
+    pub(crate) addition: bool,
 }
 
 /// `[[variant]]` and `[[budget]]`.

@@ -189,6 +189,22 @@ impl<X> Registry<X> {
         self
     }
 
+    /// The registry without the binding of `kind` called `name`: for a
+    /// model that no longer uses it, such as the one
+    /// [`BoundModel::as_printed`](super::BoundModel::as_printed) returns.
+    #[must_use]
+    pub fn without(mut self, kind: BindingKind, name: &str) -> Self {
+        match kind {
+            BindingKind::Atom => self.atoms.retain(|e| e.0 != name),
+            BindingKind::Flow => self.flows.retain(|e| e.0 != name),
+            BindingKind::Reset => self.resets.retain(|e| e.0 != name),
+            BindingKind::Variable => self.variables.retain(|e| e.0 != name),
+            BindingKind::Measure => self.measures.retain(|e| e.0 != name),
+            BindingKind::Budget => self.budgets.retain(|e| e.0 != name),
+        }
+        self
+    }
+
     /// The names bound as `kind`, in the order they were bound.
     pub fn names(&self, kind: BindingKind) -> impl Iterator<Item = &str> + '_ {
         let names: Vec<&str> = match kind {
