@@ -463,3 +463,89 @@ fn a_landing_a_hair_outside_the_target_is_taken_by_neither_run_nor_verifier() {
         assert_eq!(dead, !taken, "{reset}: {c}");
     }
 }
+
+/// Models built to break the landing: a huge real that does not move does
+/// not let x travel to a dead guard; an opaque atom that fails at the
+/// landed point leaves the run to end, not to loop at the face; a reset
+/// that rounds out of its target (`x := x + 0.1` into `x <= 1.1`) enters
+/// it exactly; a tolerance below the spacing of the doubles near the
+/// event does not hang the bisection.
+#[test]
+fn landings_move_only_what_the_flow_moved_and_never_loop() {
+    use hybrid_automaton::automaton::{Budget, Executor, Termination, TraceLevel};
+    let run = |body: &str, x0: Vec<f64>, step: f64, tol: f64| {
+        let m = one_component(body, None);
+        let (aut, ids) = m.system.automaton(step, tol).unwrap();
+        let r = Executor::new(&aut)
+            .budget(Budget {
+                max_steps: 100_000,
+                max_jumps: 5,
+            })
+            .trace(TraceLevel::Jumps)
+            .run(ids[0], x0, |x| x.clone());
+        (aut, r)
+    };
+    let flow = "<flow>x' == 1 &amp; y' == 0</flow>";
+    let still = "<flow>x' == 0 &amp; y' == 0</flow>";
+    // A dead guard x >= 1000 beside y = 1e20.
+    let (_, r) = run(
+        &format!(
+            r#"<location id="1" name="a"><invariant>x &lt;= 1</invariant>{flow}</location>
+    <location id="2" name="b">{still}</location>
+    <transition source="1" target="2"><guard>x &gt;= 1000</guard></transition>"#
+        ),
+        vec![0.0, 1e20],
+        0.01,
+        1e-9,
+    );
+    assert_eq!(r.jumps, 0, "{:?}", r.termination);
+    assert!(matches!(r.termination, Termination::NoEdgeEnabled { .. }));
+    // x >= 1 & x * x > 1: at the landed x = 1 the opaque atom fails.
+    let (_, r) = run(
+        &format!(
+            r#"<location id="1" name="a"><invariant>x &lt;= 1</invariant>{flow}</location>
+    <location id="2" name="b"><invariant>x &lt;= 1</invariant>{still}</location>
+    <transition source="1" target="2"><guard>x &gt;= 1 &amp; x * x &gt; 1</guard></transition>"#
+        ),
+        vec![0.0, 0.0],
+        0.01,
+        1e-9,
+    );
+    assert!(
+        matches!(r.termination, Termination::NoEdgeEnabled { .. }) && r.steps < 200,
+        "{:?} after {} steps",
+        r.termination,
+        r.steps
+    );
+    // x := x + 0.1 from the face x = 1 into x <= 1.1.
+    let (aut, r) = run(
+        &format!(
+            r#"<location id="1" name="a"><invariant>x &lt;= 1</invariant>{flow}</location>
+    <location id="2" name="b"><invariant>x &lt;= 1.1</invariant>{still}</location>
+    <transition source="1" target="2"><guard>x &gt;= 1</guard><assignment>x := x + 0.1</assignment></transition>"#
+        ),
+        vec![0.0, 0.0],
+        0.01,
+        1e-9,
+    );
+    assert_eq!(r.jumps, 1, "{:?}", r.termination);
+    let j = &r.trace.jumps[0];
+    assert_eq!(j.before[0], 1.0);
+    assert!(
+        holds_exactly(&aut, aut.stay_guard(j.to).unwrap(), &j.after),
+        "{:?}",
+        j.after
+    );
+    // Step 100, tolerance 1e-14: below the spacing of the doubles at 99.99.
+    let (_, r) = run(
+        &format!(
+            r#"<location id="1" name="a"><invariant>x &lt;= 99.99</invariant>{flow}</location>
+    <location id="2" name="b"><invariant>x &lt;= 99.99</invariant>{still}</location>
+    <transition source="1" target="2"><guard>x &gt;= 99.99</guard></transition>"#
+        ),
+        vec![0.0, 0.0],
+        100.0,
+        1e-14,
+    );
+    assert_eq!(r.jumps, 1, "{:?} after {} steps", r.termination, r.steps);
+}

@@ -20,11 +20,13 @@
 //! not allocate (apart from what the user's flows and
 //! [`RealVector::reals_into`](super::RealVector::reals_into) do).
 
+use super::atom::LinearConstraint;
 use super::compiled::Expr;
 use super::discrete::{Dwell, VarKind, VariantMeasure};
 use super::flow::{Ode, Rk4Scratch, Step};
 use super::model::{HybridAutomaton, Mode};
 use super::records::{AtomSem, ModeKind, ModeRec};
+use petgraph::graph::NodeIndex;
 use serde::{Deserialize, Serialize, Serializer};
 use std::fmt::{self, Display};
 
@@ -619,21 +621,25 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
             // Guards.
             ev.next_round();
             let mut choice = self.choose(m, &x, &mut ev);
-            if matches!(choice, Choice::None)
-                && rk.reach > 0.0
-                && matches!(&m.kind, ModeKind::Ode(ode) if ode.lands_on_boundary)
-                && !(ev.eval(aut, &m.invariant_expr, &x) && ev.eval(aut, &m.stay_expr, &x))
-                && self.land(m, &mut x, rk.reach, &mut ev)
+            if let ModeKind::Ode(ode) = &m.kind
+                && ode.lands_on_boundary
+                && !matches!(choice, Choice::Overlap(_))
             {
-                ev.next_round();
-                choice = self.choose(m, &x, &mut ev);
-                if self.trace == TraceLevel::Full
+                let taken = match choice {
+                    Choice::Edge(e) => Some(e),
+                    _ => None,
+                };
+                let (settled, moved) = self.settle(m, &mut x, taken, &rk, &mut ev);
+                choice = settled.map_or(Choice::None, Choice::Edge);
+                if moved
+                    && self.trace == TraceLevel::Full
                     && let Some(last) = trace.samples.last_mut()
                 {
                     last.state = observe(&x);
                 }
+                ev.next_round();
             }
-            rk.reach = 0.0;
+            rk.located = false;
             let none = matches!(choice, Choice::None);
             let inside = !none || ev.eval(aut, &m.invariant_expr, &x);
             let stay = none && inside && ev.eval(aut, &m.stay_expr, &x);
@@ -697,11 +703,17 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 }
             }
             rec.reset.apply(&mut x);
+            let (from, to) = aut.edge_ends(e);
+            if !self.enter_exactly(aut.node_of[&to], &mut x, &mut ev) {
+                break Termination::InvariantViolated {
+                    mode: to,
+                    entry: true,
+                };
+            }
             for &b in &rec.budgets {
                 budget_used[b] += 1;
             }
             counts[e as usize] += 1;
-            let (from, to) = aut.edge_ends(e);
             if let Some(before) = before {
                 trace.jumps.push(Jump {
                     t,
@@ -855,7 +867,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
             Ok(())
         };
         let tol = ode.event_tolerance;
-        rk.reach = 0.0;
+        rk.located = false;
         let h = if entered && self.event(m, x, ev) {
             tol
         } else {
@@ -863,8 +875,11 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         };
         advance(x, rk, h)?;
         if h <= tol {
+            // The flow runs once on entry, one tolerance long: a located
+            // event too, where the mode may not stay after it.
             if ode.lands_on_boundary {
-                rk.reach = super::landing::distance(&rk.out, &rk.x0);
+                rk.bound = super::landing::bounds(&rk.x0, &rk.out);
+                rk.located = true;
             }
             return Ok(h);
         }
@@ -875,6 +890,11 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         let (mut lo, mut hi) = (0.0, h);
         while hi - lo > tol {
             let mid = 0.5 * (lo + hi);
+            // A tolerance below the spacing of the doubles near the event
+            // ends here: the bracket cannot shrink further.
+            if !(mid > lo && mid < hi) {
+                break;
+            }
             advance(x, rk, mid)?;
             if self.event(m, x, ev) {
                 hi = mid;
@@ -888,68 +908,226 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         }
         advance(x, rk, hi)?;
         if ode.lands_on_boundary {
-            rk.reach = super::landing::distance(&rk.out, &rk.lo);
+            rk.bound = super::landing::bounds(&rk.lo, &rk.out);
+            rk.located = true;
         }
         Ok(hi)
     }
 
-    /// Moves `x` onto the guard of the first edge out of `m`, in priority
-    /// order, whose guard is a conjunction of linear literals (and of
-    /// opaque ones that already hold) with a point no farther than
-    /// `2 · reach` from `x` ([`landing::nearest`](super::landing::nearest));
-    /// `true` when it did.
-    fn land(&self, m: &ModeRec<Q, X>, x: &mut X, reach: f64, ev: &mut Evaluator) -> bool {
+    /// On entry into a mode that lands on the boundary: `true` where its
+    /// stay condition holds exactly at `x`, or holds exactly once `x` moves
+    /// by a few units in the last place of each real (the reset's rounding:
+    /// `x := x + 0.1` from 1 gives fl(1.1), above 11/10), `x` then moved;
+    /// `false` where it does not (the jump would land outside the target).
+    /// Other modes: always `true`.
+    fn enter_exactly(&self, node: NodeIndex, x: &mut X, ev: &mut Evaluator) -> bool {
+        let aut = self.aut;
+        let m = &aut.graph[node];
+        let ModeKind::Ode(ode) = &m.kind else {
+            return true;
+        };
+        let Some(access) = aut.reals else {
+            return true;
+        };
+        if !ode.lands_on_boundary {
+            return true;
+        }
+        let mut reals = Vec::new();
+        (access.get)(x, &mut reals);
+        if self.holds_exactly(&m.stay_expr, x, &reals, ev) {
+            return true;
+        }
+        let Some(stays) = disjuncts(&m.stay_expr, true) else {
+            return false;
+        };
+        let bound = super::landing::bounds(&reals, &reals);
+        for literals in &stays {
+            let linear: Vec<(&LinearConstraint, bool)> = literals
+                .iter()
+                .filter_map(|&(a, want)| match &aut.atoms[a as usize].sem {
+                    AtomSem::Linear(c) => Some((c, want)),
+                    AtomSem::Opaque(_) => None,
+                })
+                .collect();
+            if let Some(p) = super::landing::nearest(&linear, &reals, &bound) {
+                (access.set)(x, &p);
+                if self.holds_exactly(&m.stay_expr, x, &p, ev) {
+                    return true;
+                }
+                (access.set)(x, &reals);
+            }
+        }
+        // No double within a rounding satisfies it exactly: as read in
+        // doubles, the executor's reading.
+        ev.next_round();
+        ev.eval(aut, &m.stay_expr, x)
+    }
+
+    /// Whether `e` holds at `x` as the verifier reads it: linear atoms
+    /// exactly (`LinearConstraint::holds_exactly`), opaque ones as
+    /// evaluated.
+    fn holds_exactly(&self, e: &Expr, x: &X, reals: &[f64], ev: &mut Evaluator) -> bool {
+        let aut = self.aut;
+        ev.next_round();
+        e.eval(&mut |i| match &aut.atoms[i as usize].sem {
+            AtomSem::Linear(c) => c.holds_exactly(reals).unwrap_or(false),
+            AtomSem::Opaque(_) => ev.eval(aut, &Expr::Atom(i), x),
+        })
+    }
+
+    /// The edge a mode that lands on the boundary takes from `x`, exactly:
+    /// `taken` (the executor's choice in doubles) where its guard and the
+    /// mode's stay condition hold there exactly; otherwise, where an event
+    /// was located or an edge chosen, the first edge in priority order
+    /// whose guard and stay condition, each written as at most
+    /// [`MAX_DISJUNCTS`] conjunctions, have a conjunction of linear
+    /// literals (opaque ones must hold) with a point within the landing
+    /// bounds
+    /// ([`landing::nearest`](super::landing::nearest)), `x` moved there
+    /// and the edge the first one, in priority order, that holds there
+    /// exactly; otherwise `taken` where the stay condition holds in doubles
+    /// (the guard and the stay condition meet only where no double lies);
+    /// otherwise none, `x` unchanged. Returns the edge and whether `x`
+    /// moved.
+    fn settle(
+        &self,
+        m: &ModeRec<Q, X>,
+        x: &mut X,
+        taken: Option<u32>,
+        rk: &Rk4Scratch,
+        ev: &mut Evaluator,
+    ) -> (Option<u32>, bool) {
         let aut = self.aut;
         let Some(access) = aut.reals else {
-            return false;
+            return (taken, false);
         };
         let mut reals = Vec::new();
         (access.get)(x, &mut reals);
-        let floor = reals.iter().fold(0.0f64, |s, v| s.max(v.abs())) * 4.0 * f64::EPSILON;
-        let reach = 2.0 * reach + floor;
-        for &e in &m.out {
-            let mut literals = Vec::new();
-            if !conjunction(&aut.edge_rec(e).expr, true, &mut literals) {
-                continue;
-            }
-            let mut linear = Vec::new();
-            let mut opaque_hold = true;
-            for &(atom, want) in &literals {
-                match &aut.atoms[atom as usize].sem {
-                    AtomSem::Linear(c) => linear.push((c, want)),
-                    AtomSem::Opaque(_) => {
-                        ev.next_round();
-                        opaque_hold &= ev.eval(aut, &Expr::Atom(atom), x) == want;
-                    }
+        let exact_at = |e: u32, x: &X, reals: &[f64], ev: &mut Evaluator| {
+            self.holds_exactly(&aut.edge_rec(e).expr, x, reals, ev)
+                && self.holds_exactly(&m.stay_expr, x, reals, ev)
+        };
+        match taken {
+            Some(e) if exact_at(e, x, &reals, ev) => return (taken, false),
+            None if !rk.located => return (None, false),
+            None => {
+                // No edge, and the mode may stay: nothing to land.
+                ev.next_round();
+                if ev.eval(aut, &m.invariant_expr, x) && ev.eval(aut, &m.stay_expr, x) {
+                    return (None, false);
                 }
             }
-            if !opaque_hold {
-                continue;
-            }
-            if let Some(p) = super::landing::nearest(&linear, &reals, reach) {
-                (access.set)(x, &p);
-                return true;
+            _ => {}
+        }
+        let bound = if rk.located && rk.bound.len() == reals.len() {
+            rk.bound.clone()
+        } else {
+            super::landing::bounds(&reals, &reals)
+        };
+        let Some(stays) = disjuncts(&m.stay_expr, true) else {
+            return (None, false);
+        };
+        // Exactly first; then, where the guard and the stay condition meet
+        // only where no double lies exactly (a face `y + k x = 0` with a
+        // decimal `k` of 16 digits), as the executor reads them, in doubles.
+        for exact in [true, false] {
+            for guards in m
+                .out
+                .iter()
+                .filter_map(|&e| disjuncts(&aut.edge_rec(e).expr, true))
+            {
+                for (g, st) in guards
+                    .iter()
+                    .flat_map(|g| stays.iter().map(move |st| (g, st)))
+                {
+                    let literals: Vec<(u32, bool)> = g.iter().chain(st).copied().collect();
+                    let mut linear = Vec::new();
+                    let mut opaque_hold = true;
+                    for &(atom, want) in &literals {
+                        match &aut.atoms[atom as usize].sem {
+                            AtomSem::Linear(c) => linear.push((c, want)),
+                            AtomSem::Opaque(_) => {
+                                ev.next_round();
+                                opaque_hold &= ev.eval(aut, &Expr::Atom(atom), x) == want;
+                            }
+                        }
+                    }
+                    if !opaque_hold {
+                        continue;
+                    }
+                    let Some(p) = super::landing::nearest_in(&linear, &reals, &bound, exact) else {
+                        continue;
+                    };
+                    (access.set)(x, &p);
+                    let holds = |f: u32, ev: &mut Evaluator| {
+                        if exact {
+                            exact_at(f, x, &p, ev)
+                        } else {
+                            ev.next_round();
+                            ev.eval(aut, &aut.edge_rec(f).expr, x) && ev.eval(aut, &m.stay_expr, x)
+                        }
+                    };
+                    if let Some(&f) = m.out.iter().find(|&&f| holds(f, ev)) {
+                        return (Some(f), true);
+                    }
+                    (access.set)(x, &reals);
+                }
             }
         }
-        false
+        // No landing within the bounds: the edge chosen in doubles where
+        // the stay condition holds in doubles too (they meet where no
+        // double lies: `x >= 99.99` against `x <= 99.99` meet at 9999/100
+        // only), the model read in doubles, a rounding of the decimal one.
+        if let Some(e) = taken {
+            ev.next_round();
+            if ev.eval(aut, &m.stay_expr, x) {
+                return (Some(e), false);
+            }
+        }
+        (None, false)
     }
 }
 
-/// Appends the literals of `e` (atom, wanted truth value) when `e` is a
-/// conjunction of atoms and negated atoms; `false` when it is not.
-fn conjunction(e: &Expr, want: bool, out: &mut Vec<(u32, bool)>) -> bool {
-    match e {
-        Expr::True => want,
-        Expr::False => !want,
-        Expr::Atom(i) => {
-            out.push((*i, want));
-            true
+/// Most conjunctions [`disjuncts`] writes a guard as.
+const MAX_DISJUNCTS: usize = 64;
+
+/// Conjunctions of literals (atom, wanted truth value), one per disjunct.
+type Dnf = Vec<Vec<(u32, bool)>>;
+
+/// `e` (or its negation, `want = false`) as a disjunction of conjunctions
+/// of literals; `None` past [`MAX_DISJUNCTS`].
+fn disjuncts(e: &Expr, want: bool) -> Option<Dnf> {
+    let union = |mut a: Dnf, b: Dnf| {
+        a.extend(b);
+        (a.len() <= MAX_DISJUNCTS).then_some(a)
+    };
+    let cross = |a: Dnf, b: Dnf| {
+        if a.len() * b.len() > MAX_DISJUNCTS {
+            return None;
         }
-        Expr::Not(a) => conjunction(a, !want, out),
-        Expr::And(a, b) if want => conjunction(a, true, out) && conjunction(b, true, out),
-        Expr::Or(a, b) if !want => conjunction(a, false, out) && conjunction(b, false, out),
-        Expr::Diff(a, b) if want => conjunction(a, true, out) && conjunction(b, false, out),
-        _ => false,
+        Some(
+            a.iter()
+                .flat_map(|x| {
+                    b.iter().map(move |y| {
+                        let mut c = x.clone();
+                        c.extend_from_slice(y);
+                        c
+                    })
+                })
+                .collect(),
+        )
+    };
+    match (e, want) {
+        (Expr::True, true) | (Expr::False, false) => Some(vec![Vec::new()]),
+        (Expr::True, false) | (Expr::False, true) => Some(Vec::new()),
+        (Expr::Atom(i), w) => Some(vec![vec![(*i, w)]]),
+        (Expr::Not(a), w) => disjuncts(a, !w),
+        (Expr::And(a, b), true) => cross(disjuncts(a, true)?, disjuncts(b, true)?),
+        (Expr::And(a, b), false) => union(disjuncts(a, false)?, disjuncts(b, false)?),
+        (Expr::Or(a, b), true) => union(disjuncts(a, true)?, disjuncts(b, true)?),
+        (Expr::Or(a, b), false) => cross(disjuncts(a, false)?, disjuncts(b, false)?),
+        (Expr::Diff(a, b), true) => cross(disjuncts(a, true)?, disjuncts(b, false)?),
+        (Expr::Diff(a, b), false) => union(disjuncts(a, false)?, disjuncts(b, true)?),
     }
 }
 

@@ -144,11 +144,13 @@ pub(crate) struct Rk4Scratch {
     k3: Vec<f64>,
     k4: Vec<f64>,
     tmp: Vec<f64>,
-    /// The state at the bisection bracket's lower end, and how far
-    /// (Euclidean) the flow moved from it to the located event: set by
-    /// the executor when a step ends at an event, `0` otherwise.
+    /// The state at the bisection bracket's lower end, and, where a step of
+    /// a mode that lands on the boundary ended at a located event
+    /// (`located`), how far a landing may move each real
+    /// (`landing::bounds`).
     pub(crate) lo: Vec<f64>,
-    pub(crate) reach: f64,
+    pub(crate) bound: Vec<f64>,
+    pub(crate) located: bool,
 }
 
 impl Rk4Scratch {

@@ -8,9 +8,10 @@
 //! mode, and the run would end with its invariant violated. [`nearest`]
 //! moves the state to a point that satisfies a conjunction of linear
 //! literals both in doubles (as the executor reads them) and in exact
-//! rationals (as the verifier reads them), no farther than the flow moved
-//! over the bracket: the jump is then taken where the model's own guard
-//! holds, not within a margin of it. Why, and what a run then means:
+//! rationals (as the verifier reads them), each coordinate moved no
+//! farther than a bound the caller gives (twice what the flow moved it over
+//! the bracket, and a few units in its last place): the jump is then taken
+//! where the model's own guard holds, not within a margin of it. Why, and what a run then means:
 //! `docs/design/verify.md`, "What `==` means".
 
 use super::atom::{Cmp, LinearConstraint, compare_exactly};
@@ -18,6 +19,12 @@ use crate::certificate::{self, Rational};
 
 /// Iterations of the cyclic projection before it gives up.
 const MAX_ROUNDS: usize = 200;
+
+/// Every this many projections, a missed literal is solved for one real.
+const ULP_WALK_AFTER: usize = 16;
+
+/// Doubles tried on each side of such a solution.
+const ULP_TRIES: usize = 16;
 
 /// One literal of a guard: the constraint and whether it must hold (`true`)
 /// or fail (`false`).
@@ -45,28 +52,49 @@ fn holds_in_doubles(a: &[f64], cmp: Cmp, b: f64, p: &[f64]) -> bool {
     .holds(p)
 }
 
-/// The Euclidean distance between two points of one length.
-pub(crate) fn distance(x: &[f64], y: &[f64]) -> f64 {
-    x.iter()
-        .zip(y)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt()
+/// The largest move of each coordinate a landing may make: twice what the
+/// flow moved it from `lo` to `hi` (the bracket of a located event; `lo =
+/// hi` where there is none) and four units in the last place of its value.
+/// Reason: a coordinate the flow did not move is not moved onto a face the
+/// flow never reached, and a large coordinate does not let a small one
+/// travel.
+pub(crate) fn bounds(lo: &[f64], hi: &[f64]) -> Vec<f64> {
+    lo.iter()
+        .zip(hi)
+        .map(|(a, b)| 2.0 * (b - a).abs() + 4.0 * f64::EPSILON * b.abs() + f64::MIN_POSITIVE)
+        .collect()
 }
 
-/// A point within `reach` (Euclidean) of `x` at which every literal holds,
-/// in doubles and exactly, found by cyclic projection onto the literal
-/// missed by most, each time a little further inside where rounding keeps
-/// it out; `None` when there is none so near, when a literal is a false
-/// `==` or has a constant that is not finite, or when the projection does
-/// not settle.
-pub(crate) fn nearest(literals: &[Literal<'_>], x: &[f64], reach: f64) -> Option<Vec<f64>> {
+/// A point `p` with `|p_i - x_i| <= bound_i` for every coordinate at which
+/// every literal holds, in doubles and exactly, found by cyclic projection
+/// onto the literal missed by most (weighted by `bound`, so that a
+/// coordinate with a small bound moves little), each time a little further
+/// inside where rounding keeps it out; `None` when there is none so near,
+/// when a literal is a false `==` or has a constant that is not finite, or
+/// when the projection does not settle.
+pub(crate) fn nearest(literals: &[Literal<'_>], x: &[f64], bound: &[f64]) -> Option<Vec<f64>> {
+    nearest_in(literals, x, bound, true)
+}
+
+/// [`nearest`] with the literals read in doubles only where `exact` is
+/// false: for a face that no double satisfies exactly (`y + 0.7142857142857143 x = 0`
+/// holds exactly at no double but the origin), the point where the
+/// executor's own reading holds.
+pub(crate) fn nearest_in(
+    literals: &[Literal<'_>],
+    x: &[f64],
+    bound: &[f64],
+    exact: bool,
+) -> Option<Vec<f64>> {
     struct Row<'a> {
         a: &'a [f64],
         cmp: Cmp,
         b: f64,
         exact: (Vec<Rational>, Rational),
         pushes: i32,
+    }
+    if bound.len() != x.len() {
+        return None;
     }
     let mut rows = Vec::with_capacity(literals.len());
     for &(c, want) in literals {
@@ -81,18 +109,27 @@ pub(crate) fn nearest(literals: &[Literal<'_>], x: &[f64], reach: f64) -> Option
             pushes: 0,
         });
     }
+    let within = |p: &[f64], k: f64| {
+        p.iter()
+            .zip(x)
+            .zip(bound)
+            .all(|((p, x), b)| (p - x).abs() <= k * b)
+    };
     let mut p = x.to_vec();
-    for _ in 0..MAX_ROUNDS {
-        let exact: Vec<Rational> = p
-            .iter()
-            .map(|&v| certificate::rational_of_f64(v))
-            .collect::<Option<_>>()?;
+    for round in 0..MAX_ROUNDS {
+        let rationals: Vec<Rational> = if exact {
+            p.iter()
+                .map(|&v| certificate::rational_of_f64(v))
+                .collect::<Option<_>>()?
+        } else {
+            Vec::new()
+        };
         // The literal missed by most, in doubles (a miss seen only
         // exactly counts as the smallest one).
         let mut worst: Option<(usize, f64)> = None;
         for (i, r) in rows.iter().enumerate() {
             if holds_in_doubles(r.a, r.cmp, r.b, &p)
-                && compare_exactly(&r.exact.0, r.cmp, &r.exact.1, &exact)
+                && (!exact || compare_exactly(&r.exact.0, r.cmp, &r.exact.1, &rationals))
             {
                 continue;
             }
@@ -108,8 +145,54 @@ pub(crate) fn nearest(literals: &[Literal<'_>], x: &[f64], reach: f64) -> Option
             }
         }
         let Some((i, _)) = worst else {
-            return (distance(&p, x) <= reach).then_some(p);
+            return within(&p, 1.0).then_some(p);
         };
+        if round % ULP_WALK_AFTER == ULP_WALK_AFTER - 1 {
+            // Projections that do not settle (two literals that meet on a
+            // face, which a rounded projection misses on one side or the
+            // other): every so often, the missed literal solved for one
+            // real, heaviest first, and the doubles next to the solution
+            // tried; the projections go on where none holds.
+            let (a, b) = (rows[i].a, rows[i].b);
+            let holds_all = |q: &[f64]| -> bool {
+                let qr: Option<Vec<Rational>> = if exact {
+                    q.iter().map(|&v| certificate::rational_of_f64(v)).collect()
+                } else {
+                    Some(Vec::new())
+                };
+                let Some(qr) = qr else { return false };
+                rows.iter().all(|r| {
+                    holds_in_doubles(r.a, r.cmp, r.b, q)
+                        && (!exact || compare_exactly(&r.exact.0, r.cmp, &r.exact.1, &qr))
+                })
+            };
+            let mut order: Vec<usize> = (0..p.len())
+                .filter(|&j| a[j] != 0.0 && bound[j] > 0.0)
+                .collect();
+            order.sort_by(|&j, &k| (a[k].abs() * bound[k]).total_cmp(&(a[j].abs() * bound[j])));
+            for j in order {
+                let rest: f64 = a
+                    .iter()
+                    .zip(&p)
+                    .enumerate()
+                    .filter(|&(i, _)| i != j)
+                    .map(|(_, (a, v))| a * v)
+                    .sum();
+                let base = (b - rest) / a[j];
+                let (mut up, mut down) = (base, base);
+                for _ in 0..=ULP_TRIES {
+                    for v in [up, down] {
+                        let mut q = p.clone();
+                        q[j] = v;
+                        if within(&q, 1.0) && holds_all(&q) {
+                            return Some(q);
+                        }
+                    }
+                    up = up.next_up();
+                    down = down.next_down();
+                }
+            }
+        }
         let r = &mut rows[i];
         // Past the boundary by a few units in the last place of the
         // terms, doubling on every return to this literal; a strict
@@ -135,12 +218,18 @@ pub(crate) fn nearest(literals: &[Literal<'_>], x: &[f64], reach: f64) -> Option
             Cmp::Eq => r.b,
         };
         let l: f64 = r.a.iter().zip(&p).map(|(a, v)| a * v).sum();
-        let norm: f64 = r.a.iter().map(|a| a * a).sum();
-        let t = (l - target) / norm;
-        for (v, a) in p.iter_mut().zip(r.a) {
-            *v -= t * a;
+        // The projection in the metric of the bounds: coordinate j moves
+        // by t a_j w_j^2.
+        let norm: f64 = r.a.iter().zip(bound).map(|(a, w)| a * a * w * w).sum();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return None;
         }
-        if !p.iter().all(|v| v.is_finite()) || distance(&p, x) > 2.0 * reach {
+        // Each share `a_j w_j^2 / norm` first, so that a literal over one
+        // real moves it by exactly `l - target` (its share is 1).
+        for ((v, a), w) in p.iter_mut().zip(r.a).zip(bound) {
+            *v -= (l - target) * (a * w * w / norm);
+        }
+        if !p.iter().all(|v| v.is_finite()) || !within(&p, 2.0) {
             return None;
         }
     }
@@ -180,11 +269,11 @@ mod tests {
         );
         let lits = [(&le, true), (&lt, true), (&ge, true)];
         let x = [-3e-10, -4.2];
-        let p = nearest(&lits, &x, 1e-9).expect("lands");
+        let p = nearest(&lits, &x, &[1e-9, 1e-9]).expect("lands");
         assert_eq!(p, vec![0.0, -4.2]);
         assert!(exactly(&lits, &p));
         // Not when the flow moved less than the distance to the floor.
-        assert_eq!(nearest(&lits, &x, 1e-10), None);
+        assert_eq!(nearest(&lits, &x, &[1e-10, 1e-10]), None);
     }
 
     #[test]
@@ -199,7 +288,7 @@ mod tests {
         for k in 0..200 {
             let x0 = 0.3 + 0.003 * k as f64;
             let y0 = (0.3 - 0.1 * x0) / 0.2 - 1e-9;
-            let p = nearest(&lits, &[x0, y0], 1e-8).expect("lands");
+            let p = nearest(&lits, &[x0, y0], &[1e-8, 1e-8]).expect("lands");
             assert!(exactly(&lits, &p), "{p:?}");
             assert!(g.holds(&p) && h.holds(&p));
         }
@@ -209,19 +298,37 @@ mod tests {
     fn strict_literals_are_left_strictly_and_false_equalities_refused() {
         let gt = c(&[1.0], Cmp::Le, 2.0);
         // not (x <= 2) is x > 2: from just below, a point above 2.
-        let p = nearest(&[(&gt, false)], &[2.0 - 1e-12], 1e-11).expect("lands");
+        let p = nearest(&[(&gt, false)], &[2.0 - 1e-12], &[1e-11]).expect("lands");
         assert!(p[0] > 2.0);
         let eq = c(&[1.0], Cmp::Eq, 0.0);
-        assert_eq!(nearest(&[(&eq, false)], &[0.0], 1.0), None);
+        assert_eq!(nearest(&[(&eq, false)], &[0.0], &[1.0]), None);
         // An empty intersection never lands.
         let (a, b) = (c(&[1.0], Cmp::Ge, 1.0), c(&[1.0], Cmp::Le, 0.0));
-        assert_eq!(nearest(&[(&a, true), (&b, true)], &[0.5], 10.0), None);
+        assert_eq!(nearest(&[(&a, true), (&b, true)], &[0.5], &[10.0]), None);
+    }
+
+    #[test]
+    fn a_coordinate_moves_no_farther_than_its_own_bound() {
+        // x >= 1000 from x = 1 is out of x's reach however large y is.
+        let ge = c(&[1.0, 0.0], Cmp::Ge, 1000.0);
+        let far = [1.0, 1e20];
+        assert_eq!(nearest(&[(&ge, true)], &far, &bounds(&far, &far)), None);
+        // A face the flow crossed in x alone moves x, not the still y.
+        let g = c(&[0.1, 0.2], Cmp::Ge, 0.3);
+        let (lo, hi) = ([0.9999999995, 1.0], [1.0000000005, 1.0]);
+        let w = bounds(&lo, &hi);
+        let p = nearest(&[(&g, false)], &hi, &w).expect("lands");
+        assert_eq!(p[1], 1.0);
+        assert!(p[0] < 1.0 && (p[0] - hi[0]).abs() <= w[0]);
+        // A coordinate with no room cannot be moved onto a face at all.
+        let still = c(&[0.0, 1.0], Cmp::Ge, 1.0 + 1e-9);
+        assert_eq!(nearest(&[(&still, true)], &hi, &w), None);
     }
 
     #[test]
     fn an_equality_lands_in_its_band() {
         let eq = c(&[1.0, 1.0], Cmp::Eq, 3.0);
-        let p = nearest(&[(&eq, true)], &[1.5, 1.5 + 1e-7], 1e-6).expect("lands");
+        let p = nearest(&[(&eq, true)], &[1.5, 1.5 + 1e-7], &[1e-6, 1e-6]).expect("lands");
         assert!(eq.holds(&p) && exactly(&[(&eq, true)], &p));
     }
 }

@@ -105,7 +105,7 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
         .iter()
         .map(|r| (MAX_VERTICES + settings.samples) as f64 * r.modes.len() as f64)
         .sum();
-    let samples_per_run = (horizon / step).ceil() + max_jumps as f64 + 2.0;
+    let samples_per_run = (horizon / step).ceil() + 2.0 * max_jumps as f64 + 3.0;
     let per_run = samples_per_run * sample_bytes(n);
     if starts * per_run > MAX_TRACE_BYTES {
         let fit = (MAX_TRACE_BYTES / per_run / model.problem.initial.len().max(1) as f64).floor()
@@ -208,7 +208,9 @@ fn run_one(
     horizon: f64,
     max_jumps: u64,
 ) -> SxRun {
-    let steps = (horizon / step).ceil() as u64 + max_jumps + 1;
+    // A step per `step` of time, and per jump the located step and the
+    // one the flow runs on entry (one event tolerance long).
+    let steps = (horizon / step).ceil() as u64 + 2 * max_jumps + 2;
     let run = Executor::new(h)
         .budget(Budget {
             max_steps: steps,
@@ -245,7 +247,7 @@ fn run_one(
     } else {
         match &run.termination {
             Termination::JumpBudget => "iter-max".to_string(),
-            Termination::StepBudget => "horizon".to_string(),
+            Termination::StepBudget => format!("step budget at t = {:.6}", run.t),
             other => format!("{other:?}"),
         }
     };
