@@ -8,7 +8,7 @@
 //! | tree → text | `Display`, with the fewest parentheses that parse back to the same tree |
 //! | tree → evaluator | [`Program::compile`] against a [`Scope`] (e.g. [`Names`]): names resolved to state slots or constants, constants folded, evaluation without allocation |
 //! | tree → linear constraint | [`Affine::of`] and [`AffineComparison::of`]: exact coefficients per variable, so the verifier's LP checks apply |
-//! | tree → tree | [`Expr::substitute`] (a reset's right-hand sides for the names), [`Expr::widened`] (a condition widened by a margin) |
+//! | tree → tree | [`Expr::substitute`] (a reset's right-hand sides for the names) |
 //! | condition → guard | [`Expr::skeleton`]: the `&`/`|`/`!` structure as a [`Guard`](crate::Guard) over atoms the caller names |
 //!
 //! The grammar and the decisions behind it are in `docs/design/expressions.md`.
