@@ -20,7 +20,6 @@
 //! not allocate (apart from what the user's flows and
 //! [`RealVector::reals_into`](super::RealVector::reals_into) do).
 
-use super::atom::LinearConstraint;
 use super::compiled::Expr;
 use super::discrete::{Dwell, VarKind, VariantMeasure};
 use super::flow::{Ode, Rk4Scratch, Step};
@@ -942,13 +941,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         };
         let bound = super::landing::bounds(&reals, &reals);
         for literals in &stays {
-            let linear: Vec<(&LinearConstraint, bool)> = literals
-                .iter()
-                .filter_map(|&(a, want)| match &aut.atoms[a as usize].sem {
-                    AtomSem::Linear(c) => Some((c, want)),
-                    AtomSem::Opaque(_) => None,
-                })
-                .collect();
+            let linear = aut.linear_of(literals);
             if let Some(p) = super::landing::nearest(&linear, &reals, &bound) {
                 (access.set)(x, &p);
                 if self.holds_exactly(&m.stay_expr, x, &p, ev) {

@@ -43,15 +43,6 @@ fn effective(c: &LinearConstraint, want: bool) -> Option<Cmp> {
     })
 }
 
-fn holds_in_doubles(a: &[f64], cmp: Cmp, b: f64, p: &[f64]) -> bool {
-    LinearConstraint {
-        a: a.to_vec(),
-        cmp,
-        b,
-    }
-    .holds(p)
-}
-
 /// The largest move of each coordinate a landing may make: twice what the
 /// flow moved it from `lo` to `hi` (the bracket of a located event; `lo =
 /// hi` where there is none) and four units in the last place of its value.
@@ -86,13 +77,25 @@ pub(crate) fn nearest_in(
     bound: &[f64],
     exact: bool,
 ) -> Option<Vec<f64>> {
-    struct Row<'a> {
-        a: &'a [f64],
-        cmp: Cmp,
-        b: f64,
+    /// A literal as the constraint it asks for (its polarity applied),
+    /// with its exact reading.
+    struct Row {
+        c: LinearConstraint,
         exact: (Vec<Rational>, Rational),
         pushes: i32,
     }
+    impl Row {
+        /// In doubles, and exactly at `rationals` (the same point) when
+        /// given.
+        fn holds(&self, p: &[f64], rationals: Option<&[Rational]>) -> bool {
+            self.c.holds(p)
+                && rationals
+                    .is_none_or(|x| compare_exactly(&self.exact.0, self.c.cmp, &self.exact.1, x))
+        }
+    }
+    let rationals_of = |q: &[f64]| -> Option<Vec<Rational>> {
+        q.iter().map(|&v| certificate::rational_of_f64(v)).collect()
+    };
     if bound.len() != x.len() {
         return None;
     }
@@ -102,9 +105,11 @@ pub(crate) fn nearest_in(
             return None;
         }
         rows.push(Row {
-            a: &c.a,
-            cmp: effective(c, want)?,
-            b: c.b,
+            c: LinearConstraint {
+                a: c.a.clone(),
+                cmp: effective(c, want)?,
+                b: c.b,
+            },
             exact: c.exact()?,
             pushes: 0,
         });
@@ -117,27 +122,19 @@ pub(crate) fn nearest_in(
     };
     let mut p = x.to_vec();
     for round in 0..MAX_ROUNDS {
-        let rationals: Vec<Rational> = if exact {
-            p.iter()
-                .map(|&v| certificate::rational_of_f64(v))
-                .collect::<Option<_>>()?
-        } else {
-            Vec::new()
-        };
+        let rationals = if exact { Some(rationals_of(&p)?) } else { None };
         // The literal missed by most, in doubles (a miss seen only
         // exactly counts as the smallest one).
         let mut worst: Option<(usize, f64)> = None;
         for (i, r) in rows.iter().enumerate() {
-            if holds_in_doubles(r.a, r.cmp, r.b, &p)
-                && (!exact || compare_exactly(&r.exact.0, r.cmp, &r.exact.1, &rationals))
-            {
+            if r.holds(&p, rationals.as_deref()) {
                 continue;
             }
-            let l: f64 = r.a.iter().zip(&p).map(|(a, v)| a * v).sum();
-            let miss = match r.cmp {
-                Cmp::Le | Cmp::Lt => l - r.b,
-                Cmp::Ge | Cmp::Gt => r.b - l,
-                Cmp::Eq => (l - r.b).abs(),
+            let l: f64 = r.c.a.iter().zip(&p).map(|(a, v)| a * v).sum();
+            let miss = match r.c.cmp {
+                Cmp::Le | Cmp::Lt => l - r.c.b,
+                Cmp::Ge | Cmp::Gt => r.c.b - l,
+                Cmp::Eq => (l - r.c.b).abs(),
             }
             .max(0.0);
             if worst.is_none_or(|(_, m)| miss > m) {
@@ -153,18 +150,17 @@ pub(crate) fn nearest_in(
             // other): every so often, the missed literal solved for one
             // real, heaviest first, and the doubles next to the solution
             // tried; the projections go on where none holds.
-            let (a, b) = (rows[i].a, rows[i].b);
+            let (a, b) = (&rows[i].c.a, rows[i].c.b);
             let holds_all = |q: &[f64]| -> bool {
-                let qr: Option<Vec<Rational>> = if exact {
-                    q.iter().map(|&v| certificate::rational_of_f64(v)).collect()
+                let qr = if exact {
+                    match rationals_of(q) {
+                        Some(qr) => Some(qr),
+                        None => return false,
+                    }
                 } else {
-                    Some(Vec::new())
+                    None
                 };
-                let Some(qr) = qr else { return false };
-                rows.iter().all(|r| {
-                    holds_in_doubles(r.a, r.cmp, r.b, q)
-                        && (!exact || compare_exactly(&r.exact.0, r.cmp, &r.exact.1, &qr))
-                })
+                rows.iter().all(|r| r.holds(q, qr.as_deref()))
             };
             let mut order: Vec<usize> = (0..p.len())
                 .filter(|&j| a[j] != 0.0 && bound[j] > 0.0)
@@ -198,12 +194,13 @@ pub(crate) fn nearest_in(
         // terms, doubling on every return to this literal; a strict
         // literal from the first time.
         let scale =
-            r.a.iter()
+            r.c.a
+                .iter()
                 .zip(&p)
                 .map(|(a, v)| (a * v).abs())
-                .fold(r.b.abs(), f64::max)
+                .fold(r.c.b.abs(), f64::max)
                 .max(f64::MIN_POSITIVE);
-        let strict = matches!(r.cmp, Cmp::Lt | Cmp::Gt);
+        let strict = matches!(r.c.cmp, Cmp::Lt | Cmp::Gt);
         let steps = if strict { r.pushes + 1 } else { r.pushes };
         let inside = if steps == 0 {
             0.0
@@ -211,22 +208,22 @@ pub(crate) fn nearest_in(
             scale * f64::EPSILON * 2f64.powi(steps.min(60))
         };
         r.pushes += 1;
-        let target = match r.cmp {
-            Cmp::Le | Cmp::Lt => r.b - inside,
-            Cmp::Ge | Cmp::Gt => r.b + inside,
+        let target = match r.c.cmp {
+            Cmp::Le | Cmp::Lt => r.c.b - inside,
+            Cmp::Ge | Cmp::Gt => r.c.b + inside,
             // The band's middle: δ(b) dwarfs a rounding.
-            Cmp::Eq => r.b,
+            Cmp::Eq => r.c.b,
         };
-        let l: f64 = r.a.iter().zip(&p).map(|(a, v)| a * v).sum();
+        let l: f64 = r.c.a.iter().zip(&p).map(|(a, v)| a * v).sum();
         // The projection in the metric of the bounds: coordinate j moves
         // by t a_j w_j^2.
-        let norm: f64 = r.a.iter().zip(bound).map(|(a, w)| a * a * w * w).sum();
+        let norm: f64 = r.c.a.iter().zip(bound).map(|(a, w)| a * a * w * w).sum();
         if !(norm > 0.0 && norm.is_finite()) {
             return None;
         }
         // Each share `a_j w_j^2 / norm` first, so that a literal over one
         // real moves it by exactly `l - target` (its share is 1).
-        for ((v, a), w) in p.iter_mut().zip(r.a).zip(bound) {
+        for ((v, a), w) in p.iter_mut().zip(&r.c.a).zip(bound) {
             *v -= (l - target) * (a * w * w / norm);
         }
         if !p.iter().all(|v| v.is_finite()) || !within(&p, 2.0) {

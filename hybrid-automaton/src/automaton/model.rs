@@ -322,6 +322,23 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     }
 }
 
+impl<Q, X> HybridAutomaton<Q, X> {
+    /// The linear ones of `literals` (atom, wanted truth value) as their
+    /// constraints; opaque atoms are left out.
+    pub(crate) fn linear_of(
+        &self,
+        literals: &[(u32, bool)],
+    ) -> Vec<(&super::LinearConstraint, bool)> {
+        literals
+            .iter()
+            .filter_map(|&(a, want)| match &self.atoms[a as usize].sem {
+                super::records::AtomSem::Linear(c) => Some((c, want)),
+                super::records::AtomSem::Opaque(_) => None,
+            })
+            .collect()
+    }
+}
+
 impl<Q: Mode, X> Debug for HybridAutomaton<Q, X> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("HybridAutomaton")

@@ -17,8 +17,7 @@
 use super::assignments::feasible_assignments;
 use super::lp::{LpResult, decide_exact};
 use crate::automaton::{
-    Affine, AtomSem, Cmp, DiscreteConstraint, Dwell, Expr, HybridAutomaton, LinearConstraint, Mode,
-    VarKind,
+    Affine, AtomSem, Cmp, DiscreteConstraint, Dwell, Expr, HybridAutomaton, Mode, VarKind,
 };
 use crate::solver::{ConvexProblem, SolveStatus};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
@@ -376,13 +375,7 @@ impl<'a, Q: Mode, X> Skeleton<'a, Q, X> {
             if let Some(r) = lp_cache.get(key) {
                 return r.clone();
             }
-            let lits: Vec<(&LinearConstraint, bool)> = key
-                .iter()
-                .filter_map(|&(a, v)| match &aut.atoms[a as usize].sem {
-                    AtomSem::Linear(c) => Some((c, v)),
-                    AtomSem::Opaque(_) => None,
-                })
-                .collect();
+            let lits = aut.linear_of(key);
             let d = decide_exact(dim, &lits, tol);
             let core = d
                 .core

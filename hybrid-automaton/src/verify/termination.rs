@@ -1568,13 +1568,7 @@ fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -> Option<Ch
         for linear in &m.stay_linear[k] {
             // The linear literals of the stay polyhedron; an opaque one
             // is left out, which only adds states.
-            let lits: Vec<(&LinearConstraint, bool)> = linear
-                .iter()
-                .filter_map(|&(a, v)| match &aut.atoms[a as usize].sem {
-                    crate::automaton::AtomSem::Linear(lc) => Some((lc, v)),
-                    _ => None,
-                })
-                .collect();
+            let lits = aut.linear_of(linear);
             let mut rows: Vec<Lit> = lits.iter().map(|&(lc, v)| (pad(lc, 2 * dim), v)).collect();
             rows.extend(flow_rows.iter().cloned());
             rows.push(too_slow.clone());
