@@ -244,8 +244,9 @@ pub fn run_scenario_monitored(
 /// `sensitivity`: the scenario run once as written and once per value of
 /// each setting in `vary` (`controller.probe_rad` with `0.001`, `0.02`),
 /// every other setting as the scenario has it; one row per run with how it
-/// ended, the targets reached, its control periods and its bends, as a
-/// Markdown table.
+/// ended (a terminal mode, or the budget that stopped it and where, as the
+/// campaign counts ends), the targets reached, its control periods and its
+/// bends, as a Markdown table.
 ///
 /// # Errors
 ///
@@ -280,8 +281,13 @@ pub fn sensitivity(
     );
     out.push_str("|---|---|---|---|---|---|\n");
     for (key, value, s) in &runs {
-        let r = run_scenario_monitored(s, controller, false)?;
-        let m = &r.summary;
+        let mut cfg = s.run_config()?;
+        if let Some(mode) = controller {
+            cfg.params.mode = mode;
+        }
+        let run = controller::run(&cfg)?;
+        let end = crate::campaign::RunEnd::of(run.final_mode, &run.termination);
+        let m = &run.report.summary;
         // Each bend as `target cause`, repeats of one counted: `1 Q2, 1 Q1 x2`.
         let mut groups: Vec<(usize, String, usize)> = Vec::new();
         for b in &m.bends {
@@ -307,10 +313,130 @@ pub fn sensitivity(
             format!("{}: {}", m.bends.len(), list.join(", "))
         };
         out.push_str(&format!(
-            "| {key} | {value} | {} | {} of {} | {} | {bends} |\n",
-            m.final_mode, m.targets_reached, m.targets_total, m.control_periods
+            "| {key} | {value} | {end} | {} of {} | {} | {bends} |\n",
+            m.targets_reached, m.targets_total, m.control_periods
         ));
     }
+    Ok(Outcome::ok(out))
+}
+
+/// `bends`: the scenario run by each of `controllers`, one Markdown row per
+/// source with how the run ended, its control periods and every bend
+/// (target, cause, link 1's length before and after), the first row what
+/// the scenario's `[reported]` section says the publication saw; then, per
+/// controller, which of the reported bend targets it bends at.
+///
+/// # Errors
+///
+/// The scenario does not load or has no `[reported]` section
+/// ([`AppError::BadInput`], exit 2), before any run is printed.
+pub fn bends(scenario: &Path, controllers: &[ControllerMode]) -> Result<Outcome, AppError> {
+    use crate::scenario::LengthChange;
+    let s = Scenario::load(scenario)?;
+    let Some(reported) = s.reported.clone() else {
+        return Err(AppError::BadInput(format!(
+            "{}: reported: the scenario has no `[reported]` section to compare with",
+            scenario.display()
+        )));
+    };
+    let cfg = s.run_config()?;
+    let mut out = format!(
+        "bends of `{}`: {} against each controller (L1 in mm; a change under {} mm counts as none)\n\n",
+        s.name,
+        reported.source,
+        LengthChange::SAME_MM
+    );
+    out.push_str(
+        "| source | end | targets reached | control periods | bends: target (cause, L1) |\n",
+    );
+    out.push_str("|---|---|---|---|---|\n");
+    let listed: Vec<String> = reported
+        .bends
+        .iter()
+        .map(|b| format!("{} ({:?}, {})", b.target, b.cause, b.l1.word()))
+        .collect();
+    out.push_str(&format!(
+        "| {} | {} | not given | not given | {}: {} |\n",
+        reported.source,
+        reported
+            .end
+            .map_or_else(|| "not given".to_string(), |q| q.to_string()),
+        reported.bends.len(),
+        listed.join(", ")
+    ));
+    let wanted: Vec<usize> = {
+        let mut t: Vec<usize> = reported.bends.iter().map(|b| b.target).collect();
+        t.dedup();
+        t
+    };
+    let mut hits = Vec::new();
+    for &mode in controllers {
+        let mut c = cfg.clone();
+        c.params.mode = mode;
+        let run = controller::run(&c)?;
+        let end = crate::campaign::RunEnd::of(run.final_mode, &run.termination);
+        let m = &run.report.summary;
+        // Consecutive bends alike (target, cause, length change) counted once with `xN`.
+        let mut groups: Vec<(usize, String, usize)> = Vec::new();
+        for b in &m.bends {
+            let change = LengthChange::of(b.l1_before_mm, b.l1_after_mm);
+            let text = match change {
+                LengthChange::Same => format!("{:?}, {:.1} same", b.cause, b.l1_before_mm),
+                _ => format!(
+                    "{:?}, {:.1} -> {:.1} {}",
+                    b.cause,
+                    b.l1_before_mm,
+                    b.l1_after_mm,
+                    change.word()
+                ),
+            };
+            match groups.last_mut() {
+                Some((t, x, n)) if *t == b.target && *x == text => *n += 1,
+                _ => groups.push((b.target, text, 1)),
+            }
+        }
+        let list: Vec<String> = groups
+            .iter()
+            .map(|(t, x, n)| {
+                if *n > 1 {
+                    format!("{t} ({x}) x{n}")
+                } else {
+                    format!("{t} ({x})")
+                }
+            })
+            .collect();
+        out.push_str(&format!(
+            "| {mode} | {end} | {} of {} | {} | {}: {} |\n",
+            m.targets_reached,
+            m.targets_total,
+            m.control_periods,
+            m.bends.len(),
+            if list.is_empty() {
+                "none".to_string()
+            } else {
+                list.join(", ")
+            }
+        ));
+        let at: Vec<String> = wanted
+            .iter()
+            .filter(|&&t| m.bends.iter().any(|b| b.target == t))
+            .map(|t| t.to_string())
+            .collect();
+        hits.push(format!(
+            "{mode}: {}",
+            if at.is_empty() {
+                "none".to_string()
+            } else {
+                at.join(", ")
+            }
+        ));
+    }
+    let wanted_text: Vec<String> = wanted.iter().map(|t| t.to_string()).collect();
+    out.push_str(&format!(
+        "\nbends at the reported bend targets ({}): {}\n",
+        wanted_text.join(", "),
+        hits.join("; ")
+    ));
     Ok(Outcome::ok(out))
 }
 
@@ -363,23 +489,16 @@ fn automaton(
                 .map_err(ControllerError::from)?
         }
     };
-    if as_printed {
-        let (printed, removed) = spec.as_printed();
-        return Ok(controller::build_automaton_without(
-            &printed,
-            &removed,
-            &ControllerParams {
-                mode: crate::controller::ControllerMode::Paper,
-                ..ControllerParams::default()
-            },
-            20,
-        )?);
-    }
-    Ok(controller::build_automaton(
-        &spec,
-        &ControllerParams::default(),
-        20,
-    )?)
+    let mode = if as_printed {
+        crate::controller::ControllerMode::Paper
+    } else {
+        crate::controller::ControllerMode::Default
+    };
+    let params = ControllerParams {
+        mode,
+        ..ControllerParams::default()
+    };
+    Ok(controller::build_automaton(&spec, &params, 20)?)
 }
 
 /// States drawn per symbolic witness by `verify`'s concrete search.
@@ -647,7 +766,7 @@ pub const MAX_REPLAYS: usize = 100;
 pub fn parse_controller(s: &str) -> Result<ControllerMode, String> {
     ControllerMode::from_name(s.trim()).ok_or_else(|| {
         format!(
-            "`{}` is not a controller: write paper, default or oracle",
+            "`{}` is not a controller: write paper, paper-bounded, default or oracle",
             s.trim()
         )
     })

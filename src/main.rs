@@ -55,7 +55,7 @@ enum Command {
         /// Print summary.json instead of the human summary.
         #[arg(long)]
         json: bool,
-        /// Run this controller (paper, default or oracle) instead of the
+        /// Run this controller (paper, paper-bounded, default or oracle) instead of the
         /// scenario's `[controller] mode`.
         #[arg(long, value_name = "C", value_parser = app::parse_controller)]
         controller: Option<ControllerMode>,
@@ -101,8 +101,9 @@ enum Command {
         json: bool,
         /// Whose automaton: `paper` verifies the paper's automaton as
         /// printed (the spec without the atoms and resets it marks as ours,
-        /// `as_printed` and `addition`); `default` or `oracle` (the default)
-        /// the shipped one, which both run.
+        /// `as_printed` and `addition`); `paper-bounded`, `default` or
+        /// `oracle` (the default) the shipped one, with the bend and
+        /// re-estimation bounds, which all three run.
         #[arg(long, value_name = "C", value_parser = app::parse_controller)]
         controller: Option<ControllerMode>,
         /// Verify the automaton of another spec file (same atoms, flows and
@@ -131,7 +132,7 @@ enum Command {
     Sensitivity {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// The controller (paper, default or oracle) instead of the
+        /// The controller (paper, paper-bounded, default or oracle) instead of the
         /// scenario's `[controller] mode`.
         #[arg(long, value_name = "C", value_parser = app::parse_controller)]
         controller: Option<ControllerMode>,
@@ -139,6 +140,18 @@ enum Command {
         /// (`controller.probe_rad=0.001;0.02`); repeatable.
         #[arg(long, value_name = "KEY=V1;V2", value_parser = app::parse_vary, required = true)]
         vary: Vec<(String, Vec<String>)>,
+    },
+    /// Where each controller bends on a scenario, against what its
+    /// `[reported]` section says a publication saw (Type 2: the paper's
+    /// section IV-B): one Markdown row per source with the end, the control
+    /// periods and every bend (target, cause, link 1's length before and
+    /// after). Writes no files.
+    Bends {
+        /// The scenario file (TOML), with a `[reported]` section.
+        scenario: PathBuf,
+        /// The controllers to run, e.g. paper,paper-bounded,default.
+        #[arg(long, value_name = "C1,C2", value_delimiter = ',', value_parser = app::parse_controller, default_value = "paper,paper-bounded,default")]
+        compare: Vec<ControllerMode>,
     },
     /// Re-check every certificate file (`*.json`) in DIR with the float-free
     /// checker.
@@ -161,12 +174,14 @@ enum Command {
     /// that ended other than as its kind predicts with the command that
     /// replays it.
     ///
-    /// Controllers: paper (the paper as printed), default (ours), oracle (a
-    /// model-based reference: the true Jacobian from the arm's kinematics,
-    /// no probe move, the same step cap and bending operation). With
-    /// --compare, each controller is compared with those ranked before it
-    /// (oracle, then paper), e.g. default/oracle, on the paths where both
-    /// ended as predicted.
+    /// Controllers: paper (the paper as printed, whose automaton does not
+    /// terminate: a looping run ends by the jump budget), paper-bounded (the
+    /// paper's law with our bend and re-estimation bounds), default (ours),
+    /// oracle (a model-based reference: the true Jacobian from the arm's
+    /// kinematics, no probe move, the same step cap and bending operation).
+    /// With --compare, each controller is compared with those ranked before
+    /// it (oracle, paper, paper-bounded), e.g. default/oracle, on the paths
+    /// where both ended as predicted.
     ///
     /// The path bound depends on the paths alone, the same for every
     /// controller: the fewest periods a tool that moves at most the step cap
@@ -213,8 +228,8 @@ enum Command {
         #[arg(long, value_enum, default_value_t = ExportFormat::Dot)]
         format: ExportFormat,
         /// Whose automaton: `paper` exports the paper's automaton as
-        /// printed (see `verify --controller`); `default` or `oracle` (the
-        /// default) the shipped one.
+        /// printed (see `verify --controller`); `paper-bounded`, `default`
+        /// or `oracle` (the default) the shipped one.
         #[arg(long, value_name = "C", value_parser = app::parse_controller)]
         controller: Option<ControllerMode>,
     },
@@ -430,7 +445,7 @@ struct CampaignFlags {
     /// The kind of the replayed path (inside, needs_bend, beyond).
     #[arg(long, value_name = "KIND", value_parser = app::parse_kind, requires = "replay")]
     kind: Option<PathKind>,
-    /// The controller of the replay (paper, default or oracle).
+    /// The controller of the replay (paper, paper-bounded, default or oracle).
     #[arg(long, value_name = "C", value_parser = app::parse_controller, default_value = "default", requires = "replay")]
     controller: ControllerMode,
     /// With --replay: write the run's files and a scenario.toml that `run`
@@ -472,6 +487,7 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             controller,
             vary,
         } => app::sensitivity(&scenario, controller, &vary),
+        Command::Bends { scenario, compare } => app::bends(&scenario, &compare),
         Command::Verify {
             model: Some(spec),
             set,

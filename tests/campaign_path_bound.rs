@@ -70,7 +70,10 @@ fn no_run_of_two_seeded_campaigns_beats_what_the_path_bound_proves_for_it() {
     let (mut proved, mut periods) = (0u64, 0u64);
     for seed in [5, 11] {
         let results = runs_of(seed);
-        assert_eq!(results.len() as u64, 3 * PATHS);
+        assert_eq!(
+            results.len() as u64,
+            ControllerMode::ALL.len() as u64 * PATHS
+        );
         for r in &results {
             runs += 1;
             periods += r.control_periods;
@@ -122,11 +125,14 @@ fn no_run_of_two_seeded_campaigns_beats_what_the_path_bound_proves_for_it() {
     }
     // Not vacuous: some runs are covered whole (oracle runs, which never
     // probe, on paths without a bend and no period over the cap), and what
-    // is proved for the runs is a good part of what they used.
+    // is proved for the runs is a good part of what they used (a sixth: two
+    // of the four controllers run the paper's law, whose periods exceed the
+    // cap on most runs and which takes about 3x the periods of the path
+    // bound).
     assert!(covered >= 10, "{covered} covered runs");
     assert!(within_cap >= covered);
     assert!(
-        proved * 5 >= periods,
+        proved * 6 >= periods,
         "proved {proved} of {periods} periods over {runs} runs"
     );
 }

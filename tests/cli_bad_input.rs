@@ -220,12 +220,12 @@ fn other_arm_and_controller_contradictions() {
     );
     rejects(
         &format!("{ONE_TARGET}[controller]\nmode = \"best\"\n"),
-        "bad.toml:4: controller.mode: unknown variant `best`, expected one of `paper`, `default`, `oracle`",
+        "bad.toml:4: controller.mode: unknown variant `best`, expected one of `paper`, `paper-bounded`, `default`, `oracle`",
     );
     // A newline in the value is escaped: the error stays on one line.
     rejects(
         &format!("{ONE_TARGET}[controller]\nmode = \"a\\nb\"\n"),
-        "bad.toml:4: controller.mode: unknown variant `a\\nb`, expected one of `paper`, `default`, `oracle`",
+        "bad.toml:4: controller.mode: unknown variant `a\\nb`, expected one of `paper`, `paper-bounded`, `default`, `oracle`",
     );
     rejects(
         &format!("{ONE_TARGET}[controller]\nphi_max_rad = 2.0\n"),

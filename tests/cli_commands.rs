@@ -372,11 +372,21 @@ fn verify_controller_paper_refutes_the_papers_automaton_as_printed() {
         "{}",
         r.stdout
     );
+    // With the two termination bounds (the paper's law in the shipped
+    // automaton) every run is proved to end.
     for default in [
+        hybrid_robot(&["verify", "--controller", "paper-bounded"]),
         hybrid_robot(&["verify", "--controller", "default"]),
         hybrid_robot(&["verify"]),
     ] {
         assert_eq!(default.code, Some(0), "{}", default.stdout);
+        assert!(
+            default
+                .stdout
+                .contains("termination [pass]: every run ends in q5, q6"),
+            "{}",
+            default.stdout
+        );
     }
     let printed = hybrid_robot(&["export", "--controller", "paper", "--format", "json"]);
     assert_eq!(printed.code, Some(0), "{}", printed.stderr);
@@ -415,20 +425,21 @@ fn run_set_and_sensitivity_change_one_setting_and_refuse_unknown_keys() {
         "run",
         scenario,
         "--controller",
-        "paper",
+        "paper-bounded",
         "--set",
         "controller.probe_rad=0.001",
         "--out",
         out.to_str().unwrap(),
     ]);
-    // The smaller probe leaves the paper's run in q2 (exit 4).
+    // The smaller probe spends the bounded paper's bends at target 16 and
+    // leaves its run in q2 until the dwell budget (exit 4).
     assert_eq!(small.code, Some(4), "{}{}", small.stdout, small.stderr);
     assert!(small.stdout.contains("final mode  q2"), "{}", small.stdout);
     let table = hybrid_robot(&[
         "sensitivity",
         scenario,
         "--controller",
-        "paper",
+        "paper-bounded",
         "--vary",
         "controller.probe_rad=0.001;0.005",
     ]);
@@ -439,13 +450,44 @@ fn run_set_and_sensitivity_change_one_setting_and_refuse_unknown_keys() {
         .filter(|l| l.starts_with("| "))
         .collect();
     assert_eq!(rows.len(), 4, "{}", table.stdout);
+    let tail = |r: &str| r.splitn(4, '|').nth(3).unwrap_or_default().to_string();
     assert!(
-        rows[2].starts_with("| controller.probe_rad | 0.001 | q2 |"),
+        rows[2].starts_with("| controller.probe_rad | 0.001 | dwell_budget_in_q2 |"),
         "{}",
         rows[2]
     );
+    // The paper as printed has no bend bound: without the tool offset it
+    // bends at target 8 until the executor's jump budget ends the run; a
+    // bare word is a string setting (eq. 19 read in millimetres).
+    let printed = hybrid_robot(&[
+        "sensitivity",
+        scenario,
+        "--controller",
+        "paper",
+        "--vary",
+        "arm.tool_offset_mm=[0,0,0]",
+        "--vary",
+        "controller.epsilon_max_unit=mm",
+    ]);
+    assert_eq!(printed.code, Some(0), "{}", printed.stderr);
+    let prows: Vec<&str> = printed
+        .stdout
+        .lines()
+        .filter(|l| l.starts_with("| "))
+        .collect();
+    assert_eq!(prows.len(), 4, "{}", printed.stdout);
+    assert!(
+        prows[2].starts_with("| arm.tool_offset_mm | [0,0,0] | jump_budget_in_q1 |"),
+        "{}",
+        prows[2]
+    );
+    assert!(
+        prows[3].starts_with("| controller.epsilon_max_unit | mm | q5 |")
+            && tail(prows[3]) != tail(prows[1]),
+        "{}",
+        printed.stdout
+    );
     // 0.005 is the default: the same run as the scenario as written.
-    let tail = |r: &str| r.splitn(4, '|').nth(3).unwrap_or_default().to_string();
     assert_eq!(tail(rows[1]), tail(rows[3]), "{}", table.stdout);
     for bad in [
         "controller.nope=1",
@@ -458,4 +500,63 @@ fn run_set_and_sensitivity_change_one_setting_and_refuse_unknown_keys() {
         let key = bad.split('=').next().unwrap();
         assert!(r.stderr.contains(key), "{bad}: {}", r.stderr);
     }
+}
+
+/// `bends` puts each controller's bends beside what the scenario's
+/// `[reported]` section says the paper saw, and refuses a scenario without
+/// one, or with a reported bend at a target the path does not have (exit 2).
+#[test]
+fn bends_compares_each_controllers_bends_with_the_reported_ones() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/spec/scenarios/type2-long-line.toml"
+    );
+    let r = hybrid_robot(&["bends", scenario, "--compare", "paper,default"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let rows: Vec<&str> = r.stdout.lines().filter(|l| l.starts_with("| ")).collect();
+    assert_eq!(rows.len(), 4, "{}", r.stdout);
+    assert!(
+        rows[1]
+            .ends_with("| 4: 1 (Q1, shorter), 6 (Q2, longer), 9 (Q2, longer), 18 (Q1, longer) |"),
+        "{}",
+        rows[1]
+    );
+    assert!(
+        rows[2].starts_with("| paper | q5 | 20 of 20 |"),
+        "{}",
+        rows[2]
+    );
+    assert!(
+        rows[3].starts_with("| default | q5 | 20 of 20 |"),
+        "{}",
+        rows[3]
+    );
+    // The first bend of the default shortens L1 (its shell test).
+    assert!(rows[3].contains("1 (Q1, 500.0 -> "), "{}", rows[3]);
+    assert!(
+        r.stdout
+            .contains("bends at the reported bend targets (1, 6, 9, 18): paper: 1; default: 1"),
+        "{}",
+        r.stdout
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let plain = tmp.path().join("plain.toml");
+    std::fs::write(&plain, "[path]\ntargets = [[-540.0, 200.0, 400.0]]\n").unwrap();
+    let refused = hybrid_robot(&["bends", plain.to_str().unwrap()]);
+    assert_eq!(refused.code, Some(2), "{}", refused.stdout);
+    assert!(refused.stderr.contains("reported"), "{}", refused.stderr);
+    let wrong = tmp.path().join("wrong.toml");
+    std::fs::write(
+        &wrong,
+        "[path]\ntargets = [[-540.0, 200.0, 400.0]]\n\n[reported]\nsource = \"x\"\nbends = [{ target = 2, cause = \"Q1\", l1 = \"longer\" }]\n",
+    )
+    .unwrap();
+    let refused = hybrid_robot(&["bends", wrong.to_str().unwrap()]);
+    assert_eq!(refused.code, Some(2), "{}", refused.stdout);
+    assert!(
+        refused.stderr.contains("reported.bends[0].target"),
+        "{}",
+        refused.stderr
+    );
+    assert!(refused.stdout.is_empty(), "{}", refused.stdout);
 }

@@ -221,21 +221,22 @@ fn the_papers_semantics_use_none_of_our_additions() {
 }
 
 #[test]
-fn with_the_papers_semantics_a_target_whose_bends_are_spent_is_approached_by_dsm_alone() {
+fn with_the_bend_bound_a_target_whose_bends_are_spent_is_approached_by_dsm_alone_and_as_printed_it_bends_until_the_jump_budget()
+ {
     // A needs-bend path of the seed-0 campaign on which eq. 6 keeps holding
-    // after the bends at target 16: the paper's semantics have no way into
-    // q6 but eq. 2, so once the target's three bends are spent (bends_left
+    // after the bends at target 16: the paper's law has no way into q6 but
+    // eq. 2, so with the bend bound, once the target's three bends are spent (bends_left
     // = 0, eqs. 8 and 9 ask for one left) DSM goes on, and here it reaches
     // the target and the rest of the path.
     let settings = CampaignSettings {
-        controllers: vec![ControllerMode::Paper],
+        controllers: vec![ControllerMode::PaperBounded],
         ..CampaignSettings::default()
     };
     let r = campaign::replay(
         &settings,
         PathKind::NeedsBend,
         10506952677850197696,
-        ControllerMode::Paper,
+        ControllerMode::PaperBounded,
     )
     .unwrap();
     let s = &r.outcome.report.summary;
@@ -256,6 +257,25 @@ fn with_the_papers_semantics_a_target_whose_bends_are_spent_is_approached_by_dsm
     for t in 1..=20 {
         assert!(s.bends.iter().filter(|b| b.target == t).count() <= 3);
     }
+    // The paper as printed, which has no bend bound, bends at target 16
+    // again and again (each bend leaves L1 as it is and eq. 6 holding) until
+    // the executor's jump budget stops it, short of the path's end.
+    let printed = campaign::replay(
+        &settings,
+        PathKind::NeedsBend,
+        10506952677850197696,
+        ControllerMode::Paper,
+    )
+    .unwrap();
+    let p = &printed.outcome.report.summary;
+    assert!(
+        matches!(printed.result.end, RunEnd::JumpBudget(_)),
+        "{:?}",
+        printed.result.end
+    );
+    assert!(p.targets_reached < 20, "{}", p.targets_reached);
+    let printed_at_16 = p.bends.iter().filter(|b| b.target == 16).count();
+    assert!(printed_at_16 > 1000, "{printed_at_16} bends at target 16");
     // The default tracks the same path.
     let d = campaign::replay(
         &settings,

@@ -155,8 +155,8 @@ fn every_hole_of_the_paper_is_decided_with_a_reason() {
         "REACHED and JACOBIAN_BAD",
         "zero Jacobian column",
         "probe size",
-        "a bound on bends",
-        "a bound on re-estimations",
+        "bend bound:",
+        "estimation bound:",
         "a bound on DSM periods",
         "eq. 8's Q2 branch",
         "one-sided angle limits",
@@ -205,6 +205,8 @@ fn every_decision_names_its_modes_and_the_paper_uses_no_addition() {
         .filter_map(|d| d.hole.split_once(':').map(|(name, _)| name))
         .collect();
     let expected: BTreeSet<&str> = [
+        "bend bound",
+        "estimation bound",
         "bend cap",
         "bend margin",
         "eq. 11 fraction",

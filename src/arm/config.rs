@@ -16,9 +16,10 @@ pub const DEFAULT_ARM_TOML: &str = include_str!("../../spec/arm.toml");
 pub struct LinkConfig {
     /// Number of spheres `N` (eq. 1).
     pub spheres: usize,
-    /// The initial sphere angles, proximal first. Shorthand: an empty list
-    /// (or the key left out) means a straight link; otherwise it must hold
-    /// exactly `spheres` entries.
+    /// The initial sphere angles, proximal first. Shorthands: an empty list
+    /// (or the key left out) means a straight link, and a list of one entry
+    /// gives every sphere that entry's angles (a uniform bend); otherwise it
+    /// must hold exactly `spheres` entries.
     #[serde(default)]
     pub initial: Vec<SphereAngles>,
     /// Per-sphere angle limits.
@@ -30,6 +31,8 @@ impl LinkConfig {
     pub fn initial_angles(&self) -> Vec<SphereAngles> {
         if self.initial.is_empty() {
             vec![SphereAngles::default(); self.spheres]
+        } else if self.initial.len() == 1 {
+            vec![self.initial[0]; self.spheres]
         } else {
             self.initial.clone()
         }
@@ -252,7 +255,13 @@ fn validate_link(id: LinkId, link: &LinkConfig) -> Result<(), ArmError> {
     non_negative(&format!("{id}.limits.beta_max"), l.beta_max)?;
     non_negative(&format!("{id}.limits.gamma_max"), l.gamma_max)?;
     if !link.initial.is_empty() {
-        validate_shape(id, link.spheres, &link.limits, &link.initial, "initial")?;
+        validate_shape(
+            id,
+            link.spheres,
+            &link.limits,
+            &link.initial_angles(),
+            "initial",
+        )?;
     }
     Ok(())
 }
@@ -438,5 +447,15 @@ mod tests {
     fn straight_shorthand_expands_to_the_sphere_count() {
         let c = ArmConfig::default();
         assert_eq!(c.link2.initial_angles().len(), 5);
+        // One entry bends every sphere alike; an out-of-limit one is refused.
+        let mut u = c.clone();
+        u.link2.initial = vec![SphereAngles::new(0.0, 0.3, 0.0)];
+        assert_eq!(
+            u.link2.initial_angles(),
+            vec![SphereAngles::new(0.0, 0.3, 0.0); 5]
+        );
+        assert!(u.validate().is_ok());
+        u.link2.initial = vec![SphereAngles::new(0.0, 1.0, 0.0)];
+        assert!(u.validate().is_err());
     }
 }

@@ -106,12 +106,14 @@ pub struct PairComparison {
 }
 
 /// The order of the denominators: every controller is compared with the
-/// oracle, and the default with the paper.
+/// oracle, the paper with its bounds with the paper as printed, and the
+/// default with both.
 fn rank(m: ControllerMode) -> u8 {
     match m {
         ControllerMode::Oracle => 0,
         ControllerMode::Paper => 1,
-        ControllerMode::Default => 2,
+        ControllerMode::PaperBounded => 2,
+        ControllerMode::Default => 3,
     }
 }
 

@@ -17,7 +17,7 @@ pub mod sampling;
 pub mod spec;
 pub mod state;
 
-pub use params::{ControllerMode, ControllerParams};
+pub use params::{ControllerMode, ControllerParams, EpsilonUnit};
 pub use report::{
     BendCause, BendRecord, JumpRecord, PeriodRecord, RunReport, Summary, TraceRecord,
 };
@@ -111,14 +111,23 @@ pub enum ControllerError {
 /// controller's state.
 pub type KfAutomaton = HybridAutomaton<KfMode, KfState>;
 
-/// Builds the kinematic-free automaton from a specification, for paths of
-/// `targets` targets (the size of the re-estimation budget).
+/// Builds the kinematic-free automaton of `params.mode` from a
+/// specification, for paths of `targets` targets (the size of the
+/// re-estimation budget): the spec as written for every controller with the
+/// termination bounds ([`ControllerMode::termination_bounds`]), and the
+/// paper's automaton as printed ([`ModelSpec::as_printed`]: no counter, no
+/// atom or reset the spec marks as ours) for [`ControllerMode::Paper`].
 pub fn build_automaton(
     spec: &ModelSpec,
     params: &ControllerParams,
     targets: usize,
 ) -> Result<KfAutomaton, ControllerError> {
-    Ok(spec.build(&spec::registry(params, targets), KfMode::from_id)?)
+    if params.mode.termination_bounds() {
+        Ok(spec.build(&spec::registry(params, targets), KfMode::from_id)?)
+    } else {
+        let (printed, removed) = spec.as_printed();
+        build_automaton_without(&printed, &removed, params, targets)
+    }
 }
 
 /// [`build_automaton`] for a spec from which `removed` was taken
@@ -269,7 +278,11 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
         bends: c.bends.clone(),
         sags: c.sags,
         lower_bound_control_periods: c.lower_bound_control_periods,
-        lower_bound_probe_moves: c.lower_bound_probe_moves(cfg.params.mode),
+        lower_bound_probe_moves: c.lower_bound_probe_moves(
+            cfg.params.mode,
+            matches!(run.final_mode, KfMode::Q1 | KfMode::Q3)
+                && !matches!(run.termination, Termination::Terminal(_)),
+        ),
         max_period_motion_mm: c.max_period_motion_mm,
         outside_motion_mm: c.outside_motion_mm,
         edges,

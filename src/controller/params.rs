@@ -13,11 +13,23 @@ use std::f64::consts::PI;
 )]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerMode {
-    /// Eqs. 3-23 as printed, the holes the paper leaves decided as in the
-    /// spec, none of our additions (no bend margin, no bend cap leading to
-    /// q6, no cap on eq. 14's null-space term): where the method needs a
-    /// bound to terminate, a budget stops the run.
+    /// The paper as printed: eqs. 3-23 and the automaton of Fig. 3 with
+    /// its guards as printed (no bend or re-estimation counter), the holes
+    /// the paper leaves decided as in the spec, none of our additions (no
+    /// bend margin, no bend cap leading to q6, no cap on eq. 14's
+    /// null-space term). The printed automaton does not terminate (`verify
+    /// --controller paper`): a run that keeps bending or re-estimating ends
+    /// by the executor's jump budget, and one that stalls in DSM by q2's
+    /// dwell budget.
     Paper,
+    /// The paper's law (as [`ControllerMode::Paper`]) in the automaton with
+    /// the two termination bounds of ours, the smallest change that makes
+    /// the printed automaton terminate: at most `max_bends_per_target`
+    /// bends per target (`BEND_LEFT` in eqs. 8 and 9) and
+    /// `max_estimations_per_target` x the targets re-estimations per run
+    /// (`ESTIMATION_LEFT` in eq. 19).
+    #[serde(rename = "paper-bounded")]
+    PaperBounded,
     /// Our improved kinematic-free controller: Broyden updates of J-hat, a
     /// step aimed at the target, a damped pseudo-inverse, and an
     /// unreachability test (Q1) that also asks that progress has stalled or
@@ -34,30 +46,70 @@ pub enum ControllerMode {
 
 impl ControllerMode {
     /// Every controller, in the order of `--compare`'s help.
-    pub const ALL: [ControllerMode; 3] = [
+    pub const ALL: [ControllerMode; 4] = [
         ControllerMode::Paper,
+        ControllerMode::PaperBounded,
         ControllerMode::Default,
         ControllerMode::Oracle,
     ];
 
-    /// `paper`, `default` or `oracle`.
+    /// `paper`, `paper-bounded`, `default` or `oracle`.
     pub fn name(self) -> &'static str {
         match self {
             ControllerMode::Paper => "paper",
+            ControllerMode::PaperBounded => "paper-bounded",
             ControllerMode::Default => "default",
             ControllerMode::Oracle => "oracle",
         }
     }
 
-    /// The controller of a name (`paper`, `default`, `oracle`).
+    /// The controller of a name (`paper`, `paper-bounded`, `default`, `oracle`).
     pub fn from_name(name: &str) -> Option<ControllerMode> {
         ControllerMode::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Whether this controller runs the paper's law (eqs. 3-23 as printed,
+    /// none of our additions to the continuous part): `paper` and
+    /// `paper-bounded`, which differ only in the automaton's guards.
+    pub fn papers_law(self) -> bool {
+        matches!(self, ControllerMode::Paper | ControllerMode::PaperBounded)
+    }
+
+    /// Whether the automaton has the bend and re-estimation counters
+    /// (`BEND_LEFT`, `ESTIMATION_LEFT`): every controller but the paper as
+    /// printed.
+    pub fn termination_bounds(self) -> bool {
+        self != ControllerMode::Paper
     }
 }
 
 impl std::fmt::Display for ControllerMode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// How eq. 19 reads its threshold `epsilon_max`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EpsilonUnit {
+    /// `epsilon > a epsilon_max`: mm of deviation per mm of step, the
+    /// comparison as printed (Theorem 2's premise `epsilon_max < 1` is a
+    /// ratio).
+    #[default]
+    Ratio,
+    /// `epsilon > epsilon_max`: the printed unit, millimetres, whatever the
+    /// step.
+    Mm,
+}
+
+impl EpsilonUnit {
+    /// The largest tolerated deviation of a period whose step is `a` mm.
+    pub fn threshold_mm(self, epsilon_max: f64, a: f64) -> f64 {
+        match self {
+            EpsilonUnit::Ratio => a * epsilon_max,
+            EpsilonUnit::Mm => epsilon_max,
+        }
     }
 }
 
@@ -69,8 +121,13 @@ pub struct ControllerParams {
     pub mode: ControllerMode,
     /// Radius of the ball around a target that counts as reached, mm (eq. 18; 3.0 in Type 2, 1.5 in Type 1).
     pub r_th_mm: f64,
-    /// Tolerable inaccuracy of J-hat, mm per mm of step (eq. 19).
+    /// Tolerable inaccuracy of J-hat (eq. 19): mm per mm of step, or mm,
+    /// as `epsilon_max_unit` reads it.
     pub epsilon_max: f64,
+    /// How eq. 19 reads `epsilon_max` (printed "1.5 mm" in a comparison
+    /// `epsilon > a epsilon_max` whose right side is then mm^2): as a ratio
+    /// (the default), or as millimetres (`epsilon > epsilon_max`).
+    pub epsilon_max_unit: EpsilonUnit,
     /// Largest tolerated angle between a Jacobian column and the error (eq. 6), rad.
     pub phi_max_rad: f64,
     /// Weights of the joint-centring task (eq. 15).
@@ -132,6 +189,7 @@ impl Default for ControllerParams {
             mode: ControllerMode::Default,
             r_th_mm: 3.0,
             epsilon_max: 1.5,
+            epsilon_max_unit: EpsilonUnit::Ratio,
             phi_max_rad: 5.0 * PI / 12.0,
             weights: [1.0, 1.0, 2.0, 1.0],
             lambda: 2.0,
@@ -161,7 +219,7 @@ impl ControllerParams {
     /// step of eq. 13 under the paper's semantics, `max_step_mm` otherwise.
     pub fn step_cap_mm(&self) -> f64 {
         match self.mode {
-            ControllerMode::Paper => self
+            ControllerMode::Paper | ControllerMode::PaperBounded => self
                 .step_far_mm
                 .max(self.step_mid_mm)
                 .max(self.step_near_mm),
@@ -172,7 +230,7 @@ impl ControllerParams {
     /// The margin of eq. 23's cap that this mode uses, mm (0 for the paper).
     pub fn effective_bend_margin_mm(&self) -> f64 {
         match self.mode {
-            ControllerMode::Paper => 0.0,
+            ControllerMode::Paper | ControllerMode::PaperBounded => 0.0,
             ControllerMode::Default | ControllerMode::Oracle => self.bend_margin_mm,
         }
     }

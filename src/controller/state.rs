@@ -71,21 +71,26 @@ pub struct Counters {
 
 impl Counters {
     /// A lower bound on this run's probe moves, a theorem for the
-    /// kinematic-free semantics: `n (1 + bends)`, and 0 for the oracle,
-    /// which never probes.
+    /// kinematic-free semantics: `n (1 + bends)`, less `n` when a budget
+    /// stopped the run in q1 or q3 (`cut_in_q1_or_q3`), and 0 for the
+    /// oracle, which never probes.
     ///
     /// Proof: every run starts in q1 (I = {q1} x X) and every bend is
     /// followed by `q3 -> q1` (eq. 12, whose guard is `true`), so q1 is
     /// entered at least `1 + bends` times, and each visit of q1 under the
     /// paper's and the default semantics probes each of the `n` joints once
-    /// ([`KfState::jacobian_estimate`]). A run still in q3 when it stopped
-    /// has made its last bend without the `q3 -> q1` that follows, and
-    /// `bends` counts only bends that ran, so the bound still holds.
-    pub fn lower_bound_probe_moves(&self, mode: ControllerMode) -> u64 {
+    /// ([`KfState::jacobian_estimate`]) before it can be left. A budget can
+    /// cut one of those visits short: a run stopped in q1 may have entered
+    /// it without probing, and one stopped in q3 has made its last bend
+    /// without the `q3 -> q1` that follows; `bends` counts only bends that
+    /// ran, so at most one visit is lost.
+    pub fn lower_bound_probe_moves(&self, mode: ControllerMode, cut_in_q1_or_q3: bool) -> u64 {
         match mode {
             ControllerMode::Oracle => 0,
-            ControllerMode::Paper | ControllerMode::Default => {
-                law::N_JOINTS as u64 * (1 + self.bends.len() as u64)
+            ControllerMode::Paper | ControllerMode::PaperBounded | ControllerMode::Default => {
+                let visits =
+                    (1 + self.bends.len() as u64).saturating_sub(u64::from(cut_in_q1_or_q3));
+                law::N_JOINTS as u64 * visits
             }
         }
     }
@@ -391,7 +396,7 @@ impl KfState {
         let dx = target - x_cur;
         let distance = dx.norm();
         let a = match p.mode {
-            ControllerMode::Paper => {
+            ControllerMode::Paper | ControllerMode::PaperBounded => {
                 law::step_length_paper(distance, p.step_far_mm, p.step_mid_mm, p.step_near_mm)
             }
             ControllerMode::Default | ControllerMode::Oracle => {
@@ -400,8 +405,10 @@ impl KfState {
         };
         let dx_desired = law::desired_displacement(&dx, a);
         let pinv = match p.mode {
-            ControllerMode::Paper => law::pseudo_inverse(&self.jacobian)
-                .or_else(|| self.jacobian.pseudo_inverse(1e-9).ok()),
+            ControllerMode::Paper | ControllerMode::PaperBounded => {
+                law::pseudo_inverse(&self.jacobian)
+                    .or_else(|| self.jacobian.pseudo_inverse(1e-9).ok())
+            }
             ControllerMode::Default | ControllerMode::Oracle => {
                 law::damped_pseudo_inverse(&self.jacobian, p.damping, p.damping_threshold)
             }
@@ -423,7 +430,9 @@ impl KfState {
         );
         let dtheta = match p.mode {
             // Eq. 14 as printed.
-            ControllerMode::Paper => law::control_signal(&self.jacobian, &pinv, &dx_desired, &nu),
+            ControllerMode::Paper | ControllerMode::PaperBounded => {
+                law::control_signal(&self.jacobian, &pinv, &dx_desired, &nu)
+            }
             ControllerMode::Default | ControllerMode::Oracle => {
                 let mut centring =
                     law::control_signal(&self.jacobian, &pinv, &Vector3::zeros(), &nu);
@@ -586,7 +595,7 @@ impl KfState {
         self.bends_left = self.bends_left.saturating_sub(1);
         if self.last_bend_cause == Some(BendCause::Q2) {
             let fraction = match self.params.mode {
-                ControllerMode::Paper => 1.0,
+                ControllerMode::Paper | ControllerMode::PaperBounded => 1.0,
                 ControllerMode::Default | ControllerMode::Oracle => self.params.q2_reset_fraction,
             };
             let mut cmd = self.theta;
@@ -621,7 +630,7 @@ impl KfState {
         let dx = t - self.seen.end_effector;
         let eq6 = law::eq6_holds(&self.jacobian, &dx, self.params.phi_max_rad);
         match self.params.mode {
-            ControllerMode::Paper => eq6,
+            ControllerMode::Paper | ControllerMode::PaperBounded => eq6,
             ControllerMode::Default | ControllerMode::Oracle => {
                 (self.params.shell_test && self.outside_shell()) || (eq6 && self.stalled())
             }
@@ -664,15 +673,20 @@ impl KfState {
 
     /// eq. 19.
     pub fn jacobian_bad(&self) -> bool {
-        self.last
-            .is_some_and(|m| m.epsilon > m.step_length * self.params.epsilon_max)
+        self.last.is_some_and(|m| {
+            m.epsilon
+                > self
+                    .params
+                    .epsilon_max_unit
+                    .threshold_mm(self.params.epsilon_max, m.step_length)
+        })
     }
 
     /// Default and oracle: this target has used its `max_bends_per_target`
     /// bends, or the last bend found no shape (the spec's bend cap); never
     /// under the paper's semantics, whose only way into q6 is eq. 2.
     pub fn no_bend_left(&self) -> bool {
-        self.params.mode != ControllerMode::Paper && (self.bend_failed || self.bends_left == 0)
+        !self.params.mode.papers_law() && (self.bend_failed || self.bends_left == 0)
     }
 
     // ------------------------------------------------------------ declared variables

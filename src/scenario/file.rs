@@ -44,6 +44,71 @@ pub struct BudgetSettings {
     pub max_jumps: Option<u64>,
 }
 
+/// What a publication reports of this scenario's run, for comparing runs
+/// with it (`hybrid-robot bends`): the source, how the run ended and every
+/// bend in order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct Reported {
+    /// Where it is reported (`the paper, section IV-B and Fig. 5`).
+    pub source: String,
+    /// The mode the reported run ended in (`q5`), if the source says.
+    #[serde(default)]
+    pub end: Option<crate::controller::KfMode>,
+    /// The bends, in order.
+    #[serde(default)]
+    pub bends: Vec<ReportedBend>,
+}
+
+/// One reported bend.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a table")]
+pub struct ReportedBend {
+    /// The target being tracked, 1-based.
+    pub target: usize,
+    /// What caused it.
+    pub cause: crate::controller::BendCause,
+    /// How link 1's length changed.
+    pub l1: LengthChange,
+}
+
+/// How a bend changed link 1's length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LengthChange {
+    /// Shortened.
+    Shorter,
+    /// Lengthened.
+    Longer,
+    /// Left as it was (within [`LengthChange::SAME_MM`]).
+    Same,
+}
+
+impl LengthChange {
+    /// Changes of link 1's length below this count as none, mm.
+    pub const SAME_MM: f64 = 0.05;
+
+    /// The change from `before` to `after`, mm.
+    pub fn of(before: f64, after: f64) -> LengthChange {
+        if (after - before).abs() < LengthChange::SAME_MM {
+            LengthChange::Same
+        } else if after < before {
+            LengthChange::Shorter
+        } else {
+            LengthChange::Longer
+        }
+    }
+
+    /// `shorter`, `longer` or `same`.
+    pub fn word(self) -> &'static str {
+        match self {
+            LengthChange::Shorter => "shorter",
+            LengthChange::Longer => "longer",
+            LengthChange::Same => "same",
+        }
+    }
+}
+
 /// How the path was given.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -76,6 +141,8 @@ pub struct Scenario {
     pub payload: Option<PayloadSettings>,
     /// Budgets.
     pub budget: BudgetSettings,
+    /// What a publication reports of this run, if the file says.
+    pub reported: Option<Reported>,
     /// File name and line index, for messages about this scenario.
     pub source: Source,
 }
@@ -90,6 +157,7 @@ struct RawScenario {
     camera: Option<CameraSettings>,
     payload: Option<PayloadSettings>,
     budget: Option<BudgetSettings>,
+    reported: Option<Reported>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -185,6 +253,20 @@ impl Scenario {
                 ));
             }
         }
+        if let Some(r) = &raw.reported {
+            for (k, bend) in r.bends.iter().enumerate() {
+                if bend.target == 0 || bend.target > targets.len() {
+                    return Err(source.invalid(
+                        &format!("reported.bends[{k}].target"),
+                        format!(
+                            "must be a target of the path (1 to {}), got {}",
+                            targets.len(),
+                            bend.target
+                        ),
+                    ));
+                }
+            }
+        }
         let budget = raw.budget.unwrap_or_default();
         for (field, value) in [
             ("budget.max_steps", budget.max_steps),
@@ -203,6 +285,7 @@ impl Scenario {
             camera,
             payload: raw.payload,
             budget,
+            reported: raw.reported,
             source,
         })
     }
@@ -228,10 +311,25 @@ impl Scenario {
     /// A key outside `controller.` and `arm.`, or a value that is no TOML
     /// value, naming the key.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), ScenarioError> {
-        let parsed: toml::Table = toml::from_str(&format!("v = {value}")).map_err(|_| {
+        // A bare word (`mm`, `paper`) is a string, so that a shell needs no
+        // quotes for it; anything else is read as a TOML value.
+        let bare = !value.is_empty()
+            && value
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            && value.starts_with(|c: char| c.is_ascii_alphabetic())
+            && !matches!(value, "true" | "false" | "inf" | "nan");
+        let text = if bare {
+            format!("v = \"{value}\"")
+        } else {
+            format!("v = {value}")
+        };
+        let parsed: toml::Table = toml::from_str(&text).map_err(|_| {
             self.source.invalid(
                 key,
-                format!("`{value}` is not a TOML value (a number, array, true or false)"),
+                format!(
+                    "`{value}` is not a TOML value (a number, array, table, true, false or a bare word)"
+                ),
             )
         })?;
         let Some(value) = parsed.get("v").cloned() else {

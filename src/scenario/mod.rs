@@ -79,7 +79,10 @@ mod source;
 
 pub use convert::arm_error_field;
 pub use error::{Location, ScenarioError};
-pub use file::{BudgetSettings, CameraSettings, PathSpec, PayloadSettings, Scenario};
+pub use file::{
+    BudgetSettings, CameraSettings, LengthChange, PathSpec, PayloadSettings, Reported,
+    ReportedBend, Scenario,
+};
 pub use generator::{ClosedShape, Generator, plane_axes};
 pub use overrides::apply_overrides;
 pub use source::Source;

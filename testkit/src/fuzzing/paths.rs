@@ -220,6 +220,7 @@ pub fn params_from_knobs(
         mode,
         r_th_mm: v[0],
         epsilon_max: v[1],
+        epsilon_max_unit: d.epsilon_max_unit,
         phi_max_rad: v[2],
         weights: [v[3], v[4], v[5], v[6]],
         lambda: v[7],
@@ -320,6 +321,7 @@ fn rust_params(p: &ControllerParams) -> String {
         mode,
         r_th_mm,
         epsilon_max,
+        epsilon_max_unit,
         phi_max_rad,
         weights,
         lambda,
@@ -350,6 +352,7 @@ fn rust_params(p: &ControllerParams) -> String {
     } = bend;
     let mode = match mode {
         ControllerMode::Paper => "ControllerMode::Paper",
+        ControllerMode::PaperBounded => "ControllerMode::PaperBounded",
         ControllerMode::Default => "ControllerMode::Default",
         ControllerMode::Oracle => "ControllerMode::Oracle",
     };
@@ -357,7 +360,7 @@ fn rust_params(p: &ControllerParams) -> String {
     write_f64s(&mut w, weights);
     let f = rust_f64;
     format!(
-        "ControllerParams {{\n        mode: {mode},\n        r_th_mm: {},\n        epsilon_max: {},\n        \
+        "ControllerParams {{\n        mode: {mode},\n        r_th_mm: {},\n        epsilon_max: {},\n        epsilon_max_unit: EpsilonUnit::{epsilon_max_unit:?},\n        \
          phi_max_rad: {},\n        weights: {w},\n        lambda: {},\n        probe_rad: {},\n        \
          step_far_mm: {},\n        step_mid_mm: {},\n        step_near_mm: {},\n        max_step_mm: {},\n        \
          bend_margin_mm: {},\n        max_bends_per_target: {max_bends_per_target},\n        \
@@ -682,7 +685,12 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
         ));
     }
     let budget = cfg.budget.unwrap_or_else(|| cfg.default_budget());
-    if count("q2->q1") > u64::from(cfg.params.max_estimations_per_target) * m.max(1) as u64
+    // The re-estimation and bend counters bound every controller but the
+    // paper as printed, whose automaton has neither (its loops end by the
+    // executor's budgets, checked for every controller).
+    let bounded = cfg.params.mode.termination_bounds();
+    if bounded
+        && count("q2->q1") > u64::from(cfg.params.max_estimations_per_target) * m.max(1) as u64
         || s.control_periods > budget.max_steps
         || total > budget.max_jumps
     {
@@ -692,15 +700,15 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
             count("q2->q1")
         ));
     }
-    // Bends are bounded per target under every semantics (the declared
-    // variable `bends_left`).
+    // Bends are bounded per target where the automaton has the declared
+    // variable `bends_left`.
     let mut per_target: BTreeMap<usize, u32> = BTreeMap::new();
     for b in &s.bends {
         *per_target.entry(b.target).or_default() += 1;
     }
     if let Some((t, n)) = per_target
         .iter()
-        .find(|(t, n)| **n > cfg.params.max_bends_per_target || **t == 0 || **t > m)
+        .find(|(t, n)| (bounded && **n > cfg.params.max_bends_per_target) || **t == 0 || **t > m)
     {
         return fail(format!("{n} bends for target {t}"));
     }
