@@ -95,6 +95,11 @@ const TARGET_COLOUR: RGBColor = RGBColor(230, 0, 180); // the paper's fuchsia
 const TRACK_COLOUR: RGBColor = RGBColor(31, 119, 180);
 const BEND_COLOUR: RGBColor = RGBColor(214, 39, 40);
 const START_COLOUR: RGBColor = RGBColor(44, 160, 44);
+const RESET_COLOUR: RGBColor = RGBColor(148, 103, 189);
+/// The box of a bend label's character and line, pixels (13 px text,
+/// which the SVG writes at about 10.5 px).
+const LABEL_CHAR_PX: f64 = 7.5;
+const LABEL_H_PX: f64 = 14.0;
 const JOINT_COLOURS: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -173,14 +178,15 @@ pub fn path_figure(report: &RunReport) -> Result<String, FigureError> {
         let root = SVGBackend::with_string(&mut svg, (1200, 1040)).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let title = format!(
-            "{}: path and end-effector track (world frame, mm)",
-            report.summary.scenario
+            "{}, {} controller: path and end-effector track (world frame, mm)",
+            report.summary.scenario, report.summary.controller_mode
         );
         let root = root.titled(&title, (FONT, 26)).map_err(&e)?;
         let panels = root.split_evenly((2, 2));
         let segments = track_segments(report);
         let targets: Vec<[f64; 3]> = report.path.iter().copied().filter(finite3).collect();
         let bends: Vec<&BendRecord> = report.summary.bends.iter().collect();
+        let resets = eq11_resets(report);
         let start = report
             .trace
             .steps
@@ -196,6 +202,7 @@ pub fn path_figure(report: &RunReport) -> Result<String, FigureError> {
                     .iter()
                     .flat_map(|b| [b.end_effector_before, b.end_effector_after]),
             )
+            .chain(resets.iter().flat_map(|&(a, b)| [a, b]))
             .filter(finite3)
             .collect();
         let views = [
@@ -208,6 +215,7 @@ pub fn path_figure(report: &RunReport) -> Result<String, FigureError> {
                 targets: &targets,
                 segments: &segments,
                 bends: &bends,
+                resets: &resets,
                 start,
                 all: &all,
             };
@@ -218,6 +226,7 @@ pub fn path_figure(report: &RunReport) -> Result<String, FigureError> {
                 targets: &targets,
                 segments: &segments,
                 bends: &bends,
+                resets: &resets,
                 start,
                 all: &all,
             };
@@ -228,10 +237,25 @@ pub fn path_figure(report: &RunReport) -> Result<String, FigureError> {
     Ok(svg)
 }
 
+/// The eq. 11 resets of a run: the end effector before and after each
+/// `q3 -> q1` jump that moved it (after a bend caused by Q2, the joints that
+/// hit a limit are moved towards their middle).
+fn eq11_resets(report: &RunReport) -> Vec<([f64; 3], [f64; 3])> {
+    report
+        .trace
+        .jumps
+        .iter()
+        .filter(|j| j.from == KfMode::Q3 && j.to == KfMode::Q1)
+        .map(|j| (j.before.end_effector, j.after.end_effector))
+        .filter(|(a, b)| finite3(a) && finite3(b) && a != b)
+        .collect()
+}
+
 struct PathData<'a> {
     targets: &'a [[f64; 3]],
     segments: &'a [Vec<[f64; 3]>],
     bends: &'a [&'a BendRecord],
+    resets: &'a [([f64; 3], [f64; 3])],
     start: Option<[f64; 3]>,
     all: &'a [[f64; 3]],
 }
@@ -309,7 +333,29 @@ fn projection_panel(
                 Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], START_COLOUR.filled())
             });
     }
-    draw_bends_2d(&mut chart, d.bends, &proj)?;
+    draw_bends_2d(&mut chart, d.bends, &proj, per_px)?;
+    if !d.resets.is_empty() {
+        for (a, b) in d.resets {
+            chart.draw_series(DashedLineSeries::new(
+                [proj(a), proj(b)],
+                2,
+                3,
+                RESET_COLOUR.stroke_width(2),
+            ))?;
+        }
+        chart
+            .draw_series(d.resets.iter().map(|(_, b)| {
+                EmptyElement::at(proj(b))
+                    + Rectangle::new([(-4, -4), (4, 4)], RESET_COLOUR.stroke_width(2))
+            }))?
+            .label("eq. 11 reset (joints at a limit moved towards their middle)")
+            .legend(|(x, y)| {
+                Rectangle::new(
+                    [(x + 6, y - 4), (x + 14, y + 4)],
+                    RESET_COLOUR.stroke_width(2),
+                )
+            });
+    }
     if legend {
         chart
             .configure_series_labels()
@@ -330,6 +376,7 @@ fn draw_bends_2d<DB: DrawingBackend>(
     >,
     bends: &[&BendRecord],
     proj: &dyn Fn(&[f64; 3]) -> (f64, f64),
+    per_px: f64,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let bends: Vec<&&BendRecord> = bends
         .iter()
@@ -360,11 +407,40 @@ fn draw_bends_2d<DB: DrawingBackend>(
         }))?
         .label("x_k^+ (after a bend)")
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BEND_COLOUR.filled()));
-    chart.draw_series(bends.iter().enumerate().map(|(k, b)| {
-        EmptyElement::at(proj(&b.end_effector_before))
+    // Each label goes on the lowest line above its bend where its box
+    // (pixels, from the equal mm per pixel of the panel) meets no label
+    // placed before it, so that labels of nearby bends (Type 2's at targets
+    // 19 and 20) do not overlap.
+    let anchors: Vec<(f64, f64)> = bends.iter().map(|b| proj(&b.end_effector_before)).collect();
+    let texts: Vec<String> = bends
+        .iter()
+        .enumerate()
+        .map(|(k, b)| format!("k{} ({:?}, target {})", k + 1, b.cause, b.target))
+        .collect();
+    let mut boxes: Vec<(f64, f64, f64, f64)> = Vec::with_capacity(anchors.len());
+    let mut rows: Vec<u32> = Vec::with_capacity(anchors.len());
+    for (k, &(x, y)) in anchors.iter().enumerate() {
+        let (px, py) = (x / per_px, -y / per_px);
+        let w = LABEL_CHAR_PX * texts[k].chars().count() as f64;
+        let at = |row: u32| {
+            let top = py - 18.0 - f64::from(row) * LABEL_H_PX;
+            (px + 8.0, top, px + 8.0 + w, top + LABEL_H_PX)
+        };
+        let free = |r: &(f64, f64, f64, f64)| {
+            boxes
+                .iter()
+                .all(|o| r.2 <= o.0 || o.2 <= r.0 || r.3 <= o.1 || o.3 <= r.1)
+        };
+        let row = (0..64).find(|&r| free(&at(r))).unwrap_or(0);
+        boxes.push(at(row));
+        rows.push(row);
+    }
+    chart.draw_series((0..bends.len()).map(|k| {
+        let lift = 18 + (f64::from(rows[k]) * LABEL_H_PX) as i32;
+        EmptyElement::at(anchors[k])
             + Text::new(
-                format!("k{} ({:?}, target {})", k + 1, b.cause, b.target),
-                (8, -18),
+                texts[k].clone(),
+                (8, -lift),
                 (FONT, 13).into_font().color(&BEND_COLOUR),
             )
     }))?;
@@ -472,7 +548,10 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
         );
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                format!("{}: joint positions", report.summary.scenario),
+                format!(
+                    "{}, {} controller: joint positions",
+                    report.summary.scenario, report.summary.controller_mode
+                ),
                 (FONT, 24),
             )
             .margin(15)
@@ -591,7 +670,10 @@ pub fn error_figure(report: &RunReport) -> Result<String, FigureError> {
         let yr = (0.0, if top > 0.0 { top } else { 1.0 });
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                format!("{}: error norm and modes", report.summary.scenario),
+                format!(
+                    "{}, {} controller: error norm and modes",
+                    report.summary.scenario, report.summary.controller_mode
+                ),
                 (FONT, 24),
             )
             .margin(15)

@@ -235,3 +235,70 @@ fn an_empty_trace_and_non_finite_values_still_give_valid_svgs() {
         );
     }
 }
+
+/// On Type 2's default run (bends at targets 19, 19 and 20 close together):
+/// every figure's title names the controller, no two bend labels of the
+/// path figure overlap (boxes from the SVG's text positions and font size,
+/// a character taken as 0.62 em wide), and the eq. 11 reset after the Q2
+/// bend is drawn with its legend entry.
+#[test]
+fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_reset() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scenario =
+        hybrid_robot::scenario::Scenario::load(&root.join("spec/scenarios/type2-long-line.toml"))
+            .unwrap();
+    let out = hybrid_robot::controller::run(&scenario.run_config().unwrap()).unwrap();
+    let drawn = figures::render(&out.report).unwrap();
+    for (name, svg) in drawn.files() {
+        let doc = parse(svg);
+        assert!(
+            texts(&doc)
+                .iter()
+                .any(|t| t.starts_with("type2-long-line, default controller: ")),
+            "{name} does not name its controller"
+        );
+    }
+    let (_, path) = drawn
+        .files()
+        .into_iter()
+        .find(|(n, _)| *n == "fig-path.svg")
+        .unwrap();
+    let doc = parse(path);
+    let labels: Vec<(f64, f64, f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter(|n| {
+            let t = n.text().unwrap_or("").trim();
+            t.starts_with('k') && t.contains("target ")
+        })
+        .map(|n| {
+            let num = |a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+            let size = num("font-size");
+            let chars = n.text().unwrap().trim().chars().count() as f64;
+            (num("x"), num("y"), 0.62 * size * chars, size)
+        })
+        .collect();
+    // 4 bends in each of 3 projections.
+    assert_eq!(labels.len(), 12, "{labels:?}");
+    for (a, la) in labels.iter().enumerate() {
+        for lb in &labels[a + 1..] {
+            let apart = la.0 + la.2 <= lb.0
+                || lb.0 + lb.2 <= la.0
+                || la.1 + la.3 <= lb.1
+                || lb.1 + lb.3 <= la.1;
+            assert!(apart, "labels overlap: {la:?} and {lb:?}");
+        }
+    }
+    assert!(
+        texts(&doc).iter().any(|t| t.starts_with("eq. 11 reset")),
+        "no eq. 11 reset in the legend"
+    );
+    let resets = out
+        .report
+        .trace
+        .jumps
+        .iter()
+        .filter(|j| j.from == KfMode::Q3 && j.before.end_effector != j.after.end_effector)
+        .count();
+    assert!(resets >= 1, "Type 2's Q2 bend moves the joints");
+}
