@@ -1,13 +1,26 @@
-//! The paper's theorems as stated, checked against the simulated arm, and
-//! what holds of them and what does not:
+//! The paper's theorems as stated, checked against the simulated arm and on
+//! the controller's automaton, and what holds of them and what does not:
 //!
 //! - Theorem 1 ("each J_i is perpendicular to the error at the point closest
-//!   to an unreachable target"): at targets beyond the outer reach and at
-//!   targets inside the inner hole of the workspace (Type 2's first target),
-//!   with the true Jacobian and with J-hat as the controller estimates it
-//!   there; and that its premise (an interior closest point) holds on this
-//!   arm at every seeded target in the hole: the elbow folds least inside
-//!   its limits.
+//!   to an unreachable target"), at closest points found by a search that
+//!   never reads the Jacobian ([`global_closest`]: the distance on a grid
+//!   over the four joints within their limits, spacing pi/24, then a compass
+//!   search from the grid's eight best local minima). The search's last poll
+//!   bounds every `J_i . e` ([`certify`]), and with the true J every column
+//!   is perpendicular to the error within that bound (cosine tolerances up
+//!   to 9.9e-6) beyond the outer reach and in the inner hole (Type 2's first
+//!   target among them), for the initial arm and after Type 2's first bend;
+//!   with J-hat as JEM estimates it there, as closely as its probe moves
+//!   allow. The Levenberg-Marquardt search of the first version of these
+//!   tests ([`closest_point`], from the arm's joints) agrees where it finds
+//!   the closest point and never finds a closer one; at 3 of the 18 targets
+//!   it stops at a point of the joint box 25 to 459 mm farther away.
+//! - Theorem 1 fails where a joint limit holds the closest point: on an arm
+//!   whose elbow may fold to 2 rad only (its inner boundary needs 2.309), the
+//!   closest point to every target in the hole has the elbow at its limit,
+//!   and the elbow's column has cosine 0.578 with the error, pointing past
+//!   the limit (the KKT condition), while the free joints' columns are
+//!   perpendicular. Eq. 6 still holds there.
 //! - Theorem 2 ("the distance decreases at a rate no slower than
 //!   |a (1 - epsilon_max)|, where epsilon_max < 1"), on the paper's law
 //!   (eq. 13's schedule, eq. 14 with its null-space term whole) and the
@@ -27,9 +40,9 @@ use hybrid_robot::controller::{ControllerMode, ControllerParams, KfState, Plant}
 
 use hybrid_robot_testkit::theorems::{self, PHI_MAX, unit};
 use nalgebra::{Matrix3x4, Vector3, Vector4};
-use proptest::prelude::*;
-use proptest::strategy::ValueTree;
+use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use std::f64::consts::PI;
 use std::sync::Arc;
 
 fn arm() -> DeformableArm {
@@ -45,6 +58,21 @@ fn shortened_arm() -> DeformableArm {
     a.bend_link(LinkId::Link1, vec![SphereAngles::new(0.0, beta, 0.0); n])
         .unwrap();
     a
+}
+
+/// The elbow limit of [`narrow_elbow_arm`], rad: below 2.309, the fold at
+/// which the default arm's elbow-to-tool vector points back at r0 and its
+/// inner boundary is met (spec/arm.toml).
+const NARROW_ELBOW: f64 = 2.0;
+
+/// The default arm with the elbow limited to +-[`NARROW_ELBOW`]: it cannot
+/// fold as far as its inner boundary needs, so for a target in the hole
+/// round the base the closest point has the elbow at its limit.
+fn narrow_elbow_arm() -> DeformableArm {
+    let mut c = ArmConfig::default();
+    c.theta_min[2] = -NARROW_ELBOW;
+    c.theta_max[2] = NARROW_ELBOW;
+    DeformableArm::new(c).unwrap()
 }
 
 /// The state of a controller of `params` with `arm` at `theta`, tracking `target`.
@@ -74,14 +102,25 @@ fn paper() -> ControllerParams {
     }
 }
 
-/// The point of the workspace closest to `target` (joint values within the
-/// limits): Levenberg-Marquardt on `|target - fk(theta)|^2` projected onto
-/// the joint box (a joint at a limit whose gradient points outward is held
-/// there), from each of `starts`, run until the step vanishes; the best end.
-/// The independent oracle of the closest point, not the controller. (A
-/// damped pseudo-inverse with a fixed damping stalled at |cos| 0.01-0.03:
-/// near the optimum of an unreachable target its step shrinks with the
-/// gradient, so it never arrived.)
+/// A seeded source of draws from proptest strategies.
+fn seeded(seed: u8) -> TestRunner {
+    TestRunner::new_with_rng(
+        Config::default(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]),
+    )
+}
+
+fn draw<S: Strategy>(runner: &mut TestRunner, s: S) -> S::Value {
+    s.new_tree(runner).unwrap().current()
+}
+
+// ------------------------------------------------------------------ Theorem 1
+
+/// Levenberg-Marquardt on `|target - fk(theta)|^2` projected onto the joint
+/// box (a joint at a limit whose gradient points outward is held there),
+/// from each of `starts`, run until the step vanishes; the best end. The
+/// closest-point search the first version of these tests used; here it is
+/// only compared with [`global_closest`], whose answer the checks use.
 fn closest_point(
     arm: &DeformableArm,
     target: Vector3<f64>,
@@ -147,48 +186,305 @@ fn closest_point(
     best.1
 }
 
-/// The largest `|cos|` of the angle between a column of `j` and `dx`. A
-/// column shorter than a thousandth of the longest is skipped: its joint
-/// does not move the end effector there (the base joint with the arm along
-/// its axis), so it is perpendicular to every error, and the cosine of a
-/// probed column of noise says nothing.
-fn largest_cos(j: &Matrix3x4<f64>, dx: &Vector3<f64>) -> f64 {
-    let longest = j.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
-    j.column_iter()
-        .filter(|c| c.norm() > 1e-3 * longest)
-        .map(|c| (c.dot(dx) / (c.norm() * dx.norm())).abs())
-        .fold(0.0, f64::max)
+/// Spacing of the global grid, rad: each joint's range in steps of at most
+/// pi/24 (7.5 degrees): 4.76 million joint vectors within the default
+/// limits, 3.54 million with [`narrow_elbow_arm`]'s.
+const GRID_STEP: f64 = PI / 24.0;
+
+/// The grid's local minima (no better axis neighbour) that are refined, best first.
+const GRID_STARTS: usize = 8;
+
+/// The pattern search stops when a poll of this step or less finds nothing
+/// better, rad.
+const POLL_STOP: f64 = 1e-6;
+
+/// A bound on the rounding error of one coordinate of
+/// `DeformableArm::end_effector_at`, mm: about 400 units in the last place
+/// of the arm's coordinates (under 1,200 mm), for some fifty operations.
+const FK_ROUNDING_MM: f64 = 1e-10;
+
+/// The central-difference step of `true_jacobian`, rad.
+const JACOBIAN_STEP_RAD: f64 = 1e-5;
+
+/// One joint's range as the search treats it.
+#[derive(Debug, Clone, Copy)]
+struct JointRange {
+    lo: f64,
+    hi: f64,
+    /// The range is a full turn or more: its limits bound no pose (theta and
+    /// theta + 2 pi put the arm in the same pose), so the search wraps the
+    /// joint into [-pi, pi) instead of stopping it.
+    periodic: bool,
 }
 
-/// Whether every joint is at least `margin` rad inside its limits.
-fn interior(arm: &DeformableArm, theta: &Vector4<f64>, margin: f64) -> bool {
-    let cfg = arm.config();
-    (0..4).all(|i| theta[i] > cfg.theta_min[i] + margin && theta[i] < cfg.theta_max[i] - margin)
+fn joint_ranges(arm: &DeformableArm) -> [JointRange; 4] {
+    let c = arm.config();
+    std::array::from_fn(|i| JointRange {
+        lo: c.theta_min[i],
+        hi: c.theta_max[i],
+        periodic: c.theta_max[i] - c.theta_min[i] >= 2.0 * PI,
+    })
 }
 
-/// Theorem 1 at a closest point with interior joints: every column of the
-/// true J is perpendicular to the error (to the optimiser's tolerance), every
-/// column of J-hat as JEM estimates it there is as close to perpendicular as
-/// its probe moves allow, and eq. 6 holds with both. Returns the largest `|cos|` with
-/// J and with J-hat.
-fn check_theorem1(
-    arm: &DeformableArm,
+fn wrap(t: f64) -> f64 {
+    (t + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// The point closest to a target as the global search found it.
+#[derive(Debug, Clone, Copy)]
+struct Closest {
     theta: Vector4<f64>,
+    /// The step of the final poll, which found no better point, rad.
+    step: f64,
+}
+
+/// Compass search with expansion on `|target - fk(theta)|^2` from `start`:
+/// each poll tries `+-s` along every joint (a periodic joint wrapped, a
+/// bounded one clamped to its limits) and moves to the best point found,
+/// doubling `s` (up to the grid step); a poll that finds nothing better
+/// halves `s`, and one of step [`POLL_STOP`] or less that finds nothing ends
+/// the search. It reads only the cost, never its gradient, so its stopping
+/// rule says nothing of the Jacobian.
+fn pattern_search(
+    arm: &DeformableArm,
     target: Vector3<f64>,
-) -> Result<(f64, f64), TestCaseError> {
-    let dx = target - arm.end_effector_at(&theta);
-    prop_assert!(
-        dx.norm() > 20.0,
-        "the target is unreachable: {:.1} mm",
-        dx.norm()
+    start: Vector4<f64>,
+    ranges: &[JointRange; 4],
+) -> Closest {
+    let cost = |t: &Vector4<f64>| (target - arm.end_effector_at(t)).norm_squared();
+    let moved = |t: &Vector4<f64>, i: usize, d: f64| {
+        let mut n = *t;
+        let r = ranges[i];
+        n[i] = if r.periodic {
+            wrap(n[i] + d)
+        } else {
+            (n[i] + d).clamp(r.lo, r.hi)
+        };
+        n
+    };
+    let (mut theta, mut f, mut s) = (start, cost(&start), GRID_STEP / 2.0);
+    for _ in 0..100_000 {
+        let mut best = (f, theta);
+        for i in 0..4 {
+            for d in [s, -s] {
+                let n = moved(&theta, i, d);
+                let fn_ = cost(&n);
+                if fn_ < best.0 {
+                    best = (fn_, n);
+                }
+            }
+        }
+        if best.0 < f {
+            (f, theta) = best;
+            s = (2.0 * s).min(GRID_STEP);
+        } else if s <= POLL_STOP {
+            return Closest { theta, step: s };
+        } else {
+            s /= 2.0;
+        }
+    }
+    panic!("the pattern search did not stop from {start:?} towards {target:?}");
+}
+
+/// The point of `arm`'s workspace closest to `target`, found without the
+/// Jacobian: the distance at every point of a grid over the four joints
+/// within their limits (spacing at most [`GRID_STEP`], a periodic joint
+/// over one turn, a bounded one from limit to limit), then
+/// [`pattern_search`] from the [`GRID_STARTS`] best of the grid's local
+/// minima; the best end.
+fn global_closest(arm: &DeformableArm, target: Vector3<f64>) -> Closest {
+    let ranges = joint_ranges(arm);
+    let axes: Vec<Vec<f64>> = ranges
+        .iter()
+        .map(|r| {
+            if r.periodic {
+                let n = (2.0 * PI / GRID_STEP).ceil() as usize;
+                (0..n)
+                    .map(|k| -PI + k as f64 * 2.0 * PI / n as f64)
+                    .collect()
+            } else {
+                let n = ((r.hi - r.lo) / GRID_STEP).ceil() as usize;
+                (0..=n)
+                    .map(|k| r.lo + k as f64 * (r.hi - r.lo) / n as f64)
+                    .collect()
+            }
+        })
+        .collect();
+    let n: [usize; 4] = std::array::from_fn(|a| axes[a].len());
+    let stride = [n[1] * n[2] * n[3], n[2] * n[3], n[3], 1];
+    let mut f = Vec::with_capacity(n.iter().product());
+    for &a in &axes[0] {
+        for &b in &axes[1] {
+            for &c in &axes[2] {
+                for &d in &axes[3] {
+                    let t = Vector4::new(a, b, c, d);
+                    f.push((target - arm.end_effector_at(&t)).norm_squared());
+                }
+            }
+        }
+    }
+    let mut minima: Vec<(f64, [usize; 4])> = Vec::new();
+    for (idx, &v) in f.iter().enumerate() {
+        let k: [usize; 4] = std::array::from_fn(|a| idx / stride[a] % n[a]);
+        let lowest = (0..4).all(|a| {
+            [-1i64, 1].into_iter().all(|step| {
+                let m = k[a] as i64 + step;
+                let m = if ranges[a].periodic {
+                    m.rem_euclid(n[a] as i64)
+                } else if m < 0 || m >= n[a] as i64 {
+                    return true;
+                } else {
+                    m
+                };
+                v <= f[idx - k[a] * stride[a] + m as usize * stride[a]]
+            })
+        });
+        if lowest {
+            minima.push((v, k));
+        }
+    }
+    minima.sort_by(|x, y| x.0.total_cmp(&y.0));
+    minima
+        .iter()
+        .take(GRID_STARTS)
+        .map(|&(_, k)| {
+            let start = Vector4::from_fn(|a, _| axes[a][k[a]]);
+            pattern_search(arm, target, start, &ranges)
+        })
+        .min_by(|x, y| {
+            let d = |c: &Closest| (target - arm.end_effector_at(&c.theta)).norm_squared();
+            d(x).total_cmp(&d(y))
+        })
+        .expect("the grid has a lowest point")
+}
+
+/// What the final poll of [`pattern_search`] proves about the Jacobian at
+/// the point it found.
+#[derive(Debug, Clone)]
+struct Certificate {
+    theta: Vector4<f64>,
+    /// `target - fk(theta)`.
+    error: Vector3<f64>,
+    /// The true Jacobian there.
+    jacobian: Matrix3x4<f64>,
+    /// A bound on `|J_i . error|` for a joint the poll moved both ways; for
+    /// a joint at a limit, on how far `J_i . error` may lie on the side of
+    /// the limit's interior (see [`certify`]).
+    bound: [f64; 4],
+    /// Whether the poll moved joint i both ways (not held by a limit).
+    two_sided: [bool; 4],
+}
+
+impl Certificate {
+    fn dot(&self, i: usize) -> f64 {
+        self.jacobian.column(i).dot(&self.error)
+    }
+
+    fn cos(&self, i: usize) -> f64 {
+        self.dot(i) / (self.jacobian.column(i).norm() * self.error.norm())
+    }
+
+    /// The bound on `|cos|` that [`Certificate::bound`] gives for column i.
+    fn cos_tolerance(&self, i: usize) -> f64 {
+        self.bound[i] / (self.jacobian.column(i).norm() * self.error.norm())
+    }
+}
+
+/// The bound the final poll gives on each `J_i . e`, `e = target - fk`.
+///
+/// Moving joint i alone turns the end effector on a circle of radius
+/// `rho = |J_i|` about the joint's axis, so along the poll's segment `|J_i|`
+/// stays `rho`, `|d2 fk / d theta_i2| = rho`, and `f = |target - fk|^2` has
+/// `|f''| <= M = 2 rho (rho + |e| + rho s)`. The poll found `f(theta +- s
+/// e_i) >= f(theta)` as computed, each value within `delta = 2 sqrt(3) |e|
+/// eta + 3 eta^2 + 4 eps f` of the true one (`eta` = [`FK_ROUNDING_MM`]), so
+/// by Taylor `-+ f' s <= M s^2 / 2 + 2 delta`, and with `f' = -2 J_i . e`:
+/// `|J_i . e| <= rho (rho + |e| + rho s) s / 2 + delta / s`, plus what the
+/// central differences of `true_jacobian` may be off by, `|e| (sqrt(3) eta
+/// / h + h^2 rho / 6)`. A joint held by a limit was polled on one side only:
+/// the same bound then holds for `J_i . e` on the side of that poll only.
+fn certify(arm: &DeformableArm, target: Vector3<f64>, c: &Closest) -> Certificate {
+    let ranges = joint_ranges(arm);
+    let theta = c.theta;
+    let error = target - arm.end_effector_at(&theta);
+    let jacobian = true_jacobian(arm, &theta);
+    let (e, s, eta, h) = (error.norm(), c.step, FK_ROUNDING_MM, JACOBIAN_STEP_RAD);
+    let delta = 2.0 * 3f64.sqrt() * e * eta + 3.0 * eta * eta + 4.0 * f64::EPSILON * e * e;
+    let bound = std::array::from_fn(|i| {
+        let rho = jacobian.column(i).norm() * (1.0 + 1e-9) + 3f64.sqrt() * eta / h;
+        rho * (rho + e + rho * s) * s / 2.0
+            + delta / s
+            + e * (3f64.sqrt() * eta / h + h * h * rho / 6.0)
+    });
+    let two_sided = std::array::from_fn(|i| {
+        let r = ranges[i];
+        r.periodic || (theta[i] - s >= r.lo && theta[i] + s <= r.hi)
+    });
+    Certificate {
+        theta,
+        error,
+        jacobian,
+        bound,
+        two_sided,
+    }
+}
+
+/// Whether every bounded joint (its range less than a turn) is at least
+/// `margin` rad inside its limits: Theorem 1's closest point is interior.
+fn interior(arm: &DeformableArm, theta: &Vector4<f64>, margin: f64) -> bool {
+    joint_ranges(arm)
+        .iter()
+        .enumerate()
+        .all(|(i, r)| r.periodic || (theta[i] > r.lo + margin && theta[i] < r.hi - margin))
+}
+
+/// The cosine tolerance the checks require of a certificate for a column
+/// that moves the end effector, so that a column 1e-4 rad or more off
+/// perpendicular fails them (the certificates measured give up to 9.9e-6).
+const COS_TOLERANCE_MAX: f64 = 1e-4;
+
+/// Theorem 1 at the closest point to `target` that [`global_closest`]
+/// finds on `arm`: the point is interior (every bounded joint 0.05 rad or
+/// more inside its limits), the target is out of reach (by 20 mm or more),
+/// every column of the true J is perpendicular to the error within the
+/// final poll's bound, the bound is tight (a cosine tolerance under
+/// [`COS_TOLERANCE_MAX`] for every column at least a thousandth as long as
+/// the longest), [`check_against_closest_point`] holds, and with J-hat as
+/// JEM estimates it there every column is as close to perpendicular as its
+/// probe moves allow; eq. 6 holds with J and with J-hat.
+fn check_theorem1_interior(arm: &DeformableArm, target: Vector3<f64>) {
+    let found = global_closest(arm, target);
+    let c = certify(arm, target, &found);
+    let theta = c.theta;
+    let d = c.error.norm();
+    assert!(
+        interior(arm, &theta, 0.05),
+        "closest point {theta:?} to {target:?} is not interior"
     );
-    let j = true_jacobian(arm, &theta);
-    let cos_true = largest_cos(&j, &dx);
-    prop_assert!(
-        cos_true < 1e-3,
-        "true J: |cos| {cos_true} at joints {theta:?}"
-    );
-    prop_assert!(eq6_holds(&j, &dx, PHI_MAX));
+    assert!(d > 20.0, "the target is unreachable: {d:.1} mm");
+    let longest = c
+        .jacobian
+        .column_iter()
+        .map(|j| j.norm())
+        .fold(0.0, f64::max);
+    for i in 0..4 {
+        assert!(c.two_sided[i], "joint {i} polled both ways at {theta:?}");
+        assert!(
+            c.dot(i).abs() <= c.bound[i],
+            "J_{i} . e = {} beyond the poll's bound {} at {theta:?}, target {target:?}",
+            c.dot(i),
+            c.bound[i]
+        );
+        if c.jacobian.column(i).norm() > 1e-3 * longest {
+            assert!(
+                c.cos_tolerance(i) < COS_TOLERANCE_MAX,
+                "the poll's tolerance {} for column {i}",
+                c.cos_tolerance(i)
+            );
+        }
+    }
+    assert!(eq6_holds(&c.jacobian, &c.error, PHI_MAX));
+    check_against_closest_point(arm, target, d);
     // J-hat as the controller has it there: four probe moves of 0.005 rad.
     let mut x = state_at(arm, theta, target, paper());
     x.jacobian_estimate();
@@ -200,104 +496,155 @@ fn check_theorem1(
     // their sum, 0.02 rad (a forward difference adds half a move).
     let shift = (x.seen().end_effector - arm.end_effector_at(&theta)).norm();
     let allowed = shift / dx_seen.norm() + 0.02;
-    prop_assert!(
+    assert!(
         cos_hat < allowed,
         "J-hat: |cos| {cos_hat} (allowed {allowed}) at joints {theta:?}"
     );
-    prop_assert!(x.q1(), "eq. 6 holds with J-hat");
-    Ok((cos_true, cos_hat))
+    assert!(x.q1(), "eq. 6 holds with J-hat");
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(16))]
-
-    /// Theorem 1 beyond the outer reach, where the closest point has the arm
-    /// stretched towards the target.
-    #[test]
-    fn theorem1_holds_beyond_the_outer_reach_with_j_and_with_j_hat(
-        u in unit(), far in 850.0f64..1000.0,
-    ) {
-        let a = arm();
-        let target = a.points().r0 + u * far;
-        let theta = closest_point(&a, target, &[a.joints()]);
-        prop_assume!(interior(&a, &theta, 0.05));
-        check_theorem1(&a, theta, target)?;
-    }
-
-    /// Theorem 1 at the inner boundary: targets inside the hole of the
-    /// workspace around the base, as Type 2's first target is, for the
-    /// initial arm and for the arm with link 1 shortened by a bend.
-    #[test]
-    fn theorem1_holds_at_the_inner_boundary_with_j_and_with_j_hat(
-        u in unit(), near in 60.0f64..180.0, shortened in any::<bool>(),
-    ) {
-        let a = if shortened { shortened_arm() } else { arm() };
-        let target = a.points().r0 + u * near;
-        let theta = closest_point(&a, target, &[a.joints()]);
-        prop_assume!(interior(&a, &theta, 0.05));
-        prop_assume!((target - a.end_effector_at(&theta)).norm() > 20.0);
-        check_theorem1(&a, theta, target)?;
-    }
+/// The largest `|cos|` of the angle between a column of `j` and `dx`. A
+/// column shorter than a thousandth of the longest is skipped: its joint
+/// does not move the end effector there, so it is perpendicular to every
+/// error, and the cosine of a probed column of noise says nothing.
+fn largest_cos(j: &Matrix3x4<f64>, dx: &Vector3<f64>) -> f64 {
+    let longest = j.column_iter().map(|c| c.norm()).fold(0.0, f64::max);
+    j.column_iter()
+        .filter(|c| c.norm() > 1e-3 * longest)
+        .map(|c| (c.dot(dx) / (c.norm() * dx.norm())).abs())
+        .fold(0.0, f64::max)
 }
 
-#[test]
-fn theorem1_at_type2s_first_target_the_closest_point_is_interior_and_eq6_holds() {
-    // Type 2's x_tar1 = [-100, 200, 300], 141 mm from r0: inside the hole.
-    let a = arm();
-    let target = Vector3::new(-100.0, 200.0, 300.0);
-    let theta = closest_point(&a, target, &[a.joints()]);
-    assert!(interior(&a, &theta, 0.05), "{theta:?}");
-    let (cos_true, cos_hat) = check_theorem1(&a, theta, target).unwrap();
-    eprintln!("Type 2 target 1: largest |cos| {cos_true:.2e} with J, {cos_hat:.4} with J-hat");
-}
-
-#[test]
-fn theorem1_holds_at_every_seeded_inner_target_limits_included() {
-    // Theorem 1 assumes the closest point is interior; a joint held at a
-    // limit need not be perpendicular to the error. On this arm the elbow
-    // (the one joint whose limits, +-2.69 rad, are not a full turn) folds
-    // least at 2.31 rad for targets in the inner hole, inside its limits,
-    // and a joint that stops at +-pi or +-2 pi (a full turn, so no limit of
-    // the workspace) is perpendicular as well: at 64 seeded targets in the
-    // hole, every column of the true J is perpendicular to the error.
-    let a = arm();
-    let cfg = a.config().clone();
-    let mut runner = TestRunner::new_with_rng(
-        Config::default(),
-        TestRng::from_seed(RngAlgorithm::ChaCha, &[3; 32]),
+/// [`closest_point`] from the arm's joints against the global search's
+/// distance `d`: it never finds a closer point (to 1e-6 mm), and where it
+/// ends farther it has stopped with a joint held at a limit (the elbow's,
+/// or a full turn's, which bounds no pose but is a wall to it): a
+/// stationary point of the joint box that is not the closest point, and a
+/// case the first version of these tests dropped as not interior.
+fn check_against_closest_point(arm: &DeformableArm, target: Vector3<f64>, d: f64) {
+    let lm = closest_point(arm, target, &[arm.joints()]);
+    let d_lm = (target - arm.end_effector_at(&lm)).norm();
+    assert!(
+        d_lm >= d - 1e-6,
+        "closest_point {d_lm} mm, the global search {d} mm"
     );
-    let (mut tried, mut elbow_interior, mut at_turn) = (0, 0, 0);
-    for _ in 0..64 {
-        let u = unit().new_tree(&mut runner).unwrap().current();
-        let near = (0.0f64..250.0).new_tree(&mut runner).unwrap().current();
-        let target = a.points().r0 + u * near;
-        let theta = closest_point(&a, target, &[a.joints()]);
-        let dx = target - a.end_effector_at(&theta);
-        if dx.norm() < 20.0 {
-            continue;
-        }
-        tried += 1;
-        let elbow = 2;
-        if theta[elbow] > cfg.theta_min[elbow] + 0.05 && theta[elbow] < cfg.theta_max[elbow] - 0.05
-        {
-            elbow_interior += 1;
-        }
-        at_turn +=
-            usize::from((0..4).any(|i| {
-                theta[i] <= cfg.theta_min[i] + 1e-9 || theta[i] >= cfg.theta_max[i] - 1e-9
-            }));
-        let cos = largest_cos(&true_jacobian(&a, &theta), &dx);
+    if d_lm > d + 1e-6 {
+        let cfg = arm.config();
         assert!(
-            cos < 1e-3,
-            "|cos| {cos} at joints {theta:?}, target {target:?}"
+            (0..4).any(|i| lm[i] <= cfg.theta_min[i] || lm[i] >= cfg.theta_max[i]),
+            "closest_point stops {d_lm} mm away at {lm:?}, the global search {d} mm"
         );
     }
-    assert!(tried >= 40, "{tried} unreachable targets of 64");
-    assert_eq!(elbow_interior, tried, "the elbow is inside its limits");
-    assert!(
-        at_turn > 0,
-        "some closest point stops a joint at a full turn"
-    );
+}
+
+/// Targets `r0 + u d`, `u` a seeded unit vector and `d` drawn from `range`.
+fn targets_about_r0(
+    arm: &DeformableArm,
+    seed: u8,
+    n: usize,
+    range: std::ops::Range<f64>,
+) -> Vec<Vector3<f64>> {
+    let mut runner = seeded(seed);
+    let r0 = arm.points().r0;
+    (0..n)
+        .map(|_| {
+            let u = draw(&mut runner, unit());
+            r0 + u * draw(&mut runner, range.clone())
+        })
+        .collect()
+}
+
+/// Theorem 1 beyond the outer reach, where the closest point has the arm
+/// stretched towards the target (elbow at -0.833 rad on the initial arm,
+/// -1.465 after the bend): 3 seeded targets 850-1000 mm from r0 per arm.
+/// Measured: largest `|cos|` 2.9e-6 against tolerances up to 9.8e-6; from
+/// the arm's joints [`closest_point`] stops 459 and 295 mm farther than the
+/// global search at 2 of the 3 targets for the bent arm, with the elbow held
+/// at its limit 6 pi / 7.
+#[test]
+fn theorem1_holds_beyond_the_outer_reach_at_closest_points_of_a_global_search() {
+    for a in [arm(), shortened_arm()] {
+        for target in targets_about_r0(&a, 11, 3, 850.0..1000.0) {
+            check_theorem1_interior(&a, target);
+        }
+    }
+}
+
+/// Theorem 1 at the inner boundary: Type 2's first target [-100, 200, 300]
+/// (141 mm from r0; 96.75 mm from its closest point on the initial arm,
+/// 69.91 mm after the bend) and 3 seeded targets 20-180 mm from r0, for the
+/// initial arm and after Type 2's first bend. On this arm the closest point
+/// is interior (the elbow at 2.309 rad, 0.38 inside its limit; 1.676 after
+/// the bend). Measured: largest `|cos|` 1.2e-6 against tolerances up to
+/// 9.9e-6, and [`closest_point`] agrees at all 8.
+#[test]
+fn theorem1_holds_in_the_inner_hole_at_closest_points_of_a_global_search() {
+    let type2_first = Vector3::new(-100.0, 200.0, 300.0);
+    for a in [arm(), shortened_arm()] {
+        let mut targets = targets_about_r0(&a, 12, 3, 20.0..180.0);
+        targets.push(type2_first);
+        for target in targets {
+            check_theorem1_interior(&a, target);
+        }
+    }
+}
+
+/// Theorem 1 where a joint limit holds the closest point. On
+/// [`narrow_elbow_arm`] the elbow cannot fold to 2.309 rad, where the default
+/// arm meets its inner boundary, so for Type 2's first target and 3 seeded
+/// targets in the hole (20-180 mm from r0) the global search's closest point
+/// has the elbow at its limit. There the theorem's claim fails for the
+/// elbow's column: its cosine with the error is 0.578 at all 4 (asserted
+/// above 0.5), with the sign of the KKT condition (moving the elbow past its
+/// limit would bring the end effector closer; `J_3 . e` is 18,000-26,800
+/// mm^2/rad against a poll bound of about 0.1), while the columns of the
+/// free joints are perpendicular to the error within the poll's bound
+/// (largest `|cos|` 3.9e-7). Eq. 6 holds there all the same: its sum, 0.578,
+/// is below n cos(phi_max) = 1.035.
+#[test]
+fn theorem1_fails_at_a_joint_limit_the_blocked_elbows_column_is_not_perpendicular() {
+    let a = narrow_elbow_arm();
+    let elbow = 2;
+    let mut targets = targets_about_r0(&a, 13, 3, 20.0..180.0);
+    targets.push(Vector3::new(-100.0, 200.0, 300.0));
+    for target in targets {
+        let found = global_closest(&a, target);
+        let c = certify(&a, target, &found);
+        let theta = c.theta;
+        let at_upper = theta[elbow] == NARROW_ELBOW;
+        assert!(
+            at_upper || theta[elbow] == -NARROW_ELBOW,
+            "the elbow stops at its limit: {theta:?} towards {target:?}"
+        );
+        assert!(!c.two_sided[elbow]);
+        assert!(
+            c.error.norm() > 20.0,
+            "unreachable: {:.1} mm",
+            c.error.norm()
+        );
+        for i in (0..4).filter(|&i| i != elbow) {
+            assert!(c.two_sided[i], "joint {i} is free at {theta:?}");
+            assert!(
+                c.dot(i).abs() <= c.bound[i],
+                "free joint {i}: J_i . e = {} beyond {}",
+                c.dot(i),
+                c.bound[i]
+            );
+            assert!(c.cos_tolerance(i) < COS_TOLERANCE_MAX);
+        }
+        // KKT: the blocked column points past the limit, towards the target.
+        let outward = if at_upper { 1.0 } else { -1.0 };
+        let cos = c.cos(elbow);
+        assert!(
+            outward * cos > 0.5,
+            "blocked elbow: cos {cos} (outward {outward}) towards {target:?}"
+        );
+        assert!(outward * c.dot(elbow) >= -c.bound[elbow]);
+        // Eq. 6 still holds there with the true J: its slack n cos(phi_max)
+        // = 1.035 takes the blocked column's cosine.
+        assert!(eq6_holds(&c.jacobian, &c.error, PHI_MAX));
+        check_against_closest_point(&a, target, c.error.norm());
+    }
 }
 
 // ------------------------------------------------------------------ Theorem 2
