@@ -21,29 +21,41 @@
 //!   and the elbow's column has cosine 0.578 with the error, pointing past
 //!   the limit (the KKT condition), while the free joints' columns are
 //!   perpendicular. Eq. 6 still holds there.
-//! - Theorem 2 ("the distance decreases at a rate no slower than
-//!   |a (1 - epsilon_max)|, where epsilon_max < 1"), on the paper's law
-//!   (eq. 13's schedule, eq. 14 with its null-space term whole) and the
-//!   paper's parameters: the paper's epsilon_max = 1.5 does not meet the
-//!   premise, and runs show the distance growing in periods that eq. 19
-//!   accepts; with the premise met (epsilon_max = 0.5) the law reaches the
-//!   ball of radius a. The rate itself, in a period that eq. 19 accepts, is
-//!   the triangle inequality and is not asserted.
+//! - Theorem 2 ("the end effector is driven to a ball of radius a round the
+//!   target, or to the point closest to it; the distance decreases at a rate
+//!   no slower than |a (1 - epsilon_max)|, where epsilon_max < 1") on the
+//!   automaton itself (the paper's semantics, exact camera, 64 reachable
+//!   single targets): every DSM period that eq. 19 accepts closes the
+//!   distance by a (1 - epsilon_max) or more (the least, 1.07 times that with
+//!   epsilon_max = 0.5 and 1.79 times with 0.9), and every run reaches its
+//!   target, also with r_th = 0.5 mm, the ball of radius a. The rate fails
+//!   outside the periods eq. 19 accepts: a period it rejects has already
+//!   moved the arm, up to 21.2 mm away from the target, by eq. 14's
+//!   null-space term taken whole (without it no rejected period moves
+//!   away); JEM's probe moves take the end effector up to 3.5 mm away; and
+//!   inside the ball of radius a, eq. 13's step overshoots, so that with
+//!   r_th = 0.2 mm < a some runs never reach r_th. With the paper's
+//!   epsilon_max = 1.5 the premise fails, and eq. 19 accepts periods that
+//!   move away.
 //! - The use of eq. 6 as a test for unreachability (Q1): a reachable
 //!   counterexample, found by a seeded search
 //!   (`hybrid_robot_testkit::theorems`; the README prints it).
 
 use hybrid_robot::arm::{ArmConfig, Camera, DeformableArm, LinkId, SphereAngles};
-use hybrid_robot::controller::law::{alignment_sum, eq6_holds};
+use hybrid_robot::automaton::{Termination, TraceLevel};
+use hybrid_robot::controller::law::{self, alignment_sum, eq6_holds};
 use hybrid_robot::controller::oracle::true_jacobian;
-use hybrid_robot::controller::{ControllerMode, ControllerParams, KfState, Plant};
+use hybrid_robot::controller::{
+    ControllerMode, ControllerParams, KfMode, KfState, MAX_DSM_PERIODS_PER_VISIT, Outcome,
+    PeriodRecord, Plant, RunConfig, run,
+};
 
 use hybrid_robot_testkit::theorems::{self, PHI_MAX, unit};
 use nalgebra::{Matrix3x4, Vector3, Vector4};
 use proptest::strategy::{Strategy, ValueTree};
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use std::f64::consts::PI;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 fn arm() -> DeformableArm {
     DeformableArm::new(ArmConfig::default()).unwrap()
@@ -649,129 +661,366 @@ fn theorem1_fails_at_a_joint_limit_the_blocked_elbows_column_is_not_perpendicula
 
 // ------------------------------------------------------------------ Theorem 2
 
-/// What one DSM period of the paper's law did.
-#[derive(Debug, Clone, Copy)]
+/// What led out of a DSM period.
+#[derive(Debug, Clone, PartialEq)]
+enum Next {
+    /// Another DSM period: no guard of q2 held.
+    Stay,
+    /// The edge the run jumped by.
+    Edge(String),
+    /// The run stopped (a budget).
+    End,
+}
+
+/// One DSM period of a run of the automaton, read from its trace.
+#[derive(Debug, Clone)]
 struct Period {
+    /// Distance to the target before and after, mm.
     before: f64,
     after: f64,
+    /// The step length of eq. 13 for `before`.
     a: f64,
+    /// Eq. 17's epsilon: the end effector's motion less the desired one.
     epsilon: f64,
+    /// The joint motion, rad.
+    dtheta: f64,
+    /// What followed the period.
+    next: Next,
 }
 
-/// Drives the paper's law (eq. 13, eq. 14 whole, the SVD pseudo-inverse)
-/// with `epsilon_max` from `theta` towards `target`, re-estimating J-hat
-/// whenever eq. 19 fires, for at most `periods` DSM periods or until the end
-/// effector is within the last step length `a` of the target (Theorem 2's
-/// ball); returns every period.
-fn drive(
-    theta: Vector4<f64>,
-    target: Vector3<f64>,
-    epsilon_max: f64,
-    periods: usize,
-) -> Vec<Period> {
-    let params = ControllerParams {
+impl Period {
+    /// Whether eq. 19 accepts the period (`epsilon <= a epsilon_max`).
+    fn accepted(&self, epsilon_max: f64) -> bool {
+        self.epsilon <= self.a * epsilon_max
+    }
+
+    fn decrease(&self) -> f64 {
+        self.before - self.after
+    }
+}
+
+/// The record of the state just before trace step `k` ran: the previous
+/// step's, or the state after the jump between them.
+fn state_before(out: &Outcome, k: usize) -> &PeriodRecord {
+    let t = &out.report.trace;
+    if t.steps[k - 1].jump == t.steps[k].jump {
+        &t.steps[k - 1]
+    } else {
+        &t.jumps[t.steps[k].jump as usize - 1].after
+    }
+}
+
+/// Every DSM period of a run traced in full, with eq. 13's `a` and eq. 17's
+/// epsilon recomputed from what the camera saw before and after, by the
+/// law's own functions.
+fn dsm_periods(out: &Outcome, params: &ControllerParams) -> Vec<Period> {
+    let t = &out.report.trace;
+    (1..t.steps.len())
+        .filter(|&k| t.steps[k].mode == KfMode::Q2)
+        .map(|k| {
+            let pre = state_before(out, k);
+            let post = &t.steps[k];
+            let target = Vector3::from(post.target_position);
+            let x0 = Vector3::from(pre.end_effector);
+            let x1 = Vector3::from(post.end_effector);
+            let dx = target - x0;
+            let a = law::step_length_paper(
+                dx.norm(),
+                params.step_far_mm,
+                params.step_mid_mm,
+                params.step_near_mm,
+            );
+            let epsilon = law::jacobian_deviation(&(x1 - x0), &law::desired_displacement(&dx, a));
+            let next = if t.steps.get(k + 1).is_some_and(|s| s.jump == post.jump) {
+                Next::Stay
+            } else {
+                t.jumps
+                    .get(post.jump as usize)
+                    .map_or(Next::End, |j| Next::Edge(j.edge.clone()))
+            };
+            Period {
+                before: dx.norm(),
+                after: (target - x1).norm(),
+                a,
+                epsilon,
+                dtheta: (Vector4::from(post.joints) - Vector4::from(pre.joints)).norm(),
+                next,
+            }
+        })
+        .collect()
+}
+
+/// How much each visit of JEM (its probe moves) changed the distance to
+/// the target, mm (positive: closer).
+fn jem_decreases(out: &Outcome) -> Vec<f64> {
+    let t = &out.report.trace;
+    (1..t.steps.len())
+        .filter(|&k| t.steps[k].mode == KfMode::Q1)
+        .map(|k| state_before(out, k).error_mm - t.steps[k].error_mm)
+        .collect()
+}
+
+/// Reachable single targets 20-120 mm from seeded interior starts (an
+/// independent damped least squares reaches each), drawn once for every
+/// Theorem 2 test.
+fn theorem2_cases() -> &'static [(Vector4<f64>, Vector3<f64>)] {
+    static CASES: OnceLock<Vec<(Vector4<f64>, Vector3<f64>)>> = OnceLock::new();
+    CASES.get_or_init(|| {
+        let a = arm();
+        let mut runner = seeded(2);
+        let mut out = Vec::new();
+        while out.len() < THEOREM2_CASES {
+            let theta = draw(&mut runner, theorems::interior_joints());
+            let u = draw(&mut runner, unit());
+            let d = draw(&mut runner, 20.0f64..120.0);
+            let target = a.end_effector_at(&theta) + u * d;
+            if theorems::ik_reaches(&a, theta, target) {
+                out.push((theta, target));
+            }
+        }
+        out
+    })
+}
+
+/// How many runs each Theorem 2 test makes per setting.
+const THEOREM2_CASES: usize = 64;
+
+/// The automaton with the paper's semantics and `params` from `theta`
+/// towards `target`, exact camera, traced in full.
+fn automaton_run(theta: Vector4<f64>, target: Vector3<f64>, params: &ControllerParams) -> Outcome {
+    let mut cfg = RunConfig::new("theorem2", vec![target]);
+    cfg.arm.theta_initial = theta.into();
+    cfg.params = params.clone();
+    cfg.camera_noise_mm = 0.0;
+    cfg.trace = TraceLevel::Full;
+    run(&cfg).unwrap()
+}
+
+/// The paper's semantics with `epsilon_max`, `r_th_mm` and the gain
+/// `lambda` of eq. 15.
+fn paper_with(epsilon_max: f64, r_th_mm: f64, lambda: f64) -> ControllerParams {
+    ControllerParams {
         epsilon_max,
+        r_th_mm,
+        lambda,
         ..paper()
-    };
-    let mut x = state_at(&arm(), theta, target, params);
-    x.jacobian_estimate();
-    let mut out = Vec::new();
-    for _ in 0..periods {
-        let before = x.error_mm();
-        x.differential_motion();
-        let m = x.last_period().expect("a DSM period leaves its memory");
-        let after = x.error_mm();
-        out.push(Period {
-            before,
-            after,
-            a: m.step_length,
-            epsilon: m.epsilon,
-        });
-        if after <= m.step_length {
-            break;
-        }
-        if x.jacobian_bad() {
-            x.jacobian_estimate();
-        }
     }
-    out
 }
 
-/// Reachable targets 20-120 mm from a random interior start, seeded.
-fn theorem2_cases(n: usize) -> Vec<(Vector4<f64>, Vector3<f64>)> {
-    let a = arm();
-    let mut runner = TestRunner::new_with_rng(
-        Config::default(),
-        TestRng::from_seed(RngAlgorithm::ChaCha, &[2; 32]),
+/// Rounding allowance of the rate, mm: the distances are differences of
+/// coordinates under 1,200 mm, read by an exact camera.
+const RATE_TOLERANCE_MM: f64 = 1e-9;
+
+/// The automaton's jumps agree with eq. 19 read off the trace: a period
+/// eq. 19 rejects leaves q2 (by q2->q1, or by an edge of higher priority),
+/// and a period it accepts is followed by another or by an edge other than
+/// q2->q1.
+fn check_eq19_reading(periods: &[Period], epsilon_max: f64) {
+    for p in periods {
+        if p.accepted(epsilon_max) {
+            assert_ne!(p.next, Next::Edge("q2->q1".into()), "{p:?}");
+        } else {
+            assert_ne!(p.next, Next::Stay, "{p:?}");
+        }
+    }
+}
+
+/// What holds of every DSM period, accepted or not, by the triangle
+/// inequality: `after = |e - dx_d - (dx_k - dx_d)| <= |before - a| +
+/// epsilon`, as `dx_d` is `a` along `e`.
+fn check_triangle_bound(p: &Period) {
+    assert!(
+        p.decrease() >= p.before - (p.before - p.a).abs() - p.epsilon - RATE_TOLERANCE_MM,
+        "{p:?}"
     );
-    let joints = theorems::interior_joints();
-    let mut out = Vec::new();
-    while out.len() < n {
-        let theta = joints.new_tree(&mut runner).unwrap().current();
-        let u = unit().new_tree(&mut runner).unwrap().current();
-        let d = (20.0f64..120.0).new_tree(&mut runner).unwrap().current();
-        let target = a.end_effector_at(&theta) + u * d;
-        let goal = closest_point(&a, target, &[theta]);
-        if (target - a.end_effector_at(&goal)).norm() < 1e-3 && interior(&a, &theta, 0.05) {
-            out.push((theta, target));
-        }
-    }
-    out
 }
 
+/// Theorem 2's rate on the automaton: for epsilon_max = 0.5 and 0.9, and
+/// r_th = 3 mm (the paper's) and 0.5 mm (the step of eq. 13 near the
+/// target, Theorem 2's ball of radius a), every run of the
+/// [`theorem2_cases`] ends in q5 with its target reached, the automaton's
+/// jumps agree with eq. 19 as read off the trace, and every period eq. 19
+/// accepts closes the distance by at least a (1 - epsilon_max), a its own
+/// step length. It must: DSM runs only at a distance of r_th >= a or more,
+/// where the triangle inequality gives `after <= before - a + epsilon`.
+/// Measured: 1,798 and 2,178 accepted periods with epsilon_max = 0.5, the
+/// least decrease 1.066 a (1 - epsilon_max); 1,861 and 2,223 with 0.9, the
+/// least 1.790 a (1 - epsilon_max).
+#[test]
+fn theorem2_on_the_automaton_every_period_eq19_accepts_closes_at_least_a_times_1_minus_epsilon_max()
+{
+    for epsilon_max in [0.5, 0.9] {
+        // The paper's r_th, and r_th = 0.5 mm, the step of eq. 13 near the
+        // target: the ball of radius a that Theorem 2 names.
+        for r_th_mm in [3.0, 0.5] {
+            let params = paper_with(epsilon_max, r_th_mm, 2.0);
+            let (mut accepted, mut min_ratio) = (0, f64::INFINITY);
+            for (theta, target) in theorem2_cases() {
+                let out = automaton_run(*theta, *target, &params);
+                assert_eq!(out.final_mode, KfMode::Q5, "{theta:?} -> {target:?}");
+                let s = &out.report.summary;
+                assert_eq!(s.targets_reached, 1);
+                assert!(s.max_error_at_reach_mm < r_th_mm);
+                let periods = dsm_periods(&out, &params);
+                check_eq19_reading(&periods, epsilon_max);
+                for p in periods.iter().filter(|p| p.accepted(epsilon_max)) {
+                    check_triangle_bound(p);
+                    // DSM runs only outside the ball of radius r_th >= a.
+                    assert!(p.before >= p.a, "{p:?}");
+                    let rate = p.a * (1.0 - epsilon_max);
+                    assert!(
+                        p.decrease() >= rate - RATE_TOLERANCE_MM,
+                        "{p:?}: {} < a (1 - epsilon_max) = {rate}",
+                        p.decrease()
+                    );
+                    min_ratio = min_ratio.min(p.decrease() / rate);
+                    accepted += 1;
+                }
+            }
+            assert!(accepted >= 1000, "{accepted} accepted periods");
+        }
+    }
+}
+
+/// Where Theorem 2's rate fails on the automaton with its premise met
+/// (epsilon_max = 0.5 and 0.9, r_th = 3 mm): eq. 19 judges a period after
+/// it has moved the arm, and a rejected period may move it away. The worst,
+/// the first DSM period of a run: from 46.6 to 67.9 mm (21.2 mm away, with
+/// epsilon = 39.2 mm, 13 times a), the joints moving 0.81 rad. The cause is
+/// eq. 14's null-space term, applied whole: with lambda = 0 in eq. 15 (no
+/// secondary task) the same runs move the joints at most 0.051 rad in a
+/// period, reject 9 and 6 periods instead of 58 and 30, and no rejected
+/// period moves away. What holds of every period is the triangle bound
+/// (`after <= |before - a| + epsilon`). JEM's probe moves, which the
+/// theorem does not count, take the end effector up to 3.5 mm away (each
+/// visit moves it at most 4 probes x 0.005 rad x 1,000 mm/rad).
+#[test]
+fn theorem2_on_the_automaton_the_rate_fails_in_periods_eq19_rejects_by_the_null_space_term_and_in_jem()
+ {
+    for epsilon_max in [0.5, 0.9] {
+        // (worst decrease of a rejected period, rejected periods, largest
+        // joint motion of a period, worst decrease over a JEM visit)
+        let measure = |lambda: f64| {
+            let params = paper_with(epsilon_max, 3.0, lambda);
+            let (mut worst, mut rejected, mut dtheta, mut jem) =
+                (f64::INFINITY, 0, 0.0f64, f64::INFINITY);
+            for (theta, target) in theorem2_cases() {
+                let out = automaton_run(*theta, *target, &params);
+                for p in dsm_periods(&out, &params) {
+                    check_triangle_bound(&p);
+                    dtheta = dtheta.max(p.dtheta);
+                    if !p.accepted(epsilon_max) {
+                        rejected += 1;
+                        worst = worst.min(p.decrease());
+                    }
+                }
+                for d in jem_decreases(&out) {
+                    // Each probe turns one joint by 0.005 rad, which moves
+                    // the end effector by at most 0.005 times its distance
+                    // from that joint's axis, under 1,000 mm on this arm.
+                    assert!(
+                        d.abs() <= 4.0 * params.probe_rad * 1000.0,
+                        "JEM moved {d} mm"
+                    );
+                    jem = jem.min(d);
+                }
+            }
+            (worst, rejected, dtheta, jem)
+        };
+        let (worst, rejected, dtheta, jem) = measure(2.0);
+        let (worst0, rejected0, dtheta0, jem0) = measure(0.0);
+        assert!(worst < 0.0, "a rejected period moved away: {worst} mm");
+        assert!(dtheta > 0.5, "largest joint motion {dtheta} rad");
+        assert!(worst0 >= 0.0, "without eq. 15: {worst0} mm");
+        assert!(dtheta0 < 0.1, "without eq. 15: {dtheta0} rad");
+        assert!(rejected0 < rejected);
+        assert!(jem < 0.0 && jem0 < 0.0, "JEM moved away: {jem}, {jem0} mm");
+    }
+}
+
+/// Theorem 2 inside its ball of radius a: with r_th = 0.2 mm, below eq.
+/// 13's near step a = 0.5 mm, DSM runs where the distance is less than a,
+/// and there the step overshoots the target, so the rate a (1 -
+/// epsilon_max) fails in accepted periods (measured: 17,693 of 17,710 with
+/// epsilon_max = 0.5, the worst moving 0.16 mm away; 13,083 of 13,807 with
+/// 0.9, the worst 0.18 mm away); outside that ball it holds. Every run comes
+/// within a of its target, as the theorem says, but 9 and 7 of the 64 runs
+/// never come within r_th and end on q2's dwell budget of 2,000 periods.
+#[test]
+fn theorem2_inside_the_ball_of_radius_a_the_rate_fails_and_a_smaller_r_th_may_never_be_reached() {
+    let r_th_mm = 0.2;
+    for epsilon_max in [0.5, 0.9] {
+        let params = paper_with(epsilon_max, r_th_mm, 2.0);
+        let near = params.step_near_mm;
+        assert!(r_th_mm < near);
+        let (mut inside, mut inside_slow, mut worst_ratio, mut unreached) =
+            (0, 0, f64::INFINITY, 0);
+        for (theta, target) in theorem2_cases() {
+            let out = automaton_run(*theta, *target, &params);
+            let periods = dsm_periods(&out, &params);
+            check_eq19_reading(&periods, epsilon_max);
+            for p in periods.iter().filter(|p| p.accepted(epsilon_max)) {
+                check_triangle_bound(p);
+                let rate = p.a * (1.0 - epsilon_max);
+                if p.before < p.a {
+                    inside += 1;
+                    inside_slow += usize::from(p.decrease() < rate);
+                    worst_ratio = worst_ratio.min(p.decrease() / rate);
+                } else {
+                    assert!(p.decrease() >= rate - RATE_TOLERANCE_MM, "{p:?}");
+                }
+            }
+            let closest = periods
+                .iter()
+                .map(|p| p.after)
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                closest < near,
+                "the ball of radius a = {near}: {closest} mm"
+            );
+            if out.final_mode != KfMode::Q5 {
+                assert_eq!(
+                    out.termination,
+                    Termination::DwellBudget {
+                        mode: KfMode::Q2,
+                        steps: MAX_DSM_PERIODS_PER_VISIT
+                    }
+                );
+                unreached += 1;
+            }
+        }
+        assert!(2 * inside_slow > inside, "{inside_slow} of {inside} slow");
+        assert!(worst_ratio < 0.0, "some period inside the ball moved away");
+        assert!(unreached > 0);
+    }
+}
+
+/// The paper's epsilon_max = 1.5 does not meet Theorem 2's premise: the
+/// guaranteed rate a (1 - epsilon_max) is negative, and eq. 19 accepts
+/// periods that move the end effector away, up to a (epsilon_max - 1)
+/// (measured on the automaton: 10 of 1,935 accepted periods, the worst 0.33
+/// mm away).
 #[test]
 fn theorem2_the_papers_epsilon_max_misses_the_premise_and_eq19_accepts_periods_that_move_away() {
-    let p = paper();
-    assert!(
-        p.epsilon_max >= 1.0,
-        "the paper's epsilon_max = {}",
-        p.epsilon_max
-    );
-    // With epsilon_max = 1.5 the guaranteed rate a (1 - epsilon_max) is
-    // negative: eq. 19 accepts a period that moves the end effector up to
-    // a / 2 away. Runs of the paper's law show such periods.
-    let cases = theorem2_cases(24);
-    let mut accepted_away = 0;
-    let mut periods = 0;
-    let mut reached = 0;
-    for (theta, target) in &cases {
-        let run = drive(*theta, *target, p.epsilon_max, 400);
-        periods += run.len();
-        reached += usize::from(run.last().is_some_and(|q| q.after <= q.a));
-        accepted_away += run
-            .iter()
-            .filter(|q| q.after > q.before && q.epsilon <= q.a * p.epsilon_max)
-            .count();
+    let params = paper();
+    assert!(params.epsilon_max >= 1.0);
+    let (mut away, mut accepted) = (0, 0);
+    for (theta, target) in theorem2_cases() {
+        let out = automaton_run(*theta, *target, &params);
+        let periods = dsm_periods(&out, &params);
+        check_eq19_reading(&periods, params.epsilon_max);
+        for p in periods.iter().filter(|p| p.accepted(params.epsilon_max)) {
+            check_triangle_bound(p);
+            // All that eq. 19 guarantees with epsilon_max >= 1: the distance
+            // grows by at most a (epsilon_max - 1) in an accepted period.
+            let rate = p.a * (1.0 - params.epsilon_max);
+            assert!(p.decrease() >= rate - RATE_TOLERANCE_MM, "{p:?}");
+            accepted += 1;
+            away += usize::from(p.decrease() < 0.0);
+        }
     }
-    eprintln!(
-        "paper's law, epsilon_max 1.5: {reached} of {} runs within a of the target, \
-         {periods} periods, {accepted_away} periods moved away and were accepted by eq. 19",
-        cases.len()
-    );
-    assert!(accepted_away > 0, "no accepted period moved away");
-}
-
-#[test]
-fn theorem2_with_its_premise_met_the_papers_law_reaches_the_ball_of_radius_a() {
-    // epsilon_max = 0.5 < 1: every period that eq. 19 accepts brings the end
-    // effector at least a / 2 closer, and a fresh J-hat keeps the next period
-    // accurate, so the law reaches the ball of radius a.
-    let cases = theorem2_cases(24);
-    let mut longest = 0;
-    for (theta, target) in &cases {
-        let run = drive(*theta, *target, 0.5, 2000);
-        let last = run.last().unwrap();
-        assert!(
-            last.after <= last.a,
-            "from {theta:?} to {target:?}: {:.2} mm left after {} periods",
-            last.after,
-            run.len()
-        );
-        longest = longest.max(run.len());
-    }
-    eprintln!(
-        "epsilon_max 0.5: every run reached the ball of radius a, the longest in {longest} periods"
-    );
+    assert!(accepted >= 1000, "{accepted} accepted periods");
+    assert!(away > 0, "no accepted period moved away");
 }
 
 // ------------------------------------------------------------------ eq. 6
