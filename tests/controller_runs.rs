@@ -206,6 +206,7 @@ fn the_papers_semantics_use_none_of_our_additions() {
         bend_margin_mm: 60.0,
         centring_max_rad: 1e-6,
         max_step_mm: 0.7,
+        lookahead_margin_mm: 2.0,
         shell_test: false,
         stall_periods: 40,
         stall_progress_mm: 4.0,

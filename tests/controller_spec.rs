@@ -214,6 +214,7 @@ fn every_decision_names_its_modes_and_the_paper_uses_no_addition() {
         "shell",
         "centring cap",
         "aimed step",
+        "lookahead step",
         "damped pseudo-inverse",
         "Broyden update",
         "oracle",

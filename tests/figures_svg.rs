@@ -236,7 +236,8 @@ fn an_empty_trace_and_non_finite_values_still_give_valid_svgs() {
     }
 }
 
-/// On Type 2's default run (bends at targets 19, 19 and 20 close together):
+/// On Type 2's default run (two bends at target 19, their labels' anchors
+/// close together):
 /// every figure's title names the controller, no two bend labels of the
 /// path figure overlap (boxes from the SVG's text positions and font size,
 /// a character taken as 0.62 em wide), and the eq. 11 reset after the Q2
@@ -278,8 +279,10 @@ fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_re
             (num("x"), num("y"), 0.62 * size * chars, size)
         })
         .collect();
-    // 4 bends in each of 3 projections.
-    assert_eq!(labels.len(), 12, "{labels:?}");
+    // Every bend in each of 3 projections, two of them at target 19.
+    let bends = &out.report.summary.bends;
+    assert_eq!(labels.len(), 3 * bends.len(), "{labels:?}");
+    assert!(bends.iter().filter(|b| b.target == 19).count() >= 2);
     for (a, la) in labels.iter().enumerate() {
         for lb in &labels[a + 1..] {
             let apart = la.0 + la.2 <= lb.0

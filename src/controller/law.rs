@@ -67,6 +67,63 @@ pub fn step_length_aimed(distance: f64, max_step: f64) -> f64 {
     distance.min(max_step).max(0.0)
 }
 
+/// The lookahead step of the default and oracle: the desired displacement
+/// from `x`, at most `max_step` long, towards the point where the tool
+/// should enter the ball of radius `radius` around `target`, chosen for the
+/// target after it (`next`).
+///
+/// The ball can be entered in `k = ceil((|target - x| - radius) /
+/// max_step)` periods at the fewest (1 when `x` is in it already); among its
+/// points within `k max_step` of `x`, the step heads for the one nearest
+/// `next` (along the segment from the ball's point nearest `x` to its point
+/// nearest `next`, by bisection), so that the period that enters the ball
+/// also gets as close to the next target as it can. With no next target it
+/// heads for the ball's point nearest `x`; with `radius = 0` it is the
+/// aimed step at `target`. The result is finite for finite inputs.
+pub fn lookahead_step(
+    x: &Vector3<f64>,
+    target: &Vector3<f64>,
+    next: Option<&Vector3<f64>>,
+    radius: f64,
+    max_step: f64,
+) -> Vector3<f64> {
+    let radius = radius.max(0.0);
+    let into_ball = |q: Vector3<f64>| {
+        let d = q - target;
+        let n = d.norm();
+        if n <= radius {
+            q
+        } else {
+            target + d * (radius / n)
+        }
+    };
+    let capped = |d: Vector3<f64>| {
+        let n = d.norm();
+        if n > max_step { d * (max_step / n) } else { d }
+    };
+    let near = into_ball(*x);
+    let Some(next) = next.filter(|_| radius > 0.0 && max_step > 0.0) else {
+        return capped(near - x);
+    };
+    let periods = (((near - x).norm() / max_step).ceil()).clamp(1.0, 1e9);
+    let reach = periods * max_step;
+    let far = into_ball(*next);
+    if (far - x).norm() <= reach {
+        return capped(far - x);
+    }
+    // |near + l (far - near) - x| is convex in l and at most `reach` at 0.
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if (near + (far - near) * mid - x).norm() <= reach {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    capped(near + (far - near) * lo - x)
+}
+
 /// The desired displacement of eq. 13, `a dx / |dx|` (zero at a zero error).
 pub fn desired_displacement(dx: &Vector3<f64>, a: f64) -> Vector3<f64> {
     let n = dx.norm();

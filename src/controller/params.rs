@@ -144,6 +144,11 @@ pub struct ControllerParams {
     pub step_near_mm: f64,
     /// Default and oracle: the largest aimed step, mm.
     pub max_step_mm: f64,
+    /// Default and oracle: the lookahead step aims at a point of the ball
+    /// of radius `r_th_mm - lookahead_margin_mm` around the target, chosen
+    /// towards the next target ([`super::law::lookahead_step`]); a margin of
+    /// `r_th_mm` or more aims at the target itself.
+    pub lookahead_margin_mm: f64,
     /// Default and oracle only: safety margin of the bending constraint
     /// `L1 - L2 <= d - m`, mm (the paper's semantics use 0, eq. 23 exactly).
     pub bend_margin_mm: f64,
@@ -198,6 +203,7 @@ impl Default for ControllerParams {
             step_mid_mm: 1.0,
             step_near_mm: 0.5,
             max_step_mm: 3.0,
+            lookahead_margin_mm: 0.3,
             bend_margin_mm: 10.0,
             max_bends_per_target: 3,
             max_estimations_per_target: 25,
@@ -257,10 +263,11 @@ impl ControllerParams {
                 return Err(err(field, format!("must be a positive number, got {v}")));
             }
         }
-        let non_negative: [(&'static str, f64); 3] = [
+        let non_negative: [(&'static str, f64); 4] = [
             ("lambda", self.lambda),
             ("bend_margin_mm", self.bend_margin_mm),
             ("damping", self.damping),
+            ("lookahead_margin_mm", self.lookahead_margin_mm),
         ];
         for (field, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

@@ -395,15 +395,19 @@ impl KfState {
         let x_cur = self.seen.end_effector;
         let dx = target - x_cur;
         let distance = dx.norm();
-        let a = match p.mode {
+        let (a, dx_desired) = match p.mode {
             ControllerMode::Paper | ControllerMode::PaperBounded => {
-                law::step_length_paper(distance, p.step_far_mm, p.step_mid_mm, p.step_near_mm)
+                let a =
+                    law::step_length_paper(distance, p.step_far_mm, p.step_mid_mm, p.step_near_mm);
+                (a, law::desired_displacement(&dx, a))
             }
             ControllerMode::Default | ControllerMode::Oracle => {
-                law::step_length_aimed(distance, p.max_step_mm)
+                let radius = (p.r_th_mm - p.lookahead_margin_mm).max(0.0);
+                let next = self.path.get(self.current + 1);
+                let step = law::lookahead_step(&x_cur, &target, next, radius, p.max_step_mm);
+                (step.norm(), step)
             }
         };
-        let dx_desired = law::desired_displacement(&dx, a);
         let pinv = match p.mode {
             ControllerMode::Paper | ControllerMode::PaperBounded => {
                 law::pseudo_inverse(&self.jacobian)

@@ -229,6 +229,7 @@ pub fn params_from_knobs(
         step_mid_mm: v[10],
         step_near_mm: v[11],
         max_step_mm: v[12],
+        lookahead_margin_mm: d.lookahead_margin_mm,
         bend_margin_mm: v[13],
         max_bends_per_target: v[14].round() as u32,
         max_estimations_per_target: v[15].round() as u32,
@@ -330,6 +331,7 @@ fn rust_params(p: &ControllerParams) -> String {
         step_mid_mm,
         step_near_mm,
         max_step_mm,
+        lookahead_margin_mm,
         bend_margin_mm,
         max_bends_per_target,
         max_estimations_per_target,
@@ -362,7 +364,7 @@ fn rust_params(p: &ControllerParams) -> String {
     format!(
         "ControllerParams {{\n        mode: {mode},\n        r_th_mm: {},\n        epsilon_max: {},\n        epsilon_max_unit: EpsilonUnit::{epsilon_max_unit:?},\n        \
          phi_max_rad: {},\n        weights: {w},\n        lambda: {},\n        probe_rad: {},\n        \
-         step_far_mm: {},\n        step_mid_mm: {},\n        step_near_mm: {},\n        max_step_mm: {},\n        \
+         step_far_mm: {},\n        step_mid_mm: {},\n        step_near_mm: {},\n        max_step_mm: {},\n        lookahead_margin_mm: {},\n        \
          bend_margin_mm: {},\n        max_bends_per_target: {max_bends_per_target},\n        \
          max_estimations_per_target: {max_estimations_per_target},\n        shell_test: {shell_test},\n        stall_periods: {stall_periods},\n        \
          stall_progress_mm: {},\n        centring_max_rad: {},\n        broyden_min_motion_rad: {},\n        \
@@ -378,6 +380,7 @@ fn rust_params(p: &ControllerParams) -> String {
         f(*step_mid_mm),
         f(*step_near_mm),
         f(*max_step_mm),
+        f(*lookahead_margin_mm),
         f(*bend_margin_mm),
         f(*stall_progress_mm),
         f(*centring_max_rad),

@@ -1,0 +1,112 @@
+//! The lookahead step of the default and oracle
+//! (`controller::law::lookahead_step`): what it guarantees for one period,
+//! and what it costs on the campaign's inside paths with exact motion,
+//! against the path bound (which no walker of 3 mm periods may beat: that
+//! part of the test would catch a wrong bound) and against the aimed step.
+
+use hybrid_robot::arm::{ArmConfig, DeformableArm};
+use hybrid_robot::campaign::{self, CampaignSettings, PathKind, generate_path, index_of_position};
+use hybrid_robot::controller::law::lookahead_step;
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+fn v(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::from(a)
+}
+
+proptest! {
+    /// At most one step long; entering the ball when one step can; with no
+    /// next target or a zero radius, straight at the ball's nearest point.
+    #[test]
+    fn one_period_of_lookahead(
+        x in prop::array::uniform3(-50.0f64..50.0),
+        t in prop::array::uniform3(-50.0f64..50.0),
+        n in prop::array::uniform3(-50.0f64..50.0),
+        radius in 0.0f64..5.0,
+        step in 0.1f64..5.0,
+    ) {
+        let (x, t, n) = (v(x), v(t), v(n));
+        let s = lookahead_step(&x, &t, Some(&n), radius, step);
+        prop_assert!(s.iter().all(|c| c.is_finite()));
+        prop_assert!(s.norm() <= step * (1.0 + 1e-12));
+        let d = (t - x).norm();
+        if d <= radius + step {
+            prop_assert!((x + s - t).norm() <= radius * (1.0 + 1e-9) + 1e-9, "not in the ball");
+        } else {
+            // Heading for the ball: the distance to it falls by the step, up to
+            // the turn towards the entry point.
+            prop_assert!((x + s - t).norm() < d);
+        }
+        let alone = lookahead_step(&x, &t, None, radius, step);
+        let aimed = (t - x) * ((d - radius).max(0.0).min(step) / d.max(1e-300));
+        prop_assert!((alone - aimed).norm() <= 1e-9 * (1.0 + d));
+        if radius == 0.0 {
+            prop_assert!((lookahead_step(&x, &t, Some(&n), 0.0, step) - aimed).norm() <= 1e-9 * (1.0 + d));
+        }
+    }
+}
+
+/// Periods an exact-motion walker of `step_fn` needs to enter the 3 mm ball
+/// of every target in order.
+fn walk(
+    start: Vector3<f64>,
+    pts: &[Vector3<f64>],
+    step_fn: &dyn Fn(&Vector3<f64>, usize) -> Vector3<f64>,
+) -> u64 {
+    let mut x = start;
+    let mut n = 0u64;
+    for (j, t) in pts.iter().enumerate() {
+        while (x - t).norm() >= 3.0 {
+            x += step_fn(&x, j);
+            n += 1;
+            assert!(n < 1_000_000, "the walker does not arrive");
+        }
+    }
+    n
+}
+
+/// On the 1,000 inside paths of the seed-0 campaign, with exact 3 mm
+/// periods: the lookahead walker never beats the path bound (a proof for
+/// every such walker), needs fewer periods than the walker aimed at each
+/// target's centre on every path, and 1.117x the bound in all.
+#[test]
+fn with_exact_motion_lookahead_needs_fewer_periods_than_the_aimed_step_and_never_beats_the_bound() {
+    let settings = CampaignSettings::default();
+    let arm = DeformableArm::new(ArmConfig::default()).unwrap();
+    let start = arm.points().end_effector;
+    let (mut ahead, mut aimed, mut bound, mut paths) = (0u64, 0u64, 0u64, 0u64);
+    for pos in 0..2000u64 {
+        let index = index_of_position(pos, &settings.kinds).unwrap();
+        let path = generate_path(&arm, 0, index, 20);
+        if path.kind != PathKind::Inside {
+            continue;
+        }
+        paths += 1;
+        let pts: Vec<Vector3<f64>> = path.points().to_vec();
+        let b = campaign::path_bound(&start, &pts, 3.0, 3.0)
+            .unwrap()
+            .periods;
+        let a = walk(start, &pts, &|x, j| {
+            lookahead_step(x, &pts[j], pts.get(j + 1), 2.999, 3.0)
+        });
+        let c = walk(start, &pts, &|x, j| {
+            let d = pts[j] - x;
+            d * (d.norm().min(3.0) / d.norm())
+        });
+        assert!(a >= b, "path {pos}: {a} periods beat the bound {b}");
+        assert!(a <= c, "path {pos}: lookahead {a} > aimed {c}");
+        ahead += a;
+        aimed += c;
+        bound += b;
+    }
+    assert_eq!(paths, 1000);
+    let ratio = ahead as f64 / bound as f64;
+    assert!(
+        (1.11..1.12).contains(&ratio),
+        "lookahead {ahead} / bound {bound} = {ratio}"
+    );
+    assert!(
+        aimed > ahead + ahead / 10,
+        "aimed {aimed}, lookahead {ahead}"
+    );
+}
