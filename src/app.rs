@@ -522,8 +522,9 @@ pub fn verify(
     // The opaque atoms' symbolic witnesses are searched for concrete states
     // (and the relations, if any, for counterexamples) over drawn controller
     // states; the search is seeded, so the report is reproducible.
+    let only = as_printed.then_some(ControllerMode::Paper);
     let opts = VerifyOptions::new()
-        .search(crate::controller::sampling::kf_state(), VERIFY_CASES)
+        .search(crate::controller::sampling::kf_state_of(only), VERIFY_CASES)
         .collect_questions(certificates.is_some() || smtlib.is_some());
     let mut report = verify::verify(&aut, &opts);
     let stderr = write_evidence(&mut report, certificates, smtlib)?;

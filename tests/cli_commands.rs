@@ -355,6 +355,12 @@ fn verify_controller_paper_refutes_the_papers_automaton_as_printed() {
         "{}",
         r.stdout
     );
+    // Its witnesses are states of the paper's controller.
+    assert!(
+        r.stdout.contains("mode: paper") && !r.stdout.contains("mode: default"),
+        "{}",
+        r.stdout
+    );
     let livelock = r
         .stdout
         .lines()

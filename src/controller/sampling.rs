@@ -51,7 +51,17 @@ fn jacobian_choice() -> impl Strategy<Value = Option<[f64; 12]>> {
 /// the limits, the target, J-hat, the last period's step and deviation
 /// (eq. 19), the joints commanded past a limit (eq. 7), the bends used on
 /// this target and the re-estimations left, the progress history (default Q1), the queue position.
+/// Half the states are the paper's controller's, half the default's.
 pub fn kf_state() -> impl Strategy<Value = KfState> {
+    kf_state_of(None)
+}
+
+/// [`kf_state`] with every state of controller `only` when given (the
+/// verifier's search for the paper's automaton as printed draws the
+/// paper's states alone, so that its witnesses are states of the paper's
+/// controller); the same draws otherwise, so that the sequence of joints,
+/// targets and the rest does not depend on `only`.
+pub fn kf_state_of(only: Option<ControllerMode>) -> impl Strategy<Value = KfState> {
     let cfg = ArmConfig::default();
     let joints = joints_within(cfg.theta_min, cfg.theta_max);
     (
@@ -87,11 +97,11 @@ pub fn kf_state() -> impl Strategy<Value = KfState> {
                     path[k] = arm.points().end_effector + Vector3::from(o);
                 }
                 let params = ControllerParams {
-                    mode: if paper {
+                    mode: only.unwrap_or(if paper {
                         ControllerMode::Paper
                     } else {
                         ControllerMode::Default
-                    },
+                    }),
                     ..ControllerParams::default()
                 };
                 let n = path.len();
