@@ -254,14 +254,11 @@ fn validate_link(id: LinkId, link: &LinkConfig) -> Result<(), ArmError> {
     non_negative(&format!("{id}.limits.alpha_max"), l.alpha_max)?;
     non_negative(&format!("{id}.limits.beta_max"), l.beta_max)?;
     non_negative(&format!("{id}.limits.gamma_max"), l.gamma_max)?;
-    if !link.initial.is_empty() {
-        validate_shape(
-            id,
-            link.spheres,
-            &link.limits,
-            &link.initial_angles(),
-            "initial",
-        )?;
+    match link.initial.len() {
+        0 => {}
+        // One entry for every sphere: its errors name that entry.
+        1 => validate_shape(id, 1, &link.limits, &link.initial, "initial")?,
+        _ => validate_shape(id, link.spheres, &link.limits, &link.initial, "initial")?,
     }
     Ok(())
 }
