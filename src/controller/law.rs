@@ -1,6 +1,6 @@
 //! The control law of the kinematic-free framework as pure functions of
 //! what the camera saw and of J-hat (eqs. 3-6, 13-17), plus our improved
-//! default's pieces (aimed step, damped pseudo-inverse, Broyden update).
+//! default's pieces (lookahead step, damped pseudo-inverse, Broyden update).
 //!
 //! Nothing here knows the arm: these are the formulas, testable on their own.
 
@@ -59,12 +59,6 @@ pub fn step_length_paper(distance: f64, far: f64, mid: f64, near: f64) -> f64 {
     } else {
         near
     }
-}
-
-/// The default controller's step: aimed at the target, `min(max_step, |dx|)`,
-/// so the last step lands on the target instead of creeping up on it.
-pub fn step_length_aimed(distance: f64, max_step: f64) -> f64 {
-    distance.min(max_step).max(0.0)
 }
 
 /// The lookahead step of the default and oracle: the desired displacement
@@ -240,8 +234,6 @@ mod tests {
         assert_eq!(step_length_paper(10.0, 3.0, 1.0, 0.5), 1.0);
         assert_eq!(step_length_paper(7.0, 3.0, 1.0, 0.5), 1.0);
         assert_eq!(step_length_paper(5.0, 3.0, 1.0, 0.5), 0.5);
-        assert_eq!(step_length_aimed(1.2, 3.0), 1.2);
-        assert_eq!(step_length_aimed(40.0, 3.0), 3.0);
     }
 
     #[test]

@@ -377,7 +377,9 @@ impl KfState {
     ///
     /// - paper: the step of eq. 13, the pseudo-inverse of eq. 14 (the SVD's
     ///   when `J J^T` is singular), and eq. 14's null-space term whole;
-    /// - default: the aimed step, the damped pseudo-inverse, the null-space
+    /// - default: the lookahead step (at most `max_step_mm`, into the
+    ///   target's ball where it helps the next target), the damped
+    ///   pseudo-inverse, the null-space
     ///   term scaled to at most `centring_max_rad`, and a Broyden update of
     ///   J-hat from the motion seen;
     /// - oracle: as the default, with J-hat the arm's true Jacobian at the
