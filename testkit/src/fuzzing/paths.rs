@@ -269,10 +269,19 @@ pub struct PathCase {
 /// so can be astronomically large (a case replayed in `tests/fuzz_regressions.rs`).
 pub const HARNESS_MAX_STEPS: u64 = 200_000;
 
+/// Most jumps one checked run of the paper as printed may take. Its
+/// automaton has no bend bound, so a run whose bend changes nothing bends
+/// until the jump budget, each bend one run of the bend optimiser: with the
+/// proportional budget (2,000 + 200 per target) one such input took minutes
+/// in the fuzz build. 600 jumps still end such a run by the jump budget,
+/// which is the behaviour the checks look at.
+pub const HARNESS_MAX_PRINTED_JUMPS: u64 = 600;
+
 impl PathCase {
     /// The run this case describes: the default arm, the proportional
     /// default budget ([`RunConfig::default_budget`]) with its steps capped
-    /// at [`HARNESS_MAX_STEPS`], and a full trace.
+    /// at [`HARNESS_MAX_STEPS`] (and, for the paper as printed, its jumps
+    /// at [`HARNESS_MAX_PRINTED_JUMPS`]), and a full trace.
     pub fn run_config(&self) -> RunConfig {
         let path = self.targets.iter().map(|p| Vector3::from(*p)).collect();
         let mut cfg = RunConfig::new("fuzz-random-path", path);
@@ -283,7 +292,11 @@ impl PathCase {
         let declared = cfg.default_budget();
         cfg.budget = Some(Budget {
             max_steps: declared.max_steps.min(HARNESS_MAX_STEPS),
-            max_jumps: declared.max_jumps,
+            max_jumps: if self.params.mode.termination_bounds() {
+                declared.max_jumps
+            } else {
+                declared.max_jumps.min(HARNESS_MAX_PRINTED_JUMPS)
+            },
         });
         cfg.trace = TraceLevel::Full;
         cfg
