@@ -289,28 +289,15 @@ pub fn sensitivity(
         let end = crate::campaign::RunEnd::of(run.final_mode, &run.termination);
         let m = &run.report.summary;
         // Each bend as `target cause`, repeats of one counted: `1 Q2, 1 Q1 x2`.
-        let mut groups: Vec<(usize, String, usize)> = Vec::new();
-        for b in &m.bends {
-            let cause = format!("{:?}", b.cause);
-            match groups.last_mut() {
-                Some((t, c, n)) if *t == b.target && *c == cause => *n += 1,
-                _ => groups.push((b.target, cause, 1)),
-            }
-        }
-        let bends = if groups.is_empty() {
+        let bends = if m.bends.is_empty() {
             "none".to_string()
         } else {
-            let list: Vec<String> = groups
-                .iter()
-                .map(|(t, c, n)| {
-                    if *n > 1 {
-                        format!("{t} {c} x{n}")
-                    } else {
-                        format!("{t} {c}")
-                    }
-                })
-                .collect();
-            format!("{}: {}", m.bends.len(), list.join(", "))
+            let list = crate::output::counted_runs(
+                m.bends
+                    .iter()
+                    .map(|b| format!("{} {:?}", b.target, b.cause)),
+            );
+            format!("{}: {list}", m.bends.len())
         };
         out.push_str(&format!(
             "| {key} | {value} | {end} | {} of {} | {} | {bends} |\n",
@@ -377,45 +364,28 @@ pub fn bends(scenario: &Path, controllers: &[ControllerMode]) -> Result<Outcome,
         let end = crate::campaign::RunEnd::of(run.final_mode, &run.termination);
         let m = &run.report.summary;
         // Consecutive bends alike (target, cause, length change) counted once with `xN`.
-        let mut groups: Vec<(usize, String, usize)> = Vec::new();
-        for b in &m.bends {
-            let change = LengthChange::of(b.l1_before_mm, b.l1_after_mm);
-            let text = match change {
-                LengthChange::Same => format!("{:?}, {:.1} same", b.cause, b.l1_before_mm),
-                _ => format!(
-                    "{:?}, {:.1} -> {:.1} {}",
+        let list = crate::output::counted_runs(m.bends.iter().map(|b| {
+            match LengthChange::of(b.l1_before_mm, b.l1_after_mm) {
+                LengthChange::Same => {
+                    format!("{} ({:?}, {:.1} same)", b.target, b.cause, b.l1_before_mm)
+                }
+                change => format!(
+                    "{} ({:?}, {:.1} -> {:.1} {})",
+                    b.target,
                     b.cause,
                     b.l1_before_mm,
                     b.l1_after_mm,
                     change.word()
                 ),
-            };
-            match groups.last_mut() {
-                Some((t, x, n)) if *t == b.target && *x == text => *n += 1,
-                _ => groups.push((b.target, text, 1)),
             }
-        }
-        let list: Vec<String> = groups
-            .iter()
-            .map(|(t, x, n)| {
-                if *n > 1 {
-                    format!("{t} ({x}) x{n}")
-                } else {
-                    format!("{t} ({x})")
-                }
-            })
-            .collect();
+        }));
         out.push_str(&format!(
             "| {mode} | {end} | {} of {} | {} | {}: {} |\n",
             m.targets_reached,
             m.targets_total,
             m.control_periods,
             m.bends.len(),
-            if list.is_empty() {
-                "none".to_string()
-            } else {
-                list.join(", ")
-            }
+            if list.is_empty() { "none" } else { &list }
         ));
         let at: Vec<String> = wanted
             .iter()

@@ -301,14 +301,20 @@ fn write_files_with(
 /// Each bend as `target 1 (Q2, L1 500.0 -> 354.5 mm)`, comma-separated, a
 /// run of alike bends once with its count.
 pub fn bends_text(bends: &[crate::controller::report::BendRecord]) -> String {
-    // Consecutive bends that read alike are one entry with their count
-    // (`x2978`): a run of the paper as printed may bend thousands of times.
-    let mut groups: Vec<(String, usize)> = Vec::new();
-    for b in bends {
-        let text = format!(
+    counted_runs(bends.iter().map(|b| {
+        format!(
             "target {} ({:?}, L1 {:.1} -> {:.1} mm)",
             b.target, b.cause, b.l1_before_mm, b.l1_after_mm
-        );
+        )
+    }))
+}
+
+/// `texts` comma-separated, each run of equal consecutive texts written once
+/// with its count (`1 Q1 x3`): a run of the paper as printed may bend
+/// thousands of times alike. Empty for no text.
+pub fn counted_runs(texts: impl IntoIterator<Item = String>) -> String {
+    let mut groups: Vec<(String, usize)> = Vec::new();
+    for text in texts {
         match groups.last_mut() {
             Some((t, n)) if *t == text => *n += 1,
             _ => groups.push((text, 1)),
