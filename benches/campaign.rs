@@ -22,13 +22,13 @@
 use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
-use hybrid_robot::app;
 use hybrid_robot::arm::DeformableArm;
 use hybrid_robot::campaign::{
     CampaignReport, CampaignSettings, PathKind, PathResult, Shard, generate_path, kind_of,
     run_campaign, run_path,
 };
 use hybrid_robot::controller::{ControllerMode, KfMode, build_automaton};
+use hybrid_robot_cli::app;
 use rayon::prelude::*;
 
 const PATHS: u64 = 1000;
@@ -42,7 +42,7 @@ fn settings(mode: ControllerMode) -> CampaignSettings {
 }
 
 fn campaign(s: &CampaignSettings) -> CampaignReport {
-    run_campaign(s, &|| {}).expect("the campaign runs")
+    run_campaign(s, &()).expect("the campaign runs")
 }
 
 /// The first `PATHS` indices of the default mix whose kind is `inside`.

@@ -16,10 +16,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hybrid_robot::app::VERIFY_CASES;
 use hybrid_robot::automaton::{AffineMap, Cmp, Edge, Guard, HybridAutomaton, Reset, Step};
 use hybrid_robot::controller::{ControllerParams, build_automaton, sampling};
 use hybrid_robot::verify::{self, VerifyOptions};
+use hybrid_robot_cli::app::VERIFY_CASES;
 
 /// Deterministic coefficients: a small linear congruential generator.
 struct Lcg(u64);

@@ -32,7 +32,7 @@ fn main() {
                 },
                 ..CampaignSettings::default()
             };
-            let report = run_campaign(&settings, &|| {}).expect("a valid campaign");
+            let report = run_campaign(&settings, &()).expect("a valid campaign");
             let t = &report.controllers[&ControllerMode::Default];
             rows.push((f, t.as_predicted, t.control_periods));
         }

@@ -6,23 +6,23 @@
 //! ([`Outcome`]), or an [`AppError`] for bad input (exit 2); nothing here
 //! exits the process, so the commands can be driven from tests.
 
-use crate::arm::{ArmConfig, ArmError, DeformableArm};
-use crate::campaign::{self, CampaignError, CampaignReport, CampaignSettings, PathKind};
-use crate::controller::report::{RunReport, Summary};
-use crate::controller::{
+use hybrid_robot::arm::{ArmConfig, ArmError, DeformableArm};
+use hybrid_robot::campaign::{self, CampaignError, CampaignReport, CampaignSettings, PathKind};
+use hybrid_robot::controller::report::{RunReport, Summary};
+use hybrid_robot::controller::{
     self, ControllerError, ControllerMode, ControllerParams, ModelSpec, RunConfig,
 };
-use crate::output::{self, OutputError};
-use crate::replay::{self, ReplayError};
-use crate::scenario::{Scenario, ScenarioError};
-use crate::verify::{self, VerifyOptions};
+use hybrid_robot::output::{self, OutputError};
+use hybrid_robot::replay::{self, ReplayError};
+use hybrid_robot::scenario::{Scenario, ScenarioError};
+use hybrid_robot::verify::{self, VerifyOptions};
 use nalgebra::{Vector3, Vector4};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-pub use crate::campaign::Shard;
+pub use hybrid_robot::campaign::Shard;
 
 /// Why a command failed (the binary exits with 2 for all of them).
 #[derive(Debug, Error)]
@@ -74,6 +74,30 @@ pub enum Status {
     ReachBounded,
 }
 
+impl Status {
+    /// The verifier's standing as a status: proved is [`Status::Ok`].
+    pub fn of_standing(standing: verify::Standing) -> Status {
+        match standing {
+            verify::Standing::Proved => Status::Ok,
+            verify::Standing::Failed => Status::VerifyFailed,
+            verify::Standing::Unverified => Status::VerifyUnverified,
+        }
+    }
+
+    /// The command's exit code (the table of `hybrid-robot --help`; 2 is
+    /// every error, which has no status).
+    pub fn exit_code(self) -> u8 {
+        match self {
+            Status::Ok => 0,
+            Status::VerifyFailed => 1,
+            Status::VerifyUnverified => 5,
+            Status::Infeasible => 3,
+            Status::Stopped => 4,
+            Status::ReachBounded => 6,
+        }
+    }
+}
+
 /// What a command prints and how it ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Outcome {
@@ -98,23 +122,35 @@ impl Outcome {
 // ------------------------------------------------------------------ run
 
 /// The arguments of `run`.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
 pub struct RunArgs {
-    /// The scenario file.
+    /// The scenario file (TOML), e.g. spec/scenarios/type2-long-line.toml.
     pub scenario: PathBuf,
-    /// Output directory (default `out/<scenario name>/`).
+    /// Output directory [default: out/<scenario name>/].
+    #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Print `summary.json` instead of the human summary.
+    /// Print summary.json instead of the human summary.
+    #[arg(long)]
     pub json: bool,
-    /// The controller to run instead of the scenario's `[controller] mode`.
+    /// Run this controller (paper, paper-bounded, default or oracle) instead of the
+    /// scenario's `[controller] mode`.
+    #[arg(long, value_name = "C", value_parser = parse_controller)]
     pub controller: Option<ControllerMode>,
-    /// Also write `run.mcap`.
-    pub mcap: bool,
-    /// Run with the executor's monitor on (release builds too).
-    pub monitor: bool,
-    /// Settings of the scenario's `[controller]` and `[arm]` tables to
-    /// override (`controller.probe_rad`, `0.001`), in order.
+    /// Override a setting of the scenario's [controller] or [arm] table
+    /// (`--set controller.probe_rad=0.001`, `--set
+    /// 'arm.tool_offset_mm=[0, 0, 30]'`); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_setting)]
     pub set: Vec<(String, String)>,
+    /// Also write run.mcap: the run as an MCAP log with Foxglove's JSON
+    /// schemas (open it in Foxglove).
+    #[arg(long)]
+    pub mcap: bool,
+    /// Run with the executor's monitor on, in release builds too: at
+    /// most one edge enabled at the highest priority, variants
+    /// decreasing, the declared updates of the counters matching the
+    /// state at every jump (a violation stops the run and is named).
+    #[arg(long)]
+    pub monitor: bool,
 }
 
 /// The default output directory of a scenario: `out/<name>` (relative to
@@ -286,13 +322,13 @@ pub fn sensitivity(
             cfg.params.mode = mode;
         }
         let run = controller::run(&cfg)?;
-        let end = crate::campaign::RunEnd::of(run.final_mode, &run.termination);
+        let end = hybrid_robot::campaign::RunEnd::of(run.final_mode, &run.termination);
         let m = &run.report.summary;
         // Each bend as `target cause`, repeats of one counted: `1 Q2, 1 Q1 x2`.
         let bends = if m.bends.is_empty() {
             "none".to_string()
         } else {
-            let list = crate::output::counted_runs(
+            let list = hybrid_robot::output::counted_runs(
                 m.bends
                     .iter()
                     .map(|b| format!("{} {:?}", b.target, b.cause)),
@@ -318,7 +354,7 @@ pub fn sensitivity(
 /// The scenario does not load or has no `[reported]` section
 /// ([`AppError::BadInput`], exit 2), before any run is printed.
 pub fn bends(scenario: &Path, controllers: &[ControllerMode]) -> Result<Outcome, AppError> {
-    use crate::scenario::LengthChange;
+    use hybrid_robot::scenario::LengthChange;
     let s = Scenario::load(scenario)?;
     let Some(reported) = s.reported.clone() else {
         return Err(AppError::BadInput(format!(
@@ -361,24 +397,25 @@ pub fn bends(scenario: &Path, controllers: &[ControllerMode]) -> Result<Outcome,
         let mut c = cfg.clone();
         c.params.mode = mode;
         let run = controller::run(&c)?;
-        let end = crate::campaign::RunEnd::of(run.final_mode, &run.termination);
+        let end = hybrid_robot::campaign::RunEnd::of(run.final_mode, &run.termination);
         let m = &run.report.summary;
         // Consecutive bends alike (target, cause, length change) counted once with `xN`.
-        let list = crate::output::counted_runs(m.bends.iter().map(|b| {
-            match LengthChange::of(b.l1_before_mm, b.l1_after_mm) {
-                LengthChange::Same => {
-                    format!("{} ({:?}, {:.1} same)", b.target, b.cause, b.l1_before_mm)
+        let list =
+            hybrid_robot::output::counted_runs(m.bends.iter().map(|b| {
+                match LengthChange::of(b.l1_before_mm, b.l1_after_mm) {
+                    LengthChange::Same => {
+                        format!("{} ({:?}, {:.1} same)", b.target, b.cause, b.l1_before_mm)
+                    }
+                    change => format!(
+                        "{} ({:?}, {:.1} -> {:.1} {})",
+                        b.target,
+                        b.cause,
+                        b.l1_before_mm,
+                        b.l1_after_mm,
+                        change.word()
+                    ),
                 }
-                change => format!(
-                    "{} ({:?}, {:.1} -> {:.1} {})",
-                    b.target,
-                    b.cause,
-                    b.l1_before_mm,
-                    b.l1_after_mm,
-                    change.word()
-                ),
-            }
-        }));
+            }));
         out.push_str(&format!(
             "| {mode} | {end} | {} of {} | {} | {}: {} |\n",
             m.targets_reached,
@@ -447,7 +484,7 @@ fn automaton(
     as_printed: bool,
 ) -> Result<controller::KfAutomaton, AppError> {
     let spec = match spec_file {
-        None => crate::controller::kinematic_free_spec().map_err(ControllerError::from)?,
+        None => hybrid_robot::controller::kinematic_free_spec().map_err(ControllerError::from)?,
         Some(file) => {
             let text = std::fs::read_to_string(file).map_err(|e| {
                 AppError::BadInput(format!(
@@ -460,9 +497,9 @@ fn automaton(
         }
     };
     let mode = if as_printed {
-        crate::controller::ControllerMode::Paper
+        hybrid_robot::controller::ControllerMode::Paper
     } else {
-        crate::controller::ControllerMode::Default
+        hybrid_robot::controller::ControllerMode::Default
     };
     let params = ControllerParams {
         mode,
@@ -494,7 +531,10 @@ pub fn verify(
     // states; the search is seeded, so the report is reproducible.
     let only = as_printed.then_some(ControllerMode::Paper);
     let opts = VerifyOptions::new()
-        .search(crate::controller::sampling::kf_state_of(only), VERIFY_CASES)
+        .search(
+            hybrid_robot::controller::sampling::kf_state_of(only),
+            VERIFY_CASES,
+        )
         .collect_questions(certificates.is_some() || smtlib.is_some());
     let mut report = verify::verify(&aut, &opts);
     let stderr = write_evidence(&mut report, certificates, smtlib)?;
@@ -509,11 +549,7 @@ pub fn verify(
     Ok(Outcome {
         stdout,
         stderr,
-        status: match report.standing() {
-            crate::verify::Standing::Proved => Status::Ok,
-            crate::verify::Standing::Failed => Status::VerifyFailed,
-            crate::verify::Standing::Unverified => Status::VerifyUnverified,
-        },
+        status: Status::of_standing(report.standing()),
     })
 }
 
@@ -559,7 +595,7 @@ pub fn write_certificates(
         .iter()
         .map(|(n, c)| (n.as_str(), c.as_slice()))
         .collect();
-    crate::output::write_files(dir, &borrowed)?;
+    hybrid_robot::output::write_files(dir, &borrowed)?;
     Ok(files.len())
 }
 
@@ -631,7 +667,7 @@ pub fn check_certificates(dir: &Path) -> Result<Outcome, AppError> {
 /// Writes every question of `report` that the verifier decided (sat or
 /// unsat; an undecided one has no answer to judge) into `dir` as
 /// `question-NNNN.smt2`, numbered from 1, with its check and literals in a
-/// comment; all files or none (see [`crate::output::write_files`]). Files
+/// comment; all files or none (see [`hybrid_robot::output::write_files`]). Files
 /// `question-*.smt2` of an earlier run beyond the new count are removed, so
 /// the directory holds one run's questions. The questions are taken out of
 /// the report, so that its text and JSON stay as without `--smtlib`.
@@ -669,7 +705,7 @@ pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, A
         .iter()
         .map(|(n, c)| (n.as_str(), c.as_slice()))
         .collect();
-    crate::output::write_files(dir, &borrowed)?;
+    hybrid_robot::output::write_files(dir, &borrowed)?;
     if let Ok(entries) = std::fs::read_dir(dir) {
         for entry in entries.flatten() {
             let name = entry.file_name();
@@ -798,12 +834,7 @@ pub fn campaign(args: &CampaignArgs) -> Result<Outcome, AppError> {
         }
         bar
     });
-    let tick = || {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    };
-    let report = campaign::run_campaign(&settings, &tick);
+    let report = campaign::run_campaign(&settings, &Bar(bar.as_ref()));
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -821,6 +852,17 @@ pub fn campaign(args: &CampaignArgs) -> Result<Outcome, AppError> {
         }
     }
     Ok(out)
+}
+
+/// The campaign's progress as an indicatif bar (none without `--progress`).
+struct Bar<'a>(Option<&'a indicatif::ProgressBar>);
+
+impl campaign::Progress for Bar<'_> {
+    fn path_done(&self) {
+        if let Some(b) = self.0 {
+            b.inc(1);
+        }
+    }
 }
 
 /// `campaign --replays DIR`: each unexpected run (the first
@@ -1290,7 +1332,7 @@ pub fn parse_joints(s: &str) -> Result<[f64; 4], String> {
 /// The positions `fk` prints: r0, r3, r4 and the end effector of the
 /// default arm at `joints` (rad), world mm. Joint values outside the arm's
 /// limits are bad input (the arm would clamp them).
-pub fn fk_points(joints: [f64; 4]) -> Result<crate::arm::ArmPoints, AppError> {
+pub fn fk_points(joints: [f64; 4]) -> Result<hybrid_robot::arm::ArmPoints, AppError> {
     let arm = default_arm()?;
     let cfg = arm.config();
     for (k, v) in joints.iter().enumerate() {
@@ -1332,7 +1374,7 @@ pub fn fk(joints: [f64; 4], json: bool) -> Result<Outcome, AppError> {
 
 /// The default arm as a URDF document (links in their initial shapes).
 pub fn urdf_document() -> Result<String, AppError> {
-    Ok(crate::urdf::to_urdf(&default_arm()?))
+    Ok(hybrid_robot::urdf::to_urdf(&default_arm()?))
 }
 
 /// `urdf`: prints the document, or writes it to `out` (all or nothing).
@@ -1376,6 +1418,30 @@ mod tests {
 }
 
 // ------------------------------------------------------------------ SpaceEx models
+
+/// The options of a model named on the command line (`verify`, `export`,
+/// `simulate`): a model file's parameters, an SX model's `.cfg` and system.
+#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
+pub struct ModelOptions {
+    /// Set a parameter of a model file.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_assignment, requires = "model")]
+    pub set: Vec<(String, f64)>,
+    /// The SX model's .cfg (initial set, system, options) [default: MODEL.cfg
+    /// beside it, if there is one].
+    #[arg(long, value_name = "FILE.cfg", requires = "model")]
+    pub cfg: Option<PathBuf>,
+    /// The SX component to take as the system [default: the .cfg's system,
+    /// else the one component no other binds].
+    #[arg(long, value_name = "NAME", requires = "model")]
+    pub system: Option<String>,
+}
+
+impl ModelOptions {
+    /// Whether any option is given (a bound model file takes none).
+    pub fn any(&self) -> bool {
+        !self.set.is_empty() || self.cfg.is_some() || self.system.is_some()
+    }
+}
 
 /// Where a model is (an SX model and its `.cfg`, or a model file), which
 /// system to take, and the parameters to set.
@@ -1567,11 +1633,7 @@ pub fn verify_sx(
     Ok(Outcome {
         stdout,
         stderr,
-        status: match report.standing() {
-            crate::verify::Standing::Proved => Status::Ok,
-            crate::verify::Standing::Failed => Status::VerifyFailed,
-            crate::verify::Standing::Unverified => Status::VerifyUnverified,
-        },
+        status: Status::of_standing(report.standing()),
     })
 }
 
@@ -1758,14 +1820,7 @@ fn sx_svg(
         let values = runs
             .iter()
             .flat_map(|r| r.samples.iter().map(move |p| p.2[v]));
-        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        let (lo, hi) = if lo < hi {
-            (lo, hi)
-        } else {
-            (lo - 1.0, lo + 1.0)
-        };
+        let (lo, hi) = hybrid_robot::figures::axis_range(values, 0.0);
         let top = panel as f64 * ph + 10.0;
         let _ = writeln!(
             s,

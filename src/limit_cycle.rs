@@ -36,7 +36,7 @@ pub struct CycleArgs {
     /// the sweep and print its shard report (needs --json; N > 1 needs
     /// --segment); `cycle merge` combines the N reports.
     #[arg(long, value_name = "K/N", requires = "sweep")]
-    pub shard: Option<crate::campaign::Shard>,
+    pub shard: Option<hybrid_robot::campaign::Shard>,
     /// Print JSON: {"state": {...}, "period", "multipliers": [[re, im], ...], "stable"}
     /// (with --sweep: {"points": [...], "stability_lost_at"}).
     #[arg(long)]
@@ -362,7 +362,7 @@ fn sweep_text(model: &str, edge: &str, vars: &[String], name: &str, sw: &Sweep) 
 pub fn shard_points(
     total: usize,
     m: usize,
-    shard: crate::campaign::Shard,
+    shard: hybrid_robot::campaign::Shard,
 ) -> std::ops::Range<usize> {
     let segments = total.div_ceil(m) as u64;
     let seg = |k: u64| (segments * k / shard.count) as usize;
@@ -488,7 +488,7 @@ struct ShardInfo {
 /// report, a shard given twice, a shard of another sweep or split, a shard
 /// whose points do not cover its slice, and a missing shard.
 pub fn merge(files: &[PathBuf]) -> Result<Outcome, AppError> {
-    use crate::campaign::Shard;
+    use hybrid_robot::campaign::Shard;
     use std::collections::BTreeMap;
     let bad = |f: &PathBuf, what: String| AppError::BadInput(format!("{}: {what}", f.display()));
     let mut shards: BTreeMap<u64, (&PathBuf, ShardReport)> = BTreeMap::new();

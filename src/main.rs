@@ -1,14 +1,13 @@
 //! The `hybrid-robot` command: parses the command line, calls
-//! `hybrid_robot::app`, prints, and turns the result into an exit code.
+//! `hybrid_robot_cli::app`, prints, and turns the result into an exit code.
 
 use clap::{Args, Parser, Subcommand};
-use hybrid_analysis::reach::LpUse;
-use hybrid_robot::app::{
-    self, AppError, CampaignArgs, ExportFormat, Outcome, ReplayArgs, RunArgs, Shard, Status,
-};
 use hybrid_robot::campaign::PathKind;
 use hybrid_robot::controller::ControllerMode;
-use hybrid_robot::reachability::{self, ReachArgs};
+use hybrid_robot_cli::app::{
+    self, AppError, CampaignArgs, ExportFormat, ModelOptions, Outcome, ReplayArgs, RunArgs, Shard,
+};
+use hybrid_robot_cli::reachability::{self, ReachArgs};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -46,35 +45,7 @@ enum Command {
     /// and 5) and replay.html (the run in 3-D; open it in a browser) to DIR,
     /// all or nothing, and prints a short summary.
     #[command(after_help = EXIT_CODES)]
-    Run {
-        /// The scenario file (TOML), e.g. spec/scenarios/type2-long-line.toml.
-        scenario: PathBuf,
-        /// Output directory [default: out/<scenario name>/].
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// Print summary.json instead of the human summary.
-        #[arg(long)]
-        json: bool,
-        /// Run this controller (paper, paper-bounded, default or oracle) instead of the
-        /// scenario's `[controller] mode`.
-        #[arg(long, value_name = "C", value_parser = app::parse_controller)]
-        controller: Option<ControllerMode>,
-        /// Override a setting of the scenario's [controller] or [arm] table
-        /// (`--set controller.probe_rad=0.001`, `--set
-        /// 'arm.tool_offset_mm=[0, 0, 30]'`); repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = app::parse_setting)]
-        set: Vec<(String, String)>,
-        /// Also write run.mcap: the run as an MCAP log with Foxglove's JSON
-        /// schemas (open it in Foxglove).
-        #[arg(long)]
-        mcap: bool,
-        /// Run with the executor's monitor on, in release builds too: at
-        /// most one edge enabled at the highest priority, variants
-        /// decreasing, the declared updates of the counters matching the
-        /// state at every jump (a violation stops the run and is named).
-        #[arg(long)]
-        monitor: bool,
-    },
+    Run(RunArgs),
     /// Run every check of the verifier on the kinematic-free automaton.
     ///
     /// Exit 0 when every check is proved (passes, or is resolved by a
@@ -87,15 +58,8 @@ enum Command {
         /// kinematic-free controller (spec/kinematic-free.toml).
         #[arg(value_name = "MODEL")]
         model: Option<PathBuf>,
-        /// Set a parameter of a model file.
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = app::parse_assignment, requires = "model")]
-        set: Vec<(String, f64)>,
-        /// The SX model's .cfg (initial set, system, options).
-        #[arg(long, value_name = "FILE.cfg", requires = "model")]
-        cfg: Option<PathBuf>,
-        /// The SX component to verify as the system.
-        #[arg(long, value_name = "NAME", requires = "model")]
-        system: Option<String>,
+        #[command(flatten)]
+        options: ModelOptions,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -212,15 +176,8 @@ enum Command {
         /// (spec/kinematic-free.toml).
         #[arg(value_name = "MODEL")]
         model: Option<PathBuf>,
-        /// Set a parameter of a model file.
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = app::parse_assignment, requires = "model")]
-        set: Vec<(String, f64)>,
-        /// The SX model's .cfg.
-        #[arg(long, value_name = "FILE.cfg", requires = "model")]
-        cfg: Option<PathBuf>,
-        /// The SX component to export as the system.
-        #[arg(long, value_name = "NAME", requires = "model")]
-        system: Option<String>,
+        #[command(flatten)]
+        options: ModelOptions,
         /// With --format sx: also write the .cfg to this file.
         #[arg(long, value_name = "FILE", requires = "model")]
         cfg_out: Option<PathBuf>,
@@ -244,18 +201,11 @@ enum Command {
         /// The model: MODEL.toml (a model file) or MODEL.xml (SpaceEx).
         #[arg(value_name = "MODEL")]
         model: PathBuf,
-        /// Set a parameter of a model file.
-        #[arg(long = "set", value_name = "NAME=VALUE", value_parser = app::parse_assignment)]
-        set: Vec<(String, f64)>,
+        #[command(flatten)]
+        options: ModelOptions,
         /// Start every run with this variable at this value.
         #[arg(long = "init", value_name = "NAME=VALUE", value_parser = app::parse_assignment, allow_hyphen_values = true)]
         init: Vec<(String, f64)>,
-        /// Its .cfg [default: FILE.cfg beside it].
-        #[arg(long, value_name = "FILE.cfg")]
-        cfg: Option<PathBuf>,
-        /// The SX component to simulate as the system.
-        #[arg(long, value_name = "NAME")]
-        system: Option<String>,
         /// Random initial points per initial region.
         #[arg(long, value_name = "N", default_value_t = 10)]
         samples: usize,
@@ -306,41 +256,7 @@ enum Command {
     /// Exit codes: 0 safe (or no forbidden set), 1 unsafe, 5 unknown, 6
     /// safe-bounded, 2 bad input.
     #[command(after_help = EXIT_CODES)]
-    Reach {
-        /// The model: a SpaceEx XML file or a model file (.toml).
-        model: PathBuf,
-        /// The SpaceEx .cfg: initially, forbidden, time-horizon,
-        /// sampling-time, iter-max, output-variables.
-        #[arg(long, value_name = "FILE.cfg")]
-        cfg: Option<PathBuf>,
-        /// Time horizon [default: the .cfg's time-horizon, else 10, a bound
-        /// of the tool's].
-        #[arg(long, value_name = "T")]
-        horizon: Option<f64>,
-        /// Time step of the flowpipe [default: the .cfg's sampling-time,
-        /// else a thousandth of the horizon].
-        #[arg(long, value_name = "DT")]
-        step: Option<f64>,
-        /// Most jumps along a run [default: the .cfg's iter-max, else none
-        /// (iter-max = -1 is none)].
-        #[arg(long, value_name = "N")]
-        jumps: Option<usize>,
-        /// Variables of the figure: two (a phase plane) or one (over time)
-        /// [default: the .cfg's output-variables].
-        #[arg(long, value_name = "X,Y", value_delimiter = ',')]
-        vars: Vec<String>,
-        /// Where to use linear programs: never, emptiness (where the cheap
-        /// tests leave a guard or forbidden set open), everywhere (also the
-        /// jump sets' hulls). Each is sound.
-        #[arg(long, value_name = "WHERE", default_value = "emptiness", value_parser = parse_lp)]
-        lp: LpUse,
-        /// Output directory [default: out/<model file stem>/].
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// Print the JSON report instead of the summary.
-        #[arg(long)]
-        json: bool,
-    },
+    Reach(ReachArgs),
     /// A periodic orbit (limit cycle) of a model through the Poincaré
     /// section just after an edge's reset.
     ///
@@ -372,7 +288,7 @@ struct CycleCommand {
     #[command(subcommand)]
     merge: Option<CycleSub>,
     #[command(flatten)]
-    args: Option<hybrid_robot::limit_cycle::CycleArgs>,
+    args: Option<hybrid_robot_cli::limit_cycle::CycleArgs>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -465,23 +381,7 @@ struct CampaignFlags {
 
 fn dispatch(command: Command) -> Result<Outcome, AppError> {
     match command {
-        Command::Run {
-            scenario,
-            out,
-            json,
-            controller,
-            mcap,
-            monitor,
-            set,
-        } => app::run(&RunArgs {
-            scenario,
-            out,
-            json,
-            controller,
-            mcap,
-            monitor,
-            set,
-        }),
+        Command::Run(args) => app::run(&args),
         Command::Sensitivity {
             scenario,
             controller,
@@ -490,16 +390,14 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
         Command::Bends { scenario, compare } => app::bends(&scenario, &compare),
         Command::Verify {
             model: Some(spec),
-            set,
-            cfg,
-            system,
+            options,
             json,
             certificates,
             smtlib,
             controller,
             ..
         } if app::is_bound_spec(&spec) => {
-            only_models(&spec, &set, cfg.as_deref(), system.as_deref())?;
+            only_models(&spec, &options)?;
             app::verify(
                 json,
                 Some(&spec),
@@ -520,15 +418,13 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
         } => Err(not_a_controller_model(&model)),
         Command::Verify {
             model: Some(xml),
-            set,
-            cfg,
-            system,
+            options,
             json,
             certificates,
             smtlib,
             ..
         } => app::verify_sx(
-            &sx_args(xml, cfg, system, set)?,
+            &sx_args(xml, options)?,
             json,
             certificates.as_deref(),
             smtlib.as_deref(),
@@ -583,39 +479,31 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
         )),
         Command::Export {
             model: Some(xml),
-            set,
-            cfg,
-            system,
+            options,
             format,
             controller,
             ..
         } if app::is_bound_spec(&xml) => {
-            only_models(&xml, &set, cfg.as_deref(), system.as_deref())?;
+            only_models(&xml, &options)?;
             app::export_spec(format, Some(&xml), as_printed(controller))
         }
         Command::Export {
             model: Some(xml),
-            set,
-            cfg,
-            system,
+            options,
             cfg_out,
             format,
             ..
         } => match format {
-            ExportFormat::Sx => {
-                app::export_sx(&sx_args(xml, cfg, system, set)?, cfg_out.as_deref())
-            }
-            _ => app::export_model(&sx_args(xml, cfg, system, set)?, format),
+            ExportFormat::Sx => app::export_sx(&sx_args(xml, options)?, cfg_out.as_deref()),
+            _ => app::export_model(&sx_args(xml, options)?, format),
         },
         Command::Export {
             format, controller, ..
         } => app::export_spec(format, None, as_printed(controller)),
         Command::Simulate {
             model,
-            set,
+            options,
             init,
-            cfg,
-            system,
             samples,
             seed,
             out,
@@ -625,72 +513,32 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
                 let stem = model.file_stem().unwrap_or_default().to_string_lossy();
                 PathBuf::from("out").join(stem.as_ref())
             });
-            app::simulate_sx(
-                &sx_args(model, cfg, system, set)?,
-                &init,
-                samples,
-                seed,
-                &out,
-                json,
-            )
+            app::simulate_sx(&sx_args(model, options)?, &init, samples, seed, &out, json)
         }
         Command::Info { json } => app::info(json),
         Command::Fk { joints, json } => app::fk(joints, json),
         Command::Urdf { out } => app::urdf(out.as_deref()),
         Command::Cycle(c) => match c.merge {
-            Some(CycleSub::Merge { files }) => hybrid_robot::limit_cycle::merge(&files),
+            Some(CycleSub::Merge { files }) => hybrid_robot_cli::limit_cycle::merge(&files),
             None => match c.args {
-                Some(args) => hybrid_robot::limit_cycle::cycle(&args),
+                Some(args) => hybrid_robot_cli::limit_cycle::cycle(&args),
                 None => Err(AppError::BadInput("cycle: give MODEL --edge LABEL".into())),
             },
         },
-        Command::Reach {
-            model,
-            cfg,
-            horizon,
-            step,
-            jumps,
-            vars,
-            lp,
-            out,
-            json,
-        } => reachability::reach(&ReachArgs {
-            model,
-            cfg,
-            horizon,
-            step,
-            jumps,
-            vars,
-            lp,
-            out,
-            json,
-        }),
-    }
-}
-
-fn parse_lp(s: &str) -> Result<LpUse, String> {
-    match s {
-        "never" => Ok(LpUse::Never),
-        "emptiness" => Ok(LpUse::Emptiness),
-        "everywhere" => Ok(LpUse::Everywhere),
-        _ => Err(format!("`{s}`: expected never, emptiness or everywhere")),
+        Command::Reach(args) => reachability::reach(&args),
     }
 }
 
 /// The model arguments, for a path that names a model file (`.toml`) or
 /// an SX model (`.xml`).
-fn sx_args(
-    xml: PathBuf,
-    cfg: Option<PathBuf>,
-    system: Option<String>,
-    set: Vec<(String, f64)>,
-) -> Result<app::SxArgs, AppError> {
+fn sx_args(xml: PathBuf, options: ModelOptions) -> Result<app::SxArgs, AppError> {
     if !app::is_sx(&xml) && !app::is_toml(&xml) {
         return Err(AppError::BadInput(format!(
             "{}: not a model (expected MODEL.toml, a model file, or MODEL.xml, an SpaceEx model)",
             xml.display()
         )));
     }
+    let ModelOptions { set, cfg, system } = options;
     Ok(app::SxArgs {
         xml,
         cfg,
@@ -701,13 +549,8 @@ fn sx_args(
 
 /// Refuses the options of model files and SX models (`--set`, `--cfg`,
 /// `--system`) on a bound model file, which has none of them.
-fn only_models(
-    spec: &std::path::Path,
-    set: &[(String, f64)],
-    cfg: Option<&std::path::Path>,
-    system: Option<&str>,
-) -> Result<(), AppError> {
-    if !set.is_empty() || cfg.is_some() || system.is_some() {
+fn only_models(spec: &std::path::Path, options: &ModelOptions) -> Result<(), AppError> {
+    if options.any() {
         return Err(AppError::BadInput(format!(
             "{}: a bound model file (no [model] table) takes no --set, --cfg or --system; \
              those are for model files and SX models",
@@ -744,14 +587,7 @@ fn main() -> ExitCode {
             if let Some(err) = &outcome.stderr {
                 emit(std::io::stderr().lock(), err);
             }
-            ExitCode::from(match outcome.status {
-                Status::Ok => 0,
-                Status::VerifyFailed => 1,
-                Status::VerifyUnverified => 5,
-                Status::Infeasible => 3,
-                Status::Stopped => 4,
-                Status::ReachBounded => 6,
-            })
+            ExitCode::from(outcome.status.exit_code())
         }
         Err(e) => {
             emit(std::io::stderr().lock(), &format!("error: {e}\n"));

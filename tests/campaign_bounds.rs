@@ -34,7 +34,7 @@ fn no_run_of_any_controller_is_below_its_proved_bounds_on_any_kind_of_path() {
                     controllers: ControllerMode::ALL.to_vec(),
                     ..CampaignSettings::default()
                 },
-                &|| {},
+                &(),
             )
             .unwrap();
             for (mode, t) in &report.controllers {

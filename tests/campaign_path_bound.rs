@@ -146,7 +146,7 @@ fn the_campaigns_path_bound_is_the_same_for_every_controller_and_adds_up() {
         controllers: vec![ControllerMode::Paper, ControllerMode::Default],
         ..CampaignSettings::default()
     };
-    let report = campaign::run_campaign(&settings, &|| {}).unwrap();
+    let report = campaign::run_campaign(&settings, &()).unwrap();
     let arm = DeformableArm::new(settings.arm.clone()).unwrap();
     let start = arm.points().end_effector;
     let mut expected: BTreeMap<campaign::PathKind, u64> = BTreeMap::new();

@@ -508,7 +508,7 @@ fn a_report_round_trips_through_json() {
             controllers: ControllerMode::ALL.to_vec(),
             ..settings()
         },
-        &|| {},
+        &(),
     )
     .unwrap();
     let text = serde_json::to_string(&report).unwrap();

@@ -5,9 +5,9 @@
 #[path = "figures_support/mod.rs"]
 mod figures_support;
 
-use hybrid_robot::app::{self, AppError, RunArgs, Status};
 use hybrid_robot::controller::report::RunReport;
 use hybrid_robot::scenario::Scenario;
+use hybrid_robot_cli::app::{self, AppError, RunArgs, Status};
 use std::fs;
 use std::path::{Path, PathBuf};
 

@@ -4,7 +4,6 @@
 //! paper's eq. 6 cries wolf, what the paper's semantics (`mode = "paper"`)
 //! really give, and that they use none of our additions.
 
-use hybrid_robot::app::{Status, run_status};
 use hybrid_robot::arm::{ArmConfig, DeformableArm};
 use hybrid_robot::campaign::{self, CampaignSettings, PathKind, RunEnd, generate_path};
 use hybrid_robot::controller::law::alignment_sum;
@@ -13,6 +12,7 @@ use hybrid_robot::controller::{
     BendCause, ControllerMode, ControllerParams, KfMode, RunConfig, Summary, run,
 };
 use hybrid_robot::scenario::Scenario;
+use hybrid_robot_cli::app::{Status, run_status};
 use nalgebra::Vector3;
 
 fn scenario(name: &str) -> (Vec<Vector3<f64>>, ControllerParams) {

@@ -10,8 +10,8 @@
 //! Without chromium the tests fail; they never pass silently. Set
 //! `REPLAY_SCREENSHOTS=docs` to also copy the Type 2 screenshots there.
 
-use hybrid_robot::app::{self, RunArgs};
 use hybrid_robot::replay::pack::colours;
+use hybrid_robot_cli::app::{self, RunArgs};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

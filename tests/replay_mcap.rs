@@ -2,11 +2,11 @@
 //! step of the trace, timestamps in control periods that only increase,
 //! and messages that fit Foxglove's schemas.
 
-use hybrid_robot::app::{self, RunArgs};
 use hybrid_robot::replay::mcap_log::{SCENE_UPDATE_SCHEMA, TRACK_POINTS, step_times};
 use hybrid_robot::replay::{Scene, render_mcap};
 use hybrid_robot::scenario::Scenario;
 use hybrid_robot::{RunConfig, run};
+use hybrid_robot_cli::app::{self, RunArgs};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};

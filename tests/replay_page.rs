@@ -4,12 +4,12 @@
 
 use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD;
-use hybrid_robot::app::{self, RunArgs};
 use hybrid_robot::arm::LinkId;
 use hybrid_robot::controller::report::{PeriodRecord, RunReport};
 use hybrid_robot::replay::{Scene, page, render_page};
 use hybrid_robot::scenario::Scenario;
 use hybrid_robot::{KfMode, RunConfig, run};
+use hybrid_robot_cli::app::{self, RunArgs};
 use nalgebra::Vector4;
 use serde_json::Value;
 use std::path::Path;

@@ -8,6 +8,7 @@
 use hybrid_analysis::reach::{
     AffineModel, Polytope, ReachOptions, ReachReport, Segment, Trajectory, projection,
 };
+use hybrid_robot::figures::axis_range;
 use plotters::prelude::*;
 
 const FONT: &str = "sans-serif";
@@ -86,19 +87,6 @@ fn clip(p: &Polytope, i: usize, j: Option<usize>, rect: [f64; 4]) -> Option<Vec<
     Some(poly)
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if lo > hi {
-        return (0.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.06).max(1e-6 * (1.0 + lo.abs()));
-    (lo - pad, hi + pad)
-}
-
 /// The figure as an SVG document. `vars` holds one or two variable
 /// indices; `runs` are drawn in black, `cex` in red.
 pub fn reach_figure(
@@ -151,7 +139,7 @@ pub fn reach_figure(
         .iter()
         .flat_map(|(_, p)| p.iter().map(|q| q.1))
         .chain(all_runs.flat_map(|t| t.points.iter().map(|p| point(p.t, &p.x).1)));
-    let (xr, yr) = (range(xs), range(ys));
+    let (xr, yr) = (axis_range(xs, 0.06), axis_range(ys, 0.06));
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1000, 760)).into_drawing_area();

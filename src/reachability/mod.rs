@@ -12,13 +12,13 @@ mod figure;
 mod json;
 
 use crate::app::{AppError, Outcome, Status};
-use crate::output;
 use hybrid_analysis::reach::import::{self, Imported};
 use hybrid_analysis::reach::{
     AffineModel, JumpPolicy, LpUse, ReachOptions, ReachReport, SimOptions, Trajectory, Verdict,
     analyse, simulate,
 };
 use hybrid_automaton::sx::SxModel;
+use hybrid_robot::output;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -40,26 +40,51 @@ pub const DEFAULT_HORIZON: f64 = 10.0;
 pub const FIGURE_RUNS: usize = 12;
 
 /// What `reach` was asked.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct ReachArgs {
-    /// The model (`.xml`: SpaceEx; `.toml`: a model file).
+    /// The model: a SpaceEx XML file or a model file (.toml).
     pub model: PathBuf,
-    /// The SpaceEx `.cfg` (initial and forbidden sets, settings).
+    /// The SpaceEx .cfg: initially, forbidden, time-horizon,
+    /// sampling-time, iter-max, output-variables.
+    #[arg(long, value_name = "FILE.cfg")]
     pub cfg: Option<PathBuf>,
-    /// Time horizon.
+    /// Time horizon [default: the .cfg's time-horizon, else 10, a bound
+    /// of the tool's].
+    #[arg(long, value_name = "T")]
     pub horizon: Option<f64>,
-    /// Time step.
+    /// Time step of the flowpipe [default: the .cfg's sampling-time,
+    /// else a thousandth of the horizon].
+    #[arg(long, value_name = "DT")]
     pub step: Option<f64>,
-    /// Jump bound (`None`: the file's `iter-max`, else none).
+    /// Most jumps along a run [default: the .cfg's iter-max, else none
+    /// (iter-max = -1 is none)].
+    #[arg(long, value_name = "N")]
     pub jumps: Option<usize>,
-    /// The two variables of the figure (one: plotted over time).
+    /// Variables of the figure: two (a phase plane) or one (over time)
+    /// [default: the .cfg's output-variables].
+    #[arg(long, value_name = "X,Y", value_delimiter = ',')]
     pub vars: Vec<String>,
-    /// Where linear programs are used.
+    /// Where to use linear programs: never, emptiness (where the cheap
+    /// tests leave a guard or forbidden set open), everywhere (also the
+    /// jump sets' hulls). Each is sound.
+    #[arg(long, value_name = "WHERE", default_value = "emptiness", value_parser = parse_lp)]
     pub lp: LpUse,
-    /// Output directory (default `out/<model name>/`).
+    /// Output directory [default: out/<model file stem>/].
+    #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Print JSON.
+    /// Print the JSON report instead of the summary.
+    #[arg(long)]
     pub json: bool,
+}
+
+/// `--lp WHERE`.
+pub fn parse_lp(s: &str) -> Result<LpUse, String> {
+    match s {
+        "never" => Ok(LpUse::Never),
+        "emptiness" => Ok(LpUse::Emptiness),
+        "everywhere" => Ok(LpUse::Everywhere),
+        _ => Err(format!("`{s}`: expected never, emptiness or everywhere")),
+    }
 }
 
 /// The model of `args`, with the settings its file asks for.

@@ -78,8 +78,8 @@ pub use paths::{
 };
 pub use report::{CampaignHeader, CampaignReport, EDGES, PathBoundTotals, Unexpected};
 pub use run::{
-    CampaignSettings, MAX_TARGETS, PathResult, Replay, bound_for_run, replay, run_campaign,
-    run_path,
+    CampaignSettings, MAX_TARGETS, PathResult, Progress, Replay, bound_for_run, replay,
+    run_campaign, run_path,
 };
 pub use shard::Shard;
 pub use tally::{Consistency, ControllerTotals, PerController};
@@ -142,7 +142,7 @@ mod tests {
             ],
             ..CampaignSettings::default()
         };
-        let whole = run_campaign_in_chunks(&settings, &|| {}, u64::MAX).unwrap();
+        let whole = run_campaign_in_chunks(&settings, &(), u64::MAX).unwrap();
         assert_eq!(whole.header.paths_run, 11);
         assert_eq!(whole.controllers[&ControllerMode::Paper].paths, 11);
         assert_eq!(
@@ -150,7 +150,7 @@ mod tests {
             ["default/oracle", "default/paper", "paper/oracle"]
         );
         for chunk in [1, 4, 11] {
-            let chunked = run_campaign_in_chunks(&settings, &|| {}, chunk).unwrap();
+            let chunked = run_campaign_in_chunks(&settings, &(), chunk).unwrap();
             assert_eq!(
                 without_wall_times(chunked),
                 without_wall_times(whole.clone()),

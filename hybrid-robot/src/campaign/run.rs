@@ -476,10 +476,27 @@ pub fn replay(
     })
 }
 
-/// Runs a campaign; `progress` is called after each path (for a progress bar).
+/// Told of a campaign's progress, path by path (a progress bar, a log line):
+/// the library reports, the caller decides how to show it. `Sync` because
+/// paths run in parallel; `()` observes nothing.
+pub trait Progress: Sync {
+    /// One more path has run (all its controllers).
+    fn path_done(&self);
+}
+
+impl Progress for () {
+    fn path_done(&self) {}
+}
+
+/// Runs a campaign, telling `progress` after each path.
+///
+/// # Errors
+///
+/// [`CampaignError`] when the settings are invalid (checked before any path
+/// runs) or a run fails.
 pub fn run_campaign(
     settings: &CampaignSettings,
-    progress: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
 ) -> Result<CampaignReport, CampaignError> {
     run_campaign_in_chunks(settings, progress, CAMPAIGN_CHUNK)
 }
@@ -490,7 +507,7 @@ const CAMPAIGN_CHUNK: u64 = 4096;
 /// [`run_campaign`], tallying after every `chunk` paths.
 pub(super) fn run_campaign_in_chunks(
     settings: &CampaignSettings,
-    progress: &(dyn Fn() + Sync),
+    progress: &dyn Progress,
     chunk: u64,
 ) -> Result<CampaignReport, CampaignError> {
     settings.validate()?;
@@ -529,7 +546,7 @@ pub(super) fn run_campaign_in_chunks(
                             })
                             .collect::<Result<Vec<_>, _>>()
                     });
-                    progress();
+                    progress.path_done();
                     r
                 })
                 .collect::<Result<Vec<Vec<PathResult>>, _>>()?;

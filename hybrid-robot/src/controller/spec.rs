@@ -8,7 +8,7 @@ use hybrid_automaton::model_file::ModelFileError;
 use hybrid_automaton::{BoundModel, Registry};
 
 /// The text of the shipped model, `spec/kinematic-free.toml`.
-pub const KINEMATIC_FREE_TOML: &str = include_str!("../../spec/kinematic-free.toml");
+pub const KINEMATIC_FREE_TOML: &str = include_str!("../../../spec/kinematic-free.toml");
 
 /// The controller's model file, read and checked.
 pub type ModelSpec = BoundModel;

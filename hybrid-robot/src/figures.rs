@@ -111,6 +111,25 @@ fn finite3(p: &[f64; 3]) -> bool {
     p.iter().all(|c| c.is_finite())
 }
 
+/// The range of a plot's axis: `[lo, hi]` of the finite `values` (`[0, 1]`
+/// when there is none; a flat range widened by 5 % of its value, at least
+/// 1), then widened by `pad_fraction` of its span on each side. The one
+/// range rule of every figure the workspace draws (the run's figures, the
+/// reach set, simulated runs).
+///
+/// # Examples
+///
+/// ```
+/// use hybrid_robot::figures::axis_range;
+///
+/// assert_eq!(axis_range([1.0, f64::NAN, 3.0].into_iter(), 0.5), (0.0, 4.0));
+/// assert_eq!(axis_range(std::iter::empty(), 0.0), (0.0, 1.0));
+/// assert_eq!(axis_range([40.0].into_iter(), 0.0), (38.0, 42.0));
+/// ```
+pub fn axis_range(values: impl Iterator<Item = f64>, pad_fraction: f64) -> (f64, f64) {
+    pad(range_of(values), pad_fraction)
+}
+
 /// `[lo, hi]` of the finite values, widened so that it is never empty.
 fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -280,8 +299,8 @@ fn projection_panel(
     let plot_h = h.saturating_sub(2 * margin + x_label).max(1) as f64;
     // equal mm per pixel on both axes
     let (xr, yr) = (
-        pad(range_of(d.all.iter().map(|p| p[i])), 0.08),
-        pad(range_of(d.all.iter().map(|p| p[j])), 0.08),
+        axis_range(d.all.iter().map(|p| p[i]), 0.08),
+        axis_range(d.all.iter().map(|p| p[j]), 0.08),
     );
     let per_px = ((xr.1 - xr.0) / plot_w).max((yr.1 - yr.0) / plot_h);
     let centred = |r: (f64, f64), px: f64| {
@@ -542,10 +561,7 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
         root.fill(&WHITE).map_err(&e)?;
         let steps = &report.trace.steps;
         let xr = period_range(report);
-        let yr = pad(
-            range_of(steps.iter().flat_map(|s| s.joints.iter().copied())),
-            0.08,
-        );
+        let yr = axis_range(steps.iter().flat_map(|s| s.joints.iter().copied()), 0.08);
         let mut chart = ChartBuilder::on(&root)
             .caption(
                 format!(

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::{AngleLimits, ArmError, LinkId, SphereAngles};
 
 /// The default geometry, `spec/arm.toml` (every choice is explained there).
-pub const DEFAULT_ARM_TOML: &str = include_str!("../../spec/arm.toml");
+pub const DEFAULT_ARM_TOML: &str = include_str!("../../../spec/arm.toml");
 
 /// One deformable link: how many spheres, its shape before any bending
 /// operation, and the per-sphere angle limits.
