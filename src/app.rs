@@ -1178,9 +1178,9 @@ pub fn export_model(args: &SxArgs, format: ExportFormat) -> Result<Outcome, AppE
 /// (its step from the model, jumps located to a ten-millionth of it).
 fn to_verify(
     args: &SxArgs,
-    m: &hybrid_automaton::sx::SxModel,
-) -> Result<hybrid_automaton::sx::SxAutomaton, AppError> {
-    let step = hybrid_automaton::sx::simulate::step_of(m);
+    m: &hybrid_automaton::system::Model,
+) -> Result<hybrid_automaton::system::SystemAutomaton, AppError> {
+    let step = hybrid_automaton::system::simulate::step_of(m);
     m.automaton_to_verify(step, step * 1e-7)
         .map(|(aut, _)| aut)
         .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))
@@ -1488,7 +1488,7 @@ pub fn parse_assignment(s: &str) -> Result<(String, f64), String> {
 
 /// Imports the model of `args`: a model file, or an SX model with its
 /// `.cfg`.
-pub fn load_sx(args: &SxArgs) -> Result<hybrid_automaton::sx::SxModel, AppError> {
+pub fn load_sx(args: &SxArgs) -> Result<hybrid_automaton::system::Model, AppError> {
     if is_toml(&args.xml) {
         if args.cfg.is_some() || args.system.is_some() {
             return Err(AppError::BadInput(format!(
@@ -1524,7 +1524,7 @@ pub fn load_sx(args: &SxArgs) -> Result<hybrid_automaton::sx::SxModel, AppError>
         .cfg
         .clone()
         .or_else(|| beside.exists().then_some(beside));
-    Ok(hybrid_automaton::sx::SxModel::load(
+    Ok(hybrid_automaton::system::Model::load(
         &args.xml,
         cfg.as_deref(),
         args.system.as_deref(),
@@ -1532,7 +1532,7 @@ pub fn load_sx(args: &SxArgs) -> Result<hybrid_automaton::sx::SxModel, AppError>
 }
 
 /// The lines that say what was imported and which options were ignored.
-fn sx_header(args: &SxArgs, m: &hybrid_automaton::sx::SxModel) -> String {
+fn sx_header(args: &SxArgs, m: &hybrid_automaton::system::Model) -> String {
     let mut s = format!(
         "{} `{}`: {} modes, {} edges, {} variables ({})\n",
         if is_toml(&args.xml) {
@@ -1640,8 +1640,8 @@ pub fn verify_sx(
 /// What each atom of an imported model's guards and stay conditions is,
 /// one line each (the report names atoms, the model wrote comparisons).
 fn atom_legend(
-    aut: &hybrid_automaton::sx::SxAutomaton,
-    m: &hybrid_automaton::sx::SxModel,
+    aut: &hybrid_automaton::system::SystemAutomaton,
+    m: &hybrid_automaton::system::Model,
 ) -> String {
     use hybrid_automaton::automaton::AtomKind;
     let mut s = String::new();
@@ -1674,7 +1674,7 @@ pub fn export_sx(args: &SxArgs, cfg_out: Option<&Path>) -> Result<Outcome, AppEr
 /// (`--init NAME=VALUE`): the region's bounds on that variable alone are
 /// replaced by the equality.
 pub(crate) fn fix_initial(
-    m: &mut hybrid_automaton::sx::SxModel,
+    m: &mut hybrid_automaton::system::Model,
     init: &[(String, f64)],
 ) -> Result<(), AppError> {
     use hybrid_automaton::automaton::{Cmp, LinearConstraint};
@@ -1712,7 +1712,7 @@ pub fn simulate_sx(
     out: &Path,
     json: bool,
 ) -> Result<Outcome, AppError> {
-    use hybrid_automaton::sx::simulate::{SimSettings, horizon_of, simulate};
+    use hybrid_automaton::system::simulate::{SimSettings, horizon_of, simulate};
     let mut m = load_sx(args)?;
     fix_initial(&mut m, init)?;
     let runs = simulate(&m, SimSettings { samples, seed })
@@ -1799,8 +1799,8 @@ pub fn simulate_sx(
 
 /// The output variables of every run over time, one panel per variable.
 fn sx_svg(
-    m: &hybrid_automaton::sx::SxModel,
-    runs: &[hybrid_automaton::sx::simulate::SxRun],
+    m: &hybrid_automaton::system::Model,
+    runs: &[hybrid_automaton::system::simulate::SxRun],
 ) -> String {
     let (w, ph) = (720.0, 180.0);
     let outs = &m.problem.output_variables;

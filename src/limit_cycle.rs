@@ -4,8 +4,8 @@
 
 use crate::app::{AppError, Outcome, Status, SxArgs, fix_initial, load_sx};
 use hybrid_analysis::cycle::{self, CycleSettings, Orbit, Sweep, SweepPoint};
-use hybrid_automaton::sx::SxModel;
-use hybrid_automaton::sx::simulate::horizon_of;
+use hybrid_automaton::system::Model;
+use hybrid_automaton::system::simulate::horizon_of;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -103,7 +103,7 @@ fn model_args(args: &CycleArgs, set: Vec<(String, f64)>) -> SxArgs {
 /// fixes (its equalities, `--init` among them; a variable it only bounds
 /// starts at the middle of its bounds, or at its one bound; a region that
 /// is not a box fixes nothing).
-fn start(m: &SxModel) -> Vec<f64> {
+fn start(m: &Model) -> Vec<f64> {
     let n = m.system.variables.len();
     let (lo, hi) = match m.problem.initial.first().map(|r| r.bounds(n)) {
         Some(Ok(b)) => b,
@@ -160,7 +160,7 @@ pub fn cycle(args: &CycleArgs) -> Result<Outcome, AppError> {
         values.push(v);
         k += 1;
     }
-    let model_at = |v: f64| -> Result<SxModel, AppError> {
+    let model_at = |v: f64| -> Result<Model, AppError> {
         let mut set = args.set.clone();
         set.retain(|(n, _)| n != &sw.name);
         set.push((sw.name.clone(), v));
@@ -380,7 +380,7 @@ pub fn shard_points(
 /// and bisect a loss that straddles two shards: the shard holding the left
 /// point does it.
 fn segmented_sweep(
-    model_at: &dyn Fn(f64) -> Result<SxModel, AppError>,
+    model_at: &dyn Fn(f64) -> Result<Model, AppError>,
     x0: &[f64],
     values: &[f64],
     m: usize,
@@ -439,7 +439,7 @@ fn segmented_sweep(
 /// `hi` (unstable or no orbit), by bisection to `STABILITY_TOLERANCE`, each
 /// Newton started from the last stable orbit (as `cycle::sweep`).
 fn bisect(
-    model_at: &dyn Fn(f64) -> Result<SxModel, AppError>,
+    model_at: &dyn Fn(f64) -> Result<Model, AppError>,
     mut lo: f64,
     mut hi: f64,
     from: &[f64],

@@ -11,11 +11,11 @@ mod bouncing_ball;
 mod thermostat;
 
 use hybrid_automaton::model_file;
-use hybrid_automaton::sx::SxModel;
+use hybrid_automaton::system::Model;
 use hybrid_robot::automaton::{Budget, Executor, TraceLevel};
 use std::path::Path;
 
-fn twin(name: &str, set: &[(&str, f64)]) -> SxModel {
+fn twin(name: &str, set: &[(&str, f64)]) -> Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("spec/examples")
         .join(name);
@@ -35,7 +35,7 @@ fn jumps_of<Q, const N: usize>(jumps: &[hybrid_robot::automaton::Jump<Q, [f64; N
 }
 
 /// The twin's run from `x0` in its first initial mode, with the budget.
-fn twin_run(m: &SxModel, x0: Vec<f64>, budget: Budget) -> Jumps {
+fn twin_run(m: &Model, x0: Vec<f64>, budget: Budget) -> Jumps {
     let step = m.problem.sampling_time.unwrap();
     let (aut, ids) = m.system.automaton(step, step * 1e-7).unwrap();
     let run = Executor::new(&aut)

@@ -5,7 +5,8 @@
 
 #![no_main]
 
-use hybrid_automaton::sx::{SxConfig, SxError, SxFile, SxModel};
+use hybrid_automaton::sx::{SxConfig, SxError, SxFile};
+use hybrid_automaton::system::{Model};
 use libfuzzer_sys::fuzz_target;
 
 /// A refusal must say where: `fuzz.xml:line:column: ...` or `fuzz.cfg:...`.
@@ -32,7 +33,7 @@ fuzz_target!(|data: &[u8]| {
         Some(Ok(c)) => Some(c),
         Some(Err(e)) => return check(&e),
     };
-    let model = match SxModel::import(&file, cfg.as_ref(), None) {
+    let model = match Model::import(&file, cfg.as_ref(), None) {
         Ok(m) => m,
         Err(e) => return check(&e),
     };

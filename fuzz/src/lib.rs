@@ -546,8 +546,8 @@ impl fmt::Debug for GuardInput {
 /// Runs an imported model briefly (a horizon of 0.5, steps of 0.05, at most
 /// 5 jumps, one random start per region), so that a fuzz input costs a
 /// bounded time; the run must not panic.
-pub fn run_briefly(model: &hybrid_automaton::sx::SxModel) {
-    use hybrid_automaton::sx::simulate::{SimSettings, simulate};
+pub fn run_briefly(model: &hybrid_automaton::system::Model) {
+    use hybrid_automaton::system::simulate::{SimSettings, simulate};
     let mut short = model.clone();
     short.problem.time_horizon = Some(0.5);
     short.problem.sampling_time = Some(0.05);

@@ -16,13 +16,13 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use hybrid_analysis::reach::import::{self, Imported};
 use hybrid_analysis::reach::{LpUse, ReachOptions, Verdict, analyse};
-use hybrid_automaton::sx::SxModel;
+use hybrid_automaton::system::Model;
 
 fn load(stem: &str) -> Imported {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../spec/sx");
     let xml = dir.join(format!("{stem}.xml"));
     let cfg = dir.join(format!("{stem}.cfg"));
-    let sx = SxModel::load(&xml, Some(&cfg), None).expect("the shipped SX model loads");
+    let sx = Model::load(&xml, Some(&cfg), None).expect("the shipped SX model loads");
     import::from_sx(stem, &sx).expect("the shipped SX model is affine")
 }
 

@@ -18,8 +18,8 @@
 //! by bisection, each midpoint solved from the stable side's orbit.
 
 use hybrid_automaton::automaton::{Budget, Executor, TraceLevel};
-use hybrid_automaton::sx::simulate::step_of;
-use hybrid_automaton::sx::{SxAutomaton, SxModeId, SxModel};
+use hybrid_automaton::system::simulate::step_of;
+use hybrid_automaton::system::{SystemAutomaton, ModeId, Model};
 use nalgebra::{DMatrix, DVector};
 
 /// What [`find`] is asked to do.
@@ -118,15 +118,15 @@ pub enum CycleError {
 
 /// The return map of one model: its automaton, the section's mode, the edge.
 pub struct ReturnMap {
-    aut: SxAutomaton,
-    mode: SxModeId,
+    aut: SystemAutomaton,
+    mode: ModeId,
     edge: String,
     max_steps: u64,
 }
 
 impl ReturnMap {
     /// The return map of `model` through the section after `settings.edge`.
-    pub fn new(model: &SxModel, settings: &CycleSettings) -> Result<ReturnMap, CycleError> {
+    pub fn new(model: &Model, settings: &CycleSettings) -> Result<ReturnMap, CycleError> {
         let sys = &model.system;
         let Some(e) = sys.edges.iter().find(|e| e.name == settings.edge) else {
             return Err(CycleError::UnknownEdge {
@@ -200,7 +200,7 @@ impl ReturnMap {
 
 /// The periodic orbit through the section after `settings.edge`, from the
 /// guess `x0`.
-pub fn find(model: &SxModel, x0: &[f64], settings: &CycleSettings) -> Result<Orbit, CycleError> {
+pub fn find(model: &Model, x0: &[f64], settings: &CycleSettings) -> Result<Orbit, CycleError> {
     let map = ReturnMap::new(model, settings)?;
     let n = x0.len();
     let mut x = x0.to_vec();
@@ -291,7 +291,7 @@ pub struct Sweep {
 /// at each value built by `model_at`; the first loss of stability is
 /// located by bisection to `tolerance` in the parameter.
 pub fn sweep<E>(
-    model_at: &dyn Fn(f64) -> Result<SxModel, E>,
+    model_at: &dyn Fn(f64) -> Result<Model, E>,
     x0: &[f64],
     values: &[f64],
     settings: &CycleSettings,

@@ -6,7 +6,7 @@
 use hybrid_analysis::cycle::{self, CycleError, CycleSettings};
 use hybrid_automaton::model_file;
 
-fn model(a: f64) -> hybrid_automaton::sx::SxModel {
+fn model(a: f64) -> hybrid_automaton::system::Model {
     let text = format!(
         r#"
 [model]

@@ -13,7 +13,8 @@ use hybrid_analysis::reach::{
     analyse, simulate,
 };
 use hybrid_automaton::certificate::{Rational, rational_of_f64};
-use hybrid_automaton::sx::{SxConfig, SxFile, SxModel};
+use hybrid_automaton::sx::{SxConfig, SxFile};
+use hybrid_automaton::system::{Model};
 use std::path::PathBuf;
 
 fn models_dir() -> PathBuf {
@@ -25,7 +26,7 @@ fn load(name: &str, edit: impl Fn(String) -> String, cfg: &str) -> Imported {
     let xml = std::fs::read_to_string(models_dir().join(format!("{name}.xml"))).unwrap();
     let file = SxFile::parse(&format!("{name}.xml"), &edit(xml)).unwrap();
     let cfg = SxConfig::parse(&format!("{name}.cfg"), cfg).unwrap();
-    let sx = SxModel::import(&file, Some(&cfg), None).unwrap();
+    let sx = Model::import(&file, Some(&cfg), None).unwrap();
     import::from_sx(&format!("{name}.xml"), &sx).unwrap()
 }
 

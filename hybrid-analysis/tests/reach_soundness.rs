@@ -384,7 +384,7 @@ fn the_random_systems_jump_and_grow() {
 fn tank() -> (AffineModel, ReachOptions) {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../hybrid-automaton/tests/sx_community");
-    let sx = hybrid_automaton::sx::SxModel::load(
+    let sx = hybrid_automaton::system::Model::load(
         &dir.join("tank.xml"),
         Some(&dir.join("tank.cfg")),
         None,

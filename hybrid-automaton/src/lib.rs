@@ -23,6 +23,7 @@ pub mod expr;
 pub mod model_file;
 pub mod solver;
 pub mod sx;
+pub mod system;
 pub mod text;
 pub mod verify;
 

@@ -4,7 +4,7 @@
 
 use hybrid_automaton::automaton::{Cmp, Ending};
 use hybrid_automaton::model_file::{self, ModelFileError};
-use hybrid_automaton::sx::SxFlow;
+use hybrid_automaton::system::Flow;
 
 const DOOR: &str = r#"[model]
 name = "door"
@@ -47,7 +47,7 @@ fn a_model_reads_into_the_system_it_describes() {
     assert_eq!(s.terminal, [1]);
     assert_eq!(s.ending, Ending::Terminal);
     assert_eq!(s.initial, [0]);
-    let SxFlow::Ode(rates) = &s.modes[0].flow else {
+    let Flow::Ode(rates) = &s.modes[0].flow else {
         panic!("an ODE")
     };
     // The parameter is folded in.
@@ -101,7 +101,7 @@ fn decisions_are_read_with_their_fields_and_checked_like_the_rest() {
 #[test]
 fn an_override_replaces_a_parameter() {
     let m = model_file::parse("door.toml", DOOR, &[("speed".into(), 2.0)]).unwrap();
-    let SxFlow::Ode(rates) = &m.system.modes[0].flow else {
+    let Flow::Ode(rates) = &m.system.modes[0].flow else {
         panic!("an ODE")
     };
     assert_eq!(rates[0].to_string(), "2");

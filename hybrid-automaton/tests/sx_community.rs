@@ -5,22 +5,23 @@
 //! options, long flat sums, and the errors that remain.
 
 use hybrid_automaton::expr::ExprKind;
-use hybrid_automaton::sx::simulate::{SimSettings, simulate};
-use hybrid_automaton::sx::{SxConfig, SxFile, SxFlow, SxModel};
+use hybrid_automaton::system::simulate::{SimSettings, simulate};
+use hybrid_automaton::sx::{SxConfig, SxFile};
+use hybrid_automaton::system::{Flow, Model};
 use std::path::Path;
 
 fn dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/sx_community")
 }
 
-fn tank() -> SxModel {
-    SxModel::load(&dir().join("tank.xml"), Some(&dir().join("tank.cfg")), None).unwrap()
+fn tank() -> Model {
+    Model::load(&dir().join("tank.xml"), Some(&dir().join("tank.cfg")), None).unwrap()
 }
 
-fn import(xml: &str, cfg: &str) -> Result<SxModel, String> {
+fn import(xml: &str, cfg: &str) -> Result<Model, String> {
     let file = SxFile::parse("m.xml", xml).map_err(|e| e.to_string())?;
     let cfg = SxConfig::parse("m.cfg", cfg).map_err(|e| e.to_string())?;
-    SxModel::import(&file, Some(&cfg), None).map_err(|e| e.to_string())
+    Model::import(&file, Some(&cfg), None).map_err(|e| e.to_string())
 }
 
 #[test]
@@ -35,7 +36,7 @@ fn the_tank_loads_with_its_input_its_layout_and_its_options() {
     assert!(s.modes[drain].inputs.is_empty());
     assert_eq!(m.input_bounds(fill), [(1, 0.0, 1.0)]);
     // c is mapped to 0.5 by the bind, and `c' == 0` says it is constant.
-    let SxFlow::Ode(rates) = &s.modes[fill].flow else {
+    let Flow::Ode(rates) = &s.modes[fill].flow else {
         panic!("an ODE")
     };
     assert_eq!(rates[0].to_string(), "-0.5 * x + u");
@@ -142,7 +143,7 @@ fn a_5000_term_linear_flow_loads() {
         sum.join(" + ")
     );
     let m = import(&xml, "initially = \"x0 == 1 & x1 == 1\"\n").unwrap();
-    let SxFlow::Ode(rates) = &m.system.modes[0].flow else {
+    let Flow::Ode(rates) = &m.system.modes[0].flow else {
         panic!("an ODE")
     };
     let names = hybrid_automaton::expr::Names::new(&m.system.variables);
@@ -258,7 +259,7 @@ fn verify_and_the_cli_accept_free_inputs_and_ranges() {
         "{xml}"
     );
     let file = SxFile::parse("rt.xml", &xml).unwrap();
-    let back = SxModel::import(&file, None, None).unwrap();
+    let back = Model::import(&file, None, None).unwrap();
     assert_eq!(back.system.modes[0].inputs, [1]);
     assert_eq!(back.system.edges[0].ranges.len(), 1);
 }

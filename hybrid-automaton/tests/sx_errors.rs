@@ -121,7 +121,7 @@ fn a_variable_mapped_to_a_number_is_that_constant_so_it_has_no_derivative() {
     );
     let file = SxFile::parse("bad.xml", &text).unwrap();
     file.flatten(None).unwrap();
-    let e = hybrid_automaton::sx::SxModel::import(&file, None, None)
+    let e = hybrid_automaton::system::Model::import(&file, None, None)
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("bad.xml:6:"), "{e}");

@@ -3,7 +3,8 @@
 //! sets as regions, and one error with file:line:column for bad input.
 
 use hybrid_automaton::automaton::{Cmp, LinearConstraint};
-use hybrid_automaton::sx::{Region, SxConfig, SxErrorKind, SxFile, SxFlow, SxModel};
+use hybrid_automaton::sx::{SxConfig, SxErrorKind, SxFile};
+use hybrid_automaton::system::{Region, Flow, Model};
 use std::path::PathBuf;
 
 fn spec(name: &str) -> PathBuf {
@@ -12,16 +13,16 @@ fn spec(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn load(name: &str) -> SxModel {
+fn load(name: &str) -> Model {
     let xml = spec(&format!("{name}.xml"));
-    SxModel::load(&xml, Some(&xml.with_extension("cfg")), None).unwrap()
+    Model::load(&xml, Some(&xml.with_extension("cfg")), None).unwrap()
 }
 
-fn flows(m: &SxModel, mode: usize) -> Vec<String> {
+fn flows(m: &Model, mode: usize) -> Vec<String> {
     match &m.system.modes[mode].flow {
-        SxFlow::Urgent => vec!["urgent".to_string()],
-        SxFlow::Ode(f) => f.iter().map(|e| e.to_string()).collect(),
-        SxFlow::Map { .. } => panic!("an SX import has no discrete-time map"),
+        Flow::Urgent => vec!["urgent".to_string()],
+        Flow::Ode(f) => f.iter().map(|e| e.to_string()).collect(),
+        Flow::Map { .. } => panic!("an SX import has no discrete-time map"),
     }
 }
 
@@ -97,7 +98,7 @@ fn the_water_tank_keeps_the_product_locations_a_run_can_reach() {
     assert_eq!(m.system.edges[0].guard.to_string(), "h >= 5");
     assert_eq!(m.system.modes[1].invariant.to_string(), "h >= 1");
     // Without the .cfg every product location is initial and kept.
-    let all = SxModel::load(&spec("water_tank.xml"), None, None).unwrap();
+    let all = Model::load(&spec("water_tank.xml"), None, None).unwrap();
     assert_eq!(all.system.modes.len(), 4);
     assert_eq!(all.problem.initial[0].modes, [0, 1, 2, 3]);
     assert!(all.problem.forbidden.is_empty());
@@ -120,7 +121,7 @@ fn the_thermostat_is_a_system_by_itself_and_its_cfg_names_the_location_by_compon
         [0, 1],
         "no loc() term: every mode"
     );
-    let none = SxModel::load(&spec("thermostat.xml"), None, None).unwrap();
+    let none = Model::load(&spec("thermostat.xml"), None, None).unwrap();
     assert_eq!(none.system.initial, [0, 1]);
 }
 
@@ -145,13 +146,13 @@ fn single(extra_params: &str, flow: &str, guard: &str, assignment: &str) -> Stri
     ))
 }
 
-fn import(xml: &str, cfg: Option<&str>) -> Result<SxModel, String> {
+fn import(xml: &str, cfg: Option<&str>) -> Result<Model, String> {
     let file = SxFile::parse("m.xml", xml).map_err(|e| e.to_string())?;
     let cfg = cfg
         .map(|c| SxConfig::parse("m.cfg", c))
         .transpose()
         .map_err(|e| e.to_string())?;
-    SxModel::import(&file, cfg.as_ref(), None).map_err(|e| e.to_string())
+    Model::import(&file, cfg.as_ref(), None).map_err(|e| e.to_string())
 }
 
 #[test]
@@ -296,7 +297,7 @@ fn flows_the_executor_cannot_run_are_refused() {
     let e = error(&single("", "x' == 1 &amp; x' == 2", "true", "x := 0"), None);
     assert!(e.contains("a second flow for `x` in location `a`"), "{e}");
     assert!(matches!(
-        SxModel::import(
+        Model::import(
             &SxFile::parse("m.xml", &single("", "x' == 1 &amp; x' == 2", "true", "")).unwrap(),
             None,
             None

@@ -2,7 +2,8 @@
 //! invariants, flows, resets), the same problem, and the same verify
 //! report, on every SX file of the repository.
 
-use hybrid_automaton::sx::{SxConfig, SxFile, SxModel};
+use hybrid_automaton::sx::{SxConfig, SxFile};
+use hybrid_automaton::system::{Model};
 use hybrid_automaton::verify::{self, VerifyOptions};
 use std::path::PathBuf;
 
@@ -17,7 +18,7 @@ fn sx_files() -> Vec<PathBuf> {
     files
 }
 
-fn report(m: &SxModel) -> verify::Report {
+fn report(m: &Model) -> verify::Report {
     let (h, _) = m.system.automaton(0.01, 1e-9).unwrap();
     verify::verify(&h, &VerifyOptions::new())
 }
@@ -29,14 +30,14 @@ fn every_repository_sx_file_round_trips() {
     for xml in files {
         let cfg = xml.with_extension("cfg");
         let cfg = cfg.exists().then_some(cfg);
-        let first = SxModel::load(&xml, cfg.as_deref(), None).unwrap();
+        let first = Model::load(&xml, cfg.as_deref(), None).unwrap();
         let text = first.system.to_sx_xml().unwrap();
         let cfg_text = first.problem.to_sx_cfg(&first.system);
         let file = SxFile::parse("exported.xml", &text)
             .unwrap_or_else(|e| panic!("{}: {e}\n{text}", xml.display()));
         let cfg2 = SxConfig::parse("exported.cfg", &cfg_text)
             .unwrap_or_else(|e| panic!("{}: {e}\n{cfg_text}", xml.display()));
-        let second = SxModel::import(&file, Some(&cfg2), None)
+        let second = Model::import(&file, Some(&cfg2), None)
             .unwrap_or_else(|e| panic!("{}: {e}\n{text}\n{cfg_text}", xml.display()));
         assert_eq!(first.system, second.system, "{}:\n{text}", xml.display());
         let mut p1 = first.problem.clone();

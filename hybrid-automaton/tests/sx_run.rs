@@ -4,16 +4,17 @@
 //! may-guards (decided within the invariants), and SpaceEx's rule that a
 //! jump needs its target's invariant.
 
-use hybrid_automaton::sx::simulate::{SimSettings, simulate};
-use hybrid_automaton::sx::{SxConfig, SxFile, SxModel};
+use hybrid_automaton::system::simulate::{SimSettings, simulate};
+use hybrid_automaton::sx::{SxConfig, SxFile};
+use hybrid_automaton::system::{Model};
 use hybrid_automaton::verify::{self, CheckKind, Verdict, VerifyOptions};
 use std::path::PathBuf;
 
-fn load(name: &str) -> SxModel {
+fn load(name: &str) -> Model {
     let xml = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../spec/sx")
         .join(format!("{name}.xml"));
-    SxModel::load(&xml, Some(&xml.with_extension("cfg")), None).unwrap()
+    Model::load(&xml, Some(&xml.with_extension("cfg")), None).unwrap()
 }
 
 #[test]
@@ -157,7 +158,7 @@ fn overlapping_may_guards_are_reported_as_nondeterminism() {
     <transition source="1" target="3"><guard>x &lt;= 2</guard></transition>
   </component>
 </sspaceex>"#;
-    let m = SxModel::import(&SxFile::parse("m.xml", xml).unwrap(), None, None).unwrap();
+    let m = Model::import(&SxFile::parse("m.xml", xml).unwrap(), None, None).unwrap();
     let (h, _) = m.system.automaton_to_verify(0.01, 1e-9).unwrap();
     let report = verify::verify(&h, &VerifyOptions::new());
     let c = report.find(CheckKind::Disjointness, "mode `a`").unwrap();
@@ -165,7 +166,7 @@ fn overlapping_may_guards_are_reported_as_nondeterminism() {
     let text = format!("{c:?}");
     assert!(text.contains("to_b") && text.contains("to_d"), "{text}");
     let cfg = SxConfig::parse("m.cfg", "initially = \"loc(c) == a & x == 0\"").unwrap();
-    let m = SxModel::import(&SxFile::parse("m.xml", xml).unwrap(), Some(&cfg), None).unwrap();
+    let m = Model::import(&SxFile::parse("m.xml", xml).unwrap(), Some(&cfg), None).unwrap();
     assert_eq!(m.system.initial, [0]);
 }
 
@@ -183,7 +184,7 @@ fn an_overlap_witness_uses_the_files_names_and_satisfies_both_guards() {
     <transition source="1" target="3"><guard>y &gt;= 1</guard></transition>
   </component>
 </sspaceex>"#;
-    let m = SxModel::import(&SxFile::parse("m.xml", xml).unwrap(), None, None).unwrap();
+    let m = Model::import(&SxFile::parse("m.xml", xml).unwrap(), None, None).unwrap();
     let (h, _) = m.system.automaton_to_verify(0.01, 1e-9).unwrap();
     assert_eq!(h.variables(), ["x", "y"]);
     let report = verify::verify(&h, &VerifyOptions::new());
@@ -200,7 +201,7 @@ fn an_overlap_witness_uses_the_files_names_and_satisfies_both_guards() {
 
 /// A model of one component `c` over `x`, `y` with `body` (locations and
 /// transitions) and the `.cfg` text `cfg`, if any.
-fn one_component(body: &str, cfg: Option<&str>) -> SxModel {
+fn one_component(body: &str, cfg: Option<&str>) -> Model {
     let xml = format!(
         r#"<?xml version="1.0"?>
 <sspaceex version="0.2" math="SpaceEx">
@@ -212,10 +213,10 @@ fn one_component(body: &str, cfg: Option<&str>) -> SxModel {
 </sspaceex>"#
     );
     let cfg = cfg.map(|text| SxConfig::parse("m.cfg", text).unwrap());
-    SxModel::import(&SxFile::parse("m.xml", &xml).unwrap(), cfg.as_ref(), None).unwrap()
+    Model::import(&SxFile::parse("m.xml", &xml).unwrap(), cfg.as_ref(), None).unwrap()
 }
 
-fn verified(m: &SxModel) -> verify::Report {
+fn verified(m: &Model) -> verify::Report {
     let (h, _) = m.system.automaton_to_verify(0.01, 1e-9).unwrap();
     verify::verify(&h, &VerifyOptions::new())
 }
@@ -347,7 +348,7 @@ fn a_sample_count_whose_traces_cannot_fit_in_memory_is_refused_before_running() 
 /// atom exactly (`LinearConstraint::holds_exactly`), opaque atoms as the
 /// automaton evaluates them.
 fn holds_exactly(
-    aut: &hybrid_automaton::sx::SxAutomaton,
+    aut: &hybrid_automaton::system::SystemAutomaton,
     guard: &hybrid_automaton::automaton::Guard,
     x: &Vec<f64>,
 ) -> bool {

@@ -17,7 +17,7 @@ use hybrid_analysis::reach::{
     AffineModel, JumpPolicy, LpUse, ReachOptions, ReachReport, SimOptions, Trajectory, Verdict,
     analyse, simulate,
 };
-use hybrid_automaton::sx::SxModel;
+use hybrid_automaton::system::Model;
 use hybrid_robot::output;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -97,7 +97,7 @@ pub fn load(model: &Path, cfg: Option<&Path>) -> Result<Imported, AppError> {
             let beside = model.with_extension("cfg");
             let cfg = cfg.or_else(|| beside.exists().then_some(beside.as_path()));
             let sx =
-                SxModel::load(model, cfg, None).map_err(|e| AppError::BadInput(e.to_string()))?;
+                Model::load(model, cfg, None).map_err(|e| AppError::BadInput(e.to_string()))?;
             import::from_sx(&model.display().to_string(), &sx)
                 .map_err(|e| AppError::BadInput(e.to_string()))
         }

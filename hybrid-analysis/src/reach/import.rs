@@ -17,7 +17,7 @@ use super::model::{
 };
 use hybrid_automaton::automaton::{Cmp, LinearConstraint};
 use hybrid_automaton::expr::{Affine, AffineComparison, Expr, ExprKind, Names};
-use hybrid_automaton::sx::{Region, SxFlow, SxModel};
+use hybrid_automaton::system::{Region, Flow, Model};
 
 /// Why a model is not an affine model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -191,11 +191,11 @@ impl Reader<'_> {
     }
 }
 
-/// The bounds of the free inputs of mode `mode` ([`SxModel::input_bounds`]),
+/// The bounds of the free inputs of mode `mode` ([`Model::input_bounds`]),
 /// each finite, else an error naming the input.
 fn input_bounds(
     file: &str,
-    sx: &SxModel,
+    sx: &Model,
     mode: usize,
 ) -> Result<Vec<(usize, f64, f64)>, ImportError> {
     let bounds = sx.input_bounds(mode);
@@ -480,7 +480,7 @@ fn polytope_box(
 }
 
 /// The affine model of an imported SX model (`file` names it in errors).
-pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
+pub fn from_sx(file: &str, sx: &Model) -> Result<Imported, ImportError> {
     let sys = &sx.system;
     let n = sys.variables.len();
     let r = Reader {
@@ -498,16 +498,16 @@ pub fn from_sx(file: &str, sx: &SxModel) -> Result<Imported, ImportError> {
         let place = format!("location `{}`", m.name);
         let invariant = r.condition(&place, "invariant", &m.invariant)?;
         match &m.flow {
-            SxFlow::Urgent => {
+            Flow::Urgent => {
                 b.urgent_mode(&m.name, invariant);
             }
-            SxFlow::Map { .. } => {
+            Flow::Map { .. } => {
                 return Err(ImportError::DiscreteTime {
                     file: file.to_string(),
                     mode: m.name.clone(),
                 });
             }
-            SxFlow::Ode(rhs) => {
+            Flow::Ode(rhs) => {
                 let mut a = Vec::with_capacity(n);
                 let mut c = Vec::with_capacity(n);
                 for (i, e) in rhs.iter().enumerate() {
@@ -677,7 +677,7 @@ mod tests {
     fn import(xml: &str, cfg: &str) -> Result<Imported, ImportError> {
         let file = SxFile::parse("m.xml", xml).unwrap();
         let cfg = SxConfig::parse("m.cfg", cfg).unwrap();
-        let sx = SxModel::import(&file, Some(&cfg), None).unwrap();
+        let sx = Model::import(&file, Some(&cfg), None).unwrap();
         from_sx("m.xml", &sx)
     }
 

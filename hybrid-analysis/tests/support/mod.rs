@@ -4,7 +4,7 @@
 
 use hybrid_analysis::reach::import::{self, Imported};
 use hybrid_analysis::reach::{AffineModel, ReachReport, Trajectory};
-use hybrid_automaton::sx::SxModel;
+use hybrid_automaton::system::Model;
 use std::path::PathBuf;
 
 /// Every SpaceEx model of the repository (`spec/sx/*.xml` with the `.cfg`
@@ -13,7 +13,7 @@ pub fn spec_sx_models() -> Vec<Imported> {
     spec_sx_files()
         .into_iter()
         .map(|(xml, cfg)| {
-            let sx = SxModel::load(&xml, cfg.as_deref(), None).unwrap_or_else(|e| panic!("{e}"));
+            let sx = Model::load(&xml, cfg.as_deref(), None).unwrap_or_else(|e| panic!("{e}"));
             import::from_sx(&xml.display().to_string(), &sx).unwrap_or_else(|e| panic!("{e}"))
         })
         .collect()

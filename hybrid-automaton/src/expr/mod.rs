@@ -49,6 +49,7 @@ pub use ast::{Arity, Assignment, AssignmentKind, BinOp, Expr, ExprKind, Func, Ty
 pub use compile::{CompileError, CompileErrorKind, Names, Program, STACK, Scope, Slot};
 pub use parser::{Dialect, MAX_EXPR_DEPTH, ParseError, ParseErrorKind};
 pub use span::{LineCol, Span};
+pub(crate) use transform::{Bound, PrimedConstant, and_all, conjuncts, rebind, value};
 
 #[cfg(test)]
 mod tests;

@@ -31,7 +31,7 @@
 //! ```
 //!
 //! A file is read into the same system and problem as an SpaceEx import
-//! ([`SxModel`]), so that every command that works on an SX model (verify,
+//! ([`Model`]), so that every command that works on an SX model (verify,
 //! simulate, export, reach, cycle) works on a model file. Parameters are
 //! folded into the expressions when the file is read; [`load`] takes
 //! overrides (`--set slope=0.012`). `pi` is a parameter unless the file
@@ -55,7 +55,7 @@
 //! A `[[decision]]` (`hole`, `choice`, `reason`, `applies_to`, `addition`)
 //! records a hole of the model's source and how the file fills it, or an
 //! addition of the file's authors (`addition = true`); they are kept on the
-//! model ([`SxModel::decisions`]) for reports to print.
+//! model ([`Model::decisions`]) for reports to print.
 //!
 //! Time and stops: `[model] zeno = "intended"` declares that cycles of
 //! edges taken with no time passing are meant (the verifier's Zeno check
@@ -68,8 +68,8 @@ mod raw;
 
 use crate::automaton::{Ending, LinearConstraint};
 use crate::expr::{AffineComparison, Assignment, AssignmentKind, Expr, ExprKind, Names, Span};
-use crate::sx::expr::{Bound, conjuncts, rebind};
-use crate::sx::{Region, SxEdge, SxFlow, SxMode, SxModel, SxProblem, SxSystem};
+use crate::expr::{Bound, conjuncts, rebind};
+use crate::system::{self, Decision, Model, Problem, Region, System};
 use raw::{RawFile, RawRegion};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -109,25 +109,6 @@ impl fmt::Display for ModelFileError {
 
 impl std::error::Error for ModelFileError {}
 
-/// One `[[decision]]` of a model file or a bound model file: a hole of
-/// the model's source (a paper) and how it was filled, or an addition of
-/// the model's authors.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-#[non_exhaustive]
-pub struct Decision {
-    /// What the source leaves open.
-    pub hole: String,
-    /// What was chosen.
-    pub choice: String,
-    /// Why, in one line.
-    pub reason: String,
-    /// The semantics it applies to (empty when the file does not say).
-    pub applies_to: Vec<String>,
-    /// `true` for something the source does not have, `false` for filling
-    /// a hole it leaves.
-    pub addition: bool,
-}
-
 impl From<raw::RawDecision> for Decision {
     fn from(d: raw::RawDecision) -> Decision {
         Decision {
@@ -142,7 +123,7 @@ impl From<raw::RawDecision> for Decision {
 
 /// Reads the model file at `path`, with the parameters of `overrides`
 /// replacing the file's values (each must name a declared parameter).
-pub fn load(path: &Path, overrides: &[(String, f64)]) -> Result<SxModel, ModelFileError> {
+pub fn load(path: &Path, overrides: &[(String, f64)]) -> Result<Model, ModelFileError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| ModelFileError {
         file: name.clone(),
@@ -164,7 +145,7 @@ pub fn parse(
     file: &str,
     text: &str,
     overrides: &[(String, f64)],
-) -> Result<SxModel, ModelFileError> {
+) -> Result<Model, ModelFileError> {
     let reader = Reader { file, text };
     let raw: RawFile = toml::from_str(text).map_err(|e| {
         let at = e.span().map(|s| reader.line_col(s.start));
@@ -238,7 +219,7 @@ impl Reader<'_> {
         }
     }
 
-    fn model(&self, raw: RawFile, overrides: &[(String, f64)]) -> Result<SxModel, ModelFileError> {
+    fn model(&self, raw: RawFile, overrides: &[(String, f64)]) -> Result<Model, ModelFileError> {
         let field = |f: &str| format!("model: {f}");
         // Variables.
         let mut variables: Vec<String> = Vec::new();
@@ -382,7 +363,7 @@ impl Reader<'_> {
                     ),
                 ));
             }
-            discrete.push(crate::sx::SxDiscrete {
+            discrete.push(system::Discrete {
                 index: reals + k,
                 integer,
                 min,
@@ -392,7 +373,7 @@ impl Reader<'_> {
             });
         }
         // Modes.
-        let mut modes: Vec<SxMode> = Vec::new();
+        let mut modes: Vec<system::Mode> = Vec::new();
         let mut terminal = Vec::new();
         let mut stop_endings = Vec::new();
         for m in &raw.modes {
@@ -428,7 +409,7 @@ impl Reader<'_> {
                             "`period` is the time of a `map`'s step; an ODE's RK4 step is `[model] step`".into(),
                         ));
                     }
-                    SxFlow::Ode(self.flow(list, &format!("{f}: flow"), &scope)?)
+                    system::Flow::Ode(self.flow(list, &format!("{f}: flow"), &scope)?)
                 }
                 (None, Some(list)) => {
                     let field = format!("{f}: map");
@@ -454,12 +435,12 @@ impl Reader<'_> {
                             format!("{} is not a positive number", period.get_ref()),
                         ));
                     }
-                    SxFlow::Map {
+                    system::Flow::Map {
                         rows,
                         period: *period.get_ref(),
                     }
                 }
-                (None, None) if m.terminal => SxFlow::Urgent,
+                (None, None) if m.terminal => system::Flow::Urgent,
                 (None, None) => {
                     return Err(self.error(
                         m.name.span().start,
@@ -498,7 +479,7 @@ impl Reader<'_> {
                     "a dwell budget is at least one step".into(),
                 ));
             }
-            modes.push(SxMode {
+            modes.push(system::Mode {
                 name: name.clone(),
                 invariant,
                 flow,
@@ -527,7 +508,7 @@ impl Reader<'_> {
                 })
         };
         // Edges.
-        let mut edges: Vec<SxEdge> = Vec::new();
+        let mut edges: Vec<system::Edge> = Vec::new();
         for e in &raw.edges {
             let name = e.name.get_ref();
             let f = format!("edge {name}");
@@ -561,7 +542,7 @@ impl Reader<'_> {
             self.integral_updates(&e.update, &update, &ints, &format!("{f}: update"), &scope)?;
             reset.extend(update);
             reset.sort_by_key(|(i, _)| *i);
-            edges.push(SxEdge {
+            edges.push(system::Edge {
                 name: name.clone(),
                 label: None,
                 source,
@@ -627,7 +608,7 @@ impl Reader<'_> {
                 Some(st) => *st.get_ref(),
                 None => 1.0,
             };
-            variants.push(crate::sx::SxVariant {
+            variants.push(system::Variant {
                 name: name.clone(),
                 edges: names,
                 measure: measure.to_string(),
@@ -723,7 +704,7 @@ impl Reader<'_> {
             initial_modes = (0..modes.len()).collect();
         }
         let n = scope.variables.len();
-        let system = SxSystem {
+        let system = System {
             name: raw.model.name.get_ref().clone(),
             variables: scope.variables,
             modes,
@@ -741,7 +722,7 @@ impl Reader<'_> {
                 initial_sets: Vec::new(),
             },
         };
-        let problem = SxProblem {
+        let problem = Problem {
             initial: if initial_regions.is_empty() {
                 vec![Region {
                     modes: (0..system.modes.len()).collect(),
@@ -757,7 +738,7 @@ impl Reader<'_> {
             output_variables: (0..n).collect(),
             ignored: Vec::new(),
         };
-        Ok(SxModel {
+        Ok(Model {
             system,
             problem,
             decisions: raw_decisions.into_iter().map(Decision::from).collect(),
@@ -790,22 +771,19 @@ impl Reader<'_> {
             } else if let Some(v) = scope.parameters.get(n) {
                 Ok(Bound::Value(*v))
             } else {
-                Err(crate::sx::SxErrorKind::Structure {
-                    reason: format!(
-                        "unknown name `{n}` (variables: {}; parameters: {})",
-                        scope.variables.join(", "),
-                        scope
-                            .parameters
-                            .keys()
-                            .map(String::as_str)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                })
+                Err(format!(
+                    "unknown name `{n}` (variables: {}; parameters: {})",
+                    scope.variables.join(", "),
+                    scope
+                        .parameters
+                        .keys()
+                        .map(String::as_str)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
             }
         };
-        rebind(e, &bind)
-            .map_err(|(span, kind)| self.error(start + span.start, field, kind.to_string()))
+        rebind(e, &bind).map_err(|(span, why)| self.error(start + span.start, field, why))
     }
 
     fn condition(

@@ -211,6 +211,14 @@ pub enum SxErrorKind {
     },
 }
 
+impl From<crate::expr::PrimedConstant> for SxErrorKind {
+    fn from(p: crate::expr::PrimedConstant) -> SxErrorKind {
+        SxErrorKind::Conflict {
+            reason: p.to_string(),
+        }
+    }
+}
+
 impl SxErrorKind {
     /// The error at byte `offset` of `source`, in `element`.
     pub(crate) fn at(self, source: &Source, offset: usize, element: impl AsRef<str>) -> SxError {

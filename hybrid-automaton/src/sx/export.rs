@@ -3,8 +3,8 @@
 //! system and problem back (the expressions print with the fewest
 //! parentheses that parse back to the same trees).
 
-use super::problem::{Region, SxProblem};
-use super::system::{SxFlow, SxSystem};
+use crate::system::{Problem, Region};
+use crate::system::{self, System};
 use crate::automaton::{Cmp, LinearConstraint};
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -37,7 +37,7 @@ pub enum ExportError {
     },
 }
 
-impl SxSystem {
+impl System {
     /// The system as SX XML: one base component with its variables, the
     /// labels of its edges, a location per mode (invariant, flow) and a
     /// transition per edge (label, guard, assignment, `asap`, priority).
@@ -80,9 +80,9 @@ impl SxSystem {
                 let _ = writeln!(s, "      <invariant>{}</invariant>", escape(&inv));
             }
             let flow = match &m.flow {
-                SxFlow::Urgent => "false".to_string(),
+                system::Flow::Urgent => "false".to_string(),
                 // A free input has no flow, as in the file it came from.
-                SxFlow::Ode(rates) => rates
+                system::Flow::Ode(rates) => rates
                     .iter()
                     .zip(&self.variables)
                     .enumerate()
@@ -90,7 +90,7 @@ impl SxSystem {
                     .map(|(_, (r, v))| format!("{v}' == {r}"))
                     .collect::<Vec<_>>()
                     .join(" & "),
-                SxFlow::Map { .. } => {
+                system::Flow::Map { .. } => {
                     return Err(ExportError::DiscreteTime {
                         mode: m.name.clone(),
                     });
@@ -163,7 +163,7 @@ fn constraint_text(c: &LinearConstraint, vars: &[String]) -> String {
 
 /// A union of regions as `.cfg` text: one disjunct per region and mode
 /// (none for a region of every mode), location terms by the system's name.
-fn regions_text(regions: &[Region], system: &SxSystem) -> String {
+fn regions_text(regions: &[Region], system: &System) -> String {
     let mut disjuncts = Vec::new();
     for r in regions {
         let constraints: Vec<String> = r
@@ -192,9 +192,9 @@ fn regions_text(regions: &[Region], system: &SxSystem) -> String {
     disjuncts.join(" | ")
 }
 
-impl SxProblem {
+impl Problem {
     /// The problem as a `.cfg` for the exported `system`.
-    pub fn to_sx_cfg(&self, system: &SxSystem) -> String {
+    pub fn to_sx_cfg(&self, system: &System) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "# written by hybrid-robot");
         let _ = writeln!(s, "system = \"{}\"", system.name);

@@ -1,11 +1,13 @@
 //! SX expressions through the core's expression language: parsing a piece
-//! of a file with its errors placed in the file, splitting the conjunctions
-//! SpaceEx writes (`v := -c*v & x := 0`, `loc(a) == l & x <= 1`), and
-//! binding a tree's names to the system's variables and folded constants.
+//! of a file with its errors placed in the file, and splitting the
+//! conjunctions SpaceEx writes (`v := -c*v & x := 0`, `loc(a) == l & x <= 1`).
+//! Binding names to variables and constants is the expression language's
+//! ([`rebind`]).
 
 use super::error::{SxError, SxErrorKind};
 use super::source::{Source, SxText};
 use crate::expr::{Assignment, CompileError, Expr, ExprKind, ParseError, Span};
+pub(crate) use crate::expr::{Bound, and_all, conjuncts, rebind, value};
 
 /// The byte ranges of `text` between the separators `sep` (`&`/`&&` or
 /// `|`/`||`) that stand outside parentheses.
@@ -114,131 +116,6 @@ fn has_primed(e: &Expr) -> bool {
     found
 }
 
-/// The conjuncts of `e` (`a & b & c` gives `a`, `b`, `c`).
-pub(crate) fn conjuncts(e: &Expr) -> Vec<&Expr> {
-    let mut out = Vec::new();
-    let mut stack = vec![e];
-    while let Some(e) = stack.pop() {
-        match &e.kind {
-            ExprKind::And(a, b) => {
-                stack.push(b);
-                stack.push(a);
-            }
-            _ => out.push(e),
-        }
-    }
-    out
-}
-
-/// The conjunction of `parts` (`true` for none).
-pub(crate) fn and_all(parts: Vec<Expr>) -> Expr {
-    parts
-        .into_iter()
-        .reduce(|a, b| Expr::new(ExprKind::And(Box::new(a), Box::new(b))))
-        .unwrap_or_else(|| Expr::new(ExprKind::Bool(true)))
-}
-
-/// What a name becomes when an expression is bound.
-pub(crate) enum Bound {
-    /// The system variable of this name.
-    Name(String),
-    /// A number.
-    Value(f64),
-}
-
-/// `e` with every name (primed or not) replaced as `bind` says, and the
-/// arithmetic on numbers alone folded (`a1*x0` with both bound to numbers
-/// becomes one number); `Err` carries the span of the name `bind` refused
-/// and why.
-pub(crate) fn rebind(
-    e: &Expr,
-    bind: &dyn Fn(&str) -> Result<Bound, SxErrorKind>,
-) -> Result<Expr, (Span, SxErrorKind)> {
-    let r = |x: &Expr| rebind(x, bind).map(Box::new);
-    let kind = match &e.kind {
-        ExprKind::Num(v) => ExprKind::Num(*v),
-        ExprKind::Bool(b) => ExprKind::Bool(*b),
-        ExprKind::Name(n) => match bind(n).map_err(|k| (e.span, k))? {
-            Bound::Name(m) => ExprKind::Name(m),
-            Bound::Value(v) => return Ok(number(v)),
-        },
-        ExprKind::Primed(n) => match bind(n).map_err(|k| (e.span, k))? {
-            Bound::Name(m) => ExprKind::Primed(m),
-            Bound::Value(_) => {
-                return Err((
-                    e.span,
-                    SxErrorKind::Conflict {
-                        reason: format!("`{n}'`: `{n}` is a constant"),
-                    },
-                ));
-            }
-        },
-        ExprKind::Neg(a) => {
-            let a = r(a)?;
-            match (&a.kind, value(&a)) {
-                (ExprKind::Neg(_), Some(v)) => return Ok(number(-v)),
-                _ => ExprKind::Neg(a),
-            }
-        }
-        ExprKind::Binary(op, a, b) => {
-            let (a, b) = (r(a)?, r(b)?);
-            if let (Some(x), Some(y)) = (value(&a), value(&b))
-                && op.apply(x, y).is_finite()
-            {
-                return Ok(number(op.apply(x, y)));
-            }
-            ExprKind::Binary(*op, a, b)
-        }
-        ExprKind::Call(f, args) => {
-            let args: Vec<Expr> = args
-                .iter()
-                .map(|a| rebind(a, bind))
-                .collect::<Result<_, _>>()?;
-            let values: Option<Vec<f64>> = args.iter().map(value).collect();
-            if let Some(vs) = values {
-                let v = match vs.as_slice() {
-                    [x] => f.apply1(*x),
-                    [x, rest @ ..] => rest.iter().fold(*x, |acc, &y| f.apply2(acc, y)),
-                    [] => f64::NAN,
-                };
-                if v.is_finite() {
-                    return Ok(number(v));
-                }
-            }
-            ExprKind::Call(*f, args)
-        }
-        ExprKind::Compare(c, a, b) => ExprKind::Compare(*c, r(a)?, r(b)?),
-        ExprKind::Not(a) => ExprKind::Not(r(a)?),
-        ExprKind::And(a, b) => ExprKind::And(r(a)?, r(b)?),
-        ExprKind::Or(a, b) => ExprKind::Or(r(a)?, r(b)?),
-        ExprKind::Diff(a, b) => ExprKind::Diff(r(a)?, r(b)?),
-        // The plain grammar SX is parsed in has no atoms or guard references.
-        ExprKind::Atom(_) | ExprKind::GuardRef { .. } => e.kind.clone(),
-    };
-    Ok(Expr { kind, span: e.span })
-}
-
-/// The number `e` is, if it is a literal (`2`, or `-2` as `-(2)`).
-pub(crate) fn value(e: &Expr) -> Option<f64> {
-    match &e.kind {
-        ExprKind::Num(v) => Some(*v),
-        ExprKind::Neg(a) => match a.kind {
-            ExprKind::Num(v) => Some(-v),
-            _ => None,
-        },
-        _ => None,
-    }
-}
-
-/// The literal `v`, negative ones as `-(|v|)` as the parser builds them.
-pub(crate) fn number(v: f64) -> Expr {
-    if v < 0.0 || (v == 0.0 && v.is_sign_negative()) {
-        Expr::new(ExprKind::Neg(Box::new(Expr::num(-v))))
-    } else {
-        Expr::num(v)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,27 +127,5 @@ mod tests {
         assert_eq!(parts, ["x := 1 ", " y := (a & b) ", " z := 2"]);
         assert_eq!(split_top("a | b || c", b'|').len(), 3);
         assert_eq!(split_top("", b'&'), [(0, 0)]);
-    }
-
-    #[test]
-    fn binding_folds_arithmetic_on_numbers() {
-        let e = Expr::parse("a1*x - a1*x0 + sin(0) - -(-k)").unwrap();
-        let bound = rebind(&e, &|n| {
-            Ok(match n {
-                "a1" => Bound::Value(-2.0),
-                "x0" => Bound::Value(0.7),
-                "k" => Bound::Value(3.0),
-                other => Bound::Name(other.to_string()),
-            })
-        })
-        .unwrap();
-        assert_eq!(bound.to_string(), "-2 * x - -1.4 + 0 - 3");
-    }
-
-    #[test]
-    fn negative_constants_print_as_the_parser_reads_them() {
-        assert_eq!(number(-5.0).to_string(), "-5");
-        assert_eq!(Expr::parse("-5").unwrap(), number(-5.0));
-        assert_eq!(number(0.75).to_string(), "0.75");
     }
 }

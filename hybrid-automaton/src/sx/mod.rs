@@ -27,7 +27,6 @@
 //! assert_eq!(flat.variables[0].name, "t");
 //! ```
 
-mod automaton;
 pub mod cfg;
 pub mod component;
 pub mod error;
@@ -36,64 +35,23 @@ pub(crate) mod expr;
 pub mod flatten;
 mod problem;
 mod read;
-pub mod simulate;
 mod source;
-mod system;
+mod bind;
 
-pub use automaton::{SxAutomaton, SxModeId};
 pub use cfg::SxConfig;
 pub use component::SxDocument;
 pub use error::{SxError, SxErrorKind};
 pub use export::ExportError;
 pub use flatten::FlatSystem;
-pub use problem::{Region, SxProblem};
 pub use source::{Position, SxText};
-pub use system::{SxDiscrete, SxEdge, SxFlow, SxMode, SxSystem, SxVariant};
 
+use crate::system::{Model, Problem, Region};
 use source::Source;
 use std::collections::{BTreeSet, VecDeque};
 use std::path::Path;
 use std::sync::Arc;
 
-/// An SX model imported: its system as one automaton with parsed
-/// expressions, and the analysis its `.cfg` asks for.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SxModel {
-    /// The system.
-    pub system: SxSystem,
-    /// The `.cfg`'s initial and forbidden sets, horizon, jump bound and
-    /// output variables.
-    pub problem: SxProblem,
-    /// A model file's `[[decision]]`s: the holes of its source it fills and
-    /// the additions of its authors (none in an SX import).
-    pub decisions: Vec<crate::model_file::Decision>,
-}
-
-impl SxModel {
-    /// The system's automaton to verify
-    /// ([`SxSystem::automaton_to_verify`]), with the analysis's initial
-    /// regions declared as the initial modes' initial sets
-    /// ([`Builder::initial_set`](crate::automaton::Builder::initial_set)).
-    ///
-    /// # Errors
-    ///
-    /// The [`BuildError`](crate::automaton::BuildError) of the system's
-    /// automaton.
-    pub fn automaton_to_verify(
-        &self,
-        step: f64,
-        event_tolerance: f64,
-    ) -> Result<(SxAutomaton, Vec<SxModeId>), crate::automaton::BuildError> {
-        let mut system = self.system.clone();
-        system.time.initial_sets = self
-            .problem
-            .initial
-            .iter()
-            .flat_map(|r| r.modes.iter().map(|&m| (m, r.constraints.clone())))
-            .collect();
-        system.automaton_to_verify(step, event_tolerance)
-    }
-
+impl Model {
     /// Imports the system of `file` (named by `system`, else by the
     /// `.cfg`, else the one component no other binds) with the analysis of
     /// `cfg`.
@@ -106,7 +64,7 @@ impl SxModel {
         file: &SxFile,
         cfg: Option<&SxConfig>,
         system: Option<&str>,
-    ) -> Result<SxModel, SxError> {
+    ) -> Result<Model, SxError> {
         let flat = file.flatten_for(cfg, system)?;
         let doc = &file.document;
         let raw = |key: &str| match cfg {
@@ -135,7 +93,7 @@ impl SxModel {
             ));
         }
         let keep = reachable(&flat, &initial);
-        let (system, var_map) = system::build(&system::Context {
+        let (system, var_map) = bind::build(&bind::Context {
             source: &file.source,
             doc,
             flat: &flat,
@@ -185,7 +143,7 @@ impl SxModel {
                 .iter()
                 .map(|a| format!("transition attribute `{a}`")),
         );
-        let problem = SxProblem {
+        let problem = Problem {
             initial: initial_regions,
             forbidden: regions(forbidden),
             time_horizon: cfg.and_then(|c| c.time_horizon),
@@ -194,7 +152,7 @@ impl SxModel {
             output_variables,
             ignored,
         };
-        Ok(SxModel {
+        Ok(Model {
             system,
             problem,
             decisions: Vec::new(),
@@ -202,11 +160,11 @@ impl SxModel {
     }
 
     /// Reads the SX file `xml` and, if given, the `.cfg` `cfg`, and
-    /// imports them (see [`SxModel::import`]).
-    pub fn load(xml: &Path, cfg: Option<&Path>, system: Option<&str>) -> Result<SxModel, SxError> {
+    /// imports them (see [`Model::import`]).
+    pub fn load(xml: &Path, cfg: Option<&Path>, system: Option<&str>) -> Result<Model, SxError> {
         let file = SxFile::load(xml)?;
         let cfg = cfg.map(SxConfig::load).transpose()?;
-        SxModel::import(&file, cfg.as_ref(), system)
+        Model::import(&file, cfg.as_ref(), system)
     }
 }
 

@@ -96,7 +96,8 @@ mod registry;
 pub use printed::Removed;
 pub use registry::{BindingKind, Registry};
 
-use super::{Decision, ModelFileError, Reader};
+use super::{ModelFileError, Reader};
+use crate::system::Decision;
 use crate::automaton::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
 use raw::RawBound;
 use std::collections::{BTreeMap, BTreeSet};

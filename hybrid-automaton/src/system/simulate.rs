@@ -11,8 +11,8 @@
 //! reproducible. A point outside its location's invariant is not a start:
 //! SpaceEx's initial states are the initial set within the invariant.
 
-use super::SxModel;
-use super::automaton::SxModeId;
+use super::Model;
+use super::ModeId;
 use crate::automaton::{Budget, Executor, Termination, TraceLevel};
 
 /// At most this many vertices per initial region.
@@ -30,7 +30,7 @@ fn sample_bytes(n: usize) -> f64 {
 
 /// One simulated run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct SxRun {
+pub struct Run {
     /// `vertex` or `random`.
     pub start_kind: &'static str,
     /// The initial state.
@@ -72,7 +72,7 @@ fn splitmix(state: &mut u64) -> f64 {
 
 /// The RK4 step of a simulation: the `.cfg`'s sampling time, else a
 /// thousandth of the horizon.
-pub fn step_of(model: &SxModel) -> f64 {
+pub fn step_of(model: &Model) -> f64 {
     model
         .problem
         .sampling_time
@@ -80,14 +80,14 @@ pub fn step_of(model: &SxModel) -> f64 {
 }
 
 /// The horizon: the `.cfg`'s, else 10.
-pub fn horizon_of(model: &SxModel) -> f64 {
+pub fn horizon_of(model: &Model) -> f64 {
     model.problem.time_horizon.unwrap_or(10.0)
 }
 
 /// Runs the model from the vertices and `settings.samples` random points
 /// of each initial region. `Err` says why the initial set cannot be
 /// sampled.
-pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, String> {
+pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, String> {
     let sys = &model.system;
     let n = sys.variables.len();
     let step = step_of(model);
@@ -200,14 +200,14 @@ pub fn simulate(model: &SxModel, settings: SimSettings) -> Result<Vec<SxRun>, St
 
 #[allow(clippy::too_many_arguments)]
 fn run_one(
-    h: &super::SxAutomaton,
-    q0: SxModeId,
+    h: &super::SystemAutomaton,
+    q0: ModeId,
     x0: Vec<f64>,
     kind: &'static str,
     step: f64,
     horizon: f64,
     max_jumps: u64,
-) -> SxRun {
+) -> Run {
     // A step per `step` of time, and per jump the located step and the
     // one the flow runs on entry (one event tolerance long).
     let steps = (horizon / step).ceil() as u64 + 2 * max_jumps + 2;
@@ -251,7 +251,7 @@ fn run_one(
             other => format!("{other:?}"),
         }
     };
-    SxRun {
+    Run {
         start_kind: kind,
         start: x0,
         modes,

@@ -12,10 +12,10 @@
 //!   invariant on entry exactly, and a jump located by bisection lands
 //!   within the event tolerance past the boundary (the ball's bounce at
 //!   x = -1e-10 against `x >= 0`), which would end the run. The automaton
-//!   to verify ([`SxSystem::automaton_to_verify`]) declares it, so the
+//!   to verify ([`System::automaton_to_verify`]) declares it, so the
 //!   verifier decides its checks within the invariants.
 //! - The variables keep their names from the file, and the automaton ends
-//!   as the system says ([`SxSystem::ending`]): an SX import runs forever
+//!   as the system says ([`System::ending`]): an SX import runs forever
 //!   (SpaceEx has no terminal location, a run is analysed up to the
 //!   `.cfg`'s horizon, so cycles are its behaviour); a model file says.
 //! - Each comparison of a guard or invariant is an atom: linear where it is
@@ -28,7 +28,8 @@
 //!   guards are left as they are, so the verifier's disjointness check
 //!   reports them as the nondeterminism they are.
 
-use super::system::{SxFlow, SxSystem};
+use super::System;
+use crate::system;
 use crate::automaton::{
     AffineMap, BuildError, Cmp, Edge, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step,
     Var,
@@ -39,37 +40,37 @@ use std::fmt;
 
 /// A mode of an imported system: its index and name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct SxModeId {
+pub struct ModeId {
     /// Index among the system's modes.
     pub index: usize,
     name: &'static str,
 }
 
-impl SxModeId {
+impl ModeId {
     /// The mode's name.
     pub fn name(self) -> &'static str {
         self.name
     }
 }
 
-impl fmt::Display for SxModeId {
+impl fmt::Display for ModeId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name)
     }
 }
 
 /// The automaton of an imported system.
-pub type SxAutomaton = HybridAutomaton<SxModeId, Vec<f64>>;
+pub type SystemAutomaton = HybridAutomaton<ModeId, Vec<f64>>;
 
-impl SxSystem {
-    /// The modes as [`SxModeId`]s. Mode names live as long as the program
+impl System {
+    /// The modes as [`ModeId`]s. Mode names live as long as the program
     /// (the automaton's mode type must be `Copy`): each distinct name is
     /// kept once, in a table of the process.
-    pub fn mode_ids(&self) -> Vec<SxModeId> {
+    pub fn mode_ids(&self) -> Vec<ModeId> {
         self.modes
             .iter()
             .enumerate()
-            .map(|(index, m)| SxModeId {
+            .map(|(index, m)| ModeId {
                 index,
                 name: intern(&m.name),
             })
@@ -82,11 +83,11 @@ impl SxSystem {
         &self,
         step: f64,
         event_tolerance: f64,
-    ) -> Result<(SxAutomaton, Vec<SxModeId>), BuildError> {
+    ) -> Result<(SystemAutomaton, Vec<ModeId>), BuildError> {
         self.build(step, event_tolerance, false)
     }
 
-    /// The automaton of [`SxSystem::automaton`] with each location's
+    /// The automaton of [`System::automaton`] with each location's
     /// invariant also declared as the mode's invariant
     /// ([`Builder::invariant`](crate::automaton::Builder::invariant)): the
     /// one to verify, so that the guard checks are decided where the system
@@ -99,7 +100,7 @@ impl SxSystem {
         &self,
         step: f64,
         event_tolerance: f64,
-    ) -> Result<(SxAutomaton, Vec<SxModeId>), BuildError> {
+    ) -> Result<(SystemAutomaton, Vec<ModeId>), BuildError> {
         self.build(step, event_tolerance, true)
     }
 
@@ -108,7 +109,7 @@ impl SxSystem {
         step: f64,
         event_tolerance: f64,
         declare_invariants: bool,
-    ) -> Result<(SxAutomaton, Vec<SxModeId>), BuildError> {
+    ) -> Result<(SystemAutomaton, Vec<ModeId>), BuildError> {
         let ids = self.mode_ids();
         let names = Names::new(&self.variables);
         let n = self.variables.len();
@@ -245,8 +246,8 @@ impl SxSystem {
                 continue;
             }
             b = match &m.flow {
-                SxFlow::Urgent => b.mode(*id, |_: &mut Vec<f64>| Step::Advanced { dt: 0.0 }),
-                SxFlow::Map { rows, period } => {
+                system::Flow::Urgent => b.mode(*id, |_: &mut Vec<f64>| Step::Advanced { dt: 0.0 }),
+                system::Flow::Map { rows, period } => {
                     let affine: Option<Vec<crate::expr::Affine>> = rows
                         .iter()
                         .map(|r| crate::expr::Affine::of(r, &names, n).ok().flatten())
@@ -269,7 +270,7 @@ impl SxSystem {
                         }
                     }
                 }
-                SxFlow::Ode(rates) => {
+                system::Flow::Ode(rates) => {
                     let programs = compiled(rates, &names, &m.name)?;
                     let mut ode = Ode::new(step, move |x: &[f64], dx: &mut [f64]| {
                         for (d, p) in dx.iter_mut().zip(&programs) {
@@ -355,7 +356,7 @@ impl SxSystem {
     /// Where edge `e` lands in its target's invariant, as a condition on
     /// the state before the jump (the invariant with the reset's right-hand
     /// sides substituted), when jumps need it and the target has one.
-    fn landing(&self, e: &super::system::SxEdge) -> Option<Expr> {
+    fn landing(&self, e: &system::Edge) -> Option<Expr> {
         let inv = &self.modes[e.target].invariant;
         if !self.jumps_need_target_invariant || matches!(inv.kind, ExprKind::Bool(true)) {
             return None;
@@ -375,8 +376,8 @@ impl SxSystem {
         let inv = if e.ranges.is_empty() {
             inv.clone()
         } else {
-            super::expr::and_all(
-                super::expr::conjuncts(inv)
+            crate::expr::and_all(
+                crate::expr::conjuncts(inv)
                     .into_iter()
                     .filter(|c| !chosen(c))
                     .cloned()
@@ -397,7 +398,7 @@ impl SxSystem {
 
     fn reset(
         &self,
-        e: &super::system::SxEdge,
+        e: &system::Edge,
         names: &Names,
     ) -> Result<Reset<Vec<f64>>, BuildError> {
         if e.reset.is_empty() && e.ranges.is_empty() {

@@ -6,177 +6,23 @@
 //! - **Flows** are conjunctions of `x' == expression` (in any component of
 //!   the product); `false` means no time may pass (an urgent location). A
 //!   variable whose derivative no component gives is a free input there
-//!   ([`SxMode::inputs`]): SpaceEx lets it follow any signal within the
+//!   ([`system::Mode::inputs`]): SpaceEx lets it follow any signal within the
 //!   invariant. A constant (derivative 0) is none.
 //! - **Invariants** and **guards** are conditions; a missing one is `true`.
 //! - **Assignments** are conjunctions of `x := e` or `x' == e`, and of
 //!   bounds `lo <= x' <= hi` (a nondeterministic reset,
-//!   [`SxEdge::ranges`]); a variable no participant assigns keeps its
+//!   [`system::Edge::ranges`]); a variable no participant assigns keeps its
 //!   value, and `x := x` is dropped.
 
 use super::component::{Body, SxDocument};
 use super::error::{SxError, SxErrorKind};
 use super::expr::{Bound, Piece, and_all, conjuncts, rebind};
+use crate::system::{self, System};
 use super::flatten::{self, Binding, FlatSystem};
 use super::source::Source;
 use crate::automaton::{Cmp, Ending};
 use crate::expr::{Expr, ExprKind, Type};
 use std::collections::{BTreeMap, BTreeSet};
-
-/// An SX system as one automaton with parsed expressions over its
-/// variables' names.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SxSystem {
-    /// The system component's id.
-    pub name: String,
-    /// The variables, in the order of the state vector.
-    pub variables: Vec<String>,
-    /// The modes (product locations), in product order.
-    pub modes: Vec<SxMode>,
-    /// The edges (product transitions), by source mode.
-    pub edges: Vec<SxEdge>,
-    /// The modes a run may start in.
-    pub initial: Vec<usize>,
-    /// The terminal modes (a run ends there). An SX import has none.
-    pub terminal: Vec<usize>,
-    /// How runs are meant to end. An SX import runs forever: SpaceEx
-    /// analyses a run up to the `.cfg`'s horizon.
-    pub ending: Ending,
-    /// Declared relations: conditions claimed to hold on every state, which
-    /// the verifier checks and, where it proves them, uses to prune its
-    /// guard checks. An SX import has none.
-    pub relations: Vec<(String, Expr)>,
-    /// `true` when a jump is possible only where the target's invariant
-    /// holds after the reset (SpaceEx semantics: an SX import); `false`
-    /// when an edge is taken wherever its guard holds and the verifier
-    /// checks that it lands in the target's invariant (a model file).
-    pub jumps_need_target_invariant: bool,
-    /// The variables that are discrete (counters kept in the state, changed
-    /// only by edges): a model file's `[[discrete]]`. An SX import has none.
-    pub discrete: Vec<SxDiscrete>,
-    /// Declared variants over the discrete variables. An SX import has none.
-    pub variants: Vec<SxVariant>,
-    /// Declared intended zero-time cycles and stops that end a run, by mode
-    /// index. An SX import declares none.
-    pub time: crate::automaton::TimeDecl<usize>,
-}
-
-/// A discrete variable: the variable at `index`, its kind, bounds and
-/// initial value. Every mode's flow leaves it unchanged.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SxDiscrete {
-    /// Its index among the variables.
-    pub index: usize,
-    /// Integer (a counter) or real.
-    pub integer: bool,
-    /// Lower bound.
-    pub min: f64,
-    /// Upper bound.
-    pub max: f64,
-    /// Its value at the start of every run.
-    pub initial: f64,
-    /// What it counts, in words.
-    pub meaning: String,
-}
-
-/// A variant: `measure` (an expression over the discrete variables)
-/// decreases by at least `step` along each of `edges`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SxVariant {
-    /// Its name.
-    pub name: String,
-    /// The edges that decrease it, by name.
-    pub edges: Vec<String>,
-    /// The measure, as text over the discrete variables.
-    pub measure: String,
-    /// The least decrease per traversal.
-    pub step: f64,
-    /// Why it decreases, in words.
-    pub meaning: String,
-}
-
-/// A mode.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SxMode {
-    /// Its name: the location names of the product joined by `.`.
-    pub name: String,
-    /// Its invariant (`true` if none).
-    pub invariant: Expr,
-    /// Its flow.
-    pub flow: SxFlow,
-    /// The most flow steps of one visit, if declared (a termination cause).
-    pub dwell_budget: Option<u64>,
-    /// The variables no flow of the mode gives a derivative (SpaceEx's free
-    /// inputs there: any signal within the invariant), by index, ascending.
-    /// Their entry in an ODE flow is `0`: a run holds the value it has (its
-    /// start's, drawn in the initial set); reachability bounds them by the
-    /// invariant; the verifier is not given the flow as affine.
-    pub inputs: Vec<usize>,
-}
-
-/// How a mode evolves.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SxFlow {
-    /// `<flow>false</flow>`: no time may pass; a run leaves at once.
-    Urgent,
-    /// `x_i' = f_i(x)`, one right-hand side per variable, in order.
-    Ode(Vec<Expr>),
-    /// A discrete-time map `x_i := m_i(x)` per step (a model file's `map`),
-    /// one right-hand side per variable (`x_i` itself where the file
-    /// assigns none), all reading the state before the step; a step takes
-    /// `period` of time. SpaceEx's format has no form for it.
-    Map {
-        /// The right-hand sides, one per variable.
-        rows: Vec<Expr>,
-        /// Time per step.
-        period: f64,
-    },
-}
-
-/// An edge.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SxEdge {
-    /// Its name, unique: the SX label if no other edge has it, else the
-    /// label (or `to_<target>` for an unlabelled one) with `_1`, `_2`, ….
-    pub name: String,
-    /// The SX synchronisation label, if any.
-    pub label: Option<String>,
-    /// Source mode.
-    pub source: usize,
-    /// Target mode.
-    pub target: usize,
-    /// Its guard (`true` if none).
-    pub guard: Expr,
-    /// `x_i := e`, by variable index, ascending; the others keep their
-    /// values.
-    pub reset: Vec<(usize, Expr)>,
-    /// Nondeterministic assignments `lo <= x' <= hi` (`x' >= x - 1 &
-    /// x' <= x`): `x_i` takes any value in `[lo, hi]`, both read in the
-    /// state before the jump; by variable index, ascending, none also in
-    /// `reset`.
-    pub ranges: Vec<(usize, Expr, Expr)>,
-    /// `asap` (or `urgent`) in the file.
-    pub asap: bool,
-    /// The file's priority, if any.
-    pub priority: Option<i32>,
-}
-
-impl SxSystem {
-    /// `true` when the variable at `index` is discrete.
-    pub fn is_discrete(&self, index: usize) -> bool {
-        self.discrete.iter().any(|d| d.index == index)
-    }
-
-    /// Index of the mode called `name`.
-    pub fn mode(&self, name: &str) -> Option<usize> {
-        self.modes.iter().position(|m| m.name == name)
-    }
-
-    /// Index of the variable called `name`.
-    pub fn variable(&self, name: &str) -> Option<usize> {
-        self.variables.iter().position(|v| v == name)
-    }
-}
 
 /// What [`build`] needs besides the flattened system.
 pub(crate) struct Context<'a> {
@@ -193,7 +39,7 @@ pub(crate) struct Context<'a> {
 
 /// The system of the kept locations, and for each flat variable its index
 /// among the system's variables (`None` when fixed).
-pub(crate) fn build(cx: &Context) -> Result<(SxSystem, Vec<Option<usize>>), SxError> {
+pub(crate) fn build(cx: &Context) -> Result<(System, Vec<Option<usize>>), SxError> {
     let flat = cx.flat;
     let mut var_map = Vec::with_capacity(flat.variables.len());
     let mut variables = Vec::new();
@@ -231,7 +77,7 @@ pub(crate) fn build(cx: &Context) -> Result<(SxSystem, Vec<Option<usize>>), SxEr
         .filter_map(|l| mode_of.get(l).copied())
         .collect();
     Ok((
-        SxSystem {
+        System {
             name: flat.system.clone(),
             variables,
             modes,
@@ -309,7 +155,7 @@ impl Binder<'_> {
         rebind(&e, &|n| self.bound(p.instance, n)).map_err(|(s, k)| piece.error_in(0, s, k))
     }
 
-    fn mode(&self, l: usize) -> Result<SxMode, SxError> {
+    fn mode(&self, l: usize) -> Result<system::Mode, SxError> {
         let loc = &self.cx.flat.locations[l];
         let invariant = and_all(
             loc.invariant
@@ -361,7 +207,7 @@ impl Binder<'_> {
             }
         }
         let flow = if urgent {
-            SxFlow::Urgent
+            system::Flow::Urgent
         } else {
             let mut out = Vec::with_capacity(n);
             for (j, r) in rates.into_iter().enumerate() {
@@ -374,9 +220,9 @@ impl Binder<'_> {
                     }
                 }
             }
-            SxFlow::Ode(out)
+            system::Flow::Ode(out)
         };
-        Ok(SxMode {
+        Ok(system::Mode {
             name: loc.name.clone(),
             invariant,
             flow,
@@ -439,7 +285,7 @@ impl Binder<'_> {
         t: &flatten::FlatTransition,
         source: usize,
         target: usize,
-    ) -> Result<SxEdge, SxError> {
+    ) -> Result<system::Edge, SxError> {
         let guard = and_all(
             t.guard
                 .iter()
@@ -573,7 +419,7 @@ impl Binder<'_> {
                 Body::Network { .. } => None,
             }
         });
-        Ok(SxEdge {
+        Ok(system::Edge {
             name: String::new(),
             label,
             source,
@@ -614,7 +460,7 @@ fn param_names(doc: &SxDocument, c: usize) -> String {
 
 /// Gives every edge a unique name: its label, or `to_<target>`, as is
 /// where no other edge has it, else with `_1`, `_2`, … in edge order.
-fn name_edges(edges: &mut [SxEdge], modes: &[SxMode]) {
+fn name_edges(edges: &mut [system::Edge], modes: &[system::Mode]) {
     let base: Vec<String> = edges
         .iter()
         .map(|e| match &e.label {
