@@ -122,6 +122,8 @@ impl Outcome {
 // ------------------------------------------------------------------ run
 
 /// The arguments of `run`.
+// The field docs are the command's `--help` text (plain, not Markdown).
+#[allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 #[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
 pub struct RunArgs {
     /// The scenario file (TOML), e.g. spec/scenarios/type2-long-line.toml.
@@ -1745,7 +1747,7 @@ pub fn simulate_sx(
                     "modes": r.modes,
                     "jump_times": r.jumps.iter().map(|j| j.0).collect::<Vec<_>>(),
                     "edges": r.jumps.iter().map(|j| j.1.clone()).collect::<Vec<_>>(),
-                    "end": r.end,
+                    "end": r.end.to_string(),
                 })
             })
             .collect();
@@ -1800,7 +1802,7 @@ pub fn simulate_sx(
 /// The output variables of every run over time, one panel per variable.
 fn sx_svg(
     m: &hybrid_automaton::system::Model,
-    runs: &[hybrid_automaton::system::simulate::SxRun],
+    runs: &[hybrid_automaton::system::simulate::Run],
 ) -> String {
     let (w, ph) = (720.0, 180.0);
     let outs = &m.problem.output_variables;

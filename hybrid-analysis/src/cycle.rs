@@ -19,7 +19,7 @@
 
 use hybrid_automaton::automaton::{Budget, Executor, TraceLevel};
 use hybrid_automaton::system::simulate::step_of;
-use hybrid_automaton::system::{SystemAutomaton, ModeId, Model};
+use hybrid_automaton::system::{ModeId, Model, SystemAutomaton};
 use nalgebra::{DMatrix, DVector};
 
 /// What [`find`] is asked to do.

@@ -14,7 +14,7 @@ use hybrid_analysis::reach::{
 };
 use hybrid_automaton::certificate::{Rational, rational_of_f64};
 use hybrid_automaton::sx::{SxConfig, SxFile};
-use hybrid_automaton::system::{Model};
+use hybrid_automaton::system::Model;
 use std::path::PathBuf;
 
 fn models_dir() -> PathBuf {

@@ -10,8 +10,9 @@
 //! | [`certificate`] | the trusted kernel: the verifier's questions in exact rationals, their certificates, and the float-free checker every proof passes through |
 //! | [`expr`] | the expression language of model files: parsing with spans, printing, compilation to an allocation-free evaluator, exact affine forms |
 //! | [`verify`] | graph checks (reachability, livelocks, coverage) and per-mode guard disjointness and exhaustiveness, symbolic, by LP and by concrete search |
-//! | [`model_file`] | model files: a hybrid automaton in TOML with expressions (variables, parameters, modes with flows and invariants, edges with guards and resets, initial and forbidden sets), read into the same system as an SX import; bound model files (`model_file::bound`), whose flows, atoms and resets are Rust functions of a [`Registry`] |
-//! | [`sx`] | SpaceEx (SX) interchange: XML models and `.cfg` files read with positions, networks flattened by parallel composition |
+//! | [`model_file`] | model files: a hybrid automaton in TOML with expressions (variables, parameters, modes with flows and invariants, edges with guards and resets, initial and forbidden sets), read into a [`system::Model`]; bound model files (`model_file::bound`), whose flows, atoms and resets are Rust functions of a [`Registry`] |
+//! | [`system`] | the neutral model every front end compiles into: variables, modes with flows and invariants, edges with guards and resets, the initial and forbidden regions asked about, the authors' decisions; run as a `HybridAutomaton` and simulated from its initial set |
+//! | [`sx`] | SpaceEx (SX) interchange: XML models and `.cfg` files read with positions, networks flattened by parallel composition, into a [`system::Model`] and back |
 //! | [`text`] | one-line quoting of a user's text in errors |
 //! | [`solver`] | the one door to the convex solver (Clarabel): LPs and SOCPs in the crate's own types |
 
@@ -25,6 +26,7 @@ pub mod solver;
 pub mod sx;
 pub mod system;
 pub mod text;
+mod toml_file;
 pub mod verify;
 
 pub use automaton::{

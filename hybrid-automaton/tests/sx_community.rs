@@ -5,8 +5,8 @@
 //! options, long flat sums, and the errors that remain.
 
 use hybrid_automaton::expr::ExprKind;
-use hybrid_automaton::system::simulate::{SimSettings, simulate};
 use hybrid_automaton::sx::{SxConfig, SxFile};
+use hybrid_automaton::system::simulate::{SimSettings, simulate};
 use hybrid_automaton::system::{Flow, Model};
 use std::path::Path;
 

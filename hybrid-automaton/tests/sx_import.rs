@@ -4,7 +4,7 @@
 
 use hybrid_automaton::automaton::{Cmp, LinearConstraint};
 use hybrid_automaton::sx::{SxConfig, SxErrorKind, SxFile};
-use hybrid_automaton::system::{Region, Flow, Model};
+use hybrid_automaton::system::{Flow, Model, Region};
 use std::path::PathBuf;
 
 fn spec(name: &str) -> PathBuf {

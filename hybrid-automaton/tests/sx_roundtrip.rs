@@ -3,7 +3,7 @@
 //! report, on every SX file of the repository.
 
 use hybrid_automaton::sx::{SxConfig, SxFile};
-use hybrid_automaton::system::{Model};
+use hybrid_automaton::system::Model;
 use hybrid_automaton::verify::{self, VerifyOptions};
 use std::path::PathBuf;
 

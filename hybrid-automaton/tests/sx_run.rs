@@ -4,9 +4,9 @@
 //! may-guards (decided within the invariants), and SpaceEx's rule that a
 //! jump needs its target's invariant.
 
-use hybrid_automaton::system::simulate::{SimSettings, simulate};
 use hybrid_automaton::sx::{SxConfig, SxFile};
-use hybrid_automaton::system::{Model};
+use hybrid_automaton::system::Model;
+use hybrid_automaton::system::simulate::{RunEnd, SimSettings, simulate};
 use hybrid_automaton::verify::{self, CheckKind, Verdict, VerifyOptions};
 use std::path::PathBuf;
 
@@ -51,7 +51,7 @@ fn the_bouncing_ball_bounces_when_the_closed_form_says() {
         assert!((t - e).abs() < 1e-6, "bounce {k}: {t} vs {e}");
     }
     assert!(run.jumps.iter().all(|(_, e)| e == "bounce"));
-    assert_eq!(run.end, "horizon");
+    assert_eq!(run.end, RunEnd::Horizon);
     // Never above the start (the forbidden set x >= 10.5 is not met).
     assert!(run.samples.iter().all(|(_, _, x)| x[0] <= 10.0 + 1e-9));
 }
@@ -110,7 +110,7 @@ fn the_thermostat_runs_from_every_vertex_and_random_point() {
     for r in &runs {
         assert!((19.0..=21.0).contains(&r.start[0]));
         // 20 switches (iter-max) come before the 200 s horizon.
-        assert_eq!(r.end, "iter-max", "{:?}", r.end);
+        assert_eq!(r.end, RunEnd::JumpBound, "{:?}", r.end);
         assert_eq!(r.jumps.len(), 20, "{:?}", r.jumps);
         // Always within [18, 22] up to the event tolerance.
         assert!(

@@ -40,6 +40,8 @@ pub const DEFAULT_HORIZON: f64 = 10.0;
 pub const FIGURE_RUNS: usize = 12;
 
 /// What `reach` was asked.
+// The field docs are the command's `--help` text (plain, not Markdown).
+#[allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 #[derive(Debug, Clone, clap::Args)]
 pub struct ReachArgs {
     /// The model: a SpaceEx XML file or a model file (.toml).

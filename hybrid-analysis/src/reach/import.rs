@@ -17,7 +17,7 @@ use super::model::{
 };
 use hybrid_automaton::automaton::{Cmp, LinearConstraint};
 use hybrid_automaton::expr::{Affine, AffineComparison, Expr, ExprKind, Names};
-use hybrid_automaton::system::{Region, Flow, Model};
+use hybrid_automaton::system::{Flow, Model, Region};
 
 /// Why a model is not an affine model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

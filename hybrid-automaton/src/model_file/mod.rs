@@ -67,59 +67,15 @@ pub mod bound;
 mod raw;
 
 use crate::automaton::{Ending, LinearConstraint};
-use crate::expr::{AffineComparison, Assignment, AssignmentKind, Expr, ExprKind, Names, Span};
+use crate::expr::{AffineComparison, Assignment, AssignmentKind, Expr, ExprKind, Names};
 use crate::expr::{Bound, conjuncts, rebind};
 use crate::system::{self, Decision, Model, Problem, Region, System};
+pub use crate::toml_file::ModelFileError;
+use crate::toml_file::Reader;
 use raw::{RawFile, RawRegion};
 use std::collections::BTreeMap;
-use std::fmt;
-use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
-
-/// A model file that cannot be read. Printed as
-/// `file:line:column: field: what is wrong` (without the place when the
-/// error concerns no place in the file, as an unknown `--set` name).
-#[derive(Debug, Clone, PartialEq)]
-#[non_exhaustive]
-pub struct ModelFileError {
-    /// The file, as the user named it.
-    pub file: String,
-    /// Line and column (from 1), if the error has a place in the file.
-    pub at: Option<(usize, usize)>,
-    /// The field, e.g. `edge heel_strike: guard`.
-    pub field: String,
-    /// What is wrong, in lowercase.
-    pub message: String,
-}
-
-impl fmt::Display for ModelFileError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        use crate::text::one_line;
-        write!(f, "{}", one_line(&self.file))?;
-        if let Some((line, column)) = self.at {
-            write!(f, ":{line}:{column}")?;
-        }
-        if !self.field.is_empty() {
-            write!(f, ": {}", one_line(&self.field))?;
-        }
-        write!(f, ": {}", one_line(&self.message))
-    }
-}
-
-impl std::error::Error for ModelFileError {}
-
-impl From<raw::RawDecision> for Decision {
-    fn from(d: raw::RawDecision) -> Decision {
-        Decision {
-            hole: d.hole,
-            choice: d.choice,
-            reason: d.reason,
-            applies_to: d.applies_to,
-            addition: d.addition,
-        }
-    }
-}
 
 /// Reads the model file at `path`, with the parameters of `overrides`
 /// replacing the file's values (each must name a declared parameter).
@@ -141,11 +97,7 @@ pub fn is_model_file(text: &str) -> bool {
 }
 
 /// Reads a model file's `text` (`file` names it in errors).
-pub fn parse(
-    file: &str,
-    text: &str,
-    overrides: &[(String, f64)],
-) -> Result<Model, ModelFileError> {
+pub fn parse(file: &str, text: &str, overrides: &[(String, f64)]) -> Result<Model, ModelFileError> {
     let reader = Reader { file, text };
     let raw: RawFile = toml::from_str(text).map_err(|e| {
         let at = e.span().map(|s| reader.line_col(s.start));
@@ -161,11 +113,6 @@ pub fn parse(
 
 /// Resolves a mode name written at a place in the file, for a field.
 type ModeOf<'a> = dyn Fn(&Spanned<String>, &str) -> Result<usize, ModelFileError> + 'a;
-
-struct Reader<'a> {
-    file: &'a str,
-    text: &'a str,
-}
 
 /// The file's names: variables in order, parameters with their values.
 struct Scope {
@@ -183,42 +130,6 @@ impl Scope {
 }
 
 impl Reader<'_> {
-    fn line_col(&self, offset: usize) -> (usize, usize) {
-        let lc = Span::new(offset, offset).line_col(self.text);
-        (lc.line, lc.column)
-    }
-
-    fn error(&self, offset: usize, field: &str, message: String) -> ModelFileError {
-        ModelFileError {
-            file: self.file.to_string(),
-            at: Some(self.line_col(offset)),
-            field: field.to_string(),
-            message,
-        }
-    }
-
-    /// The byte offset of the first character inside the string literal at
-    /// `span` (after `"`, `'`, `"""` or `'''`, and the newline a multi-line
-    /// literal may start with). Offsets inside hold for literals without
-    /// escapes.
-    fn content_start(&self, span: &Range<usize>) -> usize {
-        let s = &self.text[span.start.min(self.text.len())..];
-        if s.starts_with("\"\"\"") || s.starts_with("'''") {
-            let rest = &s[3..];
-            span.start
-                + 3
-                + if rest.starts_with("\r\n") {
-                    2
-                } else if rest.starts_with('\n') {
-                    1
-                } else {
-                    0
-                }
-        } else {
-            span.start + 1
-        }
-    }
-
     fn model(&self, raw: RawFile, overrides: &[(String, f64)]) -> Result<Model, ModelFileError> {
         let field = |f: &str| format!("model: {f}");
         // Variables.

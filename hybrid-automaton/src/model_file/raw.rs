@@ -27,7 +27,7 @@ pub(crate) struct RawFile {
     #[serde(default)]
     pub(crate) forbidden: Vec<RawRegion>,
     #[serde(default, rename = "decision")]
-    pub(crate) decisions: Vec<RawDecision>,
+    pub(crate) decisions: Vec<crate::toml_file::RawDecision>,
 }
 
 /// `[model]`.
@@ -138,17 +138,4 @@ pub(crate) struct RawVariant {
     pub(crate) step: Option<Spanned<f64>>,
     #[serde(default)]
     pub(crate) meaning: String,
-}
-
-/// `[[decision]]`, in model files and bound model files.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawDecision {
-    pub(crate) hole: String,
-    pub(crate) choice: String,
-    pub(crate) reason: String,
-    #[serde(default)]
-    pub(crate) applies_to: Vec<String>,
-    #[serde(default)]
-    pub(crate) addition: bool,
 }

@@ -17,11 +17,11 @@
 use super::component::{Body, SxDocument};
 use super::error::{SxError, SxErrorKind};
 use super::expr::{Bound, Piece, and_all, conjuncts, rebind};
-use crate::system::{self, System};
 use super::flatten::{self, Binding, FlatSystem};
 use super::source::Source;
 use crate::automaton::{Cmp, Ending};
 use crate::expr::{Expr, ExprKind, Type};
+use crate::system::{self, System};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// What [`build`] needs besides the flattened system.

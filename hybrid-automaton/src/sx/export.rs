@@ -3,9 +3,9 @@
 //! system and problem back (the expressions print with the fewest
 //! parentheses that parse back to the same trees).
 
-use crate::system::{Problem, Region};
-use crate::system::{self, System};
 use crate::automaton::{Cmp, LinearConstraint};
+use crate::system::{self, System};
+use crate::system::{Problem, Region};
 use std::collections::BTreeSet;
 use std::fmt::Write;
 

@@ -1,6 +1,7 @@
 //! SpaceEx (SX) interchange: the XML model format (version 0.2) and its
-//! `.cfg`, read with positions for errors and flattened into one
-//! automaton.
+//! `.cfg`, read with positions for errors, flattened into one automaton and
+//! bound into a [`Model`](crate::system::Model) (a front end of
+//! [`system`](crate::system)); and a model written back as SX.
 //!
 //! | module | what it is |
 //! |---|---|
@@ -8,6 +9,8 @@
 //! | `read` | XML to the component model (`roxmltree`, which keeps byte positions) |
 //! | [`flatten`] | the system component's binds instantiated and composed in parallel, with label synchronisation |
 //! | [`cfg`](mod@cfg) | the `.cfg`: `system`, `initially`, `forbidden`, `time-horizon`, `sampling-time`, `iter-max`, `output-variables` |
+//! | `bind` | the flattened system's names bound to the system's variables and folded constants: a [`System`](crate::system::System) |
+//! | `problem` | the `.cfg`'s `initially` and `forbidden` as [`Region`](crate::system::Region)s |
 //! | `source` | byte offsets to line and column, through XML entities |
 //! | [`error`] | one error naming file, line, column and element |
 //!
@@ -27,6 +30,7 @@
 //! assert_eq!(flat.variables[0].name, "t");
 //! ```
 
+mod bind;
 pub mod cfg;
 pub mod component;
 pub mod error;
@@ -36,7 +40,6 @@ pub mod flatten;
 mod problem;
 mod read;
 mod source;
-mod bind;
 
 pub use cfg::SxConfig;
 pub use component::SxDocument;

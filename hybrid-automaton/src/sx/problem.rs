@@ -16,8 +16,8 @@ use super::expr::{Piece, conjuncts, split_top};
 use super::flatten::FlatSystem;
 use super::source::SxText;
 use crate::automaton::LinearConstraint;
-use crate::system::Region;
 use crate::expr::{AffineComparison, ExprKind, Names};
+use crate::system::Region;
 use std::collections::BTreeMap;
 
 /// A region over the flattened system: location terms (instance, location
@@ -421,4 +421,3 @@ pub(crate) fn region(
     }
     Some(Region { modes, constraints })
 }
-

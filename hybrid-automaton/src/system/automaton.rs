@@ -29,12 +29,12 @@
 //!   reports them as the nondeterminism they are.
 
 use super::System;
-use crate::system;
 use crate::automaton::{
     AffineMap, BuildError, Cmp, Edge, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step,
     Var,
 };
 use crate::expr::{AffineComparison, Expr, ExprKind, Names, Program};
+use crate::system;
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -396,11 +396,7 @@ impl System {
         }))
     }
 
-    fn reset(
-        &self,
-        e: &system::Edge,
-        names: &Names,
-    ) -> Result<Reset<Vec<f64>>, BuildError> {
+    fn reset(&self, e: &system::Edge, names: &Names) -> Result<Reset<Vec<f64>>, BuildError> {
         if e.reset.is_empty() && e.ranges.is_empty() {
             return Ok(Reset::identity());
         }

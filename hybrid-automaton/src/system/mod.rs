@@ -187,4 +187,3 @@ impl System {
         self.variables.iter().position(|v| v == name)
     }
 }
-

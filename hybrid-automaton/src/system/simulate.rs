@@ -11,8 +11,8 @@
 //! reproducible. A point outside its location's invariant is not a start:
 //! SpaceEx's initial states are the initial set within the invariant.
 
-use super::Model;
 use super::ModeId;
+use super::Model;
 use crate::automaton::{Budget, Executor, Termination, TraceLevel};
 
 /// At most this many vertices per initial region.
@@ -41,8 +41,44 @@ pub struct Run {
     pub jumps: Vec<(f64, String)>,
     /// Samples `(t, mode index, state)` after every flow step.
     pub samples: Vec<(f64, usize, Vec<f64>)>,
-    /// Why the run ended: `horizon`, `iter-max`, or the executor's cause.
-    pub end: String,
+    /// Why the run ended.
+    #[serde(serialize_with = "as_text")]
+    pub end: RunEnd,
+}
+
+/// Why a simulated run ended.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RunEnd {
+    /// It reached the time horizon (printed `horizon`).
+    Horizon,
+    /// It took the jump bound's number of jumps, `iter-max` (printed so).
+    JumpBound,
+    /// A mode's dwell budget ended it at time `t` (printed
+    /// `step budget at t = ...`).
+    StepBudget {
+        /// The time it stopped.
+        t: f64,
+    },
+    /// The executor stopped it for a cause of the model's (a terminal
+    /// mode, no edge enabled, a blocked flow, ...), printed as the
+    /// executor says it.
+    Stopped(Termination<ModeId>),
+}
+
+impl std::fmt::Display for RunEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunEnd::Horizon => f.write_str("horizon"),
+            RunEnd::JumpBound => f.write_str("iter-max"),
+            RunEnd::StepBudget { t } => write!(f, "step budget at t = {t:.6}"),
+            RunEnd::Stopped(why) => write!(f, "{why}"),
+        }
+    }
+}
+
+fn as_text<S: serde::Serializer>(end: &RunEnd, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(end)
 }
 
 /// The settings of [`simulate`].
@@ -243,12 +279,12 @@ fn run_one(
         .map(|s| (s.t, s.mode.index, s.state.clone()))
         .collect();
     let end = if run.t > horizon || (run.t - horizon).abs() <= step * 1e-9 {
-        "horizon".to_string()
+        RunEnd::Horizon
     } else {
         match &run.termination {
-            Termination::JumpBudget => "iter-max".to_string(),
-            Termination::StepBudget => format!("step budget at t = {:.6}", run.t),
-            other => format!("{other:?}"),
+            Termination::JumpBudget => RunEnd::JumpBound,
+            Termination::StepBudget => RunEnd::StepBudget { t: run.t },
+            other => RunEnd::Stopped(other.clone()),
         }
     };
     Run {

@@ -7,7 +7,7 @@ use crate::automaton::{
     Edge, ExprError, HybridAutomaton, Measure, Mode, Name, Reset, Var, parse_affine,
     parse_assignments, parse_constraint,
 };
-use crate::model_file::ModelFileError;
+use crate::toml_file::ModelFileError;
 use std::collections::{BTreeMap, BTreeSet};
 
 impl BoundModel {

@@ -96,9 +96,9 @@ mod registry;
 pub use printed::Removed;
 pub use registry::{BindingKind, Registry};
 
-use super::{ModelFileError, Reader};
-use crate::system::Decision;
 use crate::automaton::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
+use crate::system::Decision;
+use crate::toml_file::{ModelFileError, Reader};
 use raw::RawBound;
 use std::collections::{BTreeMap, BTreeSet};
 use toml::Spanned;

@@ -27,7 +27,7 @@ pub(crate) struct RawBound {
     #[serde(rename = "budget", default)]
     pub(crate) budgets: Vec<RawCover>,
     #[serde(rename = "decision", default)]
-    pub(crate) decisions: Vec<crate::model_file::raw::RawDecision>,
+    pub(crate) decisions: Vec<crate::toml_file::RawDecision>,
 }
 
 /// `[[mode]]`.
