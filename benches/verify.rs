@@ -148,7 +148,7 @@ fn bench_verify(c: &mut Criterion) {
     let spec =
         hybrid_robot::controller::kinematic_free_spec().expect("spec/kinematic-free.toml loads");
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).expect("automaton builds");
-    let opts = VerifyOptions::new().search(sampling::kf_state(), VERIFY_CASES);
+    let opts = VerifyOptions::new().search(verify::Proptest(sampling::kf_state()), VERIFY_CASES);
     let report = verify::verify(&aut, &opts);
     println!(
         "verify `{}`: {} checks, {} failed, {} unverified",

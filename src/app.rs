@@ -15,7 +15,7 @@ use crate::controller::{
 use crate::output::{self, OutputError};
 use crate::replay::{self, ReplayError};
 use crate::scenario::{Scenario, ScenarioError};
-use crate::verify::{self, VerifyOptions};
+use crate::verify::{self, Proptest, VerifyOptions};
 use nalgebra::{Vector3, Vector4};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -494,7 +494,10 @@ pub fn verify(
     // states; the search is seeded, so the report is reproducible.
     let only = as_printed.then_some(ControllerMode::Paper);
     let opts = VerifyOptions::new()
-        .search(crate::controller::sampling::kf_state_of(only), VERIFY_CASES)
+        .search(
+            Proptest(crate::controller::sampling::kf_state_of(only)),
+            VERIFY_CASES,
+        )
         .collect_questions(certificates.is_some() || smtlib.is_some());
     let mut report = verify::verify(&aut, &opts);
     let stderr = write_evidence(&mut report, certificates, smtlib)?;

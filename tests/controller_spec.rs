@@ -7,7 +7,9 @@ use hybrid_robot::controller::{
     ControllerError, ControllerMode, ControllerParams, KfMode, MAX_DSM_PERIODS_PER_VISIT,
     ModelSpec, build_automaton,
 };
-use hybrid_robot::verify::{CheckKind, Standing, Verdict, VerifyOptions, Witness, verify};
+use hybrid_robot::verify::{
+    CheckKind, Proptest, Standing, Verdict, VerifyOptions, Witness, verify,
+};
 use std::collections::BTreeSet;
 
 fn shipped() -> String {
@@ -228,7 +230,10 @@ fn every_decision_names_its_modes_and_the_paper_uses_no_addition() {
 fn verify_passes_on_the_shipped_model_and_finds_the_q2_overlaps_the_paper_calls_disjoint() {
     let spec = hybrid_robot::controller::kinematic_free_spec().unwrap();
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
-    let opts = VerifyOptions::new().search(hybrid_robot::controller::sampling::kf_state(), 400);
+    let opts = VerifyOptions::new().search(
+        Proptest(hybrid_robot::controller::sampling::kf_state()),
+        400,
+    );
     let report = verify(&aut, &opts);
     // Proved: nothing failed and nothing unverified.
     assert_eq!(report.standing(), Standing::Proved, "{report}");
@@ -282,7 +287,10 @@ fn verify_mutant(edit: impl Fn(String) -> String) -> hybrid_robot::verify::Repor
     assert_ne!(text, shipped(), "the mutation changed nothing");
     let spec = ModelSpec::from_toml_str(&text, "mutant.toml").unwrap();
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
-    let opts = VerifyOptions::new().search(hybrid_robot::controller::sampling::kf_state(), 100);
+    let opts = VerifyOptions::new().search(
+        Proptest(hybrid_robot::controller::sampling::kf_state()),
+        100,
+    );
     verify(&aut, &opts)
 }
 
@@ -347,7 +355,10 @@ fn without_its_priorities_the_printed_model_fails_disjointness_in_q2() {
         .collect();
     let spec = ModelSpec::from_toml_str(&text, "as-printed.toml").unwrap();
     let aut = build_automaton(&spec, &ControllerParams::default(), 20).unwrap();
-    let opts = VerifyOptions::new().search(hybrid_robot::controller::sampling::kf_state(), 400);
+    let opts = VerifyOptions::new().search(
+        Proptest(hybrid_robot::controller::sampling::kf_state()),
+        400,
+    );
     let report = verify(&aut, &opts);
     let q2 = report.find(CheckKind::Disjointness, "mode `q2`").unwrap();
     assert_eq!(q2.verdict, Verdict::Fail, "{report}");

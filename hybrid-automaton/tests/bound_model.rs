@@ -3,11 +3,10 @@
 //! says, verifies, and every mistake on either side is one error at its
 //! place in the file.
 
-use hybrid_automaton::verify::{CheckKind, Standing, Verdict, verify};
+use hybrid_automaton::verify::{CheckKind, Sampler, SearchRng, Standing, Verdict, verify};
 use hybrid_automaton::{
     BoundModel, Executor, HybridAutomaton, Registry, Step, Termination, VerifyOptions,
 };
-use proptest::prelude::*;
 
 /// A cup filled drop by drop and poured, for `cups` cups.
 const DISPENSER: &str = r#"
@@ -203,11 +202,13 @@ fn a_guard_reference_is_the_referenced_guard() {
 /// Cups with 0 to 4 drops and 0 to 2 cups left: where the opaque atom
 /// `FULL` can be decided by drawn states.
 fn cups() -> VerifyOptions<Cup> {
-    let cup = (0u32..5, 0u32..3).prop_map(|(drops, cups_left)| Cup {
-        drops,
-        poured: 0,
-        cups_left,
-    });
+    let cup = |rng: &mut SearchRng| {
+        Some(Cup {
+            drops: (0u32..5).draw(rng)?,
+            poured: 0,
+            cups_left: (0u32..3).draw(rng)?,
+        })
+    };
     VerifyOptions::new().search(cup, 200)
 }
 

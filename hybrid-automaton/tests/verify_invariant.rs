@@ -7,8 +7,8 @@ use hybrid_automaton::automaton::{
     AffineMap, BuildError, Builder, Cmp, Edge, Guard, HybridAutomaton, Reset, Step,
 };
 use hybrid_automaton::verify::{
-    self, CheckKind, Concrete, Verdict, VerifyOptions, Witness, dead_edges, disjointness,
-    exhaustiveness, jump_consistency,
+    self, CheckKind, Concrete, Sampler, SearchRng, Verdict, VerifyOptions, Witness, dead_edges,
+    disjointness, exhaustiveness, jump_consistency,
 };
 use proptest::prelude::*;
 
@@ -214,8 +214,8 @@ fn an_inconsistent_jump_fails_with_the_state_before_and_after() {
     assert!(c.to_string().contains("lands at y = -1"), "{c}");
 }
 
-fn states() -> impl Strategy<Value = State> {
-    (-2.0f64..2.0, -5.0f64..5.0).prop_map(|(y, v)| [y, v])
+fn states() -> impl Sampler<State> {
+    |rng: &mut SearchRng| Some([rng.uniform(-2.0, 2.0), rng.uniform(-5.0, 5.0)])
 }
 
 #[test]

@@ -5,9 +5,9 @@
 
 use hybrid_automaton::automaton::{Builder, Cmp, Edge, Guard, HybridAutomaton, Step};
 use hybrid_automaton::verify::{
-    CheckKind, Concrete, Verdict, VerifyOptions, Witness, disjointness, relations, verify,
+    CheckKind, Concrete, Sampler, SearchRng, Verdict, VerifyOptions, Witness, disjointness,
+    relations, verify,
 };
-use proptest::prelude::*;
 use std::fmt;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -57,8 +57,8 @@ fn tank(refill: &str, shutdown_priority: Option<i32>) -> Builder<Tank, Level> {
         .edge(Edge::new("stop", Tank::Refill, Tank::Drain).guard(g("FULL")))
 }
 
-fn levels() -> impl Strategy<Value = Level> {
-    (-1.0f64..10.0).prop_map(Level)
+fn levels() -> impl Sampler<Level> {
+    |rng: &mut SearchRng| Some(Level(rng.uniform(-1.0, 10.0)))
 }
 
 fn opts() -> VerifyOptions<Level> {

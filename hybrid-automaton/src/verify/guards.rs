@@ -9,10 +9,9 @@ use super::integer;
 use super::lp::LpResult;
 use super::skeleton::Lits;
 use super::witness::{Point, Violation, literal_text, make_exact_in};
-use super::{Check, CheckKind, Concrete, Realisation, Verdict, VerifyOptions, Witness};
+use super::{Check, CheckKind, Concrete, Realisation, SearchRng, Verdict, VerifyOptions, Witness};
 use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
 use crate::certificate::Rational;
-use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -59,18 +58,14 @@ const CUBE_TRIALS: usize = 16;
 
 impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
     pub(crate) fn new(aut: &'a HybridAutomaton<Q, X>, opts: &'a VerifyOptions<X>) -> Self {
-        let mut seed = [0u8; 32];
-        seed[..8].copy_from_slice(&opts.config.seed.to_le_bytes());
-        let mut runner = TestRunner::new_with_rng(
-            Config::default(),
-            TestRng::from_seed(RngAlgorithm::ChaCha, &seed),
-        );
+        // One generator for all samplers, in the order they were added.
+        let mut rng = SearchRng::new(opts.config.seed);
         let mut drawn = Vec::new();
         let mut cases = 0;
-        for (generate, n) in &opts.generators {
+        for (sampler, n) in &opts.generators {
             for _ in 0..*n {
                 cases += 1;
-                if let Some(x) = generate(&mut runner) {
+                if let Some(x) = sampler.draw(&mut rng) {
                     let val = valuation(aut, &x);
                     drawn.push(Drawn { x, val });
                 }

@@ -62,8 +62,10 @@
 //! "a state", Farkas or Motzkin multipliers for "none"), so a strict set
 //! however thin is not empty; a literal set without a checked certificate
 //! is undecided and the check resting on it unverified. For opaque
-//! atoms a concrete search over states drawn from the `proptest` strategies
-//! given to [`VerifyOptions::search`] looks for a state realising each
+//! atoms a concrete search over states drawn by the [`Sampler`]s given to
+//! [`VerifyOptions::search`] (ranges, boxes, closures over the seeded
+//! [`SearchRng`]; proptest strategies through `Proptest` with the crate's
+//! `proptest` feature) looks for a state realising each
 //! symbolic witness. Jumps through an affine reset into a linear invariant
 //! are decided by LP on the invariant pulled back through the reset; other
 //! jumps by pushing drawn states through the model's reset, which can
@@ -140,6 +142,7 @@ mod guards;
 mod integer;
 mod jumps;
 mod lp;
+mod sample;
 mod sat;
 mod simplex;
 mod skeleton;
@@ -149,14 +152,15 @@ mod time;
 mod witness;
 
 use crate::automaton::{HybridAutomaton, Mode};
-use proptest::strategy::{Strategy, ValueTree};
-use proptest::test_runner::TestRunner;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::{self, Debug};
 
 pub use graph::{edge_coverage, reachability, terminal_absorbing, terminal_reachability};
 pub use guards::{disjointness, exhaustiveness, relations};
+#[cfg(feature = "proptest")]
+pub use sample::Proptest;
+pub use sample::{Sampler, SearchRng};
 pub use termination::livelocks;
 pub use witness::{Point, Violation};
 
@@ -842,14 +846,12 @@ impl Default for VerifyConfig {
     }
 }
 
-type Generator<X> = Box<dyn Fn(&mut TestRunner) -> Option<X>>;
-
-/// What [`verify`] needs beyond the automaton: settings, the search
-/// strategies for opaque atoms, and runs whose edge coverage to report.
+/// What [`verify`] needs beyond the automaton: settings, the samplers of
+/// the search for opaque atoms, and runs whose edge coverage to report.
 pub struct VerifyOptions<X> {
     /// Plain settings.
     pub config: VerifyConfig,
-    pub(crate) generators: Vec<(Generator<X>, u32)>,
+    pub(crate) generators: Vec<(Box<dyn Sampler<X>>, u32)>,
     pub(crate) debug: Option<fn(&X) -> String>,
     pub(crate) clone: Option<fn(&X) -> X>,
     pub(crate) coverage: Option<BTreeMap<String, u64>>,
@@ -885,19 +887,16 @@ impl<X: 'static> VerifyOptions<X> {
         self
     }
 
-    /// Adds a search: `cases` states drawn from `strategy` (deterministically,
-    /// from [`VerifyConfig::seed`]) are used to realise symbolic witnesses
-    /// and to try to break relations. May be called several times.
-    pub fn search(mut self, strategy: impl Strategy<Value = X> + 'static, cases: u32) -> Self
+    /// Adds a search: `cases` states drawn from `sampler` (deterministically,
+    /// from [`VerifyConfig::seed`], through one [`SearchRng`] that the
+    /// samplers draw from in the order they were added) are used to realise
+    /// symbolic witnesses and to try to break relations. May be called
+    /// several times. A draw of `None` counts as a case with no state.
+    pub fn search(mut self, sampler: impl Sampler<X> + 'static, cases: u32) -> Self
     where
         X: Clone + Debug,
     {
-        self.generators.push((
-            Box::new(move |runner: &mut TestRunner| {
-                strategy.new_tree(runner).ok().map(|t| t.current())
-            }),
-            cases,
-        ));
+        self.generators.push((Box::new(sampler), cases));
         self.debug = Some(debug_text::<X>);
         self.clone = Some(X::clone);
         self
