@@ -15,7 +15,7 @@ use hybrid_robot::controller::{
 use hybrid_robot::output::{self, OutputError};
 use hybrid_robot::replay::{self, ReplayError};
 use hybrid_robot::scenario::{Scenario, ScenarioError};
-use hybrid_robot::verify::{self, VerifyOptions};
+use hybrid_robot::verify::{self, Proptest, VerifyOptions};
 use nalgebra::{Vector3, Vector4};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -534,7 +534,7 @@ pub fn verify(
     let only = as_printed.then_some(ControllerMode::Paper);
     let opts = VerifyOptions::new()
         .search(
-            hybrid_robot::controller::sampling::kf_state_of(only),
+            Proptest(hybrid_robot::controller::sampling::kf_state_of(only)),
             VERIFY_CASES,
         )
         .collect_questions(certificates.is_some() || smtlib.is_some());

@@ -1,6 +1,6 @@
 //! SpaceEx (SX) interchange: the XML model format (version 0.2) and its
 //! `.cfg`, read with positions for errors, flattened into one automaton and
-//! bound into a [`Model`](crate::system::Model) (a front end of
+//! bound into a [`Model`] (a front end of
 //! [`system`](crate::system)); and a model written back as SX.
 //!
 //! | module | what it is |
@@ -10,7 +10,7 @@
 //! | [`flatten`] | the system component's binds instantiated and composed in parallel, with label synchronisation |
 //! | [`cfg`](mod@cfg) | the `.cfg`: `system`, `initially`, `forbidden`, `time-horizon`, `sampling-time`, `iter-max`, `output-variables` |
 //! | `bind` | the flattened system's names bound to the system's variables and folded constants: a [`System`](crate::system::System) |
-//! | `problem` | the `.cfg`'s `initially` and `forbidden` as [`Region`](crate::system::Region)s |
+//! | `problem` | the `.cfg`'s `initially` and `forbidden` as [`Region`]s |
 //! | `source` | byte offsets to line and column, through XML entities |
 //! | [`error`] | one error naming file, line, column and element |
 //!
