@@ -6,7 +6,7 @@
 #![no_main]
 
 use hybrid_automaton::sx::{SxConfig, SxError, SxFile};
-use hybrid_automaton::system::{Model};
+use hybrid_automaton::system::Model;
 use libfuzzer_sys::fuzz_target;
 
 /// A refusal must say where: `fuzz.xml:line:column: ...` or `fuzz.cfg:...`.
