@@ -511,7 +511,7 @@ fn automaton(
 }
 
 /// States drawn per symbolic witness by `verify`'s concrete search.
-pub const VERIFY_CASES: u32 = 2_000;
+pub const VERIFY_CASES: u32 = hybrid_automaton::system::SEARCH_CASES;
 
 /// `verify`: the verifier's report on the kinematic-free automaton (or on
 /// the automaton of another spec file with the same names, `spec_file`);
@@ -1571,26 +1571,12 @@ pub fn verify_sx(
     smtlib: Option<&Path>,
 ) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
-    let aut = to_verify(args, &m)?;
-    // What the LP cannot decide (a nonlinear comparison, a reset that is not
-    // affine where the target's invariant reads it) is searched on states
-    // drawn in a box around the model's own numbers; the search is seeded,
-    // so the report is reproducible.
-    let opaque = aut
-        .atoms()
-        .any(|a| matches!(a.kind, hybrid_automaton::automaton::AtomKind::Opaque))
-        || aut
-            .edges()
-            .any(|e| e.reset_kind == hybrid_automaton::automaton::ResetKind::Opaque);
-    let search_box = opaque.then(|| m.search_box());
-    let mut opts = VerifyOptions::new();
-    if let Some(b) = &search_box {
-        let ranges: Vec<std::ops::RangeInclusive<f64>> =
-            b.iter().map(|&(lo, hi)| lo..=hi).collect();
-        opts = opts.search(ranges, VERIFY_CASES);
-    }
-    let opts = opts.collect_questions(certificates.is_some() || smtlib.is_some());
-    let mut report = verify::verify(&aut, &opts);
+    let v = m
+        .verification()
+        .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
+    let opts = v.options(VERIFY_CASES, certificates.is_some() || smtlib.is_some());
+    let (aut, search_box) = (&v.automaton, &v.search_box);
+    let mut report = verify::verify(aut, &opts);
     let stderr = write_evidence(&mut report, certificates, smtlib)?;
     let stdout = if json {
         let mut v = report.to_json();
@@ -1603,7 +1589,7 @@ pub fn verify_sx(
         s.push('\n');
         s
     } else {
-        let search = match &search_box {
+        let search = match search_box {
             None => String::new(),
             Some(b) => format!(
                 "search: {VERIFY_CASES} states drawn uniformly in {}\n",
@@ -1629,7 +1615,7 @@ pub fn verify_sx(
         format!(
             "{}{}{decisions}{search}{report}",
             sx_header(args, &m),
-            atom_legend(&aut, &m)
+            atom_legend(aut, &m)
         )
     };
     Ok(Outcome {

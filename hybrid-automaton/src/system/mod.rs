@@ -21,14 +21,17 @@
 //!
 //! The system runs as a [`HybridAutomaton`](crate::automaton::HybridAutomaton)
 //! ([`System::automaton`], [`System::automaton_to_verify`]) and is
-//! simulated from its initial set by [`simulate`](mod@simulate).
+//! simulated from its initial set by [`simulate`](mod@simulate); [`Model::verify`]
+//! runs every check of the verifier on it, as the command does.
 
 mod automaton;
 mod model;
+mod service;
 pub mod simulate;
 
 pub use automaton::{ModeId, SystemAutomaton};
 pub use model::{Decision, Model, Problem, Region};
+pub use service::{SEARCH_CASES, Verification};
 
 use crate::automaton::Ending;
 use crate::expr::Expr;
