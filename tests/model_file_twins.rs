@@ -4,10 +4,10 @@
 //! times and land in the same states.
 
 #[allow(dead_code)]
-#[path = "../examples/bouncing_ball.rs"]
+#[path = "../hybrid-automaton/examples/bouncing_ball.rs"]
 mod bouncing_ball;
 #[allow(dead_code)]
-#[path = "../examples/thermostat.rs"]
+#[path = "../hybrid-automaton/examples/thermostat.rs"]
 mod thermostat;
 
 use hybrid_automaton::model_file;

@@ -8,12 +8,12 @@
 //! there is no terminal mode): that is what Zeno behaviour looks like in the
 //! graph.
 //!
-//! `cargo run --example bouncing_ball`
+//! `cargo run -p hybrid-automaton --example bouncing_ball`
 
-use hybrid_robot::automaton::{
+use hybrid_automaton::automaton::{
     Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
-use hybrid_robot::verify::{self, Report, VerifyOptions};
+use hybrid_automaton::verify::{self, Report, VerifyOptions};
 use std::fmt;
 
 /// Gravity, m/s².

@@ -15,12 +15,12 @@
 //! that no terminal mode is reachable and that the cycle is a possible
 //! livelock: true, and intended.
 //!
-//! `cargo run --example thermostat`
+//! `cargo run -p hybrid-automaton --example thermostat`
 
-use hybrid_robot::automaton::{
+use hybrid_automaton::automaton::{
     Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
-use hybrid_robot::verify::{self, Report, VerifyOptions};
+use hybrid_automaton::verify::{self, Report, VerifyOptions};
 use std::fmt;
 
 /// Upper switching temperature, °C.

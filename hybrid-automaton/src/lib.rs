@@ -1,7 +1,8 @@
 //! # hybrid-automaton
 //!
 //! Generic hybrid automata `H = (Q, X, f, I, E, G, R)` and a verifier for
-//! them. Nothing here knows about robots: the `hybrid-robot` crate
+//! them (a quickstart is the crate's `README.md`; examples are in its
+//! `examples/`). Nothing here knows about robots: the `hybrid-robot` crate
 //! instantiates it for a deformable manipulator.
 //!
 //! | module | what it is |
@@ -35,3 +36,8 @@ pub use automaton::{
 };
 pub use model_file::bound::{BindingKind, BoundModel, Registry};
 pub use verify::{Report, Verdict, VerifyOptions};
+
+// The README's quickstart is run as a doc test, so it cannot go stale.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeQuickstart;

@@ -1,4 +1,4 @@
-//! The two examples, run as tests: the same code `cargo run --example` runs.
+//! The two examples, run as tests: the same code `cargo run -p hybrid-automaton --example` runs.
 
 #[allow(dead_code)]
 #[path = "../examples/bouncing_ball.rs"]
@@ -7,8 +7,8 @@ mod bouncing_ball;
 #[path = "../examples/thermostat.rs"]
 mod thermostat;
 
-use hybrid_robot::automaton::Termination;
-use hybrid_robot::verify::{CheckKind, Concrete, Verdict, Witness};
+use hybrid_automaton::automaton::Termination;
+use hybrid_automaton::verify::{CheckKind, Concrete, Verdict, Witness};
 
 #[test]
 fn bouncing_ball_is_zeno_and_stopped_by_the_jump_budget() {
@@ -137,12 +137,12 @@ fn thermostat_runs_switch_at_the_thresholds() {
 fn thermostat_overlap_is_found_when_the_lp_cannot_refute_it() {
     // Dropping `& BELOW_MAX` from the timeout guard makes the guards overlap
     // at T >= 22 and tau >= 60; the LP returns a point there.
-    use hybrid_robot::automaton::{Cmp, Edge, Guard, HybridAutomaton};
-    use hybrid_robot::verify::{VerifyOptions, disjointness};
+    use hybrid_automaton::automaton::{Cmp, Edge, Guard, HybridAutomaton};
+    use hybrid_automaton::verify::{VerifyOptions, disjointness};
     use thermostat::Thermo;
     let h: HybridAutomaton<Thermo, [f64; 2]> = HybridAutomaton::builder("t")
         .mode(Thermo::Heating, |_: &mut [f64; 2]| {
-            hybrid_robot::automaton::Step::Advanced { dt: 1.0 }
+            hybrid_automaton::automaton::Step::Advanced { dt: 1.0 }
         })
         .terminal(Thermo::Idle)
         .initial(Thermo::Heating)

@@ -62,7 +62,7 @@
 //! `hybrid-robot-cli` package at the workspace root; this library has no
 //! command-line type. The generic core ([`automaton`], [`verify`]) knows nothing of robots;
 //! [`arm`] and [`controller`] instantiate it. To model another hybrid
-//! robot, start from `examples/bouncing_ball.rs` and `examples/thermostat.rs`.
+//! robot, start from `hybrid-automaton/examples/bouncing_ball.rs` and `hybrid-automaton/examples/thermostat.rs`.
 
 #![deny(missing_docs)]
 

@@ -1,5 +1,5 @@
-//! Atoms: the named conditions guards are made of (`Q_1` of eq. 6, `Q_2` of
-//! eq. 7, "target too far" of eq. 2, …).
+//! Atoms: the named conditions guards are made of (`FAR`, `GROUND` for
+//! `x <= 0`, `d_obs <= 0.5`, …).
 //!
 //! An atom is either an opaque predicate on the state `X`, which only a
 //! concrete search can reason about, or a linear constraint `a·x (op) b` on a

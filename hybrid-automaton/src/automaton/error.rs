@@ -1,7 +1,7 @@
 //! Why a description does not build.
 
 /// Why a model was rejected by [`Builder::build`](super::Builder::build). A model that builds is
-/// valid: every name resolves and the structure is that of section III-A.
+/// valid: every name resolves and the structure is that of the tuple `H = (Q, X, f, I, E, G, R)`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum BuildError {

@@ -1,7 +1,7 @@
-//! Flows `f(q, x)` and resets `r(q_i, q_j, x)` of section III-A.
+//! Flows `f(q, x)` and resets `r(q_i, q_j, x)` of the tuple.
 //!
 //! A mode's flow is either a discrete-time map ([`Flow`]: one control
-//! period, as the paper's controller runs) or an ODE `dx/dt = F(x)`
+//! period, as a sampled controller runs) or an ODE `dx/dt = F(x)`
 //! ([`Ode`]) integrated by fixed-step RK4, where the executor locates the
 //! instant a guard becomes true inside a step by bisection, as HyEQ does.
 

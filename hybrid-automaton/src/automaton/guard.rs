@@ -1,5 +1,5 @@
 //! Guards: boolean expressions over named atoms (the sets `g(q_i, q_j)` of
-//! section III-A, written as in eqs. 8–10). The grammar is on [`Guard`].
+//! the tuple, written `(A | B) \ C`). The grammar is on [`Guard`].
 
 use std::collections::BTreeSet;
 use std::fmt;
@@ -79,7 +79,7 @@ pub enum Guard {
     And(Box<Guard>, Box<Guard>),
     /// Union.
     Or(Box<Guard>, Box<Guard>),
-    /// Relative complement `a \ b` = `a & !b` (eqs. 8–10).
+    /// Relative complement `a \ b` = `a & !b`.
     Diff(Box<Guard>, Box<Guard>),
 }
 
@@ -165,7 +165,7 @@ impl Guard {
         Guard::Not(Box::new(self))
     }
 
-    /// `self \ o`, the relative complement (eqs. 8–10).
+    /// `self \ o`, the relative complement.
     pub fn minus(self, o: Guard) -> Guard {
         Guard::Diff(Box::new(self), Box::new(o))
     }

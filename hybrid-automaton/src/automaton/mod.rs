@@ -1,7 +1,7 @@
-//! A generic hybrid automaton `H = (Q, X, f, I, E, G, R)` (section III-A of
-//! the paper), which knows nothing about robots.
+//! A generic hybrid automaton `H = (Q, X, f, I, E, G, R)`, the tuple of the
+//! hybrid-systems literature, which knows nothing about robots.
 //!
-//! | paper | here |
+//! | tuple | here |
 //! |---|---|
 //! | `Q`, the discrete states (modes) | a user type `Q: `[`Mode`] (usually an enum) |
 //! | `X`, the continuous state | any user type `X` ([`RealVector`] where linear atoms or ODEs are used) |

@@ -94,7 +94,7 @@ impl<'a, Q: Copy> EdgeView<'a, Q> {
     }
 }
 
-/// A hybrid automaton `H = (Q, X, f, I, E, G, R)` (section III-A): modes
+/// A hybrid automaton `H = (Q, X, f, I, E, G, R)`: modes
 /// `Q` with their flows `f`, initial modes `I`, edges `E` with guards `G`
 /// and resets `R`, over a continuous state `X`. Built with
 /// [`HybridAutomaton::builder`]; a value of this type is a valid model.

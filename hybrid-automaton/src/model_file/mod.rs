@@ -91,7 +91,7 @@ pub fn load(path: &Path, overrides: &[(String, f64)]) -> Result<Model, ModelFile
 }
 
 /// `true` when `text` looks like a model file (it has a `[model]` table):
-/// what tells a model file from the robot's own TOML files.
+/// what tells a model file from other TOML files (scenarios, settings).
 pub fn is_model_file(text: &str) -> bool {
     text.lines().any(|l| l.trim() == "[model]")
 }

@@ -1,7 +1,6 @@
-//! Verification of a [`HybridAutomaton`] `H = (Q, X, f, I, E, G, R)`
-//! (section III-A): does the graph let every execution end in a terminal
-//! mode, are the guards `g(q_i, ·)` of each mode disjoint ("Obviously,
-//! g(q_i, ·) is disjoint for all i") and, with the stay condition,
+//! Verification of a [`HybridAutomaton`] `H = (Q, X, f, I, E, G, R)`: does
+//! the graph let every execution end in a terminal mode, are the guards
+//! `g(q_i, ·)` of each mode disjoint and, with the stay condition,
 //! exhaustive, can every edge be taken, and does every jump land where the
 //! system can be?
 //!

@@ -1,4 +1,4 @@
-//! Exports of the graph (Fig. 3 of the paper): DOT, Mermaid and JSON, with
+//! Exports of the graph: DOT, Mermaid and JSON, with
 //! guard and reset labels on the edges; and the discrete skeleton as
 //! Promela for the model checker spin ([`promela`]).
 

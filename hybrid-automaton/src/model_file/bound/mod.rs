@@ -4,8 +4,8 @@
 //! a [`Registry`].
 //!
 //! A model file with expressions ([`super::parse`]) needs no Rust, but its
-//! state is a vector of reals and counters. A robot whose modes run a
-//! controller (a Jacobian estimate, an optimiser) keeps that state in a
+//! state is a vector of reals and counters. A system whose modes run a
+//! controller (an estimator, an optimiser) keeps that state in a
 //! struct; its file names what the expressions cannot say, and the registry
 //! says which function each name is. Everything else is data the verifier
 //! reads: the guards, written over the atoms (`!`, `&`, `\`, `|`; `g(a,b)`
