@@ -1177,14 +1177,13 @@ pub fn export_model(args: &SxArgs, format: ExportFormat) -> Result<Outcome, AppE
 }
 
 /// The automaton `verify` analyses of the model `m` loaded from `args`
-/// (its step from the model, jumps located to a ten-millionth of it).
+/// ([`Model::verification`](hybrid_automaton::system::Model::verification)).
 fn to_verify(
     args: &SxArgs,
     m: &hybrid_automaton::system::Model,
 ) -> Result<hybrid_automaton::system::SystemAutomaton, AppError> {
-    let step = hybrid_automaton::system::simulate::step_of(m);
-    m.automaton_to_verify(step, step * 1e-7)
-        .map(|(aut, _)| aut)
+    m.verification()
+        .map(|v| v.automaton)
         .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))
 }
 

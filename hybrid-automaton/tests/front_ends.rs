@@ -49,7 +49,7 @@ fn named_front_ends(code: &str, rel: &Path) -> Vec<&'static str> {
         if (s == "sx/mod.rs" || s == "model_file/mod.rs" || s == "system/mod.rs")
             && code.contains(&format!("super::{name}"))
         {
-            out.push(if name == "sx" { "sx" } else { "model_file" });
+            out.push(name);
         }
     }
     out

@@ -15,8 +15,9 @@ pub const SEARCH_CASES: u32 = 2_000;
 /// everything.
 pub struct Verification {
     /// The automaton to verify ([`Model::automaton_to_verify`] at
-    /// [`step_of`](super::simulate::step_of), event tolerance a ten-millionth
-    /// of the step).
+    /// [`step_of`](super::simulate::step_of)). Its event tolerance, a
+    /// ten-millionth of the step, is how closely the executor locates a
+    /// jump in a simulated run; no check of the verifier reads it.
     pub automaton: SystemAutomaton,
     /// Per variable, where the search draws (`None` when every atom is
     /// linear and every reset affine: the LP decides them all).
