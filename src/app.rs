@@ -527,18 +527,11 @@ pub fn verify(
     certificates: Option<&Path>,
     smtlib: Option<&Path>,
 ) -> Result<Outcome, AppError> {
-    let aut = automaton(spec_file, as_printed)?;
-    // The opaque atoms' symbolic witnesses are searched for concrete states
-    // (and the relations, if any, for counterexamples) over drawn controller
-    // states; the search is seeded, so the report is reproducible.
-    let only = as_printed.then_some(ControllerMode::Paper);
-    let opts = VerifyOptions::new()
-        .search(
-            Proptest(hybrid_robot::controller::sampling::kf_state_of(only)),
-            VERIFY_CASES,
-        )
-        .collect_questions(certificates.is_some() || smtlib.is_some());
-    let mut report = verify::verify(&aut, &opts);
+    let mut report = kf_report(
+        spec_file,
+        as_printed,
+        certificates.is_some() || smtlib.is_some(),
+    )?;
     let stderr = write_evidence(&mut report, certificates, smtlib)?;
     let stdout = if json {
         let mut s = serde_json::to_string_pretty(&report.to_json())
@@ -553,6 +546,27 @@ pub fn verify(
         stderr,
         status: Status::of_standing(report.standing()),
     })
+}
+
+/// The verifier's report on the kinematic-free automaton (of `spec_file`,
+/// or the shipped one), the decided questions kept when `collect` is set.
+/// The opaque atoms' symbolic witnesses are searched for concrete states
+/// (and the relations, if any, for counterexamples) over drawn controller
+/// states; the search is seeded, so the report is reproducible.
+fn kf_report(
+    spec_file: Option<&Path>,
+    as_printed: bool,
+    collect: bool,
+) -> Result<verify::Report, AppError> {
+    let aut = automaton(spec_file, as_printed)?;
+    let only = as_printed.then_some(ControllerMode::Paper);
+    let opts = VerifyOptions::new()
+        .search(
+            Proptest(hybrid_robot::controller::sampling::kf_state_of(only)),
+            VERIFY_CASES,
+        )
+        .collect_questions(collect);
+    Ok(verify::verify(&aut, &opts))
 }
 
 /// Writes the questions `verify` decided: as certificates (JSON) into
@@ -666,6 +680,71 @@ pub fn check_certificates(dir: &Path) -> Result<Outcome, AppError> {
     })
 }
 
+/// The questions a report decided, as SMT-LIB 2 scripts numbered from 1
+/// (an undecided question has no answer to judge and is only counted).
+struct SmtScripts {
+    scripts: Vec<String>,
+    sat: usize,
+    unsat: usize,
+    unknown: usize,
+}
+
+/// Takes the decided questions out of `report` (so that its text and JSON
+/// stay as without them) and writes each as a whole script with the
+/// verifier's answer as its `:status` and its check and literals in a
+/// comment.
+fn smtlib_scripts(report: &mut verify::Report) -> SmtScripts {
+    use hybrid_automaton::certificate::Answer;
+    use hybrid_automaton::verify::smtlib;
+    let mut out = SmtScripts {
+        scripts: Vec::new(),
+        sat: 0,
+        unsat: 0,
+        unknown: 0,
+    };
+    for d in std::mem::take(&mut report.questions) {
+        let is_sat = match d.answer {
+            Answer::Sat => true,
+            Answer::Unsat => false,
+            Answer::Unknown => {
+                out.unknown += 1;
+                continue;
+            }
+        };
+        if is_sat {
+            out.sat += 1;
+        } else {
+            out.unsat += 1;
+        }
+        let n = out.scripts.len() + 1;
+        let comment = format!(
+            "question {n} of verify on `{}`\n{}",
+            report.automaton, d.context
+        );
+        out.scripts
+            .push(smtlib::script(&d.question, is_sat, &comment));
+    }
+    out
+}
+
+/// `export --format smtlib`: every question the verifier decided on the
+/// automaton, the scripts `verify --smtlib` writes one per file, here one
+/// after another in one SMT-LIB 2 stream, each ended by `(reset)` instead of
+/// `(exit)` so that a solver reads them all (each sets its own logic after
+/// the reset) and prints one answer per question, in order; the stream
+/// ends with `(exit)`. Undecided questions are left out, as with `--smtlib`.
+fn smtlib_stream(report: &mut verify::Report) -> String {
+    let scripts = smtlib_scripts(report);
+    let mut text = String::new();
+    for script in &scripts.scripts {
+        // `script` ends with `(exit)`: one question per file.
+        text.push_str(script.strip_suffix("(exit)\n").unwrap_or(script));
+        text.push_str("(reset)\n");
+    }
+    text.push_str("(exit)\n");
+    text
+}
+
 /// Writes every question of `report` that the verifier decided (sat or
 /// unsat; an undecided one has no answer to judge) into `dir` as
 /// `question-NNNN.smt2`, numbered from 1, with its check and literals in a
@@ -675,34 +754,14 @@ pub fn check_certificates(dir: &Path) -> Result<Outcome, AppError> {
 /// the report, so that its text and JSON stay as without `--smtlib`.
 /// Returns the line for stderr.
 pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, AppError> {
-    use hybrid_automaton::certificate::Answer;
-    use hybrid_automaton::verify::smtlib;
-    let mut files = Vec::new();
-    let (mut sat, mut unsat, mut unknown) = (0, 0, 0);
-    for d in std::mem::take(&mut report.questions) {
-        let is_sat = match d.answer {
-            Answer::Sat => true,
-            Answer::Unsat => false,
-            Answer::Unknown => {
-                unknown += 1;
-                continue;
-            }
-        };
-        if is_sat {
-            sat += 1;
-        } else {
-            unsat += 1;
-        }
-        let n = files.len() + 1;
-        let comment = format!(
-            "question {n} of verify on `{}`\n{}",
-            report.automaton, d.context
-        );
-        files.push((
-            format!("question-{n:04}.smt2"),
-            smtlib::script(&d.question, is_sat, &comment).into_bytes(),
-        ));
-    }
+    let scripts = smtlib_scripts(report);
+    let files: Vec<(String, Vec<u8>)> = scripts
+        .scripts
+        .into_iter()
+        .enumerate()
+        .map(|(i, text)| (format!("question-{:04}.smt2", i + 1), text.into_bytes()))
+        .collect();
+    let (sat, unsat, unknown) = (scripts.sat, scripts.unsat, scripts.unknown);
     let borrowed: Vec<(&str, &[u8])> = files
         .iter()
         .map(|(n, c)| (n.as_str(), c.as_slice()))
@@ -1143,6 +1202,10 @@ pub enum ExportFormat {
     /// order, atoms as nondeterministic booleans, the declared variables
     /// with their bounds and updates, dwell budgets as counters.
     Promela,
+    /// SMT-LIB 2: every question the verifier decided (QF_LRA, QF_LIA or
+    /// QF_LIRA), with its answer as `:status`, one after another, each
+    /// ended by `(reset)`: the files of `verify --smtlib` in one stream.
+    Smtlib,
 }
 
 /// `export`: the kinematic-free automaton in `format`.
@@ -1158,6 +1221,10 @@ pub fn export_spec(
     spec: Option<&Path>,
     as_printed: bool,
 ) -> Result<Outcome, AppError> {
+    if format == ExportFormat::Smtlib {
+        let mut report = kf_report(spec, as_printed, true)?;
+        return Ok(Outcome::ok(smtlib_stream(&mut report)));
+    }
     if format == ExportFormat::Sx {
         return Err(AppError::BadInput(
             "the kinematic-free model's flows and atoms are Rust functions, which SX cannot \
@@ -1173,6 +1240,13 @@ pub fn export_spec(
 /// declared), drawn or written as for any automaton.
 pub fn export_model(args: &SxArgs, format: ExportFormat) -> Result<Outcome, AppError> {
     let m = load_sx(args)?;
+    if format == ExportFormat::Smtlib {
+        let v = m
+            .verification()
+            .map_err(|e| AppError::BadInput(format!("{}: {e}", args.xml.display())))?;
+        let mut report = verify::verify(&v.automaton, &v.options(VERIFY_CASES, true));
+        return Ok(Outcome::ok(smtlib_stream(&mut report)));
+    }
     Ok(Outcome::ok(render(&to_verify(args, &m)?, format)?))
 }
 
@@ -1204,6 +1278,12 @@ fn render<Q: hybrid_automaton::automaton::Mode, X: 'static>(
         ExportFormat::Sx => {
             return Err(AppError::BadInput(
                 "only an SX model exports as SX".to_string(),
+            ));
+        }
+        ExportFormat::Smtlib => {
+            return Err(AppError::BadInput(
+                "SMT-LIB is written from the verifier's questions, not from the automaton"
+                    .to_string(),
             ));
         }
     };

@@ -1,7 +1,8 @@
 //! `verify --smtlib DIR`: one SMT-LIB 2 file per decided question, the
 //! count on stderr, stdout as without the flag, a directory holding one
 //! run's questions, and a directory that cannot be written refused with
-//! exit 2 and its path.
+//! exit 2 and its path; `export --format smtlib`, the same scripts in one
+//! stream.
 
 mod cli_support;
 use cli_support::hybrid_robot_here;
@@ -99,4 +100,51 @@ fn a_directory_that_cannot_be_written_is_refused_with_its_path() {
         ran.stderr
     );
     assert!(!ran.stderr.contains("panicked"), "{}", ran.stderr);
+}
+
+/// `export --format smtlib` is the files of `verify --smtlib` in one stream:
+/// question k of the stream (between the k-th and (k+1)-th `(reset)`) is
+/// file k without its closing `(exit)`, for a model file, an SX model and
+/// the kinematic-free automaton.
+#[test]
+fn export_smtlib_is_the_verify_files_in_one_stream() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for model in [
+        thermostat(),
+        root.join("spec/sx/water_tank.xml")
+            .to_string_lossy()
+            .into_owned(),
+        root.join("spec/kinematic-free.toml")
+            .to_string_lossy()
+            .into_owned(),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("q");
+        let ran = hybrid_robot_here(&["verify", &model, "--smtlib", dir.to_str().unwrap()]);
+        assert!(
+            matches!(ran.code, Some(0 | 1 | 5)),
+            "{model}: {}",
+            ran.stderr
+        );
+        let files = smt2_files(&dir);
+        assert!(!files.is_empty(), "{model}");
+        let export = hybrid_robot_here(&["export", &model, "--format", "smtlib"]);
+        assert_eq!(export.code, Some(0), "{model}: {}", export.stderr);
+        let body = export
+            .stdout
+            .strip_suffix("(exit)\n")
+            .unwrap_or_else(|| panic!("{model}: the stream does not end with (exit)"));
+        let parts: Vec<&str> = body.split_inclusive("(reset)\n").collect();
+        assert_eq!(parts.len(), files.len(), "{model}");
+        for (part, name) in parts.iter().zip(&files) {
+            let file = fs::read_to_string(dir.join(name)).unwrap();
+            let question = file.strip_suffix("(exit)\n").unwrap();
+            assert_eq!(
+                part.strip_suffix("(reset)\n").unwrap(),
+                question,
+                "{model}: {name}"
+            );
+            assert!(!question.contains("(exit)") && !question.contains("(reset)"));
+        }
+    }
 }
