@@ -485,7 +485,23 @@ fn automaton(
     spec_file: Option<&Path>,
     as_printed: bool,
 ) -> Result<controller::KfAutomaton, AppError> {
-    let spec = match spec_file {
+    let spec = load_spec(spec_file)?;
+    let mode = if as_printed {
+        hybrid_robot::controller::ControllerMode::Paper
+    } else {
+        hybrid_robot::controller::ControllerMode::Default
+    };
+    let params = ControllerParams {
+        mode,
+        ..ControllerParams::default()
+    };
+    Ok(controller::build_automaton(&spec, &params, 20)?)
+}
+
+/// The bound model file `spec_file` of the kinematic-free controller, or
+/// the shipped one when `None`.
+fn load_spec(spec_file: Option<&Path>) -> Result<ModelSpec, AppError> {
+    Ok(match spec_file {
         None => hybrid_robot::controller::kinematic_free_spec().map_err(ControllerError::from)?,
         Some(file) => {
             let text = std::fs::read_to_string(file).map_err(|e| {
@@ -497,17 +513,49 @@ fn automaton(
             ModelSpec::from_toml_str(&text, &file.display().to_string())
                 .map_err(ControllerError::from)?
         }
+    })
+}
+
+/// `simulate SPEC.toml --scenario FILE`: the kinematic-free controller
+/// built from the bound model file `spec` (its atoms, flows and resets are
+/// the registry's Rust functions over the arm) tracks the scenario's path,
+/// as `run` does with the shipped spec, and its files are written to `out`
+/// [default: `out/<scenario name>/`]. A bound model's state is an arm and a
+/// path, which only a scenario gives, so without one it is refused.
+///
+/// # Errors
+///
+/// No scenario, a spec or scenario that does not load, or a path the
+/// controller refuses: [`AppError::BadInput`] (exit 2), nothing written.
+pub fn simulate_spec(
+    spec: &Path,
+    scenario: Option<&Path>,
+    out: Option<&Path>,
+    json: bool,
+) -> Result<Outcome, AppError> {
+    let Some(scenario) = scenario else {
+        return Err(AppError::BadInput(format!(
+            "{}: a bound model file's flows are the arm's motions, so a run needs an arm and \
+             a path: give them as a scenario, `--scenario FILE` (e.g. \
+             spec/scenarios/type2-long-line.toml)",
+            spec.display()
+        )));
     };
-    let mode = if as_printed {
-        hybrid_robot::controller::ControllerMode::Paper
-    } else {
-        hybrid_robot::controller::ControllerMode::Default
+    let model = load_spec(Some(spec))?;
+    let args = RunArgs {
+        scenario: scenario.to_path_buf(),
+        out: out.map(Path::to_path_buf),
+        json,
+        controller: None,
+        set: Vec::new(),
+        mcap: false,
+        monitor: false,
     };
-    let params = ControllerParams {
-        mode,
-        ..ControllerParams::default()
-    };
-    Ok(controller::build_automaton(&spec, &params, 20)?)
+    run_with(&args, |s| {
+        let cfg = s.run_config()?;
+        let aut = controller::build_automaton(&model, &cfg.params, cfg.path.len())?;
+        Ok(controller::run_with(&aut, &cfg)?.report)
+    })
 }
 
 /// States drawn per symbolic witness by `verify`'s concrete search.

@@ -196,9 +196,12 @@ enum Command {
     /// file, or of the .cfg) and from N random points of it (seeded), until
     /// the time horizon or the jump bound; prints each run's mode sequence,
     /// jump times and why it ended, and writes runs.csv and runs.svg (the
-    /// output variables over time) to DIR.
+    /// output variables over time) to DIR. A bound model file of the
+    /// kinematic-free controller runs on the arm and path of `--scenario`
+    /// and writes what `run` writes.
     Simulate {
-        /// The model: MODEL.toml (a model file) or MODEL.xml (SpaceEx).
+        /// The model: MODEL.toml (a model file, or a bound model file such
+        /// as spec/kinematic-free.toml) or MODEL.xml (SpaceEx).
         #[arg(value_name = "MODEL")]
         model: PathBuf,
         #[command(flatten)]
@@ -218,6 +221,11 @@ enum Command {
         /// Print the runs as JSON.
         #[arg(long)]
         json: bool,
+        /// For a bound model file of the kinematic-free controller
+        /// (spec/kinematic-free.toml): the scenario whose arm and path it
+        /// runs on; the run's files are written as `run` writes them.
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
     },
     /// Print the default arm and controller parameters.
     Info {
@@ -508,6 +516,43 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             seed,
             out,
             json,
+            scenario,
+        } if app::is_bound_spec(&model) => {
+            only_models(&model, &options)?;
+            if samples != 10 || seed != 0 {
+                return Err(AppError::BadInput(
+                    "--samples and --seed draw points of a model file's or SX model's initial \
+                     set; a bound model file runs once, on its scenario"
+                        .to_string(),
+                ));
+            }
+            if !init.is_empty() {
+                return Err(AppError::BadInput(
+                    "--init sets a variable of a model file's or SX model's initial set; \
+                     a bound model file starts where its scenario's arm is"
+                        .to_string(),
+                ));
+            }
+            app::simulate_spec(&model, scenario.as_deref(), out.as_deref(), json)
+        }
+        Command::Simulate {
+            model,
+            scenario: Some(_),
+            ..
+        } => Err(AppError::BadInput(format!(
+            "{}: --scenario goes with a bound model file of the kinematic-free controller \
+             (spec/kinematic-free.toml); a model file or SX model runs from its initial set",
+            model.display()
+        ))),
+        Command::Simulate {
+            model,
+            options,
+            init,
+            samples,
+            seed,
+            out,
+            json,
+            scenario: None,
         } => {
             let out = out.unwrap_or_else(|| {
                 let stem = model.file_stem().unwrap_or_default().to_string_lossy();
