@@ -845,33 +845,48 @@ pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, A
 
 // ------------------------------------------------------------------ campaign
 
-/// The arguments of `campaign`.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// The arguments of `campaign` (flattened into the command's, beside the
+/// flags of `campaign --replay`).
+#[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
 pub struct CampaignArgs {
-    /// Number of random paths (of the selected kinds, before sharding).
+    /// Number of random paths (of the selected kinds).
+    #[arg(long, value_name = "N", default_value_t = 200)]
     pub paths: u64,
     /// Targets per path.
+    #[arg(long, value_name = "M", default_value_t = 20)]
     pub targets: usize,
-    /// Seed of the path set.
+    /// Seed of the path set (same seed, same paths).
+    #[arg(long, value_name = "S", default_value_t = 0)]
     pub seed: u64,
-    /// Worker threads (`None`: one per core).
+    /// Worker threads [default: one per core].
+    #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
-    /// Which slice of the path set to run.
+    /// Run only the K-th (1-based) of N disjoint slices of the path set.
+    #[arg(long, value_name = "K/N", default_value_t = Shard::default())]
     pub shard: Shard,
-    /// The controllers to run on every path (empty: the default one).
+    /// Run these controllers on every path and compare them, e.g. paper,default,oracle.
+    #[arg(long, value_name = "C1,C2", value_delimiter = ',', value_parser = parse_controller)]
     pub compare: Vec<ControllerMode>,
-    /// The kinds of path (empty: the default mix of all three).
+    /// Run only paths of these kinds (inside, needs_bend, beyond) [default: all].
+    #[arg(long, value_name = "K1,K2", value_delimiter = ',', value_parser = parse_kind)]
     pub kinds: Vec<PathKind>,
-    /// Print the JSON report instead of the text one.
+    /// Print the report as JSON.
+    #[arg(long)]
     pub json: bool,
-    /// Print the Markdown tables of the README instead of the text report.
+    /// Print the report as the Markdown tables of the README (no wall time).
+    #[arg(long, conflicts_with_all = ["json", "replay"])]
     pub markdown: bool,
-    /// Show a progress bar (on a terminal).
+    /// Show a progress bar (set by the command when stderr is a terminal).
+    #[arg(skip)]
     pub progress: bool,
-    /// Write a replay page for each run the report lists as unexpected
-    /// (at most [`MAX_REPLAYS`]) into this directory.
+    /// Write a replay page (replay.html of `run`) for each run the report
+    /// lists as unexpected, at most 100, to DIR as path-INDEX-CONTROLLER.html.
+    #[arg(long, value_name = "DIR", conflicts_with = "replay")]
     pub replays: Option<PathBuf>,
-    /// Run every path with the executor's monitor on (release builds too).
+    /// Run every path with the executor's monitor on, in release builds
+    /// too (see `run --monitor`); a violation is counted as an end of its
+    /// own (`other_in_QI`).
+    #[arg(long)]
     pub monitor: bool,
 }
 
@@ -914,6 +929,10 @@ fn campaign_settings(
 
 /// `campaign`: random paths run in parallel, with their report.
 pub fn campaign(args: &CampaignArgs) -> Result<Outcome, AppError> {
+    if args.replays.is_some() {
+        // Refused before the campaign runs, not after.
+        pages_available()?;
+    }
     if args.paths == 0 {
         return Err(AppError::BadInput("--paths must be at least 1".into()));
     }
@@ -977,6 +996,31 @@ impl campaign::Progress for Bar<'_> {
 /// `campaign --replays DIR`: each unexpected run (the first
 /// [`MAX_REPLAYS`]) run again with its trace, as `DIR/path-INDEX-CONTROLLER.html`,
 /// all or nothing; returns the line to print.
+/// The replay page of `scene`.
+#[cfg(feature = "html-replay")]
+fn replay_page(scene: &replay::Scene) -> Result<Vec<u8>, AppError> {
+    Ok(replay::render_page(scene).into_bytes())
+}
+
+#[cfg(not(feature = "html-replay"))]
+fn replay_page(_: &replay::Scene) -> Result<Vec<u8>, AppError> {
+    pages_available().map(|()| Vec::new())
+}
+
+/// Whether this build writes replay pages (the feature `html-replay`, on
+/// by default): refused with exit 2 when not.
+fn pages_available() -> Result<(), AppError> {
+    if cfg!(feature = "html-replay") {
+        Ok(())
+    } else {
+        Err(AppError::BadInput(
+            "this hybrid-robot was built without the feature `html-replay`, so it writes no \
+             replay pages; build it with default features"
+                .to_string(),
+        ))
+    }
+}
+
 fn write_replays(
     dir: &Path,
     settings: &CampaignSettings,
@@ -994,7 +1038,7 @@ fn write_replays(
             .map_or_else(|| format!("seed{}", u.seed), |i| i.to_string());
         pages.push((
             format!("path-{index}-{}.html", u.controller),
-            replay::render_page(&scene).into_bytes(),
+            replay_page(&scene)?,
         ));
     }
     let borrowed: Vec<(&str, &[u8])> = pages

@@ -5,7 +5,7 @@ use clap::{Args, Parser, Subcommand};
 use hybrid_robot::campaign::PathKind;
 use hybrid_robot::controller::ControllerMode;
 use hybrid_robot_cli::app::{
-    self, AppError, CampaignArgs, ExportFormat, ModelOptions, Outcome, ReplayArgs, RunArgs, Shard,
+    self, AppError, CampaignArgs, ExportFormat, ModelOptions, Outcome, ReplayArgs, RunArgs,
 };
 use hybrid_robot_cli::reachability::{self, ReachArgs};
 use std::io::{IsTerminal, Write};
@@ -335,33 +335,8 @@ enum CampaignSub {
 
 #[derive(Debug, Args)]
 struct CampaignFlags {
-    /// Number of random paths (of the selected kinds).
-    #[arg(long, value_name = "N", default_value_t = 200)]
-    paths: u64,
-    /// Targets per path.
-    #[arg(long, value_name = "M", default_value_t = 20)]
-    targets: usize,
-    /// Seed of the path set (same seed, same paths).
-    #[arg(long, value_name = "S", default_value_t = 0)]
-    seed: u64,
-    /// Worker threads [default: one per core].
-    #[arg(long, value_name = "J")]
-    jobs: Option<usize>,
-    /// Run only the K-th (1-based) of N disjoint slices of the path set.
-    #[arg(long, value_name = "K/N", default_value_t = Shard::default())]
-    shard: Shard,
-    /// Run these controllers on every path and compare them, e.g. paper,default,oracle.
-    #[arg(long, value_name = "C1,C2", value_delimiter = ',', value_parser = app::parse_controller)]
-    compare: Vec<ControllerMode>,
-    /// Run only paths of these kinds (inside, needs_bend, beyond) [default: all].
-    #[arg(long, value_name = "K1,K2", value_delimiter = ',', value_parser = app::parse_kind)]
-    kinds: Vec<PathKind>,
-    /// Print the report as JSON.
-    #[arg(long)]
-    json: bool,
-    /// Print the report as the Markdown tables of the README (no wall time).
-    #[arg(long, conflicts_with_all = ["json", "replay"])]
-    markdown: bool,
+    #[command(flatten)]
+    campaign: CampaignArgs,
     /// Replay one path from its seed (as the report lists it), with its full
     /// trace; exits as `run` does. Needs --kind; --targets as in the campaign.
     #[arg(long, value_name = "SEED", requires = "kind", conflicts_with_all = ["compare", "kinds", "shard", "jobs", "paths"])]
@@ -376,15 +351,6 @@ struct CampaignFlags {
     /// loads to DIR.
     #[arg(long, value_name = "DIR", requires = "replay")]
     out: Option<PathBuf>,
-    /// Write a replay page (replay.html of `run`) for each run the report
-    /// lists as unexpected, at most 100, to DIR as path-INDEX-CONTROLLER.html.
-    #[arg(long, value_name = "DIR", conflicts_with = "replay")]
-    replays: Option<PathBuf>,
-    /// Run every path with the executor's monitor on, in release builds
-    /// too (see `run --monitor`); a violation is counted as an end of its
-    /// own (`other_in_QI`).
-    #[arg(long)]
-    monitor: bool,
 }
 
 fn dispatch(command: Command) -> Result<Outcome, AppError> {
@@ -457,24 +423,14 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             (None, Some(seed), Some(kind)) => app::campaign_replay(&ReplayArgs {
                 seed,
                 kind,
-                targets: c.flags.targets,
+                targets: c.flags.campaign.targets,
                 controller: c.flags.controller,
                 out: c.flags.out,
-                json: c.flags.json,
+                json: c.flags.campaign.json,
             }),
             (None, _, _) => app::campaign(&CampaignArgs {
-                paths: c.flags.paths,
-                targets: c.flags.targets,
-                seed: c.flags.seed,
-                jobs: c.flags.jobs,
-                shard: c.flags.shard,
-                compare: c.flags.compare,
-                kinds: c.flags.kinds,
-                json: c.flags.json,
-                markdown: c.flags.markdown,
                 progress: std::io::stderr().is_terminal(),
-                replays: c.flags.replays,
-                monitor: c.flags.monitor,
+                ..c.flags.campaign
             }),
         },
         Command::Export {
