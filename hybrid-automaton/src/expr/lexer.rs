@@ -1,6 +1,6 @@
 //! Tokens of the expression language, each with its byte span.
 
-use super::parser::{ParseError, ParseErrorKind};
+use super::parser::{Dialect, Mode, ParseError, ParseErrorKind};
 use super::span::Span;
 use std::fmt;
 
@@ -34,6 +34,11 @@ pub(crate) enum Token {
     Open,
     Close,
     Comma,
+    /// `;` between assignments (only in [`Dialect::affine`]).
+    Semi,
+    /// `g(source,target)`, read whole (only in [`Dialect::guards`] with
+    /// guard references).
+    GuardRef(String, String),
 }
 
 impl fmt::Display for Token {
@@ -61,6 +66,8 @@ impl fmt::Display for Token {
             Token::Open => "(",
             Token::Close => ")",
             Token::Comma => ",",
+            Token::Semi => ";",
+            Token::GuardRef(a, b) => return write!(f, "g({a},{b})"),
         };
         f.write_str(s)
     }
@@ -74,9 +81,45 @@ fn is_ident_char(c: u8) -> bool {
     c.is_ascii_alphanumeric() || c == b'_'
 }
 
-/// Splits `text` into tokens. Whitespace separates tokens and is otherwise
-/// ignored.
-pub(crate) fn lex(text: &str) -> Result<Vec<(Span, Token)>, ParseError> {
+/// Splits `text` into tokens as `dialect` reads them. Whitespace separates
+/// tokens and is otherwise ignored.
+pub(crate) fn lex(text: &str, dialect: &Dialect) -> Result<Vec<(Span, Token)>, ParseError> {
+    match dialect.mode {
+        Mode::Full => lex_full(text),
+        Mode::Guards => lex_guards(text, dialect.guard_refs),
+        Mode::Affine => lex_affine(text),
+    }
+}
+
+fn unexpected_char(text: &str, i: usize) -> ParseError {
+    let ch = text[i..].chars().next().unwrap_or('?');
+    ParseError {
+        kind: ParseErrorKind::UnexpectedChar { ch },
+        span: Span::new(i, i + ch.len_utf8()),
+    }
+}
+
+/// The length of the (Unicode) whitespace character at byte `i`, if there
+/// is one: guards and affine expressions have always allowed any
+/// whitespace, the full grammar only ASCII whitespace.
+fn unicode_space(text: &str, i: usize) -> Option<usize> {
+    text[i..]
+        .chars()
+        .next()
+        .filter(|c| c.is_whitespace())
+        .map(char::len_utf8)
+}
+
+fn ident_end(b: &[u8], from: usize) -> usize {
+    let mut j = from + 1;
+    while j < b.len() && is_ident_char(b[j]) {
+        j += 1;
+    }
+    j
+}
+
+/// The full grammar.
+fn lex_full(text: &str) -> Result<Vec<(Span, Token)>, ParseError> {
     let b = text.as_bytes();
     let mut out = Vec::new();
     let mut i = 0;
@@ -114,28 +157,10 @@ pub(crate) fn lex(text: &str) -> Result<Vec<(Span, Token)>, ParseError> {
                 || (c == b'.' && b.get(i + 1).is_some_and(u8::is_ascii_digit)) =>
             {
                 let len = number_len(&b[i..]);
-                let s = &text[i..i + len];
-                let v: f64 = s.parse().map_err(|_| ParseError {
-                    kind: ParseErrorKind::BadNumber {
-                        text: s.to_string(),
-                    },
-                    span: Span::new(i, i + len),
-                })?;
-                if !v.is_finite() {
-                    return Err(ParseError {
-                        kind: ParseErrorKind::BadNumber {
-                            text: s.to_string(),
-                        },
-                        span: Span::new(i, i + len),
-                    });
-                }
-                (Token::Num(v), len)
+                (Token::Num(number(text, i, i + len)?), len)
             }
             c if is_ident_start(c) => {
-                let mut j = i + 1;
-                while j < b.len() && is_ident_char(b[j]) {
-                    j += 1;
-                }
+                let j = ident_end(b, i);
                 let name = text[i..j].to_string();
                 if b.get(j) == Some(&b'\'') {
                     (Token::Primed(name), j + 1 - i)
@@ -143,13 +168,129 @@ pub(crate) fn lex(text: &str) -> Result<Vec<(Span, Token)>, ParseError> {
                     (Token::Ident(name), j - i)
                 }
             }
-            _ => {
-                let ch = text[i..].chars().next().unwrap_or('?');
-                return Err(ParseError {
-                    kind: ParseErrorKind::UnexpectedChar { ch },
-                    span: Span::new(i, i + ch.len_utf8()),
-                });
+            _ => return Err(unexpected_char(text, i)),
+        };
+        i += len;
+        out.push((Span::new(start, i), tok));
+    }
+    Ok(out)
+}
+
+/// The value of the number `text[from..to]`, which must be a finite `f64`.
+fn number(text: &str, from: usize, to: usize) -> Result<f64, ParseError> {
+    let s = &text[from..to];
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(ParseError {
+            kind: ParseErrorKind::BadNumber {
+                text: s.to_string(),
+            },
+            span: Span::new(from, to),
+        }),
+    }
+}
+
+/// Guards over atoms: `|`, `&`, `\`, `!`, parentheses and names, each
+/// operator one character (`&&` is two `&`), and, with `refs`, the guard
+/// references `g(source,target)`.
+fn lex_guards(text: &str, refs: bool) -> Result<Vec<(Span, Token)>, ParseError> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if let Some(len) = unicode_space(text, i) {
+            i += len;
+            continue;
+        }
+        let start = i;
+        let (tok, len) = match b[i] {
+            b'|' => (Token::Or, 1),
+            b'&' => (Token::And, 1),
+            b'!' => (Token::Bang, 1),
+            b'\\' => (Token::Diff, 1),
+            b'(' => (Token::Open, 1),
+            b')' => (Token::Close, 1),
+            b'g' if refs && b.get(i + 1) == Some(&b'(') => guard_ref(text, i)?,
+            c if is_ident_start(c) => {
+                let j = ident_end(b, i);
+                (Token::Ident(text[i..j].to_string()), j - i)
             }
+            _ => return Err(unexpected_char(text, i)),
+        };
+        i += len;
+        out.push((Span::new(start, i), tok));
+    }
+    Ok(out)
+}
+
+/// `g(source,target)` at byte `at`: everything up to the first `)`, with
+/// whitespace removed, split at the first `,`. A mode id need not be an
+/// identifier, so the names are not read as tokens.
+fn guard_ref(text: &str, at: usize) -> Result<(Token, usize), ParseError> {
+    let close = text[at..].find(')').ok_or(ParseError {
+        kind: ParseErrorKind::UnclosedGuardRef,
+        span: Span::new(at, text.len()),
+    })? + at;
+    let inner: String = text[at + 2..close]
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect();
+    match inner.split_once(',') {
+        Some((s, t)) if !s.is_empty() && !t.is_empty() => Ok((
+            Token::GuardRef(s.to_string(), t.to_string()),
+            close + 1 - at,
+        )),
+        _ => Err(ParseError {
+            kind: ParseErrorKind::GuardRefModes { inner },
+            span: Span::new(at, close + 1),
+        }),
+    }
+}
+
+/// Affine expressions, comparisons and assignments: numbers, names,
+/// `+ - * / ( ) < <= > >= == := ;`. A number runs on over letters, digits
+/// and dots (`2e`, `1x` are bad numbers, not a number and a name).
+fn lex_affine(text: &str) -> Result<Vec<(Span, Token)>, ParseError> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if let Some(len) = unicode_space(text, i) {
+            i += len;
+            continue;
+        }
+        let start = i;
+        let two = |second: u8| b.get(i + 1) == Some(&second);
+        let (tok, len) = match b[i] {
+            b':' if two(b'=') => (Token::Assign, 2),
+            b'<' if two(b'=') => (Token::Le, 2),
+            b'>' if two(b'=') => (Token::Ge, 2),
+            b'=' if two(b'=') => (Token::EqEq, 2),
+            b'+' => (Token::Plus, 1),
+            b'-' => (Token::Minus, 1),
+            b'*' => (Token::Star, 1),
+            b'/' => (Token::Slash, 1),
+            b'(' => (Token::Open, 1),
+            b')' => (Token::Close, 1),
+            b'<' => (Token::Lt, 1),
+            b'>' => (Token::Gt, 1),
+            b';' => (Token::Semi, 1),
+            c if c.is_ascii_digit() || c == b'.' => {
+                let mut j = i;
+                while j < b.len()
+                    && (b[j].is_ascii_alphanumeric()
+                        || b[j] == b'.'
+                        || (matches!(b[j], b'+' | b'-') && matches!(b[j - 1], b'e' | b'E')))
+                {
+                    j += 1;
+                }
+                (Token::Num(number(text, i, j)?), j - i)
+            }
+            c if is_ident_start(c) => {
+                let j = ident_end(b, i);
+                (Token::Ident(text[i..j].to_string()), j - i)
+            }
+            _ => return Err(unexpected_char(text, i)),
         };
         i += len;
         out.push((Span::new(start, i), tok));
@@ -188,7 +329,11 @@ mod tests {
     use super::*;
 
     fn toks(s: &str) -> Vec<Token> {
-        lex(s).unwrap().into_iter().map(|(_, t)| t).collect()
+        lex(s, &Dialect::new())
+            .unwrap()
+            .into_iter()
+            .map(|(_, t)| t)
+            .collect()
     }
 
     #[test]
@@ -213,7 +358,7 @@ mod tests {
                 Token::Comma,
             ]
         );
-        let spans: Vec<Span> = lex(" ab <= .5")
+        let spans: Vec<Span> = lex(" ab <= .5", &Dialect::new())
             .unwrap()
             .into_iter()
             .map(|(s, _)| s)
@@ -228,11 +373,11 @@ mod tests {
 
     #[test]
     fn bad_characters_and_numbers_are_located() {
-        let e = lex("x + #").unwrap_err();
+        let e = lex("x + #", &Dialect::new()).unwrap_err();
         assert_eq!(e.span, Span::new(4, 5));
-        let e = lex("x + é").unwrap_err();
+        let e = lex("x + é", &Dialect::new()).unwrap_err();
         assert_eq!(e.kind, ParseErrorKind::UnexpectedChar { ch: 'é' });
-        let e = lex("1e999").unwrap_err();
+        let e = lex("1e999", &Dialect::new()).unwrap_err();
         assert!(matches!(e.kind, ParseErrorKind::BadNumber { .. }));
     }
 }

@@ -81,6 +81,15 @@ pub enum ParseErrorKind {
         /// The limit.
         max: usize,
     },
+    /// A `g(` without its `)` ([`Dialect::guards`]).
+    #[error("unclosed `g(`")]
+    UnclosedGuardRef,
+    /// A `g(..)` without two mode names ([`Dialect::guards`]).
+    #[error("`g({inner})` needs two modes, `g(source,target)`")]
+    GuardRefModes {
+        /// The text between the parentheses, without whitespace.
+        inner: String,
+    },
 }
 
 /// An error in the text of an expression, with the span it concerns.
@@ -111,17 +120,62 @@ impl std::error::Error for ParseError {}
 
 /// What a parse accepts beyond the plain grammar: names that stand for
 /// atoms (conditions defined elsewhere, as guards over atoms write them),
-/// and `g(source, target)` references to the guard of another edge.
+/// `g(source, target)` references to the guard of another edge, and the
+/// two restricted grammars of guards ([`Dialect::guards`]) and of affine
+/// expressions ([`Dialect::affine`]).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Dialect {
     atoms: BTreeSet<String>,
-    guard_refs: bool,
+    pub(crate) guard_refs: bool,
+    pub(crate) mode: Mode,
+}
+
+/// Which tokens and operands a [`Dialect`] reads.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) enum Mode {
+    /// The whole language.
+    #[default]
+    Full,
+    /// Guards: every name is an atom; only `!`, `&`, `|`, `\`, parentheses,
+    /// `true` and `false`.
+    Guards,
+    /// Affine expressions: numbers, names, `+`, `-`, `*`, `/` (and unary
+    /// `+`), parentheses around reals, comparisons, `:=` and `;`.
+    Affine,
 }
 
 impl Dialect {
     /// The plain grammar: no atom names, no guard references.
     pub fn new() -> Dialect {
         Dialect::default()
+    }
+
+    /// The grammar of guards over named atoms (`(Q1 | Q2) & !FAR`): every
+    /// name is an [`ExprKind::Atom`], and only `!`, `&`, `|`, `\`,
+    /// parentheses, `true` and `false` are tokens (`&&`, numbers and
+    /// arithmetic are errors); any Unicode whitespace separates tokens.
+    /// With [`guard_refs`](Dialect::guard_refs), `g(source,target)` is read
+    /// whole up to its `)`, whitespace removed, so mode ids need not be
+    /// identifiers.
+    pub fn guards() -> Dialect {
+        Dialect {
+            mode: Mode::Guards,
+            ..Dialect::default()
+        }
+    }
+
+    /// The grammar of affine expressions, comparisons and updates over
+    /// discrete variables (`2 * a - b / 2 >= 1`, `a := a - 1; b := k`):
+    /// numbers, names, `+`, `-` (also unary `+`), `*`, `/`, parentheses
+    /// around real expressions, the comparisons `<= < >= > ==`, `:=` and
+    /// `;` (see [`Assignment::parse_list_with`]); every name is a
+    /// [`ExprKind::Name`], there are no function calls, `true` or `false`;
+    /// any Unicode whitespace separates tokens.
+    pub fn affine() -> Dialect {
+        Dialect {
+            mode: Mode::Affine,
+            ..Dialect::default()
+        }
     }
 
     /// Names that parse as [`ExprKind::Atom`] (conditions), not as reals.
@@ -137,6 +191,15 @@ impl Dialect {
     pub fn guard_refs(mut self, on: bool) -> Dialect {
         self.guard_refs = on;
         self
+    }
+
+    /// What the grammar wants where an operand is missing.
+    fn operand(&self) -> &'static str {
+        match self.mode {
+            Mode::Full => "a number, a name, a function call, `-`, `!` or `(`",
+            Mode::Guards => "an atom, `true`, `false`, `!` or `(`",
+            Mode::Affine => "a number, a name or `(`",
+        }
     }
 }
 
@@ -209,6 +272,37 @@ impl Assignment {
     }
 }
 
+impl Assignment {
+    /// Parses assignments `x := e` separated by `;` (a trailing `;` is
+    /// allowed, and the empty text is no assignment) in `dialect`, usually
+    /// [`Dialect::affine`] (where `;` is a token). Each `e` must be real.
+    pub fn parse_list_with(text: &str, dialect: &Dialect) -> Result<Vec<Assignment>, ParseError> {
+        const WHAT: &str = "`variable := expression`";
+        let mut p = Parser::new(text, dialect)?;
+        let mut out = Vec::new();
+        while p.peek().is_some() {
+            let (span, tok) = p.next(WHAT)?;
+            let Token::Ident(target) = tok else {
+                return Err(unexpected(span, WHAT, &tok));
+            };
+            p.expect_token(&Token::Assign, "`:=`")?;
+            let (value, _) = p.or(0)?;
+            expect(&value, Type::Real)?;
+            out.push(Assignment {
+                target,
+                target_span: span,
+                kind: AssignmentKind::Set,
+                value,
+            });
+            match p.next("`;` or the end") {
+                Ok((_, Token::Semi)) | Err(_) => {}
+                Ok((s, t)) => return Err(unexpected(s, "`;` between assignments", &t)),
+            }
+        }
+        Ok(out)
+    }
+}
+
 fn expect(e: &Expr, ty: Type) -> Result<(), ParseError> {
     if e.ty() == ty {
         return Ok(());
@@ -235,8 +329,6 @@ fn unexpected(span: Span, expected: &'static str, found: &Token) -> ParseError {
 /// A parsed sub-expression and the depth of its tree.
 type Parsed = (Expr, usize);
 
-const OPERAND: &str = "a number, a name, a function call, `-`, `!` or `(`";
-
 struct Parser<'d> {
     tokens: Vec<(Span, Token)>,
     at: usize,
@@ -247,7 +339,7 @@ struct Parser<'d> {
 impl<'d> Parser<'d> {
     fn new(text: &str, dialect: &'d Dialect) -> Result<Parser<'d>, ParseError> {
         Ok(Parser {
-            tokens: lex(text)?,
+            tokens: lex(text, dialect)?,
             at: 0,
             end: text.len(),
             dialect,
@@ -505,8 +597,18 @@ impl<'d> Parser<'d> {
         ))
     }
 
-    /// `'-' unary | power`: `-x^2` is `-(x^2)`.
+    /// `'-' unary | power`: `-x^2` is `-(x^2)`. [`Dialect::affine`] also
+    /// reads `'+' unary`, as the same tree as the operand.
     fn unary(&mut self, nest: usize) -> Result<Parsed, ParseError> {
+        if self.dialect.mode == Mode::Affine {
+            if let Some(s) = self.eat(&Token::Plus) {
+                self.deeper(nest + 1, s)?;
+                let mut inner = self.unary(nest + 1)?;
+                self.typed(&inner, Type::Real)?;
+                inner.0.span = s.to(inner.0.span);
+                return Ok(inner);
+            }
+        }
         if let Some(s) = self.eat(&Token::Minus) {
             self.deeper(nest + 1, s)?;
             let inner = self.unary(nest + 1)?;
@@ -539,13 +641,17 @@ impl<'d> Parser<'d> {
     }
 
     fn atom(&mut self, nest: usize) -> Result<Parsed, ParseError> {
-        let (span, tok) = self.next(OPERAND)?;
+        let operand = self.dialect.operand();
+        let (span, tok) = self.next(operand)?;
         let leaf = |kind| Ok((Expr { kind, span }, 1));
         match tok {
             Token::Num(v) => leaf(ExprKind::Num(v)),
             Token::Primed(n) => leaf(ExprKind::Primed(n)),
+            Token::GuardRef(source, target) => leaf(ExprKind::GuardRef { source, target }),
+            Token::Ident(n) if self.dialect.mode == Mode::Affine => leaf(ExprKind::Name(n)),
             Token::Ident(n) if n == "true" => leaf(ExprKind::Bool(true)),
             Token::Ident(n) if n == "false" => leaf(ExprKind::Bool(false)),
+            Token::Ident(n) if self.dialect.mode == Mode::Guards => leaf(ExprKind::Atom(n)),
             Token::Ident(n) => {
                 if self.peek() == Some(&Token::Open) {
                     if n == "g" && self.dialect.guard_refs {
@@ -561,11 +667,15 @@ impl<'d> Parser<'d> {
             Token::Open => {
                 self.deeper(nest + 1, span)?;
                 let (mut inner, depth) = self.or(nest + 1)?;
+                if self.dialect.mode == Mode::Affine {
+                    // Parentheses group arithmetic there, never a comparison.
+                    expect(&inner, Type::Real)?;
+                }
                 let close = self.expect_token(&Token::Close, "`)`")?;
                 inner.span = span.to(close);
                 Ok((inner, depth))
             }
-            t => Err(unexpected(span, OPERAND, &t)),
+            t => Err(unexpected(span, operand, &t)),
         }
     }
 
