@@ -1,12 +1,17 @@
 //! Guards: boolean expressions over named atoms (the sets `g(q_i, q_j)` of
 //! the tuple, written `(A | B) \ C`). The grammar is on [`Guard`].
 
+use crate::expr::{Dialect, Expr, ExprKind, MAX_EXPR_DEPTH, ParseError, ParseErrorKind};
 use std::collections::BTreeSet;
 use std::fmt;
 
 /// Deepest nesting [`Guard::parse`] accepts (and the builder accepts in
 /// guards built in code), so that evaluating a guard never exhausts the stack.
 pub const MAX_GUARD_DEPTH: usize = 200;
+
+// `Guard::parse` relies on the expression parser's depth bound, which
+// counts nesting as `Guard::depth` does.
+const _: () = assert!(MAX_GUARD_DEPTH == MAX_EXPR_DEPTH);
 
 /// Errors in the text of a guard.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -42,6 +47,36 @@ pub enum GuardParseError {
         /// The limit.
         max: usize,
     },
+}
+
+impl From<ParseError> for GuardParseError {
+    /// The error of the expression parser in [`Dialect::guards`], as guards
+    /// have always reported it.
+    fn from(e: ParseError) -> GuardParseError {
+        let pos = e.span.start;
+        match e.kind {
+            ParseErrorKind::UnexpectedChar { ch } => GuardParseError::UnexpectedChar { pos, ch },
+            ParseErrorKind::Unexpected { expected, found } => GuardParseError::Unexpected {
+                pos,
+                expected,
+                found,
+            },
+            ParseErrorKind::UnexpectedEnd { expected } => {
+                GuardParseError::UnexpectedEnd { expected }
+            }
+            ParseErrorKind::TooDeep { .. } => GuardParseError::TooDeep {
+                max: MAX_GUARD_DEPTH,
+            },
+            // The other errors (numbers, functions, types, references)
+            // concern tokens the guard dialect does not produce, or that
+            // `Guard::parse` does not allow; each names its place.
+            kind => GuardParseError::Unexpected {
+                pos,
+                expected: "a guard",
+                found: kind.to_string(),
+            },
+        }
+    }
 }
 
 /// A guard: a boolean expression over named atoms, with `|` for ∪, `&` for
@@ -125,23 +160,31 @@ impl Guard {
         }
     }
 
-    /// Parses the grammar above; nesting deeper than [`MAX_GUARD_DEPTH`] is
-    /// an error.
+    /// Parses the grammar above, with [`Expr::parse_with`] in
+    /// [`Dialect::guards`]; nesting deeper than [`MAX_GUARD_DEPTH`] is an
+    /// error.
     pub fn parse(text: &str) -> Result<Guard, GuardParseError> {
-        let tokens = lex(text)?;
-        let mut p = Parser {
-            tokens: &tokens,
-            at: 0,
-        };
-        let (g, _) = p.or(0)?;
-        match p.peek() {
-            None => Ok(g),
-            Some((pos, tok)) => Err(GuardParseError::Unexpected {
-                pos: *pos,
-                expected: "an operator or the end",
-                found: tok.to_string(),
-            }),
-        }
+        let e = Expr::parse_with(text, &Dialect::guards()).map_err(GuardParseError::from)?;
+        Guard::of_expr(&e, &mut |leaf| {
+            Err(GuardParseError::Unexpected {
+                pos: leaf.span.start,
+                expected: "an atom",
+                found: leaf.to_string(),
+            })
+        })
+    }
+
+    /// The guard of a condition parsed in [`Dialect::guards`]: its atoms
+    /// become [`Guard::Atom`], and every other leaf (a `g(..)` reference,
+    /// or a comparison in another dialect) is what `other` makes of it.
+    pub(crate) fn of_expr<E>(
+        e: &Expr,
+        other: &mut dyn FnMut(&Expr) -> Result<Guard, E>,
+    ) -> Result<Guard, E> {
+        e.skeleton(&mut |leaf| match &leaf.kind {
+            ExprKind::Atom(name) => Ok(Guard::Atom(name.clone())),
+            _ => other(leaf),
+        })
     }
 
     /// The atom `name`.
@@ -314,180 +357,6 @@ pub fn is_identifier(name: &str) -> bool {
         _ => return false,
     }
     chars.all(|c| c.is_ascii_alphanumeric() || c == '_') && name != "true" && name != "false"
-}
-
-#[derive(Debug, Clone, PartialEq)]
-enum Token {
-    Or,
-    And,
-    Not,
-    Diff,
-    Open,
-    Close,
-    True,
-    False,
-    Ident(String),
-}
-
-impl fmt::Display for Token {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Token::Or => f.write_str("|"),
-            Token::And => f.write_str("&"),
-            Token::Not => f.write_str("!"),
-            Token::Diff => f.write_str("\\"),
-            Token::Open => f.write_str("("),
-            Token::Close => f.write_str(")"),
-            Token::True => f.write_str("true"),
-            Token::False => f.write_str("false"),
-            Token::Ident(s) => f.write_str(s),
-        }
-    }
-}
-
-fn lex(text: &str) -> Result<Vec<(usize, Token)>, GuardParseError> {
-    let mut out = Vec::new();
-    let mut chars = text.char_indices().peekable();
-    while let Some((pos, ch)) = chars.next() {
-        let tok = match ch {
-            c if c.is_whitespace() => continue,
-            '|' => Token::Or,
-            '&' => Token::And,
-            '!' => Token::Not,
-            '\\' => Token::Diff,
-            '(' => Token::Open,
-            ')' => Token::Close,
-            c if c.is_ascii_alphabetic() || c == '_' => {
-                let mut end = pos + c.len_utf8();
-                while let Some(&(p, c)) = chars.peek() {
-                    if c.is_ascii_alphanumeric() || c == '_' {
-                        end = p + c.len_utf8();
-                        chars.next();
-                    } else {
-                        break;
-                    }
-                }
-                match &text[pos..end] {
-                    "true" => Token::True,
-                    "false" => Token::False,
-                    word => Token::Ident(word.to_string()),
-                }
-            }
-            ch => return Err(GuardParseError::UnexpectedChar { pos, ch }),
-        };
-        out.push((pos, tok));
-    }
-    Ok(out)
-}
-
-struct Parser<'t> {
-    tokens: &'t [(usize, Token)],
-    at: usize,
-}
-
-/// A parsed sub-expression and its depth, tracked while parsing so that no
-/// tree deeper than [`MAX_GUARD_DEPTH`] is ever built.
-type Parsed = (Guard, usize);
-
-fn too_deep(depth: usize) -> Result<usize, GuardParseError> {
-    if depth > MAX_GUARD_DEPTH {
-        Err(GuardParseError::TooDeep {
-            max: MAX_GUARD_DEPTH,
-        })
-    } else {
-        Ok(depth)
-    }
-}
-
-impl Parser<'_> {
-    fn peek(&self) -> Option<&(usize, Token)> {
-        self.tokens.get(self.at)
-    }
-
-    fn eat(&mut self, t: &Token) -> bool {
-        if self.peek().map(|(_, k)| k) == Some(t) {
-            self.at += 1;
-            true
-        } else {
-            false
-        }
-    }
-
-    /// One left-associative binary level: `next (op next)*`.
-    fn binary(
-        &mut self,
-        op: Token,
-        next: fn(&mut Self, usize) -> Result<Parsed, GuardParseError>,
-        make: fn(Box<Guard>, Box<Guard>) -> Guard,
-        nesting: usize,
-    ) -> Result<Parsed, GuardParseError> {
-        let (mut left, mut depth) = next(self, nesting)?;
-        while self.eat(&op) {
-            let (right, d) = next(self, nesting)?;
-            depth = too_deep(1 + depth.max(d))?;
-            left = make(Box::new(left), Box::new(right));
-        }
-        Ok((left, depth))
-    }
-
-    fn or(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
-        self.binary(Token::Or, Self::diff, Guard::Or, nesting)
-    }
-
-    fn diff(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
-        self.binary(Token::Diff, Self::and, Guard::Diff, nesting)
-    }
-
-    fn and(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
-        self.binary(Token::And, Self::not, Guard::And, nesting)
-    }
-
-    /// `nesting` counts the `!` and `(` around the current position, which
-    /// bounds the parser's own recursion.
-    fn not(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
-        if self.eat(&Token::Not) {
-            too_deep(nesting + 1)?;
-            let (inner, d) = self.not(nesting + 1)?;
-            Ok((Guard::Not(Box::new(inner)), too_deep(d + 1)?))
-        } else {
-            self.primary(nesting)
-        }
-    }
-
-    fn primary(&mut self, nesting: usize) -> Result<Parsed, GuardParseError> {
-        let Some((pos, tok)) = self.peek().cloned() else {
-            return Err(GuardParseError::UnexpectedEnd {
-                expected: "an atom, `true`, `false`, `!` or `(`",
-            });
-        };
-        self.at += 1;
-        match tok {
-            Token::True => Ok((Guard::True, 1)),
-            Token::False => Ok((Guard::False, 1)),
-            Token::Ident(name) => Ok((Guard::Atom(name), 1)),
-            Token::Open => {
-                too_deep(nesting + 1)?;
-                let inner = self.or(nesting + 1)?;
-                match self.peek() {
-                    Some((_, Token::Close)) => {
-                        self.at += 1;
-                        Ok(inner)
-                    }
-                    Some((pos, tok)) => Err(GuardParseError::Unexpected {
-                        pos: *pos,
-                        expected: "`)`",
-                        found: tok.to_string(),
-                    }),
-                    None => Err(GuardParseError::UnexpectedEnd { expected: "`)`" }),
-                }
-            }
-            other => Err(GuardParseError::Unexpected {
-                pos,
-                expected: "an atom, `true`, `false`, `!` or `(`",
-                found: other.to_string(),
-            }),
-        }
-    }
 }
 
 #[cfg(test)]
