@@ -6,11 +6,12 @@
 //! one side (on the right for `/`), so every expression that parses is
 //! `c0 + Σ c_i v_i` with its coefficients known exactly, which is what the
 //! verifier's LPs need. Names are variables or named constants; numbers are
-//! decimal (`1`, `0.5`, `1e3`). It is written here rather than taken from a
-//! parser crate because it is forty lines of recursive descent whose only
-//! job is to extract coefficients with positions for errors.
+//! decimal (`1`, `0.5`, `1e3`). The text is parsed by [`crate::expr`] in
+//! [`Dialect::affine`]; this module only folds the tree into coefficients
+//! and refuses what is not affine, with the column of the offending token.
 
 use super::atom::{Cmp, eq_margin};
+use crate::expr::{Assignment, BinOp, Dialect, Expr, ExprKind, ParseError};
 use serde::Serialize;
 use std::fmt;
 
@@ -183,212 +184,82 @@ pub(crate) enum Name {
     Const(f64),
 }
 
-#[derive(Debug, Clone, PartialEq)]
-enum Tok {
-    Num(f64),
-    Ident(String),
-    Op(&'static str),
+/// The 1-based column, in characters, of byte `offset` of `text`.
+fn column(text: &str, offset: usize) -> usize {
+    text.get(..offset).map_or(0, |t| t.chars().count()) + 1
 }
 
-fn tokens(text: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
-    let chars: Vec<char> = text.chars().collect();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < chars.len() {
-        let c = chars[i];
-        let col = i + 1;
-        if c.is_whitespace() {
-            i += 1;
-        } else if c.is_ascii_digit() || c == '.' {
-            let start = i;
-            while i < chars.len()
-                && (chars[i].is_ascii_alphanumeric()
-                    || chars[i] == '.'
-                    || ((chars[i] == '+' || chars[i] == '-') && matches!(chars[i - 1], 'e' | 'E')))
-            {
-                i += 1;
-            }
-            let s: String = chars[start..i].iter().collect();
-            let v: f64 = s.parse().map_err(|_| ExprError {
-                column: col,
-                message: format!("`{s}` is not a number"),
-            })?;
-            if !v.is_finite() {
-                return Err(ExprError {
-                    column: col,
-                    message: format!("`{s}` is not finite"),
-                });
-            }
-            out.push((Tok::Num(v), col));
-        } else if c.is_ascii_alphabetic() || c == '_' {
-            let start = i;
-            while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_') {
-                i += 1;
-            }
-            out.push((Tok::Ident(chars[start..i].iter().collect()), col));
-        } else {
-            let two: String = chars[i..(i + 2).min(chars.len())].iter().collect();
-            let op = match two.as_str() {
-                ":=" => Some(":="),
-                "<=" => Some("<="),
-                ">=" => Some(">="),
-                "==" => Some("=="),
-                _ => None,
-            };
-            if let Some(op) = op {
-                out.push((Tok::Op(op), col));
-                i += 2;
-                continue;
-            }
-            let op = match c {
-                '+' => "+",
-                '-' => "-",
-                '*' => "*",
-                '/' => "/",
-                '(' => "(",
-                ')' => ")",
-                '<' => "<",
-                '>' => ">",
-                ';' => ";",
-                _ => {
-                    return Err(ExprError {
-                        column: col,
-                        message: format!("unexpected character `{c}`"),
-                    });
-                }
-            };
-            out.push((Tok::Op(op), col));
-            i += 1;
-        }
-    }
-    Ok(out)
-}
-
-struct Parser<'r> {
-    toks: Vec<(Tok, usize)>,
-    at: usize,
-    end: usize,
-    resolve: &'r dyn Fn(&str) -> Option<Name>,
-}
-
-impl Parser<'_> {
-    fn col(&self) -> usize {
-        self.toks.get(self.at).map_or(self.end, |t| t.1)
-    }
-
-    fn err<T>(&self, message: String) -> Result<T, ExprError> {
-        Err(ExprError {
-            column: self.col(),
-            message,
-        })
-    }
-
-    fn peek_op(&self) -> Option<&'static str> {
-        match self.toks.get(self.at) {
-            Some((Tok::Op(o), _)) => Some(o),
-            _ => None,
-        }
-    }
-
-    fn expr(&mut self) -> Result<Affine, ExprError> {
-        let mut acc = self.term()?;
-        while let Some(op @ ("+" | "-")) = self.peek_op() {
-            self.at += 1;
-            let rhs = self.term()?;
-            acc = acc.plus(if op == "+" { 1.0 } else { -1.0 }, &rhs);
-        }
-        Ok(acc)
-    }
-
-    fn term(&mut self) -> Result<Affine, ExprError> {
-        let mut acc = self.unary()?;
-        while let Some(op @ ("*" | "/")) = self.peek_op() {
-            let col = self.col();
-            self.at += 1;
-            let rhs = self.unary()?;
-            let not_affine = |what: &str| ExprError {
-                column: col,
-                message: format!("{what}: the expression must be affine in the variables"),
-            };
-            acc = if op == "*" {
-                if rhs.is_constant() {
-                    acc.scaled(rhs.constant)
-                } else if acc.is_constant() {
-                    rhs.scaled(acc.constant)
-                } else {
-                    return Err(not_affine("a product of two variables"));
-                }
-            } else if !rhs.is_constant() {
-                return Err(not_affine("a division by a variable"));
-            } else if rhs.constant == 0.0 {
-                return Err(ExprError {
-                    column: col,
-                    message: "division by zero".into(),
-                });
-            } else {
-                acc.scaled(1.0 / rhs.constant)
-            };
-        }
-        Ok(acc)
-    }
-
-    fn unary(&mut self) -> Result<Affine, ExprError> {
-        if self.peek_op() == Some("-") {
-            self.at += 1;
-            return Ok(self.unary()?.scaled(-1.0));
-        }
-        if self.peek_op() == Some("+") {
-            self.at += 1;
-            return self.unary();
-        }
-        let Some((tok, col)) = self.toks.get(self.at).cloned() else {
-            return self.err("expected a number, a name or `(`".into());
-        };
-        self.at += 1;
-        match tok {
-            Tok::Num(v) => Ok(Affine::constant(v)),
-            Tok::Ident(name) => match (self.resolve)(&name) {
-                Some(Name::Var(i)) => Ok(Affine::var(i)),
-                Some(Name::Const(v)) => Ok(Affine::constant(v)),
-                None => Err(ExprError {
-                    column: col,
-                    message: format!("unknown name `{name}` (not a declared variable or constant)"),
-                }),
-            },
-            Tok::Op("(") => {
-                let e = self.expr()?;
-                if self.peek_op() != Some(")") {
-                    return self.err("expected `)`".into());
-                }
-                self.at += 1;
-                Ok(e)
-            }
-            Tok::Op(o) => Err(ExprError {
-                column: col,
-                message: format!("unexpected `{o}`"),
-            }),
-        }
-    }
-
-    fn done(&self) -> Result<(), ExprError> {
-        if self.at < self.toks.len() {
-            return self.err("unexpected text after the expression".into());
-        }
-        Ok(())
+fn parse_error(text: &str, e: &ParseError) -> ExprError {
+    ExprError {
+        column: column(text, e.span.start),
+        message: e.to_string(),
     }
 }
 
-fn parser<'r>(
+/// Byte offset of the binary operator of `e` (`a * b`): the first
+/// character after the left operand that is not whitespace (the left
+/// operand's span covers its own parentheses).
+fn operator_at(text: &str, left: &Expr) -> usize {
+    let end = left.span.end.min(text.len());
+    text.get(end..)
+        .and_then(|rest| rest.char_indices().find(|(_, c)| !c.is_whitespace()))
+        .map_or(end, |(i, _)| end + i)
+}
+
+/// The affine form of the real expression `e` (parsed from `text` in
+/// [`Dialect::affine`]): sums, negation, and products and quotients with a
+/// constant side, folded in `f64` in the order written.
+fn affine_of(
     text: &str,
-    resolve: &'r dyn Fn(&str) -> Option<Name>,
-) -> Result<Parser<'r>, ExprError> {
-    let toks = tokens(text)?;
-    Ok(Parser {
-        toks,
-        at: 0,
-        end: text.chars().count() + 1,
-        resolve,
-    })
+    e: &Expr,
+    resolve: &dyn Fn(&str) -> Option<Name>,
+) -> Result<Affine, ExprError> {
+    let at = |offset: usize, message: String| ExprError {
+        column: column(text, offset),
+        message,
+    };
+    match &e.kind {
+        ExprKind::Num(v) => Ok(Affine::constant(*v)),
+        ExprKind::Name(name) => match resolve(name) {
+            Some(Name::Var(i)) => Ok(Affine::var(i)),
+            Some(Name::Const(v)) => Ok(Affine::constant(v)),
+            None => Err(at(
+                e.span.start,
+                format!("unknown name `{name}` (not a declared variable or constant)"),
+            )),
+        },
+        ExprKind::Neg(x) => Ok(affine_of(text, x, resolve)?.scaled(-1.0)),
+        ExprKind::Binary(op, x, y) => {
+            let l = affine_of(text, x, resolve)?;
+            let r = affine_of(text, y, resolve)?;
+            let not_affine = |what: &str| {
+                at(
+                    operator_at(text, x),
+                    format!("{what}: the expression must be affine in the variables"),
+                )
+            };
+            match op {
+                BinOp::Add => Ok(l.plus(1.0, &r)),
+                BinOp::Sub => Ok(l.plus(-1.0, &r)),
+                BinOp::Mul if r.is_constant() => Ok(l.scaled(r.constant)),
+                BinOp::Mul if l.is_constant() => Ok(r.scaled(l.constant)),
+                BinOp::Mul => Err(not_affine("a product of two variables")),
+                BinOp::Div if !r.is_constant() => Err(not_affine("a division by a variable")),
+                BinOp::Div if r.constant == 0.0 => {
+                    Err(at(operator_at(text, x), "division by zero".into()))
+                }
+                BinOp::Div => Ok(l.scaled(1.0 / r.constant)),
+                BinOp::Pow => Err(not_affine("a power")),
+            }
+        }
+        _ => Err(at(
+            e.span.start,
+            format!(
+                "expected an affine expression, found `{}`",
+                text.get(e.span.start..e.span.end).unwrap_or_default()
+            ),
+        )),
+    }
 }
 
 /// Parses an affine expression.
@@ -396,10 +267,8 @@ pub(crate) fn parse_affine(
     text: &str,
     resolve: &dyn Fn(&str) -> Option<Name>,
 ) -> Result<Affine, ExprError> {
-    let mut p = parser(text, resolve)?;
-    let e = p.expr()?;
-    p.done()?;
-    Ok(e)
+    let e = Expr::parse_with(text, &Dialect::affine()).map_err(|e| parse_error(text, &e))?;
+    affine_of(text, &e, resolve)
 }
 
 /// Parses a comparison `lhs (<= | < | >= | > | ==) rhs`.
@@ -407,22 +276,24 @@ pub(crate) fn parse_constraint(
     text: &str,
     resolve: &dyn Fn(&str) -> Option<Name>,
 ) -> Result<DiscreteConstraint, ExprError> {
-    let mut p = parser(text, resolve)?;
-    let lhs = p.expr()?;
-    let cmp = match p.peek_op() {
-        Some("<=") => Cmp::Le,
-        Some("<") => Cmp::Lt,
-        Some(">=") => Cmp::Ge,
-        Some(">") => Cmp::Gt,
-        Some("==") => Cmp::Eq,
-        _ => return p.err("expected a comparison (<=, <, >=, >, ==)".into()),
+    let e = Expr::parse_with(text, &Dialect::affine()).map_err(|e| parse_error(text, &e))?;
+    let ExprKind::Compare(cmp, lhs, rhs) = &e.kind else {
+        // A real expression lacks its comparison at its end; a chain
+        // `a <= b <= c` has one comparison too many.
+        let offset = match &e.kind {
+            ExprKind::And(first, _) => operator_at(text, first),
+            _ => e.span.end,
+        };
+        return Err(ExprError {
+            column: column(text, offset),
+            message: "expected a comparison (<=, <, >=, >, ==)".into(),
+        });
     };
-    p.at += 1;
-    let rhs = p.expr()?;
-    p.done()?;
+    let lhs = affine_of(text, lhs, resolve)?;
+    let rhs = affine_of(text, rhs, resolve)?;
     Ok(DiscreteConstraint {
         expr: lhs.plus(-1.0, &rhs),
-        cmp,
+        cmp: *cmp,
         text: text.trim().to_string(),
     })
 }
@@ -434,14 +305,13 @@ pub(crate) fn parse_assignments(
     text: &str,
     resolve: &dyn Fn(&str) -> Option<Name>,
 ) -> Result<Vec<(usize, Affine)>, ExprError> {
-    let mut p = parser(text, resolve)?;
+    let list =
+        Assignment::parse_list_with(text, &Dialect::affine()).map_err(|e| parse_error(text, &e))?;
     let mut out: Vec<(usize, Affine)> = Vec::new();
-    while p.at < p.toks.len() {
-        let col = p.col();
-        let Some((Tok::Ident(name), _)) = p.toks.get(p.at).cloned() else {
-            return p.err("expected `variable := expression`".into());
-        };
-        let Some(Name::Var(i)) = resolve(&name) else {
+    for a in &list {
+        let col = column(text, a.target_span.start);
+        let name = &a.target;
+        let Some(Name::Var(i)) = resolve(name) else {
             return Err(ExprError {
                 column: col,
                 message: format!("`{name}` is not a declared variable"),
@@ -453,17 +323,7 @@ pub(crate) fn parse_assignments(
                 message: format!("`{name}` is assigned twice"),
             });
         }
-        p.at += 1;
-        if p.peek_op() != Some(":=") {
-            return p.err("expected `:=`".into());
-        }
-        p.at += 1;
-        out.push((i, p.expr()?));
-        match p.peek_op() {
-            Some(";") => p.at += 1,
-            None if p.at == p.toks.len() => {}
-            _ => return p.err("expected `;` between assignments".into()),
-        }
+        out.push((i, affine_of(text, &a.value, resolve)?));
     }
     out.sort_by_key(|a| a.0);
     Ok(out)
