@@ -1,6 +1,7 @@
 //! Tokens of the expression language, each with its byte span.
 
-use super::parser::{Dialect, Mode, ParseError, ParseErrorKind};
+use super::dialect::{Dialect, Mode};
+use super::error::{ParseError, ParseErrorKind};
 use super::span::Span;
 use std::fmt;
 
