@@ -390,6 +390,108 @@ mod tests {
         assert!(parse_assignments("", &names).unwrap().is_empty());
     }
 
+    /// The column and message of the error of `text` as an affine expression.
+    fn refused(text: &str) -> (usize, String) {
+        let e = parse_affine(text, &names).unwrap_err();
+        (e.column, e.message)
+    }
+
+    #[test]
+    fn every_refusal_has_a_column_and_a_reason() {
+        let (c, m) = refused("a * b");
+        assert_eq!(
+            (c, m.as_str()),
+            (
+                3,
+                "a product of two variables: the expression must be affine in the variables"
+            )
+        );
+        let (c, m) = refused("(a + 1) * (b)");
+        assert_eq!(c, 9, "{m}");
+        let (c, m) = refused("2 / a");
+        assert_eq!(
+            (c, m.as_str()),
+            (
+                3,
+                "a division by a variable: the expression must be affine in the variables"
+            )
+        );
+        assert_eq!(refused("a / 0"), (3, "division by zero".into()));
+        assert_eq!(refused("a / (k - 3)"), (3, "division by zero".into()));
+        let (c, m) = refused("zz");
+        assert_eq!(
+            (c, m.as_str()),
+            (1, "unknown name `zz` (not a declared variable or constant)")
+        );
+        let (c, m) = refused("1e400");
+        assert_eq!((c, m.as_str()), (1, "`1e400` is not a finite number"));
+        assert_eq!(refused("a $"), (3, "unexpected character `$`".into()));
+        assert_eq!(refused("a + é"), (5, "unexpected character `é`".into()));
+        assert_eq!(refused("é + a").0, 1);
+        // Numbers run on over letters, as they always have.
+        assert_eq!(refused("2e").1, "`2e` is not a finite number");
+        assert_eq!(refused("1x").1, "`1x` is not a finite number");
+        assert_eq!(refused("(a").0, 3);
+        assert_eq!(refused("").0, 1);
+        assert_eq!(refused("a b").0, 3);
+        // What the full expression language has and affine text has not.
+        for (text, column) in [
+            ("a ^ 2", 3),
+            ("abs(a)", 4),
+            ("a'", 2),
+            ("pi", 1),
+            ("true", 1),
+            ("a = 1", 3),
+            ("a & b", 3),
+            ("a <= b", 1),
+            ("(a <= b) + 1", 2),
+        ] {
+            assert_eq!(refused(text).0, column, "{text}: {}", refused(text).1);
+        }
+        let deep = format!("{}a{}", "(".repeat(300), ")".repeat(300));
+        assert!(
+            refused(&deep).1.contains("nested deeper"),
+            "{}",
+            refused(&deep).1
+        );
+    }
+
+    #[test]
+    fn accepted_forms_fold_as_written() {
+        let e = |t: &str| parse_affine(t, &names).unwrap();
+        assert_eq!(e("+a"), Affine::var(0));
+        assert_eq!(e("- + - a"), Affine::var(0));
+        assert_eq!(e("k * +2"), Affine::constant(6.0));
+        assert_eq!(e("a\u{a0}+\tb"), e("a + b"));
+        assert_eq!(e("1. + .5 + 1e+1"), Affine::constant(11.5));
+        let long = vec!["a"; 400].join(" + ");
+        assert_eq!(e(&long).terms, vec![(0, 400.0)]);
+        let long = vec!["a"; 400].join(" - ");
+        assert_eq!(e(&long).terms, vec![(0, -398.0)]);
+    }
+
+    #[test]
+    fn constraint_and_assignment_refusals() {
+        let c = |t: &str| parse_constraint(t, &names).unwrap_err();
+        assert_eq!(c("a + 1").column, 6);
+        assert!(c("a + 1").message.contains("expected a comparison"));
+        assert_eq!(c("a <= b <= 1").column, 8);
+        assert_eq!(c("a <= b * a").column, 8);
+        assert_eq!(c("(a <= b)").column, 2);
+        assert_eq!(c("a >= 1 & b >= 1").column, 8);
+        let u = |t: &str| parse_assignments(t, &names).unwrap_err();
+        assert_eq!(u("a := 1 b := 2").column, 8);
+        assert_eq!(u("a := 1; a := 2").column, 9);
+        assert_eq!(u("b := 1; k := 2").column, 9);
+        assert_eq!(u("a := a * b").column, 8);
+        assert_eq!(u("a' := 1").column, 2);
+        assert_eq!(u("a := ").column, 6);
+        assert_eq!(u("a := 1;;").column, 8);
+        assert_eq!(u("; a := 1").column, 1);
+        let c = parse_constraint("  a == 2  ", &names).unwrap();
+        assert_eq!((c.cmp, c.text.as_str()), (Cmp::Eq, "a == 2"));
+    }
+
     #[test]
     fn substitution() {
         let e = parse_affine("2 * a + b", &names).unwrap();

@@ -452,6 +452,62 @@ mod tests {
     }
 
     #[test]
+    fn only_the_guard_grammar_is_accepted() {
+        // Tokens of the full expression language are no part of guards.
+        for (text, pos, ch) in [
+            ("A + B", 2, '+'),
+            ("A < B", 2, '<'),
+            ("1", 0, '1'),
+            ("A'", 1, '\''),
+            ("A , B", 2, ','),
+        ] {
+            assert_eq!(
+                Guard::parse(text),
+                Err(GuardParseError::UnexpectedChar { pos, ch }),
+                "{text}"
+            );
+        }
+        // `&&` is two `&`, the second where an operand belongs.
+        assert_eq!(
+            Guard::parse("A && B"),
+            Err(GuardParseError::Unexpected {
+                pos: 3,
+                expected: "an atom, `true`, `false`, `!` or `(`",
+                found: "&".into(),
+            })
+        );
+        // A name before `(` is an atom, not a function call.
+        assert!(matches!(
+            Guard::parse("sin(A)"),
+            Err(GuardParseError::Unexpected { pos: 3, .. })
+        ));
+        // `g(..)` is only a reference in bound files.
+        assert!(Guard::parse("g(a,b)").is_err());
+        assert_eq!(
+            Guard::parse("(A").unwrap_err().to_string(),
+            "expected `)` at the end of the guard"
+        );
+        let deep = format!("{}A{}", "(".repeat(201), ")".repeat(201));
+        assert_eq!(
+            Guard::parse(&deep).unwrap_err().to_string(),
+            "guard nested deeper than 200 levels"
+        );
+        assert_eq!(
+            Guard::parse("A é").unwrap_err(),
+            GuardParseError::UnexpectedChar { pos: 2, ch: 'é' }
+        );
+    }
+
+    #[test]
+    fn any_whitespace_separates_and_the_depth_limit_is_exact() {
+        assert_eq!(p("A\u{a0}&\tB\n| C"), p("A & B | C"));
+        let at_limit = format!("{}A{}", "(".repeat(200), ")".repeat(200));
+        assert_eq!(p(&at_limit), Guard::atom("A"));
+        let nots = format!("{}A", "!".repeat(199));
+        assert_eq!(p(&nots).depth(), 200);
+    }
+
+    #[test]
     fn eval_follows_set_semantics() {
         let g = p("(A | B) \\ C");
         let val = |a: bool, b: bool, c: bool| {

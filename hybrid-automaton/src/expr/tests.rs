@@ -356,3 +356,77 @@ fn a_dialect_reads_guards_over_atoms() {
         CompileErrorKind::NotCompilable { .. }
     ));
 }
+
+#[test]
+fn the_guard_dialect_reads_references_whole() {
+    let d = Dialect::guards().guard_refs(true);
+    let e = Expr::parse_with("!g(q 1, q-2) & A", &d).unwrap();
+    let ExprKind::And(r, a) = &e.kind else {
+        panic!("{e:?}");
+    };
+    assert_eq!(a.kind, ExprKind::Atom("A".into()));
+    let ExprKind::Not(r) = &r.kind else {
+        panic!("{r:?}");
+    };
+    assert_eq!(
+        r.kind,
+        ExprKind::GuardRef {
+            source: "q1".into(),
+            target: "q-2".into()
+        }
+    );
+    assert_eq!(r.span, Span::new(1, 12));
+    let bad = |t: &str| Expr::parse_with(t, &d).unwrap_err();
+    assert_eq!(bad("A | g(a").kind, ParseErrorKind::UnclosedGuardRef);
+    assert_eq!(bad("A | g(a").span.start, 4);
+    assert_eq!(
+        bad("g( a )").kind,
+        ParseErrorKind::GuardRefModes { inner: "a".into() }
+    );
+    assert_eq!(
+        bad("g( a )").to_string(),
+        "`g(a)` needs two modes, `g(source,target)`"
+    );
+    assert!(matches!(
+        bad("g(,b)").kind,
+        ParseErrorKind::GuardRefModes { .. }
+    ));
+    // With a space `g` is an atom, followed by a stray `(`.
+    assert!(matches!(
+        bad("g (a,b)").kind,
+        ParseErrorKind::UnexpectedChar { ch: ',' }
+    ));
+    // Every name is an atom, whether declared or not.
+    let e = Expr::parse_with("x | true", &Dialect::guards()).unwrap();
+    assert_eq!(e.to_string(), "x | true");
+    assert!(matches!(
+        Expr::parse_with("x", &Dialect::guards()).unwrap().kind,
+        ExprKind::Atom(_)
+    ));
+}
+
+#[test]
+fn the_affine_dialect_reads_assignment_lists() {
+    let d = Dialect::affine();
+    let list = Assignment::parse_list_with("a := +b - 1; c := 2 * (a + 1);", &d).unwrap();
+    let shown: Vec<String> = list.iter().map(|a| a.to_string()).collect();
+    assert_eq!(shown, ["a := b - 1", "c := 2 * (a + 1)"]);
+    assert_eq!(list[1].target_span, Span::new(13, 14));
+    assert!(Assignment::parse_list_with("", &d).unwrap().is_empty());
+    assert!(Assignment::parse_list_with(" ; ", &d).is_err());
+    assert_eq!(
+        Assignment::parse_list_with("a := b < 1", &d)
+            .unwrap_err()
+            .kind,
+        ParseErrorKind::NotAReal
+    );
+    // The full grammar has no `;` and no unary `+`.
+    assert!(matches!(
+        err("a; b").kind,
+        ParseErrorKind::UnexpectedChar { ch: ';' }
+    ));
+    assert!(err("+a").to_string().contains("expected"));
+    // Affine names are names, even `true` and function names.
+    let e = Expr::parse_with("true + sin", &d).unwrap();
+    assert_eq!(e.names().len(), 2);
+}
