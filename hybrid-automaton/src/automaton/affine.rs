@@ -189,7 +189,7 @@ fn column(text: &str, offset: usize) -> usize {
     text.get(..offset).map_or(0, |t| t.chars().count()) + 1
 }
 
-fn parse_error(text: &str, e: &ParseError) -> ExprError {
+fn expr_error_of(text: &str, e: &ParseError) -> ExprError {
     ExprError {
         column: column(text, e.span.start),
         message: e.to_string(),
@@ -267,7 +267,7 @@ pub(crate) fn parse_affine(
     text: &str,
     resolve: &dyn Fn(&str) -> Option<Name>,
 ) -> Result<Affine, ExprError> {
-    let e = Expr::parse_with(text, &Dialect::affine()).map_err(|e| parse_error(text, &e))?;
+    let e = Expr::parse_with(text, &Dialect::affine()).map_err(|e| expr_error_of(text, &e))?;
     affine_of(text, &e, resolve)
 }
 
@@ -276,7 +276,7 @@ pub(crate) fn parse_constraint(
     text: &str,
     resolve: &dyn Fn(&str) -> Option<Name>,
 ) -> Result<DiscreteConstraint, ExprError> {
-    let e = Expr::parse_with(text, &Dialect::affine()).map_err(|e| parse_error(text, &e))?;
+    let e = Expr::parse_with(text, &Dialect::affine()).map_err(|e| expr_error_of(text, &e))?;
     let ExprKind::Compare(cmp, lhs, rhs) = &e.kind else {
         // A real expression lacks its comparison at its end; a chain
         // `a <= b <= c` has one comparison too many.
@@ -305,8 +305,8 @@ pub(crate) fn parse_assignments(
     text: &str,
     resolve: &dyn Fn(&str) -> Option<Name>,
 ) -> Result<Vec<(usize, Affine)>, ExprError> {
-    let list =
-        Assignment::parse_list_with(text, &Dialect::affine()).map_err(|e| parse_error(text, &e))?;
+    let list = Assignment::parse_list_with(text, &Dialect::affine())
+        .map_err(|e| expr_error_of(text, &e))?;
     let mut out: Vec<(usize, Affine)> = Vec::new();
     for a in &list {
         let col = column(text, a.target_span.start);
