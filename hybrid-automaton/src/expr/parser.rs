@@ -416,14 +416,14 @@ impl<'d> Parser<'d> {
     /// `'-' unary | power`: `-x^2` is `-(x^2)`. [`Dialect::affine`] also
     /// reads `'+' unary`, as the same tree as the operand.
     fn unary(&mut self, nest: usize) -> Result<Parsed, ParseError> {
-        if self.dialect.mode == Mode::Affine {
-            if let Some(s) = self.eat(&Token::Plus) {
-                self.deeper(nest + 1, s)?;
-                let mut inner = self.unary(nest + 1)?;
-                self.typed(&inner, Type::Real)?;
-                inner.0.span = s.to(inner.0.span);
-                return Ok(inner);
-            }
+        if self.dialect.mode == Mode::Affine
+            && let Some(s) = self.eat(&Token::Plus)
+        {
+            self.deeper(nest + 1, s)?;
+            let mut inner = self.unary(nest + 1)?;
+            self.typed(&inner, Type::Real)?;
+            inner.0.span = s.to(inner.0.span);
+            return Ok(inner);
         }
         if let Some(s) = self.eat(&Token::Minus) {
             self.deeper(nest + 1, s)?;
