@@ -3,11 +3,11 @@
 //! bounds its nesting. Why not a parser crate: `docs/design/expressions.md`.
 
 use super::ast::{Arity, Assignment, AssignmentKind, BinOp, Expr, ExprKind, Func, Type};
+use super::dialect::{Dialect, Mode};
+use super::error::{ParseError, ParseErrorKind};
 use super::lexer::{Token, lex};
-use super::span::{LineCol, Span};
+use super::span::Span;
 use crate::automaton::Cmp;
-use std::collections::BTreeSet;
-use std::fmt;
 
 /// Deepest nesting the parser accepts, so that compiling, printing and
 /// dropping a tree never exhausts the stack.
@@ -18,127 +18,6 @@ pub const MAX_EXPR_DEPTH: usize = 200;
 /// SpaceEx models (`a1*x1 + ... + a5000*x5000`) stay far below
 /// [`MAX_EXPR_DEPTH`]; shorter ones stay left-associative, as written.
 pub const BALANCE_SUMS_FROM: usize = 32;
-
-/// What is wrong in the text of an expression.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ParseErrorKind {
-    /// A character that is no part of the grammar.
-    #[error("unexpected character `{ch}`")]
-    UnexpectedChar {
-        /// The character.
-        ch: char,
-    },
-    /// A token where another was expected.
-    #[error("expected {expected}, found `{found}`")]
-    Unexpected {
-        /// What the grammar wanted there.
-        expected: &'static str,
-        /// The token found.
-        found: String,
-    },
-    /// The text ended too early.
-    #[error("expected {expected}, found the end of the text")]
-    UnexpectedEnd {
-        /// What the grammar wanted there.
-        expected: &'static str,
-    },
-    /// A number that is not a finite `f64`.
-    #[error("`{text}` is not a finite number")]
-    BadNumber {
-        /// The text of the number.
-        text: String,
-    },
-    /// A call of a function that is not built in.
-    #[error("unknown function `{name}` (known: {known})")]
-    UnknownFunction {
-        /// The name called.
-        name: String,
-        /// The built-in functions.
-        known: String,
-    },
-    /// A call with the wrong number of arguments.
-    #[error("`{function}` takes {expected} argument(s), found {found}")]
-    Arity {
-        /// The function.
-        function: &'static str,
-        /// How many it takes (`2`, `at least 2`).
-        expected: String,
-        /// How many were given.
-        found: usize,
-    },
-    /// A real expression where a condition is needed.
-    #[error(
-        "expected a condition (a comparison such as `x <= 1`, or `&`, `|`, `!` of them), found a real expression"
-    )]
-    NotACondition,
-    /// A condition where a real expression is needed.
-    #[error("expected a real expression, found a condition")]
-    NotAReal,
-    /// Nesting deeper than [`MAX_EXPR_DEPTH`].
-    #[error("expression nested deeper than {max} levels")]
-    TooDeep {
-        /// The limit.
-        max: usize,
-    },
-}
-
-/// An error in the text of an expression, with the span it concerns.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParseError {
-    /// What is wrong.
-    pub kind: ParseErrorKind,
-    /// Where, in bytes of the text parsed.
-    pub span: Span,
-}
-
-impl ParseError {
-    /// Line and column of the error in `text` (the text that was parsed).
-    pub fn line_col(&self, text: &str) -> LineCol {
-        self.span.line_col(text)
-    }
-}
-
-impl fmt::Display for ParseError {
-    /// The message alone; the caller, who knows the file, adds the place
-    /// (see [`ParseError::line_col`]).
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        self.kind.fmt(f)
-    }
-}
-
-impl std::error::Error for ParseError {}
-
-/// What a parse accepts beyond the plain grammar: names that stand for
-/// atoms (conditions defined elsewhere, as guards over atoms write them),
-/// and `g(source, target)` references to the guard of another edge.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct Dialect {
-    atoms: BTreeSet<String>,
-    guard_refs: bool,
-}
-
-impl Dialect {
-    /// The plain grammar: no atom names, no guard references.
-    pub fn new() -> Dialect {
-        Dialect::default()
-    }
-
-    /// Names that parse as [`ExprKind::Atom`] (conditions), not as reals.
-    #[must_use]
-    pub fn atoms<S: AsRef<str>>(mut self, names: impl IntoIterator<Item = S>) -> Dialect {
-        self.atoms
-            .extend(names.into_iter().map(|s| s.as_ref().to_string()));
-        self
-    }
-
-    /// Whether `g(source, target)` parses as [`ExprKind::GuardRef`].
-    #[must_use]
-    pub fn guard_refs(mut self, on: bool) -> Dialect {
-        self.guard_refs = on;
-        self
-    }
-}
 
 impl Expr {
     /// Parses an expression of either type in the plain grammar.
@@ -209,6 +88,37 @@ impl Assignment {
     }
 }
 
+impl Assignment {
+    /// Parses assignments `x := e` separated by `;` (a trailing `;` is
+    /// allowed, and the empty text is no assignment) in `dialect`, usually
+    /// [`Dialect::affine`] (where `;` is a token). Each `e` must be real.
+    pub fn parse_list_with(text: &str, dialect: &Dialect) -> Result<Vec<Assignment>, ParseError> {
+        const WHAT: &str = "`variable := expression`";
+        let mut p = Parser::new(text, dialect)?;
+        let mut out = Vec::new();
+        while p.peek().is_some() {
+            let (span, tok) = p.next(WHAT)?;
+            let Token::Ident(target) = tok else {
+                return Err(unexpected(span, WHAT, &tok));
+            };
+            p.expect_token(&Token::Assign, "`:=`")?;
+            let (value, _) = p.or(0)?;
+            expect(&value, Type::Real)?;
+            out.push(Assignment {
+                target,
+                target_span: span,
+                kind: AssignmentKind::Set,
+                value,
+            });
+            match p.next("`;` or the end") {
+                Ok((_, Token::Semi)) | Err(_) => {}
+                Ok((s, t)) => return Err(unexpected(s, "`;` between assignments", &t)),
+            }
+        }
+        Ok(out)
+    }
+}
+
 fn expect(e: &Expr, ty: Type) -> Result<(), ParseError> {
     if e.ty() == ty {
         return Ok(());
@@ -235,8 +145,6 @@ fn unexpected(span: Span, expected: &'static str, found: &Token) -> ParseError {
 /// A parsed sub-expression and the depth of its tree.
 type Parsed = (Expr, usize);
 
-const OPERAND: &str = "a number, a name, a function call, `-`, `!` or `(`";
-
 struct Parser<'d> {
     tokens: Vec<(Span, Token)>,
     at: usize,
@@ -247,7 +155,7 @@ struct Parser<'d> {
 impl<'d> Parser<'d> {
     fn new(text: &str, dialect: &'d Dialect) -> Result<Parser<'d>, ParseError> {
         Ok(Parser {
-            tokens: lex(text)?,
+            tokens: lex(text, dialect)?,
             at: 0,
             end: text.len(),
             dialect,
@@ -505,8 +413,18 @@ impl<'d> Parser<'d> {
         ))
     }
 
-    /// `'-' unary | power`: `-x^2` is `-(x^2)`.
+    /// `'-' unary | power`: `-x^2` is `-(x^2)`. [`Dialect::affine`] also
+    /// reads `'+' unary`, as the same tree as the operand.
     fn unary(&mut self, nest: usize) -> Result<Parsed, ParseError> {
+        if self.dialect.mode == Mode::Affine
+            && let Some(s) = self.eat(&Token::Plus)
+        {
+            self.deeper(nest + 1, s)?;
+            let mut inner = self.unary(nest + 1)?;
+            self.typed(&inner, Type::Real)?;
+            inner.0.span = s.to(inner.0.span);
+            return Ok(inner);
+        }
         if let Some(s) = self.eat(&Token::Minus) {
             self.deeper(nest + 1, s)?;
             let inner = self.unary(nest + 1)?;
@@ -539,13 +457,17 @@ impl<'d> Parser<'d> {
     }
 
     fn atom(&mut self, nest: usize) -> Result<Parsed, ParseError> {
-        let (span, tok) = self.next(OPERAND)?;
+        let operand = self.dialect.operand();
+        let (span, tok) = self.next(operand)?;
         let leaf = |kind| Ok((Expr { kind, span }, 1));
         match tok {
             Token::Num(v) => leaf(ExprKind::Num(v)),
             Token::Primed(n) => leaf(ExprKind::Primed(n)),
+            Token::GuardRef(source, target) => leaf(ExprKind::GuardRef { source, target }),
+            Token::Ident(n) if self.dialect.mode == Mode::Affine => leaf(ExprKind::Name(n)),
             Token::Ident(n) if n == "true" => leaf(ExprKind::Bool(true)),
             Token::Ident(n) if n == "false" => leaf(ExprKind::Bool(false)),
+            Token::Ident(n) if self.dialect.mode == Mode::Guards => leaf(ExprKind::Atom(n)),
             Token::Ident(n) => {
                 if self.peek() == Some(&Token::Open) {
                     if n == "g" && self.dialect.guard_refs {
@@ -561,11 +483,15 @@ impl<'d> Parser<'d> {
             Token::Open => {
                 self.deeper(nest + 1, span)?;
                 let (mut inner, depth) = self.or(nest + 1)?;
+                if self.dialect.mode == Mode::Affine {
+                    // Parentheses group arithmetic there, never a comparison.
+                    expect(&inner, Type::Real)?;
+                }
                 let close = self.expect_token(&Token::Close, "`)`")?;
                 inner.span = span.to(close);
                 Ok((inner, depth))
             }
-            t => Err(unexpected(span, OPERAND, &t)),
+            t => Err(unexpected(span, operand, &t)),
         }
     }
 
