@@ -23,6 +23,7 @@ impl<Q: Mode, X: 'static> HybridAutomaton<Q, X> {
         Builder {
             name: name.to_string(),
             modes: Vec::new(),
+            names: Vec::new(),
             initial: Vec::new(),
             stays: Vec::new(),
             atoms: Vec::new(),
@@ -103,6 +104,7 @@ impl<Q, X> Edge<Q, X> {
 pub struct Builder<Q, X> {
     name: String,
     modes: Vec<(Q, ModeKind<X>)>,
+    names: Vec<(Q, String)>,
     initial: Vec<Q>,
     stays: Vec<(Q, Guard)>,
     pub(crate) atoms: Vec<AtomRec<X>>,
@@ -143,6 +145,34 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
     /// and no outgoing edge.
     pub fn terminal(mut self, q: Q) -> Self {
         self.modes.push((q, ModeKind::Terminal));
+        self
+    }
+
+    /// Names mode `q` in reports, exports and errors: the automaton names
+    /// its modes, so a mode type needs no `Display`. A mode not named here is
+    /// named by its `Debug` text (an enum's variant name). Names are unique
+    /// and not empty; a name for a mode that is not declared is refused by
+    /// [`build`](Builder::build).
+    ///
+    /// ```
+    /// use hybrid_automaton::automaton::{Edge, HybridAutomaton};
+    ///
+    /// #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+    /// enum Light { Red, Green }
+    ///
+    /// let aut = HybridAutomaton::<Light, f64>::builder("light")
+    ///     .mode(Light::Red, |_: &mut f64| hybrid_automaton::automaton::Step::Advanced { dt: 1.0 })
+    ///     .terminal(Light::Green)
+    ///     .named(Light::Green, "go")
+    ///     .initial(Light::Red)
+    ///     .edge(Edge::new("change", Light::Red, Light::Green))
+    ///     .build()
+    ///     .unwrap();
+    /// assert_eq!(aut.mode_name(Light::Red), Some("Red"));
+    /// assert_eq!(aut.mode_name(Light::Green), Some("go"));
+    /// ```
+    pub fn named(mut self, q: Q, name: &str) -> Self {
+        self.names.push((q, name.to_string()));
         self
     }
 
@@ -263,6 +293,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         let Builder {
             name,
             modes,
+            names: mode_names,
             initial,
             stays,
             atoms,
@@ -284,25 +315,47 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         ending.check()?;
         let names = super::variables::declared_names(variables, reals)?;
 
-        // Modes.
+        // Modes, and their names.
+        let mut given: BTreeMap<Q, String> = BTreeMap::new();
+        for (q, n) in mode_names {
+            if !modes.iter().any(|(m, _)| *m == q) {
+                return Err(BuildError::UnknownMode {
+                    mode: format!("{q:?}"),
+                    place: format!("named `{n}`"),
+                });
+            }
+            if n.trim().is_empty() || given.insert(q, n.clone()).is_some() {
+                return Err(BuildError::BadModeName {
+                    mode: format!("{q:?}"),
+                    name: n,
+                });
+            }
+        }
+        let name_of = |q: Q| given.get(&q).cloned().unwrap_or_else(|| format!("{q:?}"));
         let mut graph: DiGraph<ModeRec<Q, X>, EdgeRec<X>> = DiGraph::new();
         let mut node_of = BTreeMap::new();
+        let mut taken = BTreeSet::new();
         for (q, kind) in modes {
             if node_of.contains_key(&q) {
-                return Err(BuildError::DuplicateMode {
-                    mode: q.to_string(),
+                return Err(BuildError::DuplicateMode { mode: name_of(q) });
+            }
+            if !taken.insert(name_of(q)) {
+                return Err(BuildError::BadModeName {
+                    mode: format!("{q:?}"),
+                    name: name_of(q),
                 });
             }
             if let ModeKind::Ode(o) = &kind
                 && let Some(reason) = o.problem()
             {
                 return Err(BuildError::BadOde {
-                    mode: q.to_string(),
+                    mode: name_of(q),
                     reason,
                 });
             }
             let n = graph.add_node(ModeRec {
                 q,
+                name: name_of(q),
                 kind,
                 initial: false,
                 stay: Guard::True,
@@ -318,7 +371,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
                 .get(&q)
                 .copied()
                 .ok_or_else(|| BuildError::UnknownMode {
-                    mode: q.to_string(),
+                    mode: name_of(q),
                     place,
                 })
         };
@@ -397,15 +450,15 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             let n = node(q, "in a stay condition".to_string())?;
             if !stayed.insert(q) {
                 return Err(BuildError::DuplicateStay {
-                    mode: q.to_string(),
+                    mode: name_of(q),
                 });
             }
             if matches!(graph[n].kind, ModeKind::Terminal) {
                 return Err(BuildError::StayOnTerminal {
-                    mode: q.to_string(),
+                    mode: name_of(q),
                 });
             }
-            graph[n].stay_expr = compile(&g, format!("stay condition of mode `{q}`"))?;
+            graph[n].stay_expr = compile(&g, format!("stay condition of mode `{}`", name_of(q)))?;
             graph[n].stay = g;
         }
 
@@ -415,10 +468,10 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             let n = node(q, "in an invariant".to_string())?;
             if !with_invariant.insert(q) {
                 return Err(BuildError::DuplicateInvariant {
-                    mode: q.to_string(),
+                    mode: name_of(q),
                 });
             }
-            graph[n].invariant_expr = compile(&g, format!("invariant of mode `{q}`"))?;
+            graph[n].invariant_expr = compile(&g, format!("invariant of mode `{}`", name_of(q)))?;
             graph[n].invariant = g;
         }
 
@@ -427,8 +480,8 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         for (i, e) in edges.into_iter().enumerate() {
             if e.label.is_empty() {
                 return Err(BuildError::EmptyLabel {
-                    from: e.source.to_string(),
-                    to: e.target.to_string(),
+                    from: name_of(e.source),
+                    to: name_of(e.target),
                 });
             }
             if label_index.insert(e.label.clone(), i as u32).is_some() {
@@ -439,7 +492,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             if matches!(graph[s].kind, ModeKind::Terminal) {
                 return Err(BuildError::EdgeOutOfTerminal {
                     label: e.label,
-                    mode: e.source.to_string(),
+                    mode: name_of(e.source),
                 });
             }
             let expr = compile(&e.guard, format!("guard of edge `{}`", e.label))?;
@@ -481,6 +534,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
             graph.edge_count(),
             &node_of,
             &|n| matches!(graph[n].kind, ModeKind::Terminal),
+            &name_of,
         )?;
 
         // Relations.

@@ -424,6 +424,7 @@ impl<Q: Mode, X: 'static> DiscreteDecl<Q, X> {
         edges: usize,
         node_of: &BTreeMap<Q, NodeIndex>,
         terminal: &dyn Fn(NodeIndex) -> bool,
+        name: &dyn Fn(Q) -> String,
     ) -> Result<Discrete<X>, BuildError> {
         let mut d = Discrete {
             vars: Vec::new(),
@@ -561,9 +562,9 @@ impl<Q: Mode, X: 'static> DiscreteDecl<Q, X> {
             d.updates[e as usize] = a;
         }
         for (q, dwell) in self.dwell {
-            let place = format!("dwell bound of mode `{q}`");
+            let place = format!("dwell bound of mode `{}`", name(q));
             let n = *node_of.get(&q).ok_or_else(|| BuildError::UnknownMode {
-                mode: q.to_string(),
+                mode: name(q),
                 place: "in a dwell bound".to_string(),
             })?;
             if terminal(n) {
@@ -585,7 +586,7 @@ impl<Q: Mode, X: 'static> DiscreteDecl<Q, X> {
         for (q, flow) in self.flows {
             let n = node_of[&q];
             if let Some(p) = flow.problem() {
-                return Err(declaration(format!("affine flow of mode `{q}`"), p));
+                return Err(declaration(format!("affine flow of mode `{}`", name(q)), p));
             }
             d.flows[n.index()] = Some(flow);
         }

@@ -11,6 +11,15 @@ pub enum BuildError {
         /// The mode.
         mode: String,
     },
+    /// A mode's name ([`Builder::named`](super::Builder::named), or its `Debug`
+    /// text) is empty, given twice, or the name of another mode.
+    #[error("mode {mode:?} cannot be named `{name}`: a mode's name is unique and not empty")]
+    BadModeName {
+        /// The mode, as its `Debug` text.
+        mode: String,
+        /// The name refused.
+        name: String,
+    },
     /// A mode that was never declared is used.
     #[error("unknown mode `{mode}` {place}")]
     UnknownMode {

@@ -187,6 +187,83 @@ impl<Q> Termination<Q> {
     }
 }
 
+impl<Q: Copy> Termination<Q> {
+    /// The same ending with each mode replaced by `f` of it, e.g. by its
+    /// name ([`HybridAutomaton::mode_name`]) to print it.
+    pub fn map_modes<R>(&self, f: impl Fn(Q) -> R) -> Termination<R> {
+        match self {
+            Termination::Terminal(q) => Termination::Terminal(f(*q)),
+            Termination::StepBudget => Termination::StepBudget,
+            Termination::JumpBudget => Termination::JumpBudget,
+            Termination::Blocked { mode, reason } => Termination::Blocked {
+                mode: f(*mode),
+                reason: reason.clone(),
+            },
+            Termination::InvariantViolated { mode, entry } => Termination::InvariantViolated {
+                mode: f(*mode),
+                entry: *entry,
+            },
+            Termination::Horizon => Termination::Horizon,
+            Termination::NoEdgeEnabled { mode } => Termination::NoEdgeEnabled { mode: f(*mode) },
+            Termination::Overlap { mode, edges } => Termination::Overlap {
+                mode: f(*mode),
+                edges: edges.clone(),
+            },
+            Termination::VariantViolated {
+                variant,
+                edge,
+                previous,
+                value,
+            } => Termination::VariantViolated {
+                variant: variant.clone(),
+                edge: edge.clone(),
+                previous: *previous,
+                value: *value,
+            },
+            Termination::BudgetExceeded { budget } => Termination::BudgetExceeded {
+                budget: budget.clone(),
+            },
+            Termination::DwellBudget { mode, steps } => Termination::DwellBudget {
+                mode: f(*mode),
+                steps: *steps,
+            },
+            Termination::FlowChangedVariable {
+                mode,
+                variable,
+                entry,
+                now,
+            } => Termination::FlowChangedVariable {
+                mode: f(*mode),
+                variable: variable.clone(),
+                entry: *entry,
+                now: *now,
+            },
+            Termination::UpdateMismatch {
+                edge,
+                variable,
+                expected,
+                found,
+            } => Termination::UpdateMismatch {
+                edge: edge.clone(),
+                variable: variable.clone(),
+                expected: *expected,
+                found: *found,
+            },
+            Termination::VariableOutOfBounds {
+                variable,
+                value,
+                bounds,
+                at,
+            } => Termination::VariableOutOfBounds {
+                variable: variable.clone(),
+                value: *value,
+                bounds: *bounds,
+                at: at.clone(),
+            },
+        }
+    }
+}
+
 impl<Q: Display> Display for Termination<Q> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -521,7 +598,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         let Some(&start) = aut.node_of.get(&q0) else {
             let termination = Termination::Blocked {
                 mode: q0,
-                reason: format!("`{q0}` is not a mode of automaton `{}`", aut.name),
+                reason: format!("`{q0:?}` is not a mode of automaton `{}`", aut.name),
             };
             return finish(q0, x, termination, trace, counts, 0, 0, 0.0);
         };
@@ -589,7 +666,8 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                         break Termination::Blocked {
                             mode: q,
                             reason: format!(
-                                "flow of mode `{q}` returned dt = {dt}, which is not finite and non-negative"
+                                "flow of mode `{}` returned dt = {dt}, which is not finite and non-negative",
+                                m.name
                             ),
                         };
                     }
@@ -849,7 +927,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
         rk: &mut Rk4Scratch,
         entered: bool,
     ) -> Result<f64, String> {
-        let q = m.q;
+        let q = m.name.as_str();
         let Some(access) = self.aut.reals else {
             return Err(format!("ode mode `{q}` has no access to the reals"));
         };

@@ -20,8 +20,8 @@ use std::fmt::{self, Debug, Display};
 use std::hash::Hash;
 
 /// A discrete state (mode) type: a user enum, usually. Blanket-implemented.
-pub trait Mode: Copy + Eq + Ord + Hash + Debug + Display + Send + Sync + 'static {}
-impl<T: Copy + Eq + Ord + Hash + Debug + Display + Send + Sync + 'static> Mode for T {}
+pub trait Mode: Copy + Eq + Ord + Hash + Debug + Send + Sync + 'static {}
+impl<T: Copy + Eq + Ord + Hash + Debug + Send + Sync + 'static> Mode for T {}
 
 /// Index of an edge in its automaton, in declaration order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -126,6 +126,19 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// Its name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The name of mode `q` ([`Builder::named`](super::Builder::named), else its
+    /// `Debug` text); `None` when `q` is not a mode of this automaton.
+    pub fn mode_name(&self, q: Q) -> Option<&str> {
+        self.node_of.get(&q).map(|&n| self.graph[n].name.as_str())
+    }
+
+    /// [`mode_name`](Self::mode_name), or the `Debug` text of a mode that
+    /// is not one of this automaton's (for an error about it).
+    pub(crate) fn name_of(&self, q: Q) -> String {
+        self.mode_name(q)
+            .map_or_else(|| format!("{q:?}"), str::to_string)
     }
 
     /// The modes, in declaration order.
@@ -348,7 +361,15 @@ impl<Q: Mode, X> Debug for HybridAutomaton<Q, X> {
                 "edges",
                 &self
                     .edges()
-                    .map(|e| format!("{}: {} -> {} [{}]", e.label, e.source, e.target, e.guard))
+                    .map(|e| {
+                        format!(
+                            "{}: {} -> {} [{}]",
+                            e.label,
+                            self.name_of(e.source),
+                            self.name_of(e.target),
+                            e.guard
+                        )
+                    })
                     .collect::<Vec<_>>(),
             )
             .finish_non_exhaustive()

@@ -47,6 +47,9 @@ pub enum FlowKind {
 
 pub(crate) struct ModeRec<Q, X> {
     pub(crate) q: Q,
+    /// Its name in reports, exports and errors ([`Builder::named`](super::Builder::named),
+    /// else the mode's `Debug` text).
+    pub(crate) name: String,
     pub(crate) kind: ModeKind<X>,
     pub(crate) initial: bool,
     pub(crate) stay: Guard,

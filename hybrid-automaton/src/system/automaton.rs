@@ -36,45 +36,28 @@ use crate::automaton::{
 use crate::expr::{AffineComparison, Expr, ExprKind, Names, Program};
 use crate::system;
 use std::collections::BTreeMap;
-use std::fmt;
 
-/// A mode of an imported system: its index and name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+/// A mode of a system, by its index among the system's modes. Its name is
+/// the system's (`System::modes[index].name`), which the automaton built
+/// from the system gives it ([`HybridAutomaton::mode_name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 pub struct ModeId {
     /// Index among the system's modes.
     pub index: usize,
-    name: &'static str,
-}
-
-impl ModeId {
-    /// The mode's name.
-    pub fn name(self) -> &'static str {
-        self.name
-    }
-}
-
-impl fmt::Display for ModeId {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name)
-    }
 }
 
 /// The automaton of an imported system.
 pub type SystemAutomaton = HybridAutomaton<ModeId, Vec<f64>>;
 
 impl System {
-    /// The modes as [`ModeId`]s. Mode names live as long as the program
-    /// (the automaton's mode type must be `Copy`): each distinct name is
-    /// kept once, in a table of the process.
+    /// The modes as [`ModeId`]s, in declaration order.
     pub fn mode_ids(&self) -> Vec<ModeId> {
-        self.modes
-            .iter()
-            .enumerate()
-            .map(|(index, m)| ModeId {
-                index,
-                name: intern(&m.name),
-            })
-            .collect()
+        (0..self.modes.len()).map(|index| ModeId { index }).collect()
+    }
+
+    /// The name of mode `q`, if it is one of this system's.
+    pub fn mode_name(&self, q: ModeId) -> Option<&str> {
+        self.modes.get(q.index).map(|m| m.name.as_str())
     }
 
     /// The system as an automaton whose ODE modes take RK4 steps of `step`
@@ -303,6 +286,7 @@ impl System {
                     b.ode_mode(*id, ode)
                 }
             };
+            b = b.named(*id, &m.name);
             if let Some(steps) = m.dwell_budget {
                 b = b.dwell_budget(*id, steps);
             }
@@ -530,26 +514,6 @@ fn compiled(exprs: &[Expr], names: &Names, mode: &str) -> Result<Vec<Program>, B
             mode: mode.to_string(),
             reason: e.to_string(),
         })
-}
-
-/// `name` as a `&'static str`, one allocation per distinct name for the
-/// life of the process. The table keeps every name reachable, so that a
-/// long-running caller (a fuzzer, a sweep that rereads a model) does not
-/// allocate a name twice and nothing is lost to the allocator.
-fn intern(name: &str) -> &'static str {
-    use std::collections::BTreeSet;
-    use std::sync::{Mutex, OnceLock};
-    static NAMES: OnceLock<Mutex<BTreeSet<&'static str>>> = OnceLock::new();
-    let mut names = NAMES
-        .get_or_init(Default::default)
-        .lock()
-        .unwrap_or_else(|e| e.into_inner());
-    if let Some(s) = names.get(name) {
-        return s;
-    }
-    let s: &'static str = Box::leak(name.to_string().into_boxed_str());
-    names.insert(s);
-    s
 }
 
 /// The atoms of the guards and invariants: one per distinct comparison.

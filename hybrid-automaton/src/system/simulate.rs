@@ -41,8 +41,11 @@ pub struct Run {
     pub jumps: Vec<(f64, String)>,
     /// Samples `(t, mode index, state)` after every flow step.
     pub samples: Vec<(f64, usize, Vec<f64>)>,
+    /// Why the run ended, as printed (its modes by name).
+    #[serde(rename = "end")]
+    pub end_text: String,
     /// Why the run ended.
-    #[serde(serialize_with = "as_text")]
+    #[serde(skip)]
     pub end: RunEnd,
 }
 
@@ -66,19 +69,22 @@ pub enum RunEnd {
     Stopped(Termination<ModeId>),
 }
 
-impl std::fmt::Display for RunEnd {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl RunEnd {
+    /// How the ending is printed, modes by their names in `aut` (a name
+    /// that is not `aut`'s is printed as its index, `#i`).
+    pub fn text(&self, aut: &super::SystemAutomaton) -> String {
         match self {
-            RunEnd::Horizon => f.write_str("horizon"),
-            RunEnd::JumpBound => f.write_str("iter-max"),
-            RunEnd::StepBudget { t } => write!(f, "step budget at t = {t:.6}"),
-            RunEnd::Stopped(why) => write!(f, "{why}"),
+            RunEnd::Horizon => "horizon".to_string(),
+            RunEnd::JumpBound => "iter-max".to_string(),
+            RunEnd::StepBudget { t } => format!("step budget at t = {t:.6}"),
+            RunEnd::Stopped(why) => why
+                .map_modes(|q| {
+                    aut.mode_name(q)
+                        .map_or_else(|| format!("#{}", q.index), str::to_string)
+                })
+                .to_string(),
         }
     }
-}
-
-fn as_text<S: serde::Serializer>(end: &RunEnd, s: S) -> Result<S::Ok, S::Error> {
-    s.collect_str(end)
 }
 
 /// The settings of [`simulate`].
@@ -263,13 +269,14 @@ fn run_one(
         .filter(|j| within(j.t))
         .map(|j| (j.t, j.edge.clone()))
         .collect();
-    let mut modes = vec![q0.name().to_string()];
+    let name = |q: ModeId| h.name_of(q);
+    let mut modes = vec![name(q0)];
     modes.extend(
         run.trace
             .jumps
             .iter()
             .filter(|j| within(j.t))
-            .map(|j| j.to.name().to_string()),
+            .map(|j| name(j.to)),
     );
     let samples: Vec<(f64, usize, Vec<f64>)> = run
         .trace
@@ -293,6 +300,7 @@ fn run_one(
         modes,
         jumps,
         samples,
+        end_text: end.text(h),
         end,
     }
 }

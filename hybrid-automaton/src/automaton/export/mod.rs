@@ -64,7 +64,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
             } else {
                 ""
             };
-            let _ = writeln!(s, "  m{i} [label={}{shape}];", dot_quote(&m.q.to_string()));
+            let _ = writeln!(s, "  m{i} [label={}{shape}];", dot_quote(&m.name));
             if m.initial {
                 let _ = writeln!(s, "  start{i} [shape=point, label=\"\"];");
                 let _ = writeln!(s, "  start{i} -> m{i};");
@@ -94,7 +94,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     pub fn to_mermaid(&self) -> String {
         let mut s = String::from("stateDiagram-v2\n");
         for (i, m) in self.graph.node_weights().enumerate() {
-            let _ = writeln!(s, "  state \"{}\" as m{i}", mermaid_text(&m.q.to_string()));
+            let _ = writeln!(s, "  state \"{}\" as m{i}", mermaid_text(&m.name));
         }
         for (i, m) in self.graph.node_weights().enumerate() {
             if m.initial {
@@ -125,14 +125,14 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// The structure as JSON: modes (with flow kind, initial, terminal, stay
     /// condition), atoms (with reference and meaning, and the constraint of
     /// linear ones), edges, relations, variants and budgets. Modes are named
-    /// by their `Display`.
+    /// by the names the automaton gives them.
     pub fn to_json(&self) -> Value {
         let modes: Vec<Value> = self
             .graph
             .node_weights()
             .map(|m| {
                 json!({
-                    "name": m.q.to_string(),
+                    "name": m.name,
                     "initial": m.initial,
                     "terminal": self.is_terminal(m.q),
                     "flow": m.flow_kind(),
@@ -162,8 +162,8 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
                 json!({
                     "id": e.id.index(),
                     "label": e.label,
-                    "source": e.source.to_string(),
-                    "target": e.target.to_string(),
+                    "source": self.name_of(e.source),
+                    "target": self.name_of(e.target),
                     "guard": e.guard.to_string(),
                     "reset": e.reset,
                     "priority": e.priority,

@@ -219,7 +219,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
         let _ = writeln!(w, "  fi;");
         for n in self.graph.node_indices() {
             let m = &self.graph[n];
-            let q = m.q.to_string();
+            let q = m.name.clone();
             let _ = writeln!(w, "{}: /* mode {} */", label(n.index()), quote(&q));
             let _ = writeln!(w, "  printf(\"MODE {}\\n\");", quote(&q));
             if self.is_terminal(m.q) {
