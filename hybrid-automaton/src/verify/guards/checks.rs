@@ -1,4 +1,4 @@
-//! The guard checks of one mode (disjointness, exhaustiveness), the checks of the declared relations, and their entry points.
+//! The guard checks of a mode (disjointness, exhaustiveness) and of the declared relations.
 
 use super::{CUBE_TRIALS, Context};
 use crate::automaton::{Expr, HybridAutomaton, Mode};

@@ -1,4 +1,4 @@
-//! The decided questions collected, with the names of their variables and their context, for the SMT-LIB export.
+//! The decided questions collected, with variable names and context, for the SMT-LIB export.
 
 use crate::certificate::{Answer, Certificate, Decided, Question};
 use std::cell::RefCell;

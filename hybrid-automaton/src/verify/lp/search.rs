@@ -1,4 +1,4 @@
-//! The float search behind an exact decision: multipliers and points proposed by the LP, then made exact and checked.
+//! The float search behind a decision: multipliers and points proposed, made exact, checked.
 
 use crate::certificate::{
     self, Answer, Certificate, Question, Rational, Rel, f64_of_rational, rational_of_f64,

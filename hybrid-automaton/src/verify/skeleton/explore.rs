@@ -1,4 +1,4 @@
-//! The explicit exploration of the abstract states `(mode, values, budgets used)`: paths, cycles and moves that confirm witnesses.
+//! The explicit exploration of the abstract states: paths, cycles and moves confirming witnesses.
 
 use super::Skeleton;
 use crate::automaton::{Dwell, Mode};

@@ -1,4 +1,4 @@
-//! Polyhedra over the variables: a box and affine half-spaces, optimised in closed form on a box and by LP otherwise.
+//! Polyhedra over the variables: a box and affine half-spaces, optimised in closed form or by LP.
 
 use crate::automaton::{Affine, Cmp, DiscreteConstraint};
 use crate::solver::{ConvexProblem, SolveStatus};

@@ -1,4 +1,4 @@
-//! Exact questions over the declared variables, their images after an edge and a measure, decided with certificates.
+//! Exact questions over the variables, their images after an edge and a measure, certified.
 
 use super::source_node;
 use crate::automaton::{Affine, Cmp, LinearConstraint, Mode};
