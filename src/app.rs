@@ -1904,7 +1904,7 @@ pub fn simulate_sx(
                     "modes": r.modes,
                     "jump_times": r.jumps.iter().map(|j| j.0).collect::<Vec<_>>(),
                     "edges": r.jumps.iter().map(|j| j.1.clone()).collect::<Vec<_>>(),
-                    "end": r.end.to_string(),
+                    "end": r.end_text,
                 })
             })
             .collect();
@@ -1942,7 +1942,7 @@ pub fn simulate_sx(
                 r.jumps.len(),
                 r.modes.join(" -> "),
                 times.join(", "),
-                r.end
+                r.end_text
             );
         }
         let _ = writeln!(

@@ -411,7 +411,7 @@ fn every_jump_of_a_run_is_taken_where_its_guard_holds_exactly() {
                 "{name}: `{}` lands at {:?}, outside `{}`'s invariant",
                 j.edge,
                 j.after,
-                j.to
+                aut.mode_name(j.to).unwrap()
             );
             checked += 1;
         }

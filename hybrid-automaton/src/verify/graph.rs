@@ -8,7 +8,7 @@ use petgraph::visit::{Bfs, Reversed};
 use std::collections::{BTreeMap, HashSet};
 
 fn names<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, nodes: &[NodeIndex]) -> Vec<String> {
-    nodes.iter().map(|&n| aut.graph[n].q.to_string()).collect()
+    nodes.iter().map(|&n| aut.graph[n].name.clone()).collect()
 }
 
 fn check(kind: CheckKind, subject: &str, verdict: Verdict, summary: String) -> Check {
@@ -124,7 +124,7 @@ pub fn terminal_absorbing<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
         .node_indices()
         .filter(|&n| aut.is_terminal(g[n].q) && g.edges(n).next().is_some())
         .collect();
-    let terminals: Vec<String> = aut.terminal_modes().map(|q| q.to_string()).collect();
+    let terminals: Vec<String> = aut.terminal_modes().map(|q| aut.name_of(q)).collect();
     if leaking.is_empty() {
         let summary = if terminals.is_empty() {
             "there is no terminal mode".to_string()

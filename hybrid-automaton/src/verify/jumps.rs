@@ -142,6 +142,7 @@ fn jump_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32) -> Check {
             vec![],
         );
     };
+    let (source, target) = (&src.name, &tgt.name);
     if matches!(tgt.invariant_expr, Expr::True) {
         return check(
             &subject,

@@ -190,9 +190,9 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
     let analysis = termination::analyse(aut, proved.clone(), &opts.config);
     checks.extend(analysis.checks);
     for q in aut.modes().filter(|&q| !aut.is_terminal(q)) {
-        lp::collect_context(&format!("disjointness of mode `{q}`"));
+        lp::collect_context(&format!("disjointness of mode `{q}`", q = aut.name_of(q)));
         let disjoint = guards::disjointness_in(&ctx, q);
-        lp::collect_context(&format!("exhaustiveness of mode `{q}`"));
+        lp::collect_context(&format!("exhaustiveness of mode `{q}`", q = aut.name_of(q)));
         let exhaustive = guards::exhaustiveness_in(&ctx, q);
         for mut c in [disjoint, exhaustive] {
             rest_on_relations(&mut c, aut, &proved);

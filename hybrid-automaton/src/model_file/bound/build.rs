@@ -107,6 +107,7 @@ impl BoundModel {
                 )
             })?;
             q_of.insert(&m.id, q);
+            b = b.named(q, &m.id);
             let (Some(flow), Some(flow_at)) = (&m.flow, m.flow_at) else {
                 b = b.terminal(q);
                 continue;

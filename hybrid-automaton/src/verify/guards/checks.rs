@@ -96,7 +96,7 @@ pub(crate) fn inexact_note<'w>(ats: impl Iterator<Item = &'w Realisation>) -> St
 }
 
 pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q) -> Check {
-    let subject = format!("mode `{q}`");
+    let subject = format!("mode `{}`", ctx.aut.name_of(q));
     let Some(mg) = mode_guards(ctx.aut, q) else {
         return unknown_mode(CheckKind::Disjointness, subject);
     };
@@ -200,7 +200,7 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
 }
 
 pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q) -> Check {
-    let subject = format!("mode `{q}`");
+    let subject = format!("mode `{}`", ctx.aut.name_of(q));
     let Some(mg) = mode_guards(ctx.aut, q) else {
         return unknown_mode(CheckKind::Exhaustiveness, subject);
     };

@@ -244,7 +244,7 @@ impl<Q: Mode, X> Skeleton<'_, Q, X> {
         moves
             .iter()
             .map(|&(i, mv)| {
-                let q = self.aut.graph[petgraph::graph::NodeIndex::new(ex.states[i].node)].q;
+                let q = &self.aut.graph[petgraph::graph::NodeIndex::new(ex.states[i].node)].name;
                 match mv {
                     Move::Edge(e) => format!("{q} -({})->", self.aut.edge_rec(e).label),
                     Move::Stay => format!("{q} -(stay)->"),

@@ -50,7 +50,7 @@ pub(super) fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
         .filter_map(|n| {
             sk.region[n.index()]
                 .as_ref()
-                .map(|r| format!("{} [{}, {}]", aut.graph[n].q, r[i][0], r[i][1]))
+                .map(|r| format!("{} [{}, {}]", aut.graph[n].name, r[i][0], r[i][1]))
         })
         .collect();
     if violation.is_none() && undecided.is_none() && !inexact {

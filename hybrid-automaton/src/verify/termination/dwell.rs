@@ -20,7 +20,7 @@ pub(super) fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
         return None;
     };
     let rate = *rate;
-    let q = aut.graph[n].q;
+    let q = aut.graph[n].name.clone();
     let subject = format!("mode `{q}`");
     let Some(flow) = &aut.discrete.flows[n.index()] else {
         return Some(check(
@@ -138,7 +138,7 @@ pub(super) fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
                         ),
                     );
                     ch.witnesses.push(Witness::Stay {
-                        mode: q.to_string(),
+                        mode: q.clone(),
                         assignment: m.stay_witness[k].clone(),
                         at: x.iter().enumerate().map(|(i, v)| (name(i), *v)).collect(),
                         path: Vec::new(),
@@ -296,7 +296,7 @@ pub(super) fn dwell_by_flow<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
         };
         return Some(check(
             CheckKind::Dwell,
-            format!("mode `{}`", aut.graph[n].q),
+            format!("mode `{}`", aut.graph[n].name),
             Verdict::ResolvedByVariant,
             format!(
                 "`{name}` {dir} at the constant rate {} and is {cmp} {bound} wherever the mode stays: each visit lasts a bounded time",
@@ -374,7 +374,7 @@ pub(super) fn dwell<Q: Mode, X>(
 ) -> Check {
     let sk = ctx.sk;
     let aut = sk.aut;
-    let q = aut.graph[n].q;
+    let q = aut.graph[n].name.clone();
     let subject = format!("mode `{q}`");
     let m = &sk.modes[n.index()];
     let stay_text = aut.graph[n].stay.to_string();
@@ -472,7 +472,7 @@ pub(super) fn dwell<Q: Mode, X>(
                 )
             };
             c.witnesses.push(Witness::Stay {
-                mode: q.to_string(),
+                mode: q.clone(),
                 assignment,
                 at: sk.named(&ex.states[i].vals),
                 path: ctx.path(i),

@@ -94,7 +94,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
     let names = |nodes: &BTreeSet<usize>| -> Vec<String> {
         nodes
             .iter()
-            .map(|&n| aut.graph[NodeIndex::new(n)].q.to_string())
+            .map(|&n| aut.graph[NodeIndex::new(n)].name.clone())
             .collect()
     };
     let all = Part {
@@ -298,7 +298,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
                     let cycle_text = sk.moves_text(ex, &cycle);
                     let modes: Vec<String> = cycle
                         .iter()
-                        .map(|&(i, _)| ctx.mode_of(&ex.states[i]).to_string())
+                        .map(|&(i, _)| sk.aut.name_of(ctx.mode_of(&ex.states[i])))
                         .collect();
                     let edges: Vec<String> = cycle
                         .iter()

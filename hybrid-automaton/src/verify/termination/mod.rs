@@ -74,7 +74,7 @@ impl<Q: Mode, X> Ctx<'_, '_, Q, X> {
     fn path(&self, i: usize) -> Vec<String> {
         let ex = self.ex();
         let mut p = self.sk.moves_text(ex, &self.sk.path_to(ex, i));
-        p.push(self.mode_of(&ex.states[i]).to_string());
+        p.push(self.sk.aut.name_of(self.mode_of(&ex.states[i])));
         p
     }
 
@@ -180,7 +180,7 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
     for n in aut.graph.node_indices() {
         let q = aut.graph[n].q;
         if aut.is_terminal(q) && sk.region[n.index()].is_some() {
-            ends.push(q.to_string());
+            ends.push(aut.name_of(q));
         }
     }
     for n in aut.graph.node_indices() {
@@ -188,9 +188,10 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
         if let Dwell::Budget { max_steps } = aut.discrete.dwell[n.index()]
             && !live_stays(sk, n.index()).is_empty()
         {
-            ends.push(format!("the step budget of {q}"));
+            ends.push(format!("the step budget of {q}", q = aut.name_of(q)));
             notes.push(format!(
-                "the step budget of {q} ({max_steps} steps per visit) ends a run whose visit of {q} reaches {max_steps} steps with no edge enabled"
+                "the step budget of {q} ({max_steps} steps per visit) ends a run whose visit of {q} reaches {max_steps} steps with no edge enabled",
+                q = aut.name_of(q)
             ));
         }
     }
@@ -219,7 +220,7 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
             .iter()
             .any(|l| region_meets(sk, n.index(), r, l))
         {
-            ends.push(format!("a stop in {} with no edge enabled", aut.graph[n].q));
+            ends.push(format!("a stop in {} with no edge enabled", aut.graph[n].name));
         }
     }
     notes.push(

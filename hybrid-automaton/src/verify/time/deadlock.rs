@@ -191,7 +191,7 @@ pub(crate) fn deadlocks<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Che
         if aut.is_terminal(m.q) {
             continue;
         }
-        let subject = format!("mode `{}`", m.q);
+        let subject = format!("mode `{}`", m.name);
         let mk = |verdict, summary: String, witnesses| Check {
             kind: CheckKind::Deadlock,
             subject: subject.clone(),
@@ -353,7 +353,7 @@ pub(crate) fn deadlocks<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Che
                             format!("{} & {}", m.invariant, m.stay)
                         }
                     ),
-                    vec![Witness::Deadlock { mode: m.q.to_string(), edges: labels.clone(), point: ctx.point(&exact.point) }],
+                    vec![Witness::Deadlock { mode: m.name.clone(), edges: labels.clone(), point: ctx.point(&exact.point) }],
                 ));
             }
             (None, Some(why)) => out.push(mk(Verdict::Unverified, format!("not decided: {why}"), Vec::new())),

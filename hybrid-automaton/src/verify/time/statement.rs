@@ -33,7 +33,7 @@ pub(crate) fn amend_statement<Q: Mode, X>(
         };
         let declared = aut
             .modes()
-            .any(|m| m.to_string() == q && aut.stop_is_ending(m));
+            .any(|m| aut.mode_name(m) == Some(q) && aut.stop_is_ending(m));
         let subject = format!("mode `{q}`");
         let check = checks
             .iter()
@@ -48,7 +48,7 @@ pub(crate) fn amend_statement<Q: Mode, X>(
         }
     }
     for q in aut.modes().filter(|&m| aut.stop_is_ending(m)) {
-        let t = format!("a declared stop in {q}");
+        let t = format!("a declared stop in {q}", q = aut.name_of(q));
         if !ends.contains(&t) {
             ends.push(t);
         }

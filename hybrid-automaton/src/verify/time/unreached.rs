@@ -40,7 +40,7 @@ pub(super) fn unreached<Q: Mode, X: 'static>(
         let (m, _) = ends(aut, rotated[0]);
         let node = NodeIndex::new(m);
         let rec = &aut.graph[node];
-        let name = rec.q.to_string();
+        let name = rec.name.clone();
         let st = stack(aut, &rotated, d)?;
         if st.opaque {
             return Err(format!(

@@ -325,7 +325,7 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
         |c: &[u32]| -> Vec<String> { c.iter().map(|&e| aut.edge_rec(e).label.clone()).collect() };
     let modes_of = |c: &[u32]| -> Vec<String> {
         c.iter()
-            .map(|&e| aut.graph[NodeIndex::new(ends(aut, e).0)].q.to_string())
+            .map(|&e| aut.graph[NodeIndex::new(ends(aut, e).0)].name.clone())
             .collect()
     };
     let mut open = Vec::new();
