@@ -25,7 +25,8 @@ impl Reader<'_> {
         parse(s.get_ref()).map_err(|e| self.error(start + e.span.start, field, e.to_string()))
     }
 
-    /// `e` with its names bound: variables kept, parameters folded in.
+    /// `e` with its names bound: lets substituted, variables kept,
+    /// parameters folded in.
     pub(super) fn bind(
         &self,
         e: &Expr,
@@ -33,11 +34,16 @@ impl Reader<'_> {
         field: &str,
         scope: &Scope,
     ) -> Result<Expr, ModelFileError> {
+        let e = &self.expand(e, start, field, scope)?;
         let bind = |n: &str| {
             if scope.variables.iter().any(|v| v == n) {
                 Ok(Bound::Name(n.to_string()))
             } else if let Some(v) = scope.parameters.get(n) {
                 Ok(Bound::Value(*v))
+            } else if scope.later.iter().any(|l| l == n) {
+                Err(format!(
+                    "`{n}` is this let or one after it: a let may use only the lets before it"
+                ))
             } else {
                 Err(format!(
                     "unknown name `{n}` (variables: {}; parameters: {})",
@@ -282,6 +288,8 @@ impl Reader<'_> {
             variables: Vec::new(),
             reals: 0,
             parameters: scope.parameters.clone(),
+            lets: scope.lets.clone(),
+            later: Vec::new(),
         };
         let e = self.bind(&e, start, field, &only_parameters)?;
         let p = crate::expr::Program::compile(&e, &Names::new::<String>(&[]))

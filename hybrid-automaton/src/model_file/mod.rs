@@ -52,6 +52,17 @@
 //! `period` instead of a `flow`. The verifier proves bounds, variants and livelocks from them
 //! (`spec/examples/counted_ball.toml`).
 //!
+//! A `[[budget]]` (`name`, `edges`, `max`, `meaning`) is
+//! [`Builder::budget`](crate::automaton::Builder::budget): the listed edges
+//! may be taken at most `max` times in all in one run (the run stops with
+//! `Termination::BudgetExceeded` before one more), and the verifier counts
+//! every cycle through them as resolved (`spec/examples/budgeted_ball.toml`).
+//!
+//! A `[[let]]` (`name`, `value`, `meaning`) names a real expression over
+//! the parameters, the variables and the lets before it; every expression
+//! of the file may use the name, and the file is read with the let's tree
+//! substituted for it, so the system has no lets left.
+//!
 //! A `[[decision]]` (`hole`, `choice`, `reason`, `applies_to`, `addition`)
 //! records a hole of the model's source and how the file fills it, or an
 //! addition of the file's authors (`addition = true`); they are kept on the
@@ -66,6 +77,7 @@
 pub mod bound;
 mod budget;
 mod expressions;
+mod lets;
 mod modes;
 mod raw;
 mod scope;
@@ -117,13 +129,20 @@ pub fn parse(file: &str, text: &str, overrides: &[(String, f64)]) -> Result<Mode
 /// Resolves a mode name written at a place in the file, for a field.
 type ModeOf<'a> = dyn Fn(&Spanned<String>, &str) -> Result<usize, ModelFileError> + 'a;
 
-/// The file's names: variables in order, parameters with their values.
+/// The file's names: variables in order, parameters with their values,
+/// and the lets read so far.
 struct Scope {
     /// The real variables, then the discrete ones.
     variables: Vec<String>,
     /// How many of `variables` are real.
     reals: usize,
     parameters: BTreeMap<String, f64>,
+    /// The lets, in the file's order, each with its tree bound and its
+    /// own lets substituted.
+    lets: Vec<(String, Expr)>,
+    /// While a let is read: its name and the names of the lets after it,
+    /// which it may not use.
+    later: Vec<String>,
 }
 
 impl Scope {
@@ -171,6 +190,7 @@ impl Reader<'_> {
             relations.push((name.clone(), holds));
         }
         let variants = self.variants(&raw, &edges, &scope)?;
+        let budgets = self.budgets(&raw, &edges, &scope)?;
         // How runs end, and the analysis.
         let ending = match raw.model.ending.as_ref().map(|s| (s.get_ref().as_str(), s)) {
             None | Some(("terminal", _)) => Ending::Terminal,
@@ -271,6 +291,7 @@ impl Reader<'_> {
             jumps_need_target_invariant: false,
             discrete,
             variants,
+            budgets,
             time: crate::automaton::TimeDecl {
                 zeno_intended,
                 stop_endings,

@@ -22,6 +22,10 @@ pub(crate) struct RawFile {
     pub(crate) discrete: Vec<RawDiscrete>,
     #[serde(default, rename = "variant")]
     pub(crate) variants: Vec<RawVariant>,
+    #[serde(default, rename = "budget")]
+    pub(crate) budgets: Vec<RawBudget>,
+    #[serde(default, rename = "let")]
+    pub(crate) lets: Vec<RawLet>,
     #[serde(default)]
     pub(crate) initial: Vec<RawRegion>,
     #[serde(default)]
@@ -137,5 +141,30 @@ pub(crate) struct RawVariant {
     #[serde(default)]
     pub(crate) step: Option<Spanned<f64>>,
     #[serde(default)]
+    pub(crate) meaning: String,
+}
+
+/// `[[budget]]`: the listed edges may be taken at most `max` times in all
+/// in one run.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBudget {
+    pub(crate) name: Spanned<String>,
+    pub(crate) edges: Spanned<Vec<Spanned<String>>>,
+    pub(crate) max: Spanned<RawNumber>,
+    #[serde(default)]
+    pub(crate) meaning: String,
+}
+
+/// `[[let]]`: a name for a real expression, substituted where it is used.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLet {
+    pub(crate) name: Spanned<String>,
+    pub(crate) value: Spanned<String>,
+    /// What it stands for, in words: for the file's readers only, since
+    /// nothing of a let is left once it is substituted.
+    #[serde(default)]
+    #[allow(dead_code)]
     pub(crate) meaning: String,
 }

@@ -109,11 +109,14 @@ impl Reader<'_> {
             variables.push(name.clone());
             discrete_raw.push(d);
         }
-        let scope = Scope {
+        let mut scope = Scope {
             variables,
             reals,
             parameters,
+            lets: Vec::new(),
+            later: Vec::new(),
         };
+        self.lets(raw, &mut scope)?;
         let mut discrete = Vec::new();
         for (k, d) in discrete_raw.into_iter().enumerate() {
             let name = d.name.get_ref();

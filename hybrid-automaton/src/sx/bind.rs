@@ -89,6 +89,7 @@ pub(crate) fn build(cx: &Context) -> Result<(System, Vec<Option<usize>>), SxErro
             jumps_need_target_invariant: true,
             discrete: Vec::new(),
             variants: Vec::new(),
+            budgets: Vec::new(),
             time: Default::default(),
         },
         var_map,

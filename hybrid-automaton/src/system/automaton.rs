@@ -350,6 +350,21 @@ impl System {
             let edges: Vec<&str> = v.edges.iter().map(String::as_str).collect();
             b = b.variant(&v.name, &edges, Measure::expr(&v.measure).step(v.step));
         }
+        for budget in &self.budgets {
+            // An index with no edge gives a name no edge has: the builder
+            // refuses it as an unknown edge.
+            let edges: Vec<String> = budget
+                .edges
+                .iter()
+                .map(|&i| {
+                    self.edges
+                        .get(i)
+                        .map_or(format!("#{i}"), |e| e.name.clone())
+                })
+                .collect();
+            let edges: Vec<&str> = edges.iter().map(String::as_str).collect();
+            b = b.budget(&budget.name, &edges, budget.max);
+        }
         Ok((b.build()?, ids))
     }
 

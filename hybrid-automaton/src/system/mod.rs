@@ -69,6 +69,8 @@ pub struct System {
     pub discrete: Vec<Discrete>,
     /// Declared variants over the discrete variables. An SX import has none.
     pub variants: Vec<Variant>,
+    /// Declared budgets over edges. An SX import has none.
+    pub budgets: Vec<Budget>,
     /// Declared intended zero-time cycles and stops that end a run, by mode
     /// index. An SX import declares none.
     pub time: crate::automaton::TimeDecl<usize>,
@@ -105,6 +107,22 @@ pub struct Variant {
     /// The least decrease per traversal.
     pub step: f64,
     /// Why it decreases, in words.
+    pub meaning: String,
+}
+
+/// A budget: the edges at `edges` may be taken at most `max` times in
+/// all in one run ([`Builder::budget`](crate::automaton::Builder::budget)):
+/// a run that would take one more stops (`Termination::BudgetExceeded`),
+/// and the verifier counts every cycle through them as resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Budget {
+    /// Its name.
+    pub name: String,
+    /// The edges it counts, by index among [`System::edges`], ascending.
+    pub edges: Vec<usize>,
+    /// The most traversals of them in one run.
+    pub max: u64,
+    /// What it bounds, in words.
     pub meaning: String,
 }
 
