@@ -87,6 +87,7 @@ use crate::expr::Expr;
 use crate::system::{Decision, Model, Problem, Region, System};
 pub use crate::toml_file::ModelFileError;
 use crate::toml_file::Reader;
+pub use lets::MAX_EXPANDED_NODES;
 use raw::RawFile;
 use std::collections::BTreeMap;
 use std::path::Path;

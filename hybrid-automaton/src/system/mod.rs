@@ -1,6 +1,6 @@
 //! The neutral model every front end compiles into: a [`System`] (its
 //! variables, [`Mode`]s with their invariants and [`Flow`]s, [`Edge`]s with
-//! guards and resets, discrete counters, variants), the [`Problem`] asked of
+//! guards and resets, discrete counters, variants, [`Budget`]s), the [`Problem`] asked of
 //! it (initial and forbidden [`Region`]s, horizon, jump bound), and the
 //! [`Decision`]s its authors took, together a [`Model`].
 //!
