@@ -1,14 +1,20 @@
-//! The two examples, run as tests: the same code `cargo run -p hybrid-automaton --example` runs.
+//! The examples, run as tests: the same code `cargo run -p hybrid-automaton --example` runs,
+//! and the budgeted ball beside its model-file twin (`spec/examples/budgeted_ball.toml`).
 
 #[allow(dead_code)]
 #[path = "../examples/bouncing_ball.rs"]
 mod bouncing_ball;
 #[allow(dead_code)]
+#[path = "../examples/budgeted_ball.rs"]
+mod budgeted_ball;
+#[allow(dead_code)]
 #[path = "../examples/thermostat.rs"]
 mod thermostat;
 
-use hybrid_automaton::automaton::Termination;
-use hybrid_automaton::verify::{CheckKind, Concrete, Verdict, Witness};
+use hybrid_automaton::automaton::{Budget, Executor, Run, Termination, TraceLevel};
+use hybrid_automaton::model_file;
+use hybrid_automaton::system::{ModeId, Model};
+use hybrid_automaton::verify::{CheckKind, Concrete, Report, Standing, Verdict, Witness};
 
 #[test]
 fn bouncing_ball_is_zeno_and_stopped_by_the_jump_budget() {
@@ -173,4 +179,164 @@ fn cut_by_lp(summary: &str) -> usize {
         .next()
         .and_then(|n| n.parse().ok())
         .expect("a count before `by the LP`")
+}
+
+/// The budgeted ball's model file, with the parameters of `set`.
+fn budgeted_twin(set: &[(&str, f64)]) -> Model {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../spec/examples/budgeted_ball.toml");
+    let set: Vec<(String, f64)> = set.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+    model_file::load(&path, &set).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A run of a model file's automaton from the ball's drop, as the Rust
+/// twin runs: RK4 with the file's step, jumps located to 1e-9 in time.
+fn budgeted_file_run(m: &Model, max_jumps: u64) -> Run<ModeId, Vec<f64>, Vec<f64>> {
+    let step = m.problem.sampling_time.unwrap();
+    let (aut, ids) = m.system.automaton(step, 1e-9).unwrap();
+    Executor::new(&aut)
+        .budget(Budget {
+            max_steps: 1_000_000,
+            max_jumps,
+        })
+        .trace(TraceLevel::Jumps)
+        .monitor(true)
+        .run(
+            ids[m.system.initial[0]],
+            vec![budgeted_ball::H0, 0.0],
+            |x| x.clone(),
+        )
+}
+
+/// `(edge, time, state after)` of each jump of a run.
+fn jumps<Q, X: AsRef<[f64]>>(run: &Run<Q, X, X>) -> Vec<(String, f64, Vec<f64>)>
+where
+    Q: Copy,
+{
+    run.trace
+        .jumps
+        .iter()
+        .map(|j| (j.edge.clone(), j.t, j.after.as_ref().to_vec()))
+        .collect()
+}
+
+/// The twins' runs take the same edges at the same times (each located to
+/// 1e-9 s, so the gaps add up by one tolerance a jump) into the same
+/// states, and end the same way.
+fn assert_same_runs<Q: Copy + std::fmt::Display, P: Copy + std::fmt::Display>(
+    rust: &Run<Q, [f64; 2], [f64; 2]>,
+    file: &Run<P, Vec<f64>, Vec<f64>>,
+) {
+    assert_eq!(rust.termination.to_string(), file.termination.to_string());
+    let (a, b) = (jumps(rust), jumps(file));
+    let edges = |j: &[(String, f64, Vec<f64>)]| j.iter().map(|j| j.0.clone()).collect::<Vec<_>>();
+    assert_eq!(edges(&a), edges(&b));
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(
+            (x.1 - y.1).abs() <= 1e-8 * (k + 1) as f64,
+            "jump {k}: {x:?} {y:?}"
+        );
+        for (p, q) in x.2.iter().zip(&y.2) {
+            assert!((p - q).abs() <= 1e-7, "jump {k}: {x:?} {y:?}");
+        }
+    }
+}
+
+#[test]
+fn the_budgeted_ball_twins_stop_at_the_budget_with_the_same_jumps() {
+    use budgeted_ball::*;
+    let rust = simulate(&model(ALLOWED), 100);
+    let m = budgeted_twin(&[]);
+    assert_eq!(m.system.budgets.len(), 1);
+    assert_eq!(m.system.budgets[0].max, ALLOWED);
+    let file = budgeted_file_run(&m, 100);
+    let stopped = |t: &str| t == "budget `bounces` exceeded";
+    assert!(
+        matches!(&rust.termination, Termination::BudgetExceeded { budget } if budget == "bounces")
+    );
+    assert!(
+        stopped(&file.termination.to_string()),
+        "{}",
+        file.termination
+    );
+    // Exactly the budget's traversals, then the run stops.
+    assert_eq!(file.jumps, ALLOWED);
+    assert_eq!(file.count("bounce"), Some(ALLOWED));
+    assert_same_runs(&rust, &file);
+    // With a budget of 3 the file's run stops after 3 bounces.
+    let three = budgeted_file_run(&budgeted_twin(&[("allowed", 3.0)]), 100);
+    assert!(
+        stopped(&three.termination.to_string()),
+        "{}",
+        three.termination
+    );
+    assert_eq!(three.count("bounce"), Some(3));
+    assert_eq!(three.jumps, 3);
+    // With a budget the ball does not spend, both twins settle at rest.
+    let rust = simulate(&model(20), 100);
+    let file = budgeted_file_run(&budgeted_twin(&[("allowed", 20.0)]), 100);
+    assert_eq!(rust.termination, Termination::Terminal(Ball::Rest));
+    assert_eq!(
+        rust.trace.jumps.last().map(|j| j.edge.as_str()),
+        Some("settle")
+    );
+    assert_same_runs(&rust, &file);
+}
+
+/// `(kind, subject, verdict)` of every check of a report.
+fn verdicts(r: &Report) -> Vec<(CheckKind, String, Verdict)> {
+    r.checks
+        .iter()
+        .map(|c| (c.kind, c.subject.clone(), c.verdict))
+        .collect()
+}
+
+#[test]
+fn the_budgeted_ball_twins_get_the_same_verdicts() {
+    use budgeted_ball::*;
+    let rust = report(&model(ALLOWED));
+    let file = budgeted_twin(&[]).verify().unwrap();
+    // The budget resolves the bounce cycle in both.
+    for r in [&rust, &file] {
+        let live: Vec<_> = r.of_kind(CheckKind::Livelock).collect();
+        assert!(!live.is_empty(), "{r}");
+        assert!(
+            live.iter().all(|c| c.verdict == Verdict::ResolvedByBudget),
+            "{r}"
+        );
+        assert_eq!(r.standing(), Standing::Proved, "{r}");
+    }
+    // Every check of the Rust twin has the same verdict in the file's report.
+    let file_verdicts = verdicts(&file);
+    for (kind, subject, verdict) in verdicts(&rust) {
+        if let Some((_, _, v)) = file_verdicts
+            .iter()
+            .find(|(k, s, _)| *k == kind && *s == subject)
+        {
+            assert_eq!(*v, verdict, "{kind:?} {subject}: {rust}\n{file}");
+        }
+    }
+}
+
+#[test]
+fn without_its_budget_the_budgeted_ball_has_a_livelock() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../spec/examples/budgeted_ball.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let start = text.find("\n[[budget]]").unwrap();
+    let end = start + text[start..].find("\n[[initial]]").unwrap();
+    let unbudgeted = format!("{}{}", &text[..start], &text[end..]);
+    let m = model_file::parse("m.toml", &unbudgeted, &[]).unwrap();
+    assert!(m.system.budgets.is_empty());
+    let r = m.verify().unwrap();
+    let live = r
+        .of_kind(CheckKind::Livelock)
+        .find(|c| c.verdict == Verdict::Fail);
+    let live = live.unwrap_or_else(|| panic!("{r}"));
+    assert!(
+        live.witnesses
+            .iter()
+            .any(|w| matches!(w, Witness::Cycle { edges, .. } if edges == &["bounce"])),
+        "{live}"
+    );
 }
