@@ -14,7 +14,6 @@ use hybrid_automaton::automaton::{
     Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_automaton::verify::{self, Report, VerifyOptions};
-use std::fmt;
 
 /// Gravity, m/s².
 pub const G: f64 = 9.81;
@@ -30,12 +29,6 @@ pub enum Ball {
     Fly,
 }
 
-impl fmt::Display for Ball {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("fly")
-    }
-}
-
 /// The automaton.
 pub fn model() -> HybridAutomaton<Ball, [f64; 2]> {
     let flow = Ode::new(0.01, |x: &[f64], dx: &mut [f64]| {
@@ -45,6 +38,7 @@ pub fn model() -> HybridAutomaton<Ball, [f64; 2]> {
     .event_tolerance(1e-9);
     HybridAutomaton::builder("bouncing ball")
         .ode_mode(Ball::Fly, flow)
+        .named(Ball::Fly, "fly")
         .initial(Ball::Fly)
         .linear_atom("GROUND", None, vec![1.0, 0.0], Cmp::Le, 0.0)
         .linear_atom("DOWN", None, vec![0.0, 1.0], Cmp::Lt, 0.0)
@@ -102,7 +96,10 @@ fn main() {
     let run = simulate(&h, 200);
     println!(
         "run: {} after {} jumps and {} steps, t = {:.9} s",
-        run.termination, run.jumps, run.steps, run.t
+        run.termination.map_modes(|q| h.mode_name(q).unwrap_or("?")),
+        run.jumps,
+        run.steps,
+        run.t
     );
     println!("Zeno time in closed form: {:.9} s", zeno_time());
     for (k, j) in run.trace.jumps.iter().take(5).enumerate() {

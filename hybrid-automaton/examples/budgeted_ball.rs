@@ -16,7 +16,6 @@ use hybrid_automaton::automaton::{
     Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_automaton::verify::{self, Report, VerifyOptions};
-use std::fmt;
 
 /// Gravity, m/s².
 pub const G: f64 = 9.81;
@@ -38,15 +37,6 @@ pub enum Ball {
     Rest,
 }
 
-impl fmt::Display for Ball {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Ball::Fly => "fly",
-            Ball::Rest => "rest",
-        })
-    }
-}
-
 /// The automaton, with `allowed` bounces.
 pub fn model(allowed: u64) -> HybridAutomaton<Ball, [f64; 2]> {
     let flow = Ode::new(0.01, |x: &[f64], dx: &mut [f64]| {
@@ -58,7 +48,10 @@ pub fn model(allowed: u64) -> HybridAutomaton<Ball, [f64; 2]> {
     HybridAutomaton::builder("budgeted ball")
         .variables(&["x", "v"])
         .ode_mode(Ball::Fly, flow)
+        // The automaton names the modes, as the model-file twin does.
+        .named(Ball::Fly, "fly")
         .terminal(Ball::Rest)
+        .named(Ball::Rest, "rest")
         .initial(Ball::Fly)
         .linear_atom("GROUND", None, vec![1.0, 0.0], Cmp::Le, 0.0)
         .linear_atom("FAST", None, vec![0.0, -1.0], Cmp::Ge, SETTLE)
@@ -107,7 +100,9 @@ fn main() {
     let run = simulate(&h, 100);
     println!(
         "run: {} after {} jumps, t = {:.6} s",
-        run.termination, run.jumps, run.t
+        run.termination.map_modes(|q| h.mode_name(q).unwrap_or("?")),
+        run.jumps,
+        run.t
     );
     for j in &run.trace.jumps {
         println!(

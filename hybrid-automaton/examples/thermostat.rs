@@ -18,10 +18,9 @@
 //! `cargo run -p hybrid-automaton --example thermostat`
 
 use hybrid_automaton::automaton::{
-    Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
+    Budget, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_automaton::verify::{self, Report, VerifyOptions};
-use std::fmt;
 
 /// Upper switching temperature, °C.
 pub const T_MAX: f64 = 22.0;
@@ -43,15 +42,6 @@ pub enum Thermo {
     Idle,
 }
 
-impl fmt::Display for Thermo {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Thermo::Heating => "heating",
-            Thermo::Idle => "idle",
-        })
-    }
-}
-
 fn guard(text: &str) -> Guard {
     Guard::parse(text).expect("a valid guard")
 }
@@ -70,14 +60,18 @@ pub fn model(heater: f64) -> HybridAutomaton<Thermo, [f64; 2]> {
     .event_tolerance(1e-7);
     let restart = || Reset::new("tau := 0", |x: &mut [f64; 2]| x[1] = 0.0);
     HybridAutomaton::builder("thermostat")
+        .variables(&["T", "tau"])
         .ode_mode(Thermo::Heating, heating)
         .ode_mode(Thermo::Idle, idle)
+        // The automaton names the modes (as the model-file twin does).
+        .named(Thermo::Heating, "heating")
+        .named(Thermo::Idle, "idle")
         .initial(Thermo::Heating)
-        .linear_atom("HOT", None, vec![1.0, 0.0], Cmp::Ge, T_MAX)
-        .linear_atom("BELOW_MAX", None, vec![1.0, 0.0], Cmp::Lt, T_MAX)
-        .linear_atom("COLD", None, vec![1.0, 0.0], Cmp::Le, T_MIN)
-        .linear_atom("ABOVE_MIN", None, vec![1.0, 0.0], Cmp::Gt, T_MIN)
-        .linear_atom("TIMEOUT", None, vec![0.0, 1.0], Cmp::Ge, TIMEOUT)
+        .linear("HOT", &format!("T >= {T_MAX}"))
+        .linear("BELOW_MAX", &format!("T < {T_MAX}"))
+        .linear("COLD", &format!("T <= {T_MIN}"))
+        .linear("ABOVE_MIN", &format!("T > {T_MIN}"))
+        .linear("TIMEOUT", &format!("tau >= {TIMEOUT}"))
         .stay(Thermo::Heating, guard("BELOW_MAX"))
         .stay(Thermo::Idle, guard("ABOVE_MIN"))
         .edge(
@@ -140,9 +134,13 @@ fn main() {
     let a = simulate(&good, 3000);
     let b = simulate(&weak, 3000);
     for (name, r) in [("good heater", &a), ("weak heater", &b)] {
+        // The modes by the names the automaton gives them.
+        let end = r
+            .termination
+            .map_modes(|q| good.mode_name(q).unwrap_or("?"));
         println!(
-            "{name}: {} at t = {:.1} s, {} jumps, edges {:?}",
-            r.termination, r.t, r.jumps, r.edge_counts
+            "{name}: {end} at t = {:.1} s, {} jumps, edges {:?}",
+            r.t, r.jumps, r.edge_counts
         );
     }
     println!(

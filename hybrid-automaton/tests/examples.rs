@@ -223,11 +223,20 @@ where
 /// The twins' runs take the same edges at the same times (each located to
 /// 1e-9 s, so the gaps add up by one tolerance a jump) into the same
 /// states, and end the same way.
-fn assert_same_runs<Q: Copy + std::fmt::Display, P: Copy + std::fmt::Display>(
+/// The Rust twin's run and the file's, with the system whose names the
+/// file's modes have (each twin names its modes; the endings must read the
+/// same).
+fn assert_same_runs<Q: Copy + std::fmt::Debug>(
     rust: &Run<Q, [f64; 2], [f64; 2]>,
-    file: &Run<P, Vec<f64>, Vec<f64>>,
+    rust_names: impl Fn(Q) -> String,
+    file: &Run<ModeId, Vec<f64>, Vec<f64>>,
+    file_model: &Model,
 ) {
-    assert_eq!(rust.termination.to_string(), file.termination.to_string());
+    let file_names = |q: ModeId| file_model.system.mode_name(q).unwrap().to_string();
+    assert_eq!(
+        rust.termination.map_modes(rust_names).to_string(),
+        file.termination.map_modes(file_names).to_string()
+    );
     let (a, b) = (jumps(rust), jumps(file));
     let edges = |j: &[(String, f64, Vec<f64>)]| j.iter().map(|j| j.0.clone()).collect::<Vec<_>>();
     assert_eq!(edges(&a), edges(&b));
@@ -250,37 +259,45 @@ fn the_budgeted_ball_twins_stop_at_the_budget_with_the_same_jumps() {
     assert_eq!(m.system.budgets.len(), 1);
     assert_eq!(m.system.budgets[0].max, ALLOWED);
     let file = budgeted_file_run(&m, 100);
-    let stopped = |t: &str| t == "budget `bounces` exceeded";
+    let names = |aut: &hybrid_automaton::HybridAutomaton<Ball, [f64; 2]>, q: Ball| {
+        aut.mode_name(q).unwrap().to_string()
+    };
+    let rust_aut = model(ALLOWED);
     assert!(
         matches!(&rust.termination, Termination::BudgetExceeded { budget } if budget == "bounces")
     );
     assert!(
-        stopped(&file.termination.to_string()),
-        "{}",
+        matches!(&file.termination, Termination::BudgetExceeded { budget } if budget == "bounces"),
+        "{:?}",
         file.termination
+    );
+    assert_eq!(
+        file.termination.map_modes(|q| q.index).to_string(),
+        "budget `bounces` exceeded"
     );
     // Exactly the budget's traversals, then the run stops.
     assert_eq!(file.jumps, ALLOWED);
     assert_eq!(file.count("bounce"), Some(ALLOWED));
-    assert_same_runs(&rust, &file);
+    assert_same_runs(&rust, |q| names(&rust_aut, q), &file, &m);
     // With a budget of 3 the file's run stops after 3 bounces.
     let three = budgeted_file_run(&budgeted_twin(&[("allowed", 3.0)]), 100);
     assert!(
-        stopped(&three.termination.to_string()),
-        "{}",
+        matches!(&three.termination, Termination::BudgetExceeded { budget } if budget == "bounces"),
+        "{:?}",
         three.termination
     );
     assert_eq!(three.count("bounce"), Some(3));
     assert_eq!(three.jumps, 3);
     // With a budget the ball does not spend, both twins settle at rest.
     let rust = simulate(&model(20), 100);
-    let file = budgeted_file_run(&budgeted_twin(&[("allowed", 20.0)]), 100);
+    let twenty = budgeted_twin(&[("allowed", 20.0)]);
+    let file = budgeted_file_run(&twenty, 100);
     assert_eq!(rust.termination, Termination::Terminal(Ball::Rest));
     assert_eq!(
         rust.trace.jumps.last().map(|j| j.edge.as_str()),
         Some("settle")
     );
-    assert_same_runs(&rust, &file);
+    assert_same_runs(&rust, |q| names(&model(20), q), &file, &twenty);
 }
 
 /// `(kind, subject, verdict)` of every check of a report.

@@ -449,14 +449,10 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         for (q, g) in stays {
             let n = node(q, "in a stay condition".to_string())?;
             if !stayed.insert(q) {
-                return Err(BuildError::DuplicateStay {
-                    mode: name_of(q),
-                });
+                return Err(BuildError::DuplicateStay { mode: name_of(q) });
             }
             if matches!(graph[n].kind, ModeKind::Terminal) {
-                return Err(BuildError::StayOnTerminal {
-                    mode: name_of(q),
-                });
+                return Err(BuildError::StayOnTerminal { mode: name_of(q) });
             }
             graph[n].stay_expr = compile(&g, format!("stay condition of mode `{}`", name_of(q)))?;
             graph[n].stay = g;
@@ -467,9 +463,7 @@ impl<Q: Mode, X: 'static> Builder<Q, X> {
         for (q, g) in invariants {
             let n = node(q, "in an invariant".to_string())?;
             if !with_invariant.insert(q) {
-                return Err(BuildError::DuplicateInvariant {
-                    mode: name_of(q),
-                });
+                return Err(BuildError::DuplicateInvariant { mode: name_of(q) });
             }
             graph[n].invariant_expr = compile(&g, format!("invariant of mode `{}`", name_of(q)))?;
             graph[n].invariant = g;

@@ -52,7 +52,9 @@ pub type SystemAutomaton = HybridAutomaton<ModeId, Vec<f64>>;
 impl System {
     /// The modes as [`ModeId`]s, in declaration order.
     pub fn mode_ids(&self) -> Vec<ModeId> {
-        (0..self.modes.len()).map(|index| ModeId { index }).collect()
+        (0..self.modes.len())
+            .map(|index| ModeId { index })
+            .collect()
     }
 
     /// The name of mode `q`, if it is one of this system's.

@@ -220,7 +220,10 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
             .iter()
             .any(|l| region_meets(sk, n.index(), r, l))
         {
-            ends.push(format!("a stop in {} with no edge enabled", aut.graph[n].name));
+            ends.push(format!(
+                "a stop in {} with no edge enabled",
+                aut.graph[n].name
+            ));
         }
     }
     notes.push(
