@@ -12,7 +12,7 @@ mod thermostat;
 
 use hybrid_automaton::model_file;
 use hybrid_automaton::system::Model;
-use hybrid_robot::automaton::{Budget, Executor, TraceLevel};
+use hybrid_robot::automaton::{Executor, Limits, TraceLevel};
 use std::path::Path;
 
 fn twin(name: &str, set: &[(&str, f64)]) -> Model {
@@ -35,11 +35,11 @@ fn jumps_of<Q, const N: usize>(jumps: &[hybrid_robot::automaton::Jump<Q, [f64; N
 }
 
 /// The twin's run from `x0` in its first initial mode, with the budget.
-fn twin_run(m: &Model, x0: Vec<f64>, budget: Budget) -> Jumps {
+fn twin_run(m: &Model, x0: Vec<f64>, budget: Limits) -> Jumps {
     let step = m.problem.sampling_time.unwrap();
     let (aut, ids) = m.system.automaton(step, step * 1e-7).unwrap();
     let run = Executor::new(&aut)
-        .budget(budget)
+        .limits(budget)
         .trace(TraceLevel::Jumps)
         .monitor(true)
         .run(ids[m.system.initial[0]], x0, |x: &Vec<f64>| x.clone());
@@ -85,7 +85,7 @@ fn the_bouncing_ball_file_builds_the_examples_automaton() {
     let file = twin_run(
         &m,
         vec![bouncing_ball::H0, 0.0],
-        Budget {
+        Limits {
             max_steps: 1_000_000,
             max_jumps: 30,
         },
@@ -111,7 +111,7 @@ fn the_thermostat_file_builds_the_examples_automaton() {
         let file = twin_run(
             &m,
             vec![15.0, 0.0],
-            Budget {
+            Limits {
                 max_steps: 3000,
                 max_jumps: 10_000,
             },

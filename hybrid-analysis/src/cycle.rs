@@ -17,7 +17,7 @@
 //! the previous one, and locates the first value where stability is lost
 //! by bisection, each midpoint solved from the stable side's orbit.
 
-use hybrid_automaton::automaton::{Budget, Executor, TraceLevel};
+use hybrid_automaton::automaton::{Executor, Limits, TraceLevel};
 use hybrid_automaton::system::simulate::step_of;
 use hybrid_automaton::system::{ModeId, Model, SystemAutomaton};
 use nalgebra::{DMatrix, DVector};
@@ -156,7 +156,7 @@ impl ReturnMap {
     /// `P(x)` and the return time.
     pub fn apply(&self, x: &[f64]) -> Result<(Vec<f64>, f64), CycleError> {
         let run = Executor::new(&self.aut)
-            .budget(Budget {
+            .limits(Limits {
                 max_steps: self.max_steps,
                 max_jumps: 1,
             })

@@ -275,11 +275,11 @@ fn repository_models() -> Vec<(AffineModel, ReachOptions)> {
         ),
     ];
     let (files, not_affine) = support::spec_model_files();
-    // The two bouncing balls and the thermostat are affine; the walker is
-    // not.
+    // The three bouncing balls (plain, counted, budgeted) and the
+    // thermostat are affine; the walker is not.
     assert_eq!(
         files.len(),
-        3,
+        4,
         "affine model files: {not_affine:?} left out"
     );
     assert_eq!(not_affine, ["walker.toml"]);

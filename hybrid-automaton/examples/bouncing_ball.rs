@@ -11,7 +11,7 @@
 //! `cargo run -p hybrid-automaton --example bouncing_ball`
 
 use hybrid_automaton::automaton::{
-    Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
+    Cmp, Edge, Executor, Guard, HybridAutomaton, Limits, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_automaton::verify::{self, Report, VerifyOptions};
 
@@ -57,7 +57,7 @@ pub fn simulate(
     max_jumps: u64,
 ) -> Run<Ball, [f64; 2], [f64; 2]> {
     Executor::new(h)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: 1_000_000,
             max_jumps,
         })

@@ -18,7 +18,7 @@
 //! `cargo run -p hybrid-automaton --example thermostat`
 
 use hybrid_automaton::automaton::{
-    Budget, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Run, TraceLevel,
+    Edge, Executor, Guard, HybridAutomaton, Limits, Ode, Reset, Run, TraceLevel,
 };
 use hybrid_automaton::verify::{self, Report, VerifyOptions};
 
@@ -99,7 +99,7 @@ pub fn simulate(
     steps: u64,
 ) -> Run<Thermo, [f64; 2], [f64; 2]> {
     Executor::new(h)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: steps,
             max_jumps: 10_000,
         })

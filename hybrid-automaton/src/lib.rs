@@ -31,7 +31,7 @@ mod toml_file;
 pub mod verify;
 
 pub use automaton::{
-    Budget, Cmp, Ending, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination, Trace,
+    Cmp, Ending, Executor, Guard, HybridAutomaton, Limits, Ode, Reset, Step, Termination, Trace,
     TraceLevel,
 };
 pub use model_file::bound::{BindingKind, BoundModel, Registry};

@@ -3,7 +3,7 @@
 //! allocator (this file holds one test so that nothing else runs beside it).
 
 use hybrid_automaton::automaton::{
-    Budget, Cmp, Edge, Executor, Guard, HybridAutomaton, Ode, Reset, Step, Termination, TraceLevel,
+    Cmp, Edge, Executor, Guard, HybridAutomaton, Limits, Ode, Reset, Step, Termination, TraceLevel,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -78,7 +78,7 @@ fn runs_without_trace_allocate_independently_of_their_length() {
             let r = Executor::new(&h)
                 .trace(TraceLevel::Off)
                 .monitor(false)
-                .budget(Budget {
+                .limits(Limits {
                     max_steps: steps,
                     max_jumps: u64::MAX,
                 })
@@ -101,7 +101,7 @@ fn runs_without_trace_allocate_independently_of_their_length() {
             let r = Executor::new(&h)
                 .trace(TraceLevel::Off)
                 .monitor(true)
-                .budget(Budget {
+                .limits(Limits {
                     max_steps: steps,
                     max_jumps: u64::MAX,
                 })

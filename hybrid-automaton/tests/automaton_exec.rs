@@ -3,7 +3,7 @@
 //! rule, and the termination causes.
 
 use hybrid_automaton::automaton::{
-    Budget, Edge, Executor, Guard, HybridAutomaton, Reset, Step, Termination, TraceLevel,
+    Edge, Executor, Guard, HybridAutomaton, Limits, Reset, Step, Termination, TraceLevel,
 };
 use hybrid_automaton_testkit::{atom_names, guard_expr};
 use proptest::prelude::*;
@@ -95,9 +95,9 @@ proptest! {
         monitor in any::<bool>(),
     ) {
         let h = build(&s);
-        let budget = Budget { max_steps: 150, max_jumps: 60 };
+        let budget = Limits { max_steps: 150, max_jumps: 60 };
         let run = Executor::new(&h)
-            .budget(budget)
+            .limits(budget)
             .trace(TraceLevel::Full)
             .monitor(monitor)
             .run(0, x0, |x| *x);
@@ -216,7 +216,7 @@ fn a_variant_that_does_not_decrease_stops_the_run() {
     // With the monitor off the variant is not read.
     let run = Executor::new(&h)
         .monitor(false)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: 10,
             max_jumps: 100,
         })

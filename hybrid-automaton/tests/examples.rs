@@ -11,7 +11,7 @@ mod budgeted_ball;
 #[path = "../examples/thermostat.rs"]
 mod thermostat;
 
-use hybrid_automaton::automaton::{Budget, Executor, Run, Termination, TraceLevel};
+use hybrid_automaton::automaton::{Executor, Limits, Run, Termination, TraceLevel};
 use hybrid_automaton::model_file;
 use hybrid_automaton::system::{ModeId, Model};
 use hybrid_automaton::verify::{CheckKind, Concrete, Report, Standing, Verdict, Witness};
@@ -195,7 +195,7 @@ fn budgeted_file_run(m: &Model, max_jumps: u64) -> Run<ModeId, Vec<f64>, Vec<f64
     let step = m.problem.sampling_time.unwrap();
     let (aut, ids) = m.system.automaton(step, 1e-9).unwrap();
     Executor::new(&aut)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: 1_000_000,
             max_jumps,
         })

@@ -2,7 +2,7 @@
 //! at its line and field, and a let reads into the same system, and runs
 //! the same, as its expression written out.
 
-use hybrid_automaton::automaton::{Budget, Executor, TraceLevel};
+use hybrid_automaton::automaton::{Executor, Limits, TraceLevel};
 use hybrid_automaton::model_file::{self, ModelFileError};
 use hybrid_automaton::system::Model;
 
@@ -176,7 +176,7 @@ fn expanded() -> String {
 fn run(m: &Model) -> Vec<(String, f64, Vec<f64>)> {
     let (aut, ids) = m.system.automaton(0.01, 1e-9).unwrap();
     let r = Executor::new(&aut)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: 1_000_000,
             max_jumps: 100,
         })

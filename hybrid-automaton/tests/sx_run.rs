@@ -330,6 +330,17 @@ fn a_sample_count_whose_traces_cannot_fit_in_memory_is_refused_before_running() 
         },
     )
     .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            hybrid_automaton::system::simulate::SimulateError::TooManySamples {
+                samples: 100_000_000,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let err = err.to_string();
     assert!(err.contains("random samples would take about"), "{err}");
     assert!(err.contains("GiB") && err.contains("fit in 4 GiB"), "{err}");
     // A count that fits runs.
@@ -368,7 +379,7 @@ fn holds_exactly(
 /// margin used to paper over.
 #[test]
 fn every_jump_of_a_run_is_taken_where_its_guard_holds_exactly() {
-    use hybrid_automaton::automaton::{Budget, Executor, TraceLevel};
+    use hybrid_automaton::automaton::{Executor, Limits, TraceLevel};
     let mut checked = 0;
     for name in [
         "bouncing_ball",
@@ -383,7 +394,7 @@ fn every_jump_of_a_run_is_taken_where_its_guard_holds_exactly() {
         let region = &m.problem.initial[0];
         let (lo, _) = region.bounds(n).unwrap();
         let run = Executor::new(&aut)
-            .budget(Budget {
+            .limits(Limits {
                 max_steps: 1_000_000,
                 max_jumps: 30,
             })
@@ -427,7 +438,7 @@ fn every_jump_of_a_run_is_taken_where_its_guard_holds_exactly() {
 /// both, at x = 1.
 #[test]
 fn a_landing_a_hair_outside_the_target_is_taken_by_neither_run_nor_verifier() {
-    use hybrid_automaton::automaton::{Budget, Executor, Termination, TraceLevel};
+    use hybrid_automaton::automaton::{Executor, Limits, Termination, TraceLevel};
     for (reset, taken) in [("x := x + 0.0000005", false), ("x := x", true)] {
         let m = one_component(
             &format!(
@@ -439,7 +450,7 @@ fn a_landing_a_hair_outside_the_target_is_taken_by_neither_run_nor_verifier() {
         );
         let (aut, ids) = m.system.automaton(0.01, 1e-9).unwrap();
         let run = Executor::new(&aut)
-            .budget(Budget {
+            .limits(Limits {
                 max_steps: 1_000,
                 max_jumps: 5,
             })
@@ -473,12 +484,12 @@ fn a_landing_a_hair_outside_the_target_is_taken_by_neither_run_nor_verifier() {
 /// event does not hang the bisection.
 #[test]
 fn landings_move_only_what_the_flow_moved_and_never_loop() {
-    use hybrid_automaton::automaton::{Budget, Executor, Termination, TraceLevel};
+    use hybrid_automaton::automaton::{Executor, Limits, Termination, TraceLevel};
     let run = |body: &str, x0: Vec<f64>, step: f64, tol: f64| {
         let m = one_component(body, None);
         let (aut, ids) = m.system.automaton(step, tol).unwrap();
         let r = Executor::new(&aut)
-            .budget(Budget {
+            .limits(Limits {
                 max_steps: 100_000,
                 max_jumps: 5,
             })

@@ -3,7 +3,7 @@
 //! three-valued verdicts, and the statement of how every run ends.
 
 use hybrid_automaton::automaton::{
-    Budget, Builder, Cmp, Edge, Executor, Guard, HybridAutomaton, Measure, Ode, Reset, Step,
+    Builder, Cmp, Edge, Executor, Guard, HybridAutomaton, Limits, Measure, Ode, Reset, Step,
     Termination, Var,
 };
 use hybrid_automaton::verify::{
@@ -307,7 +307,7 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
     // Without the monitor the same run cycles until the jump budget.
     let run = Executor::new(&wrong)
         .monitor(false)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: 1_000,
             max_jumps: 100,
         })

@@ -163,6 +163,13 @@ impl Guard {
     /// Parses the grammar above, with [`Expr::parse_with`] in
     /// [`Dialect::guards`]; nesting deeper than [`MAX_GUARD_DEPTH`] is an
     /// error.
+    ///
+    /// # Errors
+    ///
+    /// A [`GuardParseError`] with the byte offset: an empty text, a token that
+    /// is not `!`, `&`, `|`, `\\`, a parenthesis, `true`, `false` or an atom name,
+    /// two atoms with no operator between them, an unclosed parenthesis, or a
+    /// nesting deeper than the limit.
     pub fn parse(text: &str) -> Result<Guard, GuardParseError> {
         let e = Expr::parse_with(text, &Dialect::guards()).map_err(GuardParseError::from)?;
         Guard::of_expr(&e, &mut |leaf| {

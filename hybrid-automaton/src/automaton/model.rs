@@ -138,7 +138,7 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// is not one of this automaton's (for an error about it).
     pub(crate) fn name_of(&self, q: Q) -> String {
         self.mode_name(q)
-            .map_or_else(|| format!("{q:?}"), str::to_string)
+            .map_or_else(|| super::builder::debug_name(q), str::to_string)
     }
 
     /// The modes, in declaration order.

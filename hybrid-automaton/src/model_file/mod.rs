@@ -95,6 +95,25 @@ use toml::Spanned;
 
 /// Reads the model file at `path`, with the parameters of `overrides`
 /// replacing the file's values (each must name a declared parameter).
+///
+/// # Examples
+///
+/// ```
+/// use hybrid_automaton::model_file;
+/// use std::path::Path;
+///
+/// let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../spec/examples/counted_ball.toml"));
+/// let model = model_file::load(path, &[("bounces".to_string(), 3.0)]).unwrap();
+/// assert_eq!(model.system.name, "counted-ball");
+/// assert_eq!(model.system.variables, ["x", "v", "bounces_left"]);
+/// ```
+///
+/// # Errors
+///
+/// A [`ModelFileError`] naming the file, the line and column and the field:
+/// the file cannot be read, is not TOML, misses or misnames a field, has an
+/// expression that does not parse or names what is not declared, or an
+/// override names no parameter.
 pub fn load(path: &Path, overrides: &[(String, f64)]) -> Result<Model, ModelFileError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| ModelFileError {
@@ -113,6 +132,27 @@ pub fn is_model_file(text: &str) -> bool {
 }
 
 /// Reads a model file's `text` (`file` names it in errors).
+///
+/// # Examples
+///
+/// ```
+/// use hybrid_automaton::model_file;
+///
+/// let text = "[model]\nname = \"clock\"\nvariables = [\"t\"]\n\n\
+///             [[mode]]\nname = \"tick\"\nflow = [\"t' = 1\"]\n\n\
+///             [[initial]]\nmodes = [\"tick\"]\nset = \"t == 0\"\n";
+/// let model = model_file::parse("clock.toml", text, &[]).unwrap();
+/// assert_eq!(model.system.modes[0].name, "tick");
+///
+/// // An error names the file, the line and the field.
+/// let bad = text.replace("t' = 1", "t' = ");
+/// let e = model_file::parse("clock.toml", &bad, &[]).unwrap_err();
+/// assert!(e.to_string().starts_with("clock.toml:6:"), "{e}");
+/// ```
+///
+/// # Errors
+///
+/// As [`load`], but for the reading of the file.
 pub fn parse(file: &str, text: &str, overrides: &[(String, f64)]) -> Result<Model, ModelFileError> {
     let reader = Reader { file, text };
     let raw: RawFile = toml::from_str(text).map_err(|e| {

@@ -63,6 +63,13 @@ impl Model {
     /// ones are kept (every location is initial without `initially`).
     /// Constants without a value that `initially` fixes to one value
     /// (`Tmax == 50`) are folded like those a bind maps to a number.
+    ///
+    /// # Errors
+    ///
+    /// An [`SxError`]: no component can be taken as the system, a bind names
+    /// what the component does not declare, an expression does not parse or is
+    /// not one the system can run (e.g. a non-affine reset it cannot read), or
+    /// the `.cfg` names what the system does not have.
     pub fn import(
         file: &SxFile,
         cfg: Option<&SxConfig>,
@@ -164,6 +171,23 @@ impl Model {
 
     /// Reads the SX file `xml` and, if given, the `.cfg` `cfg`, and
     /// imports them (see [`Model::import`]).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hybrid_automaton::system::Model;
+    /// use std::path::Path;
+    ///
+    /// let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../spec/sx"));
+    /// let model = Model::load(&dir.join("thermostat.xml"), Some(&dir.join("thermostat.cfg")), None).unwrap();
+    /// let names: Vec<&str> = model.system.modes.iter().map(|m| m.name.as_str()).collect();
+    /// assert_eq!(names, ["heating", "idle"]);
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// An [`SxError`] with the file and the place: a file cannot be read, is not
+    /// SX XML or not a `.cfg`, or the import refuses it (see [`Model::import`]).
     pub fn load(xml: &Path, cfg: Option<&Path>, system: Option<&str>) -> Result<Model, SxError> {
         let file = SxFile::load(xml)?;
         let cfg = cfg.map(SxConfig::load).transpose()?;

@@ -64,6 +64,12 @@ impl System {
 
     /// The system as an automaton whose ODE modes take RK4 steps of `step`
     /// and locate jumps to `event_tolerance` in time: the one that runs.
+    ///
+    /// # Errors
+    ///
+    /// A [`BuildError`] when the system's expressions do not compile into an
+    /// automaton (a flow or reset that names what is not declared, an atom
+    /// the builder refuses).
     pub fn automaton(
         &self,
         step: f64,
@@ -226,6 +232,7 @@ impl System {
             .zip(invariants)
             .enumerate()
         {
+            b = b.named(*id, &m.name);
             if self.terminal.contains(&i) {
                 b = b.terminal(*id);
                 continue;
@@ -288,7 +295,6 @@ impl System {
                     b.ode_mode(*id, ode)
                 }
             };
-            b = b.named(*id, &m.name);
             if let Some(steps) = m.dwell_budget {
                 b = b.dwell_budget(*id, steps);
             }

@@ -13,7 +13,7 @@
 
 use super::ModeId;
 use super::Model;
-use crate::automaton::{Budget, Executor, Termination, TraceLevel};
+use crate::automaton::{Executor, Limits, Termination, TraceLevel};
 
 /// At most this many vertices per initial region.
 pub const MAX_VERTICES: usize = 64;
@@ -126,18 +126,101 @@ pub fn horizon_of(model: &Model) -> f64 {
     model.problem.time_horizon.unwrap_or(10.0)
 }
 
+/// Why [`simulate`] could not start its runs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimulateError {
+    /// The system does not build into an automaton.
+    #[error("the model does not build: {0}")]
+    Build(#[from] crate::automaton::BuildError),
+    /// The runs' traces would not fit in [`MAX_TRACE_BYTES`].
+    #[error(
+        "{samples} random samples would take about {gib:.0} GiB of traces ({per_run} samples of \
+         {variables} variables per run, horizon {horizon} at step {step}); at most {fit} fit in \
+         {limit_gib} GiB"
+    )]
+    TooManySamples {
+        /// The random samples asked for per region.
+        samples: usize,
+        /// What the traces would take, GiB.
+        gib: f64,
+        /// Samples of the state per run.
+        per_run: u64,
+        /// Variables of the state.
+        variables: usize,
+        /// The horizon.
+        horizon: f64,
+        /// The RK4 step.
+        step: f64,
+        /// The most random samples per region that fit.
+        fit: usize,
+        /// [`MAX_TRACE_BYTES`] in GiB.
+        limit_gib: f64,
+    },
+    /// An initial region's constraints are not bounds on single variables.
+    #[error("initial region {region} is not a box: a constraint bounds {variables} variables")]
+    NotABox {
+        /// The region, 1-based.
+        region: usize,
+        /// How many variables the constraint bounds.
+        variables: usize,
+    },
+    /// The initial set leaves a variable unbounded.
+    #[error("the initial set does not bound `{variable}` (give it bounds in `initially`)")]
+    Unbounded {
+        /// The variable.
+        variable: String,
+    },
+    /// An initial region is empty.
+    #[error("initial region {region} is empty")]
+    EmptyRegion {
+        /// The region, 1-based.
+        region: usize,
+    },
+    /// A mode's invariant does not compile.
+    #[error("the invariant of `{mode}`: {reason}")]
+    Invariant {
+        /// The mode's name.
+        mode: String,
+        /// Why.
+        reason: String,
+    },
+    /// No start lies in its location's invariant.
+    #[error("no vertex or drawn point of the initial set lies in its location's invariant")]
+    NoStart,
+}
+
 /// Runs the model from the vertices and `settings.samples` random points
-/// of each initial region. `Err` says why the initial set cannot be
-/// sampled.
-pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, String> {
+/// of each initial region.
+///
+/// # Examples
+///
+/// ```
+/// use hybrid_automaton::model_file;
+/// use hybrid_automaton::system::simulate::{RunEnd, SimSettings, simulate};
+///
+/// let text = "[model]\nname = \"clock\"\nvariables = [\"t\"]\nhorizon = 1.0\n\n\
+///             [[mode]]\nname = \"tick\"\nflow = [\"t' = 1\"]\n\n\
+///             [[initial]]\nmodes = [\"tick\"]\nset = \"t == 0\"\n";
+/// let model = model_file::parse("clock.toml", text, &[]).unwrap();
+/// let runs = simulate(&model, SimSettings { samples: 0, seed: 0 }).unwrap();
+/// assert_eq!(runs.len(), 1);
+/// assert_eq!(runs[0].end, RunEnd::Horizon);
+/// assert_eq!(runs[0].modes, ["tick"]);
+/// ```
+///
+/// # Errors
+///
+/// A [`SimulateError`] before any run: the system does not build, the
+/// traces would not fit in memory, or the initial set is not a bounded,
+/// non-empty box within its locations' invariants.
+pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, SimulateError> {
     let sys = &model.system;
     let n = sys.variables.len();
     let step = step_of(model);
     let horizon = horizon_of(model);
     let max_jumps = model.problem.iter_max.unwrap_or(1000);
-    let (h, ids) = sys
-        .automaton(step, step * 1e-7)
-        .map_err(|e| format!("the model does not build: {e}"))?;
+    let (h, ids) = sys.automaton(step, step * 1e-7)?;
     let names = crate::expr::Names::new(&sys.variables);
     // What the traces will take, from the number of runs (at most every
     // vertex and sample in every initial mode) and the samples of each.
@@ -152,24 +235,23 @@ pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, String
     if starts * per_run > MAX_TRACE_BYTES {
         let fit = (MAX_TRACE_BYTES / per_run / model.problem.initial.len().max(1) as f64).floor()
             as usize;
-        return Err(format!(
-            "{} random samples would take about {:.0} GiB of traces ({} samples of {n} \
-             variables per run, horizon {horizon} at step {step}); at most {} fit in {} GiB",
-            settings.samples,
-            starts * per_run / 1024f64.powi(3),
-            samples_per_run as u64,
-            fit.saturating_sub(MAX_VERTICES),
-            MAX_TRACE_BYTES / 1024f64.powi(3),
-        ));
+        return Err(SimulateError::TooManySamples {
+            samples: settings.samples,
+            gib: starts * per_run / 1024f64.powi(3),
+            per_run: samples_per_run as u64,
+            variables: n,
+            horizon,
+            step,
+            fit: fit.saturating_sub(MAX_VERTICES),
+            limit_gib: MAX_TRACE_BYTES / 1024f64.powi(3),
+        });
     }
     let mut rng = settings.seed;
     let mut runs = Vec::new();
     for (k, region) in model.problem.initial.iter().enumerate() {
-        let (lo, hi) = region.bounds(n).map_err(|vars| {
-            format!(
-                "initial region {} is not a box: a constraint bounds {vars} variables",
-                k + 1
-            )
+        let (lo, hi) = region.bounds(n).map_err(|vars| SimulateError::NotABox {
+            region: k + 1,
+            variables: vars,
         })?;
         let (mut lo, mut hi) = (lo, hi);
         // A free input the initial set leaves open starts anywhere within
@@ -186,13 +268,12 @@ pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, String
         }
         for i in 0..n {
             if !(lo[i].is_finite() && hi[i].is_finite()) {
-                return Err(format!(
-                    "the initial set does not bound `{}` (give it bounds in `initially`)",
-                    sys.variables[i]
-                ));
+                return Err(SimulateError::Unbounded {
+                    variable: sys.variables[i].clone(),
+                });
             }
             if lo[i] > hi[i] {
-                return Err(format!("initial region {} is empty", k + 1));
+                return Err(SimulateError::EmptyRegion { region: k + 1 });
             }
         }
         let free: Vec<usize> = (0..n).filter(|&i| lo[i] < hi[i]).collect();
@@ -214,8 +295,13 @@ pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, String
             starts.push(("random", x));
         }
         for &m in &region.modes {
-            let inv = crate::expr::Program::compile(&sys.modes[m].invariant, &names)
-                .map_err(|e| format!("the invariant of `{}`: {e}", sys.modes[m].name))?;
+            let inv =
+                crate::expr::Program::compile(&sys.modes[m].invariant, &names).map_err(|e| {
+                    SimulateError::Invariant {
+                        mode: sys.modes[m].name.clone(),
+                        reason: e.to_string(),
+                    }
+                })?;
             for (kind, x0) in &starts {
                 if !inv.holds(x0) {
                     continue;
@@ -233,9 +319,7 @@ pub fn simulate(model: &Model, settings: SimSettings) -> Result<Vec<Run>, String
         }
     }
     if runs.is_empty() {
-        return Err(
-            "no vertex or drawn point of the initial set lies in its location's invariant".into(),
-        );
+        return Err(SimulateError::NoStart);
     }
     Ok(runs)
 }
@@ -254,7 +338,7 @@ fn run_one(
     // one the flow runs on entry (one event tolerance long).
     let steps = (horizon / step).ceil() as u64 + 2 * max_jumps + 2;
     let run = Executor::new(h)
-        .budget(Budget {
+        .limits(Limits {
             max_steps: steps,
             max_jumps,
         })

@@ -171,6 +171,28 @@ pub use witness::{Point, Violation};
 /// edges, jump consistency, relations, and coverage when runs were given. A guard check that a relation pruned is at most
 /// unverified unless that relation is proved; the termination checks use
 /// proved relations only.
+///
+/// # Examples
+///
+/// ```
+/// use hybrid_automaton::automaton::{Edge, Guard, HybridAutomaton, Step};
+/// use hybrid_automaton::verify::{Standing, VerifyOptions, verify};
+///
+/// // A lamp switched off by its only edge, whose guard is `true`.
+/// let aut = HybridAutomaton::<&str, [f64; 1]>::builder("lamp")
+///     .variables(&["t"])
+///     .mode("on", |x: &mut [f64; 1]| {
+///         x[0] += 1.0;
+///         Step::Advanced { dt: 1.0 }
+///     })
+///     .terminal("off")
+///     .initial("on")
+///     .edge(Edge::new("switch", "on", "off").guard(Guard::True))
+///     .build()
+///     .unwrap();
+/// let report = verify(&aut, &VerifyOptions::new());
+/// assert_eq!(report.standing(), Standing::Proved, "{report}");
+/// ```
 pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOptions<X>) -> Report {
     if opts.collect {
         lp::collect_start(aut.variables());

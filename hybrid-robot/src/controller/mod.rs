@@ -25,7 +25,7 @@ pub use spec::{MAX_DSM_PERIODS_PER_VISIT, ModelSpec, kinematic_free as kinematic
 pub use state::{Counters, KfState, PayloadPlan, Plant};
 
 use crate::arm::{ArmConfig, Camera, DeformableArm};
-use crate::automaton::{Budget, Executor, HybridAutomaton, Termination, TraceLevel};
+use crate::automaton::{Executor, HybridAutomaton, Limits, Termination, TraceLevel};
 use hybrid_automaton::model_file::ModelFileError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -165,7 +165,7 @@ pub struct RunConfig {
     /// An optional payload.
     pub payload: Option<PayloadPlan>,
     /// Step and jump budgets; `None` picks one proportional to the path.
-    pub budget: Option<Budget>,
+    pub budget: Option<Limits>,
     /// How much of the execution to record.
     pub trace: TraceLevel,
     /// Run the executor's monitor (at most one edge enabled at the highest
@@ -196,7 +196,7 @@ impl RunConfig {
     /// path (each leg, up to [`MAX_TRACKABLE_LEG_MM`], may cost its length in
     /// 0.5 mm steps four times over, plus 200 steps per target for bends and
     /// re-estimations).
-    pub fn default_budget(&self) -> Budget {
+    pub fn default_budget(&self) -> Limits {
         let mut length = 0.0;
         let mut prev: Option<Vector3<f64>> = None;
         for p in &self.path {
@@ -213,7 +213,7 @@ impl RunConfig {
         let steps = 5_000u64
             .saturating_add(m.saturating_mul(200))
             .saturating_add(per_length);
-        Budget {
+        Limits {
             max_steps: steps,
             max_jumps: 2_000u64.saturating_add(m.saturating_mul(200)),
         }
@@ -248,7 +248,7 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
     let path = Arc::new(cfg.path.clone());
     let state = KfState::new(Plant { arm, camera }, params, path, cfg.payload);
     let budget = cfg.budget.unwrap_or_else(|| cfg.default_budget());
-    let mut exec = Executor::new(aut).budget(budget).trace(cfg.trace);
+    let mut exec = Executor::new(aut).limits(budget).trace(cfg.trace);
     if let Some(on) = cfg.monitor {
         exec = exec.monitor(on);
     }

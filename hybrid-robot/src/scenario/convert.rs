@@ -5,7 +5,7 @@
 use super::error::ScenarioError;
 use super::file::Scenario;
 use crate::arm::{ArmConfig, ArmError};
-use crate::automaton::Budget;
+use crate::automaton::Limits;
 use crate::controller::{ControllerError, ControllerParams, PayloadPlan, RunConfig};
 use nalgebra::Vector3;
 
@@ -41,7 +41,7 @@ impl Scenario {
         let b = &self.budget;
         if b.max_steps.is_some() || b.max_jumps.is_some() {
             let default = cfg.default_budget();
-            cfg.budget = Some(Budget {
+            cfg.budget = Some(Limits {
                 max_steps: b.max_steps.unwrap_or(default.max_steps),
                 max_jumps: b.max_jumps.unwrap_or(default.max_jumps),
             });

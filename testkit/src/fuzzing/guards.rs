@@ -2,7 +2,7 @@
 //! and executor choices are checked against brute force over every valuation.
 
 use hybrid_robot::automaton::{
-    Budget, Edge, Executor, Guard, HybridAutomaton, MAX_GUARD_DEPTH, Step, Termination, TraceLevel,
+    Edge, Executor, Guard, HybridAutomaton, Limits, MAX_GUARD_DEPTH, Step, Termination, TraceLevel,
 };
 use hybrid_robot::verify::{
     self, Check, Concrete, Verdict, VerifyOptions, Witness, disjointness, exhaustiveness,
@@ -383,13 +383,13 @@ pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
         .copied()
         .filter(|&i| Some(case.edges[i].1) == top)
         .collect();
-    let budget = Budget {
+    let budget = Limits {
         max_steps: 1,
         max_jumps: 1,
     };
     let run = Executor::new(&aut)
         .monitor(true)
-        .budget(budget)
+        .limits(budget)
         .trace(TraceLevel::Off)
         .run(0, x, |_| ());
     let expected = match tied.as_slice() {
@@ -409,7 +409,7 @@ pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
     }
     let run = Executor::new(&aut)
         .monitor(false)
-        .budget(budget)
+        .limits(budget)
         .trace(TraceLevel::Off)
         .run(0, x, |_| ());
     let first = tied.first().map(|i| Termination::Terminal((i + 1) as u8));

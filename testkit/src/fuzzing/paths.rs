@@ -2,7 +2,7 @@
 //! parameters, run with the monitor on, and the properties every run must have.
 
 use hybrid_robot::arm::{Camera, DeformableArm};
-use hybrid_robot::automaton::{Budget, Executor, Termination, TraceLevel};
+use hybrid_robot::automaton::{Executor, Limits, Termination, TraceLevel};
 use hybrid_robot::bend::BendSettings;
 use hybrid_robot::controller::{
     self, ControllerMode, ControllerParams, KfMode, KfState, Outcome, PayloadPlan, PeriodRecord,
@@ -290,7 +290,7 @@ impl PathCase {
         cfg.camera_seed = self.camera_seed;
         cfg.payload = self.payload;
         let declared = cfg.default_budget();
-        cfg.budget = Some(Budget {
+        cfg.budget = Some(Limits {
             max_steps: declared.max_steps.min(HARNESS_MAX_STEPS),
             max_jumps: if self.params.mode.termination_bounds() {
                 declared.max_jumps
@@ -498,7 +498,7 @@ fn run_monitored(cfg: &RunConfig) -> Result<Termination<KfMode>, String> {
     );
     let run = Executor::new(&aut)
         .monitor(true)
-        .budget(cfg.budget.unwrap_or_else(|| cfg.default_budget()))
+        .limits(cfg.budget.unwrap_or_else(|| cfg.default_budget()))
         .trace(TraceLevel::Off)
         .run(KfMode::Q1, state, |_| ());
     Ok(run.termination)

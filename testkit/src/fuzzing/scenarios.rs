@@ -2,7 +2,7 @@
 //! error or a run.
 
 use hybrid_robot::arm::DeformableArm;
-use hybrid_robot::automaton::{Budget, TraceLevel};
+use hybrid_robot::automaton::{Limits, TraceLevel};
 use hybrid_robot::controller::{self};
 use hybrid_robot::scenario::{Scenario, ScenarioError};
 use std::fmt;
@@ -84,7 +84,7 @@ pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
     }
     let cap = cfg.default_budget();
     let asked = cfg.budget.unwrap_or(cap);
-    cfg.budget = Some(Budget {
+    cfg.budget = Some(Limits {
         max_steps: asked.max_steps.min(cap.max_steps).min(HARNESS_MAX_STEPS),
         max_jumps: asked.max_jumps.min(cap.max_jumps),
     });

@@ -268,6 +268,12 @@ pub struct Cover {
 impl BoundModel {
     /// Reads and checks a bound model file's `text`; `file` names it in
     /// errors.
+    ///
+    /// # Errors
+    ///
+    /// A [`ModelFileError`] naming the file, the line and the field: not TOML, a
+    /// missing or unknown field, a mode id declared twice or not at all, or a
+    /// guard, update or measure that does not parse.
     pub fn from_toml_str(text: &str, file: &str) -> Result<BoundModel, ModelFileError> {
         let reader = Reader { file, text };
         let raw: RawBound = toml::from_str(text).map_err(|e| ModelFileError {

@@ -227,7 +227,7 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
         }
     }
     notes.push(
-        "the executor's own limits on steps and jumps (Budget) are outside the model and can end a run before any of these".to_string(),
+        "the executor's own limits on steps and jumps (Limits) are outside the model and can end a run before any of these".to_string(),
     );
     let failed = checks.iter().filter(|c| c.verdict.is_failed()).count();
     let unverified = checks.iter().filter(|c| c.verdict.is_unverified()).count();
