@@ -520,7 +520,7 @@ fn load_spec(spec_file: Option<&Path>) -> Result<ModelSpec, AppError> {
 /// built from the bound model file `spec` (its atoms, flows and resets are
 /// the registry's Rust functions over the arm) tracks the scenario's path,
 /// as `run` does with the shipped spec, and its files are written to `out`
-/// [default: `out/<scenario name>/`]. A bound model's state is an arm and a
+/// (by default `out/<scenario name>/`). A bound model's state is an arm and a
 /// path, which only a scenario gives, so without one it is refused.
 ///
 /// # Errors

@@ -138,7 +138,7 @@ pub fn is_model_file(text: &str) -> bool {
 /// ```
 /// use hybrid_automaton::model_file;
 ///
-/// let text = "[model]\nname = \"clock\"\nvariables = [\"t\"]\n\n\
+/// let text = "[model]\nname = \"clock\"\nvariables = [\"t\"]\nending = \"forever\"\n\n\
 ///             [[mode]]\nname = \"tick\"\nflow = [\"t' = 1\"]\n\n\
 ///             [[initial]]\nmodes = [\"tick\"]\nset = \"t == 0\"\n";
 /// let model = model_file::parse("clock.toml", text, &[]).unwrap();
@@ -147,7 +147,7 @@ pub fn is_model_file(text: &str) -> bool {
 /// // An error names the file, the line and the field.
 /// let bad = text.replace("t' = 1", "t' = ");
 /// let e = model_file::parse("clock.toml", &bad, &[]).unwrap_err();
-/// assert!(e.to_string().starts_with("clock.toml:6:"), "{e}");
+/// assert!(e.to_string().starts_with("clock.toml:8:"), "{e}");
 /// ```
 ///
 /// # Errors

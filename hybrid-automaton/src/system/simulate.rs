@@ -199,7 +199,7 @@ pub enum SimulateError {
 /// use hybrid_automaton::model_file;
 /// use hybrid_automaton::system::simulate::{RunEnd, SimSettings, simulate};
 ///
-/// let text = "[model]\nname = \"clock\"\nvariables = [\"t\"]\nhorizon = 1.0\n\n\
+/// let text = "[model]\nname = \"clock\"\nvariables = [\"t\"]\nhorizon = 1.0\nending = \"horizon\"\n\n\
 ///             [[mode]]\nname = \"tick\"\nflow = [\"t' = 1\"]\n\n\
 ///             [[initial]]\nmodes = [\"tick\"]\nset = \"t == 0\"\n";
 /// let model = model_file::parse("clock.toml", text, &[]).unwrap();

@@ -13,12 +13,12 @@ pub(super) fn display<Q: Display, S: Serializer>(q: &Q, s: S) -> Result<S::Ok, S
 pub enum Termination<Q> {
     /// A terminal (absorbing) mode was reached.
     Terminal(#[serde(serialize_with = "display")] Q),
-    /// [`Limits::max_steps`] flow steps were taken.
+    /// [`Limits::max_steps`](super::Limits::max_steps) flow steps were taken.
     StepBudget,
-    /// [`Limits::max_jumps`] jumps were taken and another edge was enabled:
+    /// [`Limits::max_jumps`](super::Limits::max_jumps) jumps were taken and another edge was enabled:
     /// how a Zeno execution ends.
     JumpBudget,
-    /// The mode's flow could not continue (its own [`Step::Blocked`], a
+    /// The mode's flow could not continue (its own [`Step::Blocked`](crate::automaton::Step::Blocked), a
     /// `dt` that is not finite and non-negative, non-finite reals in an ODE
     /// mode, a state whose number of reals does not fit the linear atoms,
     /// or a start mode that is not a mode of the automaton).
@@ -40,7 +40,7 @@ pub enum Termination<Q> {
         entry: bool,
     },
     /// The model's declared horizon was reached (see
-    /// [`Ending::Horizon`](super::Ending::Horizon)).
+    /// [`Ending::Horizon`](crate::automaton::Ending::Horizon)).
     Horizon,
     /// No edge was enabled and the mode's stay condition was false.
     NoEdgeEnabled {
@@ -130,7 +130,7 @@ impl<Q> Termination<Q> {
 
 impl<Q: Copy> Termination<Q> {
     /// The same ending with each mode replaced by `f` of it, e.g. by its
-    /// name ([`HybridAutomaton::mode_name`]) to print it.
+    /// name ([`HybridAutomaton::mode_name`](crate::automaton::HybridAutomaton::mode_name)) to print it.
     pub fn map_modes<R>(&self, f: impl Fn(Q) -> R) -> Termination<R> {
         match self {
             Termination::Terminal(q) => Termination::Terminal(f(*q)),
