@@ -6,6 +6,7 @@
 //! ([`Outcome`]), or an [`AppError`] for bad input (exit 2); nothing here
 //! exits the process, so the commands can be driven from tests.
 
+use hybrid_automaton::verify::smtlib;
 use hybrid_robot::arm::{ArmConfig, ArmError, DeformableArm};
 use hybrid_robot::campaign::{self, CampaignError, CampaignReport, CampaignSettings, PathKind};
 use hybrid_robot::controller::report::{RunReport, Summary};
@@ -324,7 +325,7 @@ pub fn sensitivity(
             cfg.params.mode = mode;
         }
         let run = controller::run(&cfg)?;
-        let end = hybrid_robot::campaign::RunEnd::of(run.final_mode, &run.termination);
+        let end = hybrid_robot::campaign::RunEnd::of(&run);
         let m = &run.report.summary;
         // Each bend as `target cause`, repeats of one counted: `1 Q2, 1 Q1 x2`.
         let bends = if m.bends.is_empty() {
@@ -399,7 +400,7 @@ pub fn bends(scenario: &Path, controllers: &[ControllerMode]) -> Result<Outcome,
         let mut c = cfg.clone();
         c.params.mode = mode;
         let run = controller::run(&c)?;
-        let end = hybrid_robot::campaign::RunEnd::of(run.final_mode, &run.termination);
+        let end = hybrid_robot::campaign::RunEnd::of(&run);
         let m = &run.report.summary;
         // Consecutive bends alike (target, cause, length change) counted once with `xN`.
         let list =
@@ -728,24 +729,23 @@ pub fn check_certificates(dir: &Path) -> Result<Outcome, AppError> {
     })
 }
 
-/// The questions a report decided, as SMT-LIB 2 scripts numbered from 1
-/// (an undecided question has no answer to judge and is only counted).
+/// The questions a report decided, numbered from 1, each with the
+/// verifier's answer (`true`: sat) and its comment (an undecided question
+/// has no answer to judge and is only counted).
 struct SmtScripts {
-    scripts: Vec<String>,
+    questions: Vec<(hybrid_automaton::certificate::Question, bool, String)>,
     sat: usize,
     unsat: usize,
     unknown: usize,
 }
 
 /// Takes the decided questions out of `report` (so that its text and JSON
-/// stay as without them) and writes each as a whole script with the
-/// verifier's answer as its `:status` and its check and literals in a
-/// comment.
+/// stay as without them), each with the verifier's answer (the script's
+/// `:status`) and its check and literals as a comment.
 fn smtlib_scripts(report: &mut verify::Report) -> SmtScripts {
     use hybrid_automaton::certificate::Answer;
-    use hybrid_automaton::verify::smtlib;
     let mut out = SmtScripts {
-        scripts: Vec::new(),
+        questions: Vec::new(),
         sat: 0,
         unsat: 0,
         unknown: 0,
@@ -764,13 +764,12 @@ fn smtlib_scripts(report: &mut verify::Report) -> SmtScripts {
         } else {
             out.unsat += 1;
         }
-        let n = out.scripts.len() + 1;
+        let n = out.questions.len() + 1;
         let comment = format!(
             "question {n} of verify on `{}`\n{}",
             report.automaton, d.context
         );
-        out.scripts
-            .push(smtlib::script(&d.question, is_sat, &comment));
+        out.questions.push((d.question, is_sat, comment));
     }
     out
 }
@@ -784,9 +783,8 @@ fn smtlib_scripts(report: &mut verify::Report) -> SmtScripts {
 fn smtlib_stream(report: &mut verify::Report) -> String {
     let scripts = smtlib_scripts(report);
     let mut text = String::new();
-    for script in &scripts.scripts {
-        // `script` ends with `(exit)`: one question per file.
-        text.push_str(script.strip_suffix("(exit)\n").unwrap_or(script));
+    for (q, sat, comment) in &scripts.questions {
+        text.push_str(&smtlib::question(q, *sat, comment));
         text.push_str("(reset)\n");
     }
     text.push_str("(exit)\n");
@@ -804,10 +802,13 @@ fn smtlib_stream(report: &mut verify::Report) -> String {
 pub fn write_smtlib(dir: &Path, report: &mut verify::Report) -> Result<String, AppError> {
     let scripts = smtlib_scripts(report);
     let files: Vec<(String, Vec<u8>)> = scripts
-        .scripts
+        .questions
         .into_iter()
         .enumerate()
-        .map(|(i, text)| (format!("question-{:04}.smt2", i + 1), text.into_bytes()))
+        .map(|(i, (q, sat, comment))| {
+            let script = smtlib::script(&q, sat, &comment);
+            (format!("question-{:04}.smt2", i + 1), script.into_bytes())
+        })
         .collect();
     let (sat, unsat, unknown) = (scripts.sat, scripts.unsat, scripts.unknown);
     let borrowed: Vec<(&str, &[u8])> = files
@@ -1884,7 +1885,7 @@ pub fn simulate_sx(
             let _ = writeln!(
                 csv,
                 "{k},{t},{},{}",
-                m.system.modes[*mode].name,
+                m.system.mode_name(*mode).unwrap_or_default(),
                 xs.join(",")
             );
         }
@@ -1901,9 +1902,9 @@ pub fn simulate_sx(
                 serde_json::json!({
                     "start_kind": r.start_kind,
                     "start": r.start,
-                    "modes": r.modes,
+                    "modes": r.mode_names(&m.system),
                     "jump_times": r.jumps.iter().map(|j| j.0).collect::<Vec<_>>(),
-                    "edges": r.jumps.iter().map(|j| j.1.clone()).collect::<Vec<_>>(),
+                    "edges": r.edge_names(&m.system),
                     "end": r.end_text,
                 })
             })
@@ -1940,7 +1941,7 @@ pub fn simulate_sx(
                 r.start_kind,
                 r.start,
                 r.jumps.len(),
-                r.modes.join(" -> "),
+                r.mode_names(&m.system).join(" -> "),
                 times.join(", "),
                 r.end_text
             );

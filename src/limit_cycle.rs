@@ -18,9 +18,13 @@ pub struct CycleArgs {
     /// The edge whose reset the section follows.
     #[arg(long, value_name = "LABEL")]
     pub edge: String,
-    /// Set a parameter of a model file.
-    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = crate::app::parse_assignment)]
-    pub set: Vec<(String, f64)>,
+    /// The model's parameters, `.cfg` and system, as for `verify`. Not
+    /// parsed here: the command flattens [`ModelOptions`](crate::app::ModelOptions)
+    /// beside an optional `CycleArgs` and moves it in, because clap leaves
+    /// the argument group of a struct with a nested flatten empty, and an
+    /// optional flatten is then never present.
+    #[arg(skip)]
+    pub options: crate::app::ModelOptions,
     /// Start Newton's method with this variable at this value (over the
     /// point of the model's first initial region).
     #[arg(long = "init", value_name = "NAME=VALUE", value_parser = crate::app::parse_assignment, allow_hyphen_values = true)]
@@ -93,8 +97,8 @@ pub const STABILITY_TOLERANCE: f64 = 1e-5;
 fn model_args(args: &CycleArgs, set: Vec<(String, f64)>) -> SxArgs {
     SxArgs {
         xml: args.model.clone(),
-        cfg: None,
-        system: None,
+        cfg: args.options.cfg.clone(),
+        system: args.options.system.clone(),
         set,
     }
 }
@@ -122,7 +126,7 @@ fn start(m: &Model) -> Vec<f64> {
 /// `cycle MODEL --edge LABEL`: exit 0 with an orbit (stable or not), 2 when
 /// none is found or the input is wrong.
 pub fn cycle(args: &CycleArgs) -> Result<Outcome, AppError> {
-    let mut m = load_sx(&model_args(args, args.set.clone()))?;
+    let mut m = load_sx(&model_args(args, args.options.set.clone()))?;
     fix_initial(&mut m, &args.init)?;
     let x0 = start(&m);
     let settings = CycleSettings::new(&args.edge, horizon_of(&m));
@@ -161,7 +165,7 @@ pub fn cycle(args: &CycleArgs) -> Result<Outcome, AppError> {
         k += 1;
     }
     let model_at = |v: f64| -> Result<Model, AppError> {
-        let mut set = args.set.clone();
+        let mut set = args.options.set.clone();
         set.retain(|(n, _)| n != &sw.name);
         set.push((sw.name.clone(), v));
         load_sx(&model_args(args, set))
@@ -211,7 +215,7 @@ pub fn cycle(args: &CycleArgs) -> Result<Outcome, AppError> {
             report["sweep"] = serde_json::json!({
                 "model": args.model.display().to_string(),
                 "edge": args.edge,
-                "set": args.set,
+                "set": args.options.set,
                 "init": args.init,
                 "parameter": sw.name,
                 "from": sw.from,

@@ -12,6 +12,11 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `simulate`'s points per initial region and their seed when not given
+/// (a bound model file takes neither, so the flags are options).
+const SIMULATE_SAMPLES: usize = 10;
+const SIMULATE_SEED: u64 = 0;
+
 const EXIT_CODES: &str = "\
 Exit codes:
   0  ok (run: the path was tracked, q5; verify: every check is proved;
@@ -209,12 +214,14 @@ enum Command {
         /// Start every run with this variable at this value.
         #[arg(long = "init", value_name = "NAME=VALUE", value_parser = app::parse_assignment, allow_hyphen_values = true)]
         init: Vec<(String, f64)>,
-        /// Random initial points per initial region.
-        #[arg(long, value_name = "N", default_value_t = 10)]
-        samples: usize,
-        /// Seed of the random points.
-        #[arg(long, value_name = "S", default_value_t = 0)]
-        seed: u64,
+        #[arg(long, value_name = "N", help = format!(
+            "Random initial points per initial region [default: {SIMULATE_SAMPLES}]"
+        ))]
+        samples: Option<usize>,
+        #[arg(long, value_name = "S", help = format!(
+            "Seed of the random points [default: {SIMULATE_SEED}]"
+        ))]
+        seed: Option<u64>,
         /// Output directory [default: out/<model name>/].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
@@ -297,6 +304,8 @@ struct CycleCommand {
     merge: Option<CycleSub>,
     #[command(flatten)]
     args: Option<hybrid_robot_cli::limit_cycle::CycleArgs>,
+    #[command(flatten)]
+    options: ModelOptions,
 }
 
 #[derive(Debug, Subcommand)]
@@ -475,7 +484,7 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
             scenario,
         } if app::is_bound_spec(&model) => {
             only_models(&model, &options)?;
-            if samples != 10 || seed != 0 {
+            if samples.is_some() || seed.is_some() {
                 return Err(AppError::BadInput(
                     "--samples and --seed draw points of a model file's or SX model's initial \
                      set; a bound model file runs once, on its scenario"
@@ -514,7 +523,14 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
                 let stem = model.file_stem().unwrap_or_default().to_string_lossy();
                 PathBuf::from("out").join(stem.as_ref())
             });
-            app::simulate_sx(&sx_args(model, options)?, &init, samples, seed, &out, json)
+            app::simulate_sx(
+                &sx_args(model, options)?,
+                &init,
+                samples.unwrap_or(SIMULATE_SAMPLES),
+                seed.unwrap_or(SIMULATE_SEED),
+                &out,
+                json,
+            )
         }
         Command::Info { json } => app::info(json),
         Command::Fk { joints, json } => app::fk(joints, json),
@@ -522,7 +538,12 @@ fn dispatch(command: Command) -> Result<Outcome, AppError> {
         Command::Cycle(c) => match c.merge {
             Some(CycleSub::Merge { files }) => hybrid_robot_cli::limit_cycle::merge(&files),
             None => match c.args {
-                Some(args) => hybrid_robot_cli::limit_cycle::cycle(&args),
+                Some(args) => hybrid_robot_cli::limit_cycle::cycle(
+                    &hybrid_robot_cli::limit_cycle::CycleArgs {
+                        options: c.options,
+                        ..args
+                    },
+                ),
                 None => Err(AppError::BadInput("cycle: give MODEL --edge LABEL".into())),
             },
         },

@@ -841,3 +841,82 @@ fn simulate_says_whether_its_horizon_is_the_models_or_the_default() {
     );
     assert!(!tmp.path().join("d").exists());
 }
+
+/// Two sawtooth clocks in one SX file, neither bound by the other: `fast`
+/// (x' = 2) and `slow` (x' = 1), each reset to 0 at x = 1.
+const SAWTOOTHS: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<sspaceex xmlns="http://www-verimag.imag.fr/xml-namespaces/sspaceex" version="0.2" math="SpaceEx">
+  <component id="fast">
+    <param name="x" type="real" local="false" d1="1" d2="1" dynamics="any" />
+    <param name="wrap" type="label" local="false" />
+    <location id="1" name="rise">
+      <invariant>x &lt;= 1</invariant>
+      <flow>x' == 2</flow>
+    </location>
+    <transition source="1" target="1">
+      <label>wrap</label>
+      <guard>x &gt;= 1</guard>
+      <assignment>x := 0</assignment>
+    </transition>
+  </component>
+  <component id="slow">
+    <param name="x" type="real" local="false" d1="1" d2="1" dynamics="any" />
+    <param name="wrap" type="label" local="false" />
+    <location id="1" name="rise">
+      <invariant>x &lt;= 1</invariant>
+      <flow>x' == 1</flow>
+    </location>
+    <transition source="1" target="1">
+      <label>wrap</label>
+      <guard>x &gt;= 1</guard>
+      <assignment>x := 0</assignment>
+    </transition>
+  </component>
+</sspaceex>
+"#;
+
+/// `cycle` takes `--cfg` and `--system` as `verify`, `simulate` and
+/// `export` do: the component chosen sets the period (0.5 s for `fast`,
+/// 1 s for `slow`), whether named on the command line or by the `.cfg`
+/// given; a `--cfg` that does not exist is an error naming it.
+#[test]
+fn cycle_takes_the_cfg_and_the_system_of_an_sx_model() {
+    let tmp = tempfile::tempdir().unwrap();
+    let xml = tmp.path().join("saw.xml");
+    std::fs::write(&xml, SAWTOOTHS).unwrap();
+    let cfg = |system: &str| {
+        let f = tmp.path().join(format!("{system}.cfg"));
+        let text = format!(
+            "system = \"{system}\"\ninitially = \"x == 0.5\"\n\
+             time-horizon = 5\nsampling-time = 0.01\n"
+        );
+        std::fs::write(&f, text).unwrap();
+        f
+    };
+    let (fast, slow) = (cfg("fast"), cfg("slow"));
+    let period = |args: &[&str]| {
+        let mut all = vec!["cycle", xml.to_str().unwrap(), "--edge", "wrap", "--json"];
+        all.extend_from_slice(args);
+        let v = json(&hybrid_robot_here(&all));
+        assert!(v["state"]["x"].as_f64().unwrap().abs() < 1e-9, "{v}");
+        v["period"].as_f64().unwrap()
+    };
+    let by_cfg_fast = period(&["--cfg", fast.to_str().unwrap()]);
+    let by_cfg_slow = period(&["--cfg", slow.to_str().unwrap()]);
+    assert!((by_cfg_fast - 0.5).abs() < 1e-6, "{by_cfg_fast}");
+    assert!((by_cfg_slow - 1.0).abs() < 1e-6, "{by_cfg_slow}");
+    // --system overrides the .cfg's system.
+    let overridden = period(&["--cfg", fast.to_str().unwrap(), "--system", "slow"]);
+    assert!((overridden - 1.0).abs() < 1e-6, "{overridden}");
+    let missing = tmp.path().join("none.cfg");
+    let r = hybrid_robot_here(&[
+        "cycle",
+        xml.to_str().unwrap(),
+        "--edge",
+        "wrap",
+        "--cfg",
+        missing.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, Some(2), "stderr: {}", r.stderr);
+    assert!(r.stderr.contains("none.cfg"), "{}", r.stderr);
+}

@@ -23,14 +23,15 @@ fn twin(name: &str, set: &[(&str, f64)]) -> Model {
     model_file::load(&path, &set).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// `(edge, time, state after)` of each jump.
+/// `(edge label, time, state after)` of each jump: the twins are two
+/// automata, so their edges are compared by label.
 type Jumps = Vec<(String, f64, Vec<f64>)>;
 
 /// The jumps of a run of an example (its state an array).
 fn jumps_of<Q, const N: usize>(jumps: &[hybrid_robot::automaton::Jump<Q, [f64; N]>]) -> Jumps {
     jumps
         .iter()
-        .map(|j| (j.edge.clone(), j.t, j.after.to_vec()))
+        .map(|j| (j.label.clone(), j.t, j.after.to_vec()))
         .collect()
 }
 
@@ -46,7 +47,7 @@ fn twin_run(m: &Model, x0: Vec<f64>, budget: Limits) -> Jumps {
     run.trace
         .jumps
         .iter()
-        .map(|j| (j.edge.clone(), j.t, j.after.clone()))
+        .map(|j| (j.label.clone(), j.t, j.after.clone()))
         .collect()
 }
 

@@ -17,7 +17,7 @@
 //! the previous one, and locates the first value where stability is lost
 //! by bisection, each midpoint solved from the stable side's orbit.
 
-use hybrid_automaton::automaton::{Executor, Limits, TraceLevel};
+use hybrid_automaton::automaton::{EdgeId, Executor, Limits, TraceLevel};
 use hybrid_automaton::system::simulate::step_of;
 use hybrid_automaton::system::{ModeId, Model, SystemAutomaton};
 use nalgebra::{DMatrix, DVector};
@@ -120,7 +120,7 @@ pub enum CycleError {
 pub struct ReturnMap {
     aut: SystemAutomaton,
     mode: ModeId,
-    edge: String,
+    edge: EdgeId,
     max_steps: u64,
 }
 
@@ -128,7 +128,7 @@ impl ReturnMap {
     /// The return map of `model` through the section after `settings.edge`.
     pub fn new(model: &Model, settings: &CycleSettings) -> Result<ReturnMap, CycleError> {
         let sys = &model.system;
-        let Some(e) = sys.edges.iter().find(|e| e.name == settings.edge) else {
+        let Some(index) = sys.edges.iter().position(|e| e.name == settings.edge) else {
             return Err(CycleError::UnknownEdge {
                 edge: settings.edge.clone(),
                 known: sys
@@ -147,8 +147,8 @@ impl ReturnMap {
             })?;
         Ok(ReturnMap {
             aut,
-            mode: ids[e.target],
-            edge: settings.edge.clone(),
+            mode: ids[sys.edges[index].target],
+            edge: EdgeId::new(index),
             max_steps: (settings.max_return_time / step).ceil() as u64 + 2,
         })
     }
@@ -163,17 +163,21 @@ impl ReturnMap {
             .trace(TraceLevel::Jumps)
             .monitor(false)
             .run(self.mode, x.to_vec(), |x: &Vec<f64>| x.clone());
+        let label = |e: EdgeId| self.aut.edge_label(e).unwrap_or_default().to_string();
         match run.trace.jumps.first() {
             Some(j) if j.edge == self.edge => Ok((j.after.clone(), j.t)),
             Some(j) => Err(CycleError::NoReturn {
-                edge: self.edge.clone(),
+                edge: label(self.edge),
                 state: x.to_vec(),
-                why: format!("the run took `{}` at t = {}", j.edge, j.t),
+                why: format!("the run took `{}` at t = {}", j.label, j.t),
             }),
             None => Err(CycleError::NoReturn {
-                edge: self.edge.clone(),
+                edge: label(self.edge),
                 state: x.to_vec(),
-                why: format!("the run ended without a jump: {:?}", run.termination),
+                why: format!(
+                    "the run ended without a jump: {}",
+                    run.termination.text(&self.aut)
+                ),
             }),
         }
     }

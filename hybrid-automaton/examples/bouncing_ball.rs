@@ -96,7 +96,7 @@ fn main() {
     let run = simulate(&h, 200);
     println!(
         "run: {} after {} jumps and {} steps, t = {:.9} s",
-        run.termination.map_modes(|q| h.mode_name(q).unwrap_or("?")),
+        run.termination.text(&h),
         run.jumps,
         run.steps,
         run.t

@@ -100,7 +100,7 @@ fn main() {
     let run = simulate(&h, 100);
     println!(
         "run: {} after {} jumps, t = {:.6} s",
-        run.termination.map_modes(|q| h.mode_name(q).unwrap_or("?")),
+        run.termination.text(&h),
         run.jumps,
         run.t
     );

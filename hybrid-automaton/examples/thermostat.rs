@@ -135,9 +135,7 @@ fn main() {
     let b = simulate(&weak, 3000);
     for (name, r) in [("good heater", &a), ("weak heater", &b)] {
         // The modes by the names the automaton gives them.
-        let end = r
-            .termination
-            .map_modes(|q| good.mode_name(q).unwrap_or("?"));
+        let end = r.termination.text(&good);
         println!(
             "{name}: {end} at t = {:.1} s, {} jumps, edges {:?}",
             r.t, r.jumps, r.edge_counts

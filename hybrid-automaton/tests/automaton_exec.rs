@@ -117,15 +117,16 @@ proptest! {
             prop_assert_eq!(j.j, k as u64);
             prop_assert!(j.t >= last_t);
             last_t = j.t;
-            let e = h.edge(&j.edge).unwrap();
+            let e = h.edge_at(j.edge).unwrap();
+            prop_assert_eq!(e.label, j.label.as_str());
             prop_assert_eq!((e.source, e.target), (j.from, j.to));
             // The guard held in the state before the jump.
             prop_assert_eq!(h.eval_guard(e.guard, &j.before), Some(true), "{}", j.edge);
-            prop_assert_eq!(j.after, j.before + resets[&j.edge]);
+            prop_assert_eq!(j.after, j.before + resets[&j.label]);
             // The priority rule.
             let on = enabled(j.from, &j.before);
             let first = &on[0];
-            prop_assert_eq!(&first.0, &j.edge, "first enabled in priority order");
+            prop_assert_eq!(&first.0, &j.label, "first enabled in priority order");
             if monitor {
                 prop_assert!(on.iter().skip(1).all(|o| o.1 < first.1), "no tie");
             }
@@ -149,7 +150,11 @@ proptest! {
                 let on = enabled(*mode, &run.state);
                 let top = on[0].1;
                 let tied: Vec<String> = on.iter().filter(|o| o.1 == top).map(|o| o.0.clone()).collect();
-                prop_assert_eq!(&tied, edges);
+                let labels: Vec<String> = edges
+                    .iter()
+                    .map(|&e| h.edge_label(e).unwrap().to_string())
+                    .collect();
+                prop_assert_eq!(&tied, &labels);
                 prop_assert!(tied.len() >= 2);
             }
             other => prop_assert!(false, "unexpected termination {other:?}"),
@@ -184,7 +189,7 @@ fn a_decreasing_variant_passes_and_the_budget_stops_long_runs() {
     assert_eq!(
         run.termination,
         Termination::BudgetExceeded {
-            budget: "laps".into()
+            budget: h.budget_id("laps").unwrap()
         }
     );
     assert_eq!(run.count("again"), Some(6));
@@ -207,8 +212,8 @@ fn a_variant_that_does_not_decrease_stops_the_run() {
     assert_eq!(
         run.termination,
         Termination::VariantViolated {
-            variant: "grows".into(),
-            edge: "again".into(),
+            variant: h.variant_id("grows").unwrap(),
+            edge: h.edge("again").unwrap().id,
             previous: Some(1.0),
             value: 2.0
         }

@@ -175,7 +175,7 @@ fn the_file_builds_the_automaton_it_declares_and_runs_the_path_it_says() {
         .monitor(true)
         .run(M::Fill, start, |c| c.clone());
     assert_eq!(run.termination, Termination::Terminal(M::Done));
-    let path: Vec<&str> = run.trace.jumps.iter().map(|j| j.edge.as_str()).collect();
+    let path: Vec<&str> = run.trace.jumps.iter().map(|j| j.label.as_str()).collect();
     assert_eq!(
         path,
         [

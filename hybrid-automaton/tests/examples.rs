@@ -13,7 +13,7 @@ mod thermostat;
 
 use hybrid_automaton::automaton::{Executor, Limits, Run, Termination, TraceLevel};
 use hybrid_automaton::model_file;
-use hybrid_automaton::system::{ModeId, Model};
+use hybrid_automaton::system::{ModeId, Model, SystemAutomaton};
 use hybrid_automaton::verify::{CheckKind, Concrete, Report, Standing, Verdict, Witness};
 
 #[test]
@@ -116,14 +116,15 @@ fn thermostat_runs_switch_at_the_thresholds() {
     let run = simulate(&h, 3000);
     assert_eq!(run.termination, Termination::StepBudget);
     let first = &run.trace.jumps[0];
-    assert_eq!(first.edge, "reached");
+    assert_eq!(first.label, "reached");
+    assert_eq!(Some(first.edge), h.edge("reached").map(|e| e.id));
     assert!(
         (first.t - first_switch_off(30.0)).abs() < 1e-6,
         "{}",
         first.t
     );
     for j in &run.trace.jumps {
-        match j.edge.as_str() {
+        match j.label.as_str() {
             "reached" => assert!(j.before[0] >= T_MAX && j.before[0] < T_MAX + 1e-6),
             "cooled" => assert!(j.before[0] <= T_MIN && j.before[0] > T_MIN - 1e-6),
             other => panic!("unexpected edge {other}"),
@@ -131,10 +132,12 @@ fn thermostat_runs_switch_at_the_thresholds() {
         assert_eq!(j.after[1], 0.0, "tau reset");
     }
     // The weak heater never reaches T_MAX and times out instead.
-    let weak = simulate(&model(21.0), 3000);
+    let weak_model = model(21.0);
+    let weak = simulate(&weak_model, 3000);
     assert!(weak.count("timeout").unwrap() > 0);
     assert_eq!(weak.count("reached"), Some(0));
-    for j in weak.trace.jumps.iter().filter(|j| j.edge == "timeout") {
+    let timeout = weak_model.edge("timeout").unwrap().id;
+    for j in weak.trace.jumps.iter().filter(|j| j.edge == timeout) {
         assert!(j.before[1] >= TIMEOUT && j.before[1] < TIMEOUT + 1e-6);
     }
 }
@@ -190,11 +193,15 @@ fn budgeted_twin(set: &[(&str, f64)]) -> Model {
 }
 
 /// A run of a model file's automaton from the ball's drop, as the Rust
-/// twin runs: RK4 with the file's step, jumps located to 1e-9 in time.
-fn budgeted_file_run(m: &Model, max_jumps: u64) -> Run<ModeId, Vec<f64>, Vec<f64>> {
+/// twin runs: RK4 with the file's step, jumps located to 1e-9 in time; and
+/// the automaton.
+fn budgeted_file_run(
+    m: &Model,
+    max_jumps: u64,
+) -> (SystemAutomaton, Run<ModeId, Vec<f64>, Vec<f64>>) {
     let step = m.problem.sampling_time.unwrap();
     let (aut, ids) = m.system.automaton(step, 1e-9).unwrap();
-    Executor::new(&aut)
+    let run = Executor::new(&aut)
         .limits(Limits {
             max_steps: 1_000_000,
             max_jumps,
@@ -205,10 +212,12 @@ fn budgeted_file_run(m: &Model, max_jumps: u64) -> Run<ModeId, Vec<f64>, Vec<f64
             ids[m.system.initial[0]],
             vec![budgeted_ball::H0, 0.0],
             |x| x.clone(),
-        )
+        );
+    (aut, run)
 }
 
-/// `(edge, time, state after)` of each jump of a run.
+/// `(edge label, time, state after)` of each jump of a run (twins are two
+/// automata: their edges are compared by label).
 fn jumps<Q, X: AsRef<[f64]>>(run: &Run<Q, X, X>) -> Vec<(String, f64, Vec<f64>)>
 where
     Q: Copy,
@@ -216,7 +225,7 @@ where
     run.trace
         .jumps
         .iter()
-        .map(|j| (j.edge.clone(), j.t, j.after.as_ref().to_vec()))
+        .map(|j| (j.label.clone(), j.t, j.after.as_ref().to_vec()))
         .collect()
 }
 
@@ -226,16 +235,15 @@ where
 /// The Rust twin's run and the file's, with the system whose names the
 /// file's modes have (each twin names its modes; the endings must read the
 /// same).
-fn assert_same_runs<Q: Copy + std::fmt::Debug>(
+fn assert_same_runs<Q: hybrid_automaton::automaton::Mode>(
     rust: &Run<Q, [f64; 2], [f64; 2]>,
-    rust_names: impl Fn(Q) -> String,
+    rust_aut: &hybrid_automaton::HybridAutomaton<Q, [f64; 2]>,
     file: &Run<ModeId, Vec<f64>, Vec<f64>>,
-    file_model: &Model,
+    file_aut: &SystemAutomaton,
 ) {
-    let file_names = |q: ModeId| file_model.system.mode_name(q).unwrap().to_string();
     assert_eq!(
-        rust.termination.map_modes(rust_names).to_string(),
-        file.termination.map_modes(file_names).to_string()
+        rust.termination.text(rust_aut),
+        file.termination.text(file_aut)
     );
     let (a, b) = (jumps(rust), jumps(file));
     let edges = |j: &[(String, f64, Vec<f64>)]| j.iter().map(|j| j.0.clone()).collect::<Vec<_>>();
@@ -254,50 +262,49 @@ fn assert_same_runs<Q: Copy + std::fmt::Debug>(
 #[test]
 fn the_budgeted_ball_twins_stop_at_the_budget_with_the_same_jumps() {
     use budgeted_ball::*;
-    let rust = simulate(&model(ALLOWED), 100);
+    let rust_aut = model(ALLOWED);
+    let rust = simulate(&rust_aut, 100);
     let m = budgeted_twin(&[]);
     assert_eq!(m.system.budgets.len(), 1);
     assert_eq!(m.system.budgets[0].max, ALLOWED);
-    let file = budgeted_file_run(&m, 100);
-    let names = |aut: &hybrid_automaton::HybridAutomaton<Ball, [f64; 2]>, q: Ball| {
-        aut.mode_name(q).unwrap().to_string()
-    };
-    let rust_aut = model(ALLOWED);
+    let (file_aut, file) = budgeted_file_run(&m, 100);
+    let named = |aut_budget: Option<&str>| aut_budget == Some("bounces");
     assert!(
-        matches!(&rust.termination, Termination::BudgetExceeded { budget } if budget == "bounces")
+        matches!(rust.termination, Termination::BudgetExceeded { budget } if named(rust_aut.budget_name(budget)))
     );
     assert!(
-        matches!(&file.termination, Termination::BudgetExceeded { budget } if budget == "bounces"),
+        matches!(file.termination, Termination::BudgetExceeded { budget } if named(file_aut.budget_name(budget))),
         "{:?}",
         file.termination
     );
     assert_eq!(
-        file.termination.map_modes(|q| q.index).to_string(),
+        file.termination.text(&file_aut),
         "budget `bounces` exceeded"
     );
     // Exactly the budget's traversals, then the run stops.
     assert_eq!(file.jumps, ALLOWED);
     assert_eq!(file.count("bounce"), Some(ALLOWED));
-    assert_same_runs(&rust, |q| names(&rust_aut, q), &file, &m);
+    assert_same_runs(&rust, &rust_aut, &file, &file_aut);
     // With a budget of 3 the file's run stops after 3 bounces.
-    let three = budgeted_file_run(&budgeted_twin(&[("allowed", 3.0)]), 100);
+    let (three_aut, three) = budgeted_file_run(&budgeted_twin(&[("allowed", 3.0)]), 100);
     assert!(
-        matches!(&three.termination, Termination::BudgetExceeded { budget } if budget == "bounces"),
+        matches!(three.termination, Termination::BudgetExceeded { budget } if named(three_aut.budget_name(budget))),
         "{:?}",
         three.termination
     );
     assert_eq!(three.count("bounce"), Some(3));
     assert_eq!(three.jumps, 3);
     // With a budget the ball does not spend, both twins settle at rest.
-    let rust = simulate(&model(20), 100);
+    let rust_aut = model(20);
+    let rust = simulate(&rust_aut, 100);
     let twenty = budgeted_twin(&[("allowed", 20.0)]);
-    let file = budgeted_file_run(&twenty, 100);
+    let (file_aut, file) = budgeted_file_run(&twenty, 100);
     assert_eq!(rust.termination, Termination::Terminal(Ball::Rest));
     assert_eq!(
-        rust.trace.jumps.last().map(|j| j.edge.as_str()),
+        rust.trace.jumps.last().map(|j| j.label.as_str()),
         Some("settle")
     );
-    assert_same_runs(&rust, |q| names(&model(20), q), &file, &twenty);
+    assert_same_runs(&rust, &rust_aut, &file, &file_aut);
 }
 
 /// `(kind, subject, verdict)` of every check of a report.

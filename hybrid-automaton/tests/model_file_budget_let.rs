@@ -185,7 +185,7 @@ fn run(m: &Model) -> Vec<(String, f64, Vec<f64>)> {
     r.trace
         .jumps
         .iter()
-        .map(|j| (j.edge.clone(), j.t, j.after.clone()))
+        .map(|j| (j.label.clone(), j.t, j.after.clone()))
         .collect()
 }
 

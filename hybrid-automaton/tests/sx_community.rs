@@ -117,7 +117,7 @@ fn simulation_holds_the_input_and_draws_the_reset_in_its_bounds() {
         if let Some((t, _)) = r.jumps.first() {
             jumped += 1;
             // The first sample in drain: y was drawn in [0, 0.5] at the jump.
-            let (ts, _, x) = r.samples.iter().find(|s| s.1 == drain).unwrap();
+            let (ts, _, x) = r.samples.iter().find(|s| s.1.index == drain).unwrap();
             let y0 = x[2] - (ts - t);
             assert!((-1e-9..=0.5 + 1e-9).contains(&y0), "y after the jump {y0}");
             ys.push(y0);

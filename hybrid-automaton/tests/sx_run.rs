@@ -50,7 +50,7 @@ fn the_bouncing_ball_bounces_when_the_closed_form_says() {
     for (k, (t, e)) in times.iter().zip(&expected).enumerate() {
         assert!((t - e).abs() < 1e-6, "bounce {k}: {t} vs {e}");
     }
-    assert!(run.jumps.iter().all(|(_, e)| e == "bounce"));
+    assert!(run.edge_names(&m.system).iter().all(|e| *e == "bounce"));
     assert_eq!(run.end, RunEnd::Horizon);
     // Never above the start (the forbidden set x >= 10.5 is not met).
     assert!(run.samples.iter().all(|(_, _, x)| x[0] <= 10.0 + 1e-9));
@@ -75,10 +75,10 @@ fn the_water_tank_switches_between_its_levels() {
     for (t, e) in times.iter().zip(expected) {
         assert!((t - e).abs() < 1e-6, "{t} vs {e}");
     }
-    let edges: Vec<&str> = run.jumps.iter().map(|(_, e)| e.as_str()).collect();
+    let edges = run.edge_names(&m.system);
     assert_eq!(edges[..3], ["close", "open", "close"]);
     assert_eq!(
-        run.modes[..3],
+        run.mode_names(&m.system)[..3],
         [
             "filling.wait_high",
             "draining.wait_low",
@@ -292,7 +292,7 @@ fn a_transition_without_a_guard_waits_for_its_targets_invariant() {
     .unwrap();
     assert_eq!(runs.len(), 1);
     let run = &runs[0];
-    assert_eq!(run.modes, ["a", "b"], "{run:?}");
+    assert_eq!(run.mode_names(&m.system), ["a", "b"], "{run:?}");
     let (t, _) = run.jumps[0];
     assert!((t - 1.0).abs() < 1e-5, "jumped at {t}");
     // Verified: the landing is part of the edge, so the jump is consistent
@@ -407,11 +407,11 @@ fn every_jump_of_a_run_is_taken_where_its_guard_holds_exactly() {
             run.termination
         );
         for j in &run.trace.jumps {
-            let edge = aut.edge(&j.edge).unwrap();
+            let edge = aut.edge_at(j.edge).unwrap();
             assert!(
                 holds_exactly(&aut, edge.guard(), &j.before),
                 "{name}: `{}` at t = {} from {:?}",
-                j.edge,
+                j.label,
                 j.t,
                 j.before
             );

@@ -165,7 +165,8 @@ fn adding_a_priority_makes_the_check_pass() {
     let run = hybrid_automaton::automaton::Executor::new(&h)
         .monitor(true)
         .run(Tank::Drain, Level(0.4), |x| x.0);
-    assert_eq!(run.trace.jumps[0].edge, "shutdown");
+    assert_eq!(run.trace.jumps[0].edge, h.edge("shutdown").unwrap().id);
+    assert_eq!(run.trace.jumps[0].label, "shutdown");
     // Without the priority the run stops with an overlap instead.
     let h = tank("LOW", None).build().unwrap();
     let run = hybrid_automaton::automaton::Executor::new(&h)
@@ -175,7 +176,7 @@ fn adding_a_priority_makes_the_check_pass() {
         run.termination,
         hybrid_automaton::automaton::Termination::Overlap {
             mode: Tank::Drain,
-            edges: vec!["refill".into(), "shutdown".into()]
+            edges: vec![h.edge("refill").unwrap().id, h.edge("shutdown").unwrap().id]
         }
     );
 }

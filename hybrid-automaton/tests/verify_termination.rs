@@ -298,8 +298,8 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
     assert_eq!(
         run.termination,
         Termination::UpdateMismatch {
-            edge: "q2->q1".into(),
-            variable: "estimations_left".into(),
+            edge: wrong.edge("q2->q1").unwrap().id,
+            variable: wrong.var_id("estimations_left").unwrap(),
             expected: 3.0,
             found: 4.0,
         }
@@ -323,7 +323,10 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
         |_| (),
     );
     assert!(
-        matches!(run.termination, Termination::VariableOutOfBounds { ref at, .. } if at == "the start"),
+        matches!(
+            run.termination,
+            Termination::VariableOutOfBounds { after: None, .. }
+        ),
         "{:?}",
         run.termination
     );
@@ -415,7 +418,7 @@ fn the_monitor_checks_declared_updates_flows_and_dwell_budgets() {
         .monitor(true)
         .run("a", S::default(), |_| ());
     assert!(
-        matches!(run.termination, Termination::FlowChangedVariable { ref variable, .. } if variable == "n")
+        matches!(run.termination, Termination::FlowChangedVariable { variable, .. } if Some(variable) == h.var_id("n"))
     );
 }
 

@@ -50,6 +50,7 @@ mod exec;
 mod export;
 mod flow;
 mod guard;
+mod ids;
 mod invariant;
 mod landing;
 mod model;
@@ -70,8 +71,9 @@ pub use exec::{Executor, Jump, Limits, Run, Sample, Termination, Trace, TraceLev
 pub use export::{PromelaError, PromelaOptions};
 pub use flow::{Flow, Ode, Reset, Step, VectorField};
 pub use guard::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};
+pub use ids::{BudgetId, EdgeId, ModeId, RelationId, VarId, VariantId};
 pub use invariant::{Ending, TimeDecl};
-pub use model::{EdgeId, EdgeView, HybridAutomaton, Mode};
+pub use model::{EdgeView, HybridAutomaton, Mode};
 pub use records::FlowKind;
 
 pub(crate) use affine::{Name, parse_affine, parse_assignments, parse_constraint};

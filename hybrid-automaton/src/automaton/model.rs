@@ -8,37 +8,21 @@
 
 use super::atom::{AtomId, AtomKind, AtomView};
 use super::guard::Guard;
+pub use super::ids::EdgeId;
+use super::ids::{BudgetId, ModeId, RelationId, VarId, VariantId};
 use super::invariant::Ending;
 use super::records::{
     AtomRec, AtomSem, BudgetRec, EdgeRec, FlowKind, ModeKind, ModeRec, RealAccess, RelationRec,
     VariantRec,
 };
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::fmt::{self, Debug, Display};
+use std::fmt::{self, Debug};
 use std::hash::Hash;
 
 /// A discrete state (mode) type: a user enum, usually. Blanket-implemented.
 pub trait Mode: Copy + Eq + Ord + Hash + Debug + Send + Sync + 'static {}
 impl<T: Copy + Eq + Ord + Hash + Debug + Send + Sync + 'static> Mode for T {}
-
-/// Index of an edge in its automaton, in declaration order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub struct EdgeId(pub(crate) u32);
-
-impl EdgeId {
-    /// Position of the edge in declaration order.
-    pub fn index(self) -> usize {
-        self.0 as usize
-    }
-}
-
-impl Display for EdgeId {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "e{}", self.0)
-    }
-}
 
 /// A read-only view of one edge `(q_i, q_j)` with its guard and reset.
 ///
@@ -134,6 +118,71 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
         self.node_of.get(&q).map(|&n| self.graph[n].name.as_str())
     }
 
+    /// The typed ID of mode `q` (its position in declaration order);
+    /// `None` when `q` is not a mode of this automaton.
+    pub fn mode_id(&self, q: Q) -> Option<ModeId> {
+        self.node_of.get(&q).map(|&n| ModeId { index: n.index() })
+    }
+
+    /// The mode whose ID is `id`, if this automaton has one.
+    pub fn mode_at(&self, id: ModeId) -> Option<Q> {
+        self.graph
+            .node_weight(NodeIndex::new(id.index))
+            .map(|m| m.q)
+    }
+
+    /// The label of edge `id`, if this automaton has one.
+    pub fn edge_label(&self, id: EdgeId) -> Option<&str> {
+        self.graph
+            .edge_weight(EdgeIndex::new(id.index()))
+            .map(|e| e.label.as_str())
+    }
+
+    /// The declared variable called `name`, if there is one.
+    pub fn var_id(&self, name: &str) -> Option<VarId> {
+        self.discrete
+            .vars
+            .iter()
+            .position(|r| r.name == name)
+            .map(VarId::new)
+    }
+
+    /// The name of declared variable `v`, if this automaton has one.
+    pub fn var_name(&self, v: VarId) -> Option<&str> {
+        self.discrete.vars.get(v.index()).map(|r| r.name.as_str())
+    }
+
+    /// The declared variant called `name`, if there is one.
+    pub fn variant_id(&self, name: &str) -> Option<VariantId> {
+        self.variants
+            .iter()
+            .position(|r| r.name == name)
+            .map(VariantId::new)
+    }
+
+    /// The declared budget called `name`, if there is one.
+    pub fn budget_id(&self, name: &str) -> Option<BudgetId> {
+        self.budgets
+            .iter()
+            .position(|r| r.name == name)
+            .map(BudgetId::new)
+    }
+
+    /// The name of declared relation `r`, if this automaton has one.
+    pub fn relation_name(&self, r: RelationId) -> Option<&str> {
+        self.relations.get(r.index()).map(|r| r.name.as_str())
+    }
+
+    /// The name of declared variant `w`, if this automaton has one.
+    pub fn variant_name(&self, w: VariantId) -> Option<&str> {
+        self.variants.get(w.index()).map(|r| r.name.as_str())
+    }
+
+    /// The name of declared budget `b`, if this automaton has one.
+    pub fn budget_name(&self, b: BudgetId) -> Option<&str> {
+        self.budgets.get(b.index()).map(|r| r.name.as_str())
+    }
+
     /// [`mode_name`](Self::mode_name), or the `Debug` text of a mode that
     /// is not one of this automaton's (for an error about it).
     pub(crate) fn name_of(&self, q: Q) -> String {
@@ -194,6 +243,11 @@ impl<Q: Mode, X> HybridAutomaton<Q, X> {
     /// The edge labelled `label`.
     pub fn edge(&self, label: &str) -> Option<EdgeView<'_, Q>> {
         self.edges().find(|e| e.label == label)
+    }
+
+    /// The edge `id`, if this automaton has one.
+    pub fn edge_at(&self, id: EdgeId) -> Option<EdgeView<'_, Q>> {
+        (id.index() < self.graph.edge_count()).then(|| self.edge_view(id.0))
     }
 
     /// The edges out of `q`, highest priority first, then in declaration order.

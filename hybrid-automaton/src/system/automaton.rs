@@ -30,21 +30,12 @@
 
 use super::System;
 use crate::automaton::{
-    AffineMap, BuildError, Cmp, Edge, Ending, Guard, HybridAutomaton, Measure, Ode, Reset, Step,
-    Var,
+    AffineMap, BuildError, Cmp, Edge, Ending, Guard, HybridAutomaton, Measure, ModeId, Ode, Reset,
+    Step, Var,
 };
 use crate::expr::{AffineComparison, Expr, ExprKind, Names, Program};
 use crate::system;
 use std::collections::BTreeMap;
-
-/// A mode of a system, by its index among the system's modes. Its name is
-/// the system's (`System::modes[index].name`), which the automaton built
-/// from the system gives it ([`HybridAutomaton::mode_name`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
-pub struct ModeId {
-    /// Index among the system's modes.
-    pub index: usize,
-}
 
 /// The automaton of an imported system.
 pub type SystemAutomaton = HybridAutomaton<ModeId, Vec<f64>>;

@@ -29,7 +29,8 @@ mod model;
 mod service;
 pub mod simulate;
 
-pub use automaton::{ModeId, SystemAutomaton};
+pub use crate::automaton::ModeId;
+pub use automaton::SystemAutomaton;
 pub use model::{Decision, Model, Problem, Region};
 pub use service::{SEARCH_CASES, Verification};
 
@@ -201,6 +202,12 @@ impl System {
     /// Index of the mode called `name`.
     pub fn mode(&self, name: &str) -> Option<usize> {
         self.modes.iter().position(|m| m.name == name)
+    }
+
+    /// The name of edge `e`, if it is one of this system's (the
+    /// automaton built from the system declares its edges in this order).
+    pub fn edge_name(&self, e: crate::automaton::EdgeId) -> Option<&str> {
+        self.edges.get(e.index()).map(|e| e.name.as_str())
     }
 
     /// Index of the variable called `name`.

@@ -11,8 +11,8 @@
 //! reproducible. A point outside its location's invariant is not a start:
 //! SpaceEx's initial states are the initial set within the invariant.
 
-use super::ModeId;
 use super::Model;
+use crate::automaton::{EdgeId, ModeId};
 use crate::automaton::{Executor, Limits, Termination, TraceLevel};
 
 /// At most this many vertices per initial region.
@@ -35,18 +35,38 @@ pub struct Run {
     pub start_kind: &'static str,
     /// The initial state.
     pub start: Vec<f64>,
-    /// The modes visited, in order (the initial one first).
-    pub modes: Vec<String>,
-    /// The time of each jump, with the edge taken.
-    pub jumps: Vec<(f64, String)>,
-    /// Samples `(t, mode index, state)` after every flow step.
-    pub samples: Vec<(f64, usize, Vec<f64>)>,
+    /// The modes visited, in order (the initial one first); their names
+    /// are [`System::mode_name`](super::System::mode_name)'s.
+    pub modes: Vec<ModeId>,
+    /// The time of each jump, with the edge taken (its name:
+    /// [`System::edge_name`](super::System::edge_name)).
+    pub jumps: Vec<(f64, EdgeId)>,
+    /// Samples `(t, mode, state)` after every flow step.
+    pub samples: Vec<(f64, ModeId, Vec<f64>)>,
     /// Why the run ended, as printed (its modes by name).
     #[serde(rename = "end")]
     pub end_text: String,
     /// Why the run ended.
     #[serde(skip)]
     pub end: RunEnd,
+}
+
+impl Run {
+    /// The modes visited, by their names in `sys` (the system it ran).
+    pub fn mode_names<'a>(&self, sys: &'a super::System) -> Vec<&'a str> {
+        self.modes
+            .iter()
+            .map(|&q| sys.mode_name(q).unwrap_or_default())
+            .collect()
+    }
+
+    /// The edges taken, by their names in `sys`.
+    pub fn edge_names<'a>(&self, sys: &'a super::System) -> Vec<&'a str> {
+        self.jumps
+            .iter()
+            .map(|&(_, e)| sys.edge_name(e).unwrap_or_default())
+            .collect()
+    }
 }
 
 /// Why a simulated run ended.
@@ -70,19 +90,14 @@ pub enum RunEnd {
 }
 
 impl RunEnd {
-    /// How the ending is printed, modes by their names in `aut` (a name
-    /// that is not `aut`'s is printed as its index, `#i`).
+    /// How the ending is printed, modes, edges and the rest by their names
+    /// in `aut` ([`Termination::text`]).
     pub fn text(&self, aut: &super::SystemAutomaton) -> String {
         match self {
             RunEnd::Horizon => "horizon".to_string(),
             RunEnd::JumpBound => "iter-max".to_string(),
             RunEnd::StepBudget { t } => format!("step budget at t = {t:.6}"),
-            RunEnd::Stopped(why) => why
-                .map_modes(|q| {
-                    aut.mode_name(q)
-                        .map_or_else(|| format!("#{}", q.index), str::to_string)
-                })
-                .to_string(),
+            RunEnd::Stopped(why) => why.text(aut),
         }
     }
 }
@@ -206,7 +221,7 @@ pub enum SimulateError {
 /// let runs = simulate(&model, SimSettings { samples: 0, seed: 0 }).unwrap();
 /// assert_eq!(runs.len(), 1);
 /// assert_eq!(runs[0].end, RunEnd::Horizon);
-/// assert_eq!(runs[0].modes, ["tick"]);
+/// assert_eq!(runs[0].mode_names(&model.system), ["tick"]);
 /// ```
 ///
 /// # Errors
@@ -346,28 +361,21 @@ fn run_one(
         .monitor(false)
         .run(q0, x0.clone(), |x| x.clone());
     let within = |t: f64| t <= horizon + step * 1e-9;
-    let jumps: Vec<(f64, String)> = run
+    let jumps: Vec<(f64, EdgeId)> = run
         .trace
         .jumps
         .iter()
         .filter(|j| within(j.t))
-        .map(|j| (j.t, j.edge.clone()))
+        .map(|j| (j.t, j.edge))
         .collect();
-    let name = |q: ModeId| h.name_of(q);
-    let mut modes = vec![name(q0)];
-    modes.extend(
-        run.trace
-            .jumps
-            .iter()
-            .filter(|j| within(j.t))
-            .map(|j| name(j.to)),
-    );
-    let samples: Vec<(f64, usize, Vec<f64>)> = run
+    let mut modes = vec![q0];
+    modes.extend(run.trace.jumps.iter().filter(|j| within(j.t)).map(|j| j.to));
+    let samples: Vec<(f64, ModeId, Vec<f64>)> = run
         .trace
         .samples
         .iter()
         .filter(|s| within(s.t))
-        .map(|s| (s.t, s.mode.index, s.state.clone()))
+        .map(|s| (s.t, s.mode, s.state.clone()))
         .collect();
     let end = if run.t > horizon || (run.t - horizon).abs() <= step * 1e-9 {
         RunEnd::Horizon

@@ -2,7 +2,7 @@
 //! mode, or which budget stopped it and in which mode.
 
 use crate::automaton::Termination;
-use crate::controller::KfMode;
+use crate::controller::{KfMode, Outcome};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 use std::str::FromStr;
@@ -30,14 +30,17 @@ pub enum RunEnd {
 }
 
 impl RunEnd {
-    /// The end of a run that stopped in `mode` with `termination`.
-    pub fn of(mode: KfMode, termination: &Termination<KfMode>) -> RunEnd {
-        match termination {
+    /// The end of a run.
+    pub fn of(out: &Outcome) -> RunEnd {
+        let mode = out.final_mode;
+        match &out.termination {
             Termination::Terminal(q) => RunEnd::Terminal(*q),
             Termination::DwellBudget { mode: q, .. } => RunEnd::DwellBudget(*q),
             Termination::StepBudget => RunEnd::StepBudget(mode),
             Termination::JumpBudget => RunEnd::JumpBudget(mode),
-            Termination::BudgetExceeded { budget } => RunEnd::Budget(budget.clone()),
+            Termination::BudgetExceeded { budget } => {
+                RunEnd::Budget(out.budget.clone().unwrap_or_else(|| budget.to_string()))
+            }
             _ => RunEnd::Other(mode),
         }
     }

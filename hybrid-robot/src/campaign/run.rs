@@ -394,7 +394,7 @@ fn path_result(
         kind: path.kind,
         controller: cfg.params.mode,
         final_mode: s.final_mode,
-        end: RunEnd::of(out.final_mode, &out.termination),
+        end: RunEnd::of(out),
         termination: s.termination.clone(),
         as_predicted,
         expected_mode: path.expected_mode,

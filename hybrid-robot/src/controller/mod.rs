@@ -231,6 +231,9 @@ pub struct Outcome {
     pub report: RunReport,
     /// The final state.
     pub state: KfState,
+    /// The name of the budget that stopped the run
+    /// ([`Termination::BudgetExceeded`]), from the automaton it ran on.
+    pub budget: Option<String>,
 }
 
 /// Runs a path with a prebuilt automaton (campaigns reuse one per path length).
@@ -304,7 +307,7 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
             .map(|(i, jmp)| JumpRecord {
                 period: jmp.t as u64,
                 jump: i as u64 + 1,
-                edge: jmp.edge.clone(),
+                edge: jmp.label.clone(),
                 from: jmp.from,
                 to: jmp.to,
                 before: jmp.before.with_mode(jmp.from, jmp.t, jmp.j),
@@ -317,11 +320,16 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
         path: cfg.path.iter().map(|p| [p.x, p.y, p.z]).collect(),
         trace,
     };
+    let budget = match run.termination {
+        Termination::BudgetExceeded { budget } => aut.budget_name(budget).map(str::to_string),
+        _ => None,
+    };
     Ok(Outcome {
         final_mode: run.final_mode,
         termination: run.termination,
         report,
         state: run.state,
+        budget,
     })
 }
 

@@ -2,7 +2,8 @@
 //! and executor choices are checked against brute force over every valuation.
 
 use hybrid_robot::automaton::{
-    Edge, Executor, Guard, HybridAutomaton, Limits, MAX_GUARD_DEPTH, Step, Termination, TraceLevel,
+    Edge, EdgeId, Executor, Guard, HybridAutomaton, Limits, MAX_GUARD_DEPTH, Step, Termination,
+    TraceLevel,
 };
 use hybrid_robot::verify::{
     self, Check, Concrete, Verdict, VerifyOptions, Witness, disjointness, exhaustiveness,
@@ -398,7 +399,8 @@ pub fn check_guards(case: &GuardCase) -> Result<GuardVerdicts, String> {
         [i] => Termination::Terminal((i + 1) as u8),
         several => Termination::Overlap {
             mode: 0,
-            edges: several.iter().map(|i| format!("e{i}")).collect(),
+            // Edge `e{i}` is the i-th declared.
+            edges: several.iter().map(|&i| EdgeId::new(i)).collect(),
         },
     };
     if run.termination != expected {

@@ -540,7 +540,11 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
         Termination::DwellBudget {
             mode: KfMode::Q2, ..
         } => {}
-        other => return fail(format!("the run ended with {other}, which is not allowed")),
+        other => {
+            return fail(format!(
+                "the run ended with {other:?}, which is not allowed"
+            ));
+        }
     }
     if s.final_mode != out.final_mode {
         return fail(format!(
@@ -767,6 +771,7 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
 mod tests {
     use super::*;
     use hybrid_robot::arm::ArmConfig;
+    use hybrid_robot::automaton::{EdgeId, VariantId};
     use hybrid_robot::controller::BendRecord;
 
     fn short_case() -> PathCase {
@@ -813,13 +818,13 @@ mod tests {
             ("an overlap", |o| {
                 o.termination = Termination::Overlap {
                     mode: KfMode::Q2,
-                    edges: vec!["q2->q4".into(), "q2->q1".into()],
+                    edges: vec![EdgeId::new(0), EdgeId::new(1)],
                 }
             }),
             ("a variant", |o| {
                 o.termination = Termination::VariantViolated {
-                    variant: "targets_left".into(),
-                    edge: "q4->q2".into(),
+                    variant: VariantId::new(0),
+                    edge: EdgeId::new(0),
                     previous: Some(1.0),
                     value: 1.0,
                 }

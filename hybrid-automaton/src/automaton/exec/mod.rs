@@ -23,6 +23,7 @@
 use super::compiled::Expr;
 use super::discrete::{Dwell, VarKind, VariantMeasure};
 use super::flow::{Ode, Rk4Scratch, Step};
+use super::ids::{BudgetId, EdgeId, VarId, VariantId};
 use super::model::{HybridAutomaton, Mode};
 use super::records::{AtomSem, ModeKind, ModeRec};
 use petgraph::graph::NodeIndex;
@@ -157,10 +158,10 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
             for (i, v) in disc.vars.iter().enumerate() {
                 if !(entry[i] >= v.init[0] && entry[i] <= v.init[1]) {
                     let termination = Termination::VariableOutOfBounds {
-                        variable: v.name.clone(),
+                        variable: VarId::new(i),
                         value: entry[i],
                         bounds: v.init,
-                        at: "the start".to_string(),
+                        after: None,
                     };
                     return finish(q0, x, termination, trace, counts, 0, 0, 0.0);
                 }
@@ -290,10 +291,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 Choice::Overlap(edges) => {
                     break Termination::Overlap {
                         mode: q,
-                        edges: edges
-                            .iter()
-                            .map(|&e| aut.edge_rec(e).label.clone())
-                            .collect(),
+                        edges: edges.iter().map(|&e| EdgeId(e)).collect(),
                     };
                 }
                 Choice::Edge(e) => e,
@@ -306,7 +304,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
             for &b in &rec.budgets {
                 if budget_used[b] >= aut.budgets[b].max {
                     break 'run Termination::BudgetExceeded {
-                        budget: aut.budgets[b].name.clone(),
+                        budget: BudgetId::new(b),
                     };
                 }
             }
@@ -318,7 +316,7 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 {
                     break Termination::FlowChangedVariable {
                         mode: q,
-                        variable: disc.vars[i].name.clone(),
+                        variable: VarId::new(i),
                         entry: entry[i],
                         now: before_v[i],
                     };
@@ -340,7 +338,8 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 trace.jumps.push(Jump {
                     t,
                     j: jumps,
-                    edge: rec.label.clone(),
+                    edge: EdgeId(e),
+                    label: rec.label.clone(),
                     from,
                     to,
                     before,
@@ -356,18 +355,18 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 for (i, v) in disc.vars.iter().enumerate() {
                     if !same(v.kind, expected[i], after_v[i]) {
                         break 'run Termination::UpdateMismatch {
-                            edge: rec.label.clone(),
-                            variable: v.name.clone(),
+                            edge: EdgeId(e),
+                            variable: VarId::new(i),
                             expected: expected[i],
                             found: after_v[i],
                         };
                     }
                     if !(after_v[i] >= v.lo && after_v[i] <= v.hi) {
                         break 'run Termination::VariableOutOfBounds {
-                            variable: v.name.clone(),
+                            variable: VarId::new(i),
                             value: after_v[i],
                             bounds: [v.lo, v.hi],
-                            at: format!("after edge `{}`", rec.label),
+                            after: Some(EdgeId(e)),
                         };
                     }
                 }
@@ -389,8 +388,8 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                     };
                     if let Some((previous, value)) = violated {
                         break 'run Termination::VariantViolated {
-                            variant: aut.variants[v].name.clone(),
-                            edge: rec.label.clone(),
+                            variant: VariantId::new(v),
+                            edge: EdgeId(e),
                             previous,
                             value,
                         };

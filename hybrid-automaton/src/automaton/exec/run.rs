@@ -62,8 +62,12 @@ pub struct Jump<Q, S> {
     pub t: f64,
     /// Jumps before this one.
     pub j: u64,
-    /// Label of the edge taken.
-    pub edge: String,
+    /// The edge taken.
+    #[serde(skip)]
+    pub edge: crate::automaton::EdgeId,
+    /// Its label (serialised as `edge`).
+    #[serde(rename = "edge")]
+    pub label: String,
     /// Source mode.
     #[serde(serialize_with = "display")]
     pub from: Q,

@@ -1,7 +1,10 @@
-//! Why a run ended: [`Termination`], printed and mapped to mode names.
+//! Why a run ended: [`Termination`], with every mode, edge, variable,
+//! variant and budget by its typed ID, and printed with their names by
+//! [`Termination::text`].
 
+use crate::automaton::{BudgetId, EdgeId, HybridAutomaton, Mode, VarId, VariantId};
 use serde::{Serialize, Serializer};
-use std::fmt::{self, Display};
+use std::fmt::Display;
 
 pub(super) fn display<Q: Display, S: Serializer>(q: &Q, s: S) -> Result<S::Ok, S::Error> {
     s.collect_str(q)
@@ -55,14 +58,14 @@ pub enum Termination<Q> {
         #[serde(serialize_with = "display")]
         mode: Q,
         /// The enabled edges that tie at the highest priority.
-        edges: Vec<String>,
+        edges: Vec<EdgeId>,
     },
     /// A declared variant did not strictly decrease, or left `[0, ∞)`.
     VariantViolated {
         /// The variant.
-        variant: String,
+        variant: VariantId,
         /// The edge whose traversal was checked.
-        edge: String,
+        edge: EdgeId,
         /// The previous reading, if there was one.
         previous: Option<f64>,
         /// The reading now.
@@ -71,7 +74,7 @@ pub enum Termination<Q> {
     /// Taking the enabled edge would exceed a declared budget.
     BudgetExceeded {
         /// The budget.
-        budget: String,
+        budget: BudgetId,
     },
     /// A visit of `mode` used its declared dwell budget (`steps` flow steps)
     /// and no edge was enabled: the run stops instead of staying.
@@ -89,7 +92,7 @@ pub enum Termination<Q> {
         #[serde(serialize_with = "display")]
         mode: Q,
         /// The variable.
-        variable: String,
+        variable: VarId,
         /// Its value when the mode was entered.
         entry: f64,
         /// Its value before the jump out.
@@ -99,9 +102,9 @@ pub enum Termination<Q> {
     /// the edge's declared update (monitor only).
     UpdateMismatch {
         /// The edge.
-        edge: String,
+        edge: EdgeId,
         /// The variable.
-        variable: String,
+        variable: VarId,
         /// The declared update's result.
         expected: f64,
         /// The state's value.
@@ -111,13 +114,13 @@ pub enum Termination<Q> {
     /// its initial range (monitor only).
     VariableOutOfBounds {
         /// The variable.
-        variable: String,
+        variable: VarId,
         /// Its value.
         value: f64,
         /// The bounds (or the initial range).
         bounds: [f64; 2],
-        /// Where: `the start` or `after edge `e``.
-        at: String,
+        /// The edge after which it was found (`None`: at the start).
+        after: Option<EdgeId>,
     },
 }
 
@@ -129,8 +132,8 @@ impl<Q> Termination<Q> {
 }
 
 impl<Q: Copy> Termination<Q> {
-    /// The same ending with each mode replaced by `f` of it, e.g. by its
-    /// name ([`HybridAutomaton::mode_name`](crate::automaton::HybridAutomaton::mode_name)) to print it.
+    /// The same ending with each mode replaced by `f` of it (e.g. by its
+    /// [`ModeId`](crate::automaton::ModeId)).
     pub fn map_modes<R>(&self, f: impl Fn(Q) -> R) -> Termination<R> {
         match self {
             Termination::Terminal(q) => Termination::Terminal(f(*q)),
@@ -156,14 +159,14 @@ impl<Q: Copy> Termination<Q> {
                 previous,
                 value,
             } => Termination::VariantViolated {
-                variant: variant.clone(),
-                edge: edge.clone(),
+                variant: *variant,
+                edge: *edge,
                 previous: *previous,
                 value: *value,
             },
-            Termination::BudgetExceeded { budget } => Termination::BudgetExceeded {
-                budget: budget.clone(),
-            },
+            Termination::BudgetExceeded { budget } => {
+                Termination::BudgetExceeded { budget: *budget }
+            }
             Termination::DwellBudget { mode, steps } => Termination::DwellBudget {
                 mode: f(*mode),
                 steps: *steps,
@@ -175,7 +178,7 @@ impl<Q: Copy> Termination<Q> {
                 now,
             } => Termination::FlowChangedVariable {
                 mode: f(*mode),
-                variable: variable.clone(),
+                variable: *variable,
                 entry: *entry,
                 now: *now,
             },
@@ -185,8 +188,8 @@ impl<Q: Copy> Termination<Q> {
                 expected,
                 found,
             } => Termination::UpdateMismatch {
-                edge: edge.clone(),
-                variable: variable.clone(),
+                edge: *edge,
+                variable: *variable,
                 expected: *expected,
                 found: *found,
             },
@@ -194,84 +197,142 @@ impl<Q: Copy> Termination<Q> {
                 variable,
                 value,
                 bounds,
-                at,
+                after,
             } => Termination::VariableOutOfBounds {
-                variable: variable.clone(),
+                variable: *variable,
                 value: *value,
                 bounds: *bounds,
-                at: at.clone(),
+                after: *after,
             },
         }
     }
 }
 
-impl<Q: Display> Display for Termination<Q> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl<Q: Mode> Termination<Q> {
+    /// The ending in words, every mode, edge, variable, variant and budget
+    /// by its name in `aut` (the automaton the run was of).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hybrid_automaton::automaton::{Edge, Executor, HybridAutomaton, Step};
+    ///
+    /// let aut = HybridAutomaton::<&str, [f64; 1]>::builder("count")
+    ///     .variables(&["n"])
+    ///     .mode("count", |x: &mut [f64; 1]| {
+    ///         x[0] += 1.0;
+    ///         Step::Advanced { dt: 1.0 }
+    ///     })
+    ///     .terminal("done")
+    ///     .initial("count")
+    ///     .linear("THREE", "n >= 3")
+    ///     .edge(Edge::new("stop", "count", "done").guard("THREE".parse().unwrap()))
+    ///     .build()
+    ///     .unwrap();
+    /// let run = Executor::new(&aut).run("count", [0.0], |x| x[0]);
+    /// assert_eq!(run.termination.text(&aut), "reached terminal mode `done`");
+    /// ```
+    pub fn text<X>(&self, aut: &HybridAutomaton<Q, X>) -> String {
+        let mode = |q: &Q| aut.name_of(*q);
+        let edge = |e: &EdgeId| {
+            aut.edge_label(*e)
+                .map_or_else(|| e.to_string(), str::to_string)
+        };
+        let var = |v: &VarId| {
+            aut.var_name(*v)
+                .map_or_else(|| v.to_string(), str::to_string)
+        };
         match self {
-            Termination::Terminal(q) => write!(f, "reached terminal mode `{q}`"),
-            Termination::StepBudget => f.write_str("step budget exhausted"),
-            Termination::JumpBudget => f.write_str("jump budget exhausted (Zeno guard)"),
-            Termination::Blocked { mode, reason } => write!(f, "blocked in `{mode}`: {reason}"),
-            Termination::InvariantViolated { mode, entry: true } => {
-                write!(f, "entered `{mode}` outside its invariant")
+            Termination::Terminal(q) => format!("reached terminal mode `{}`", mode(q)),
+            Termination::StepBudget => "step budget exhausted".to_string(),
+            Termination::JumpBudget => "jump budget exhausted (Zeno guard)".to_string(),
+            Termination::Blocked { mode: q, reason } => {
+                format!("blocked in `{}`: {reason}", mode(q))
             }
-            Termination::InvariantViolated { mode, entry: false } => {
-                write!(f, "left the invariant of `{mode}` with no edge enabled")
+            Termination::InvariantViolated {
+                mode: q,
+                entry: true,
+            } => {
+                format!("entered `{}` outside its invariant", mode(q))
             }
-            Termination::Horizon => f.write_str("horizon reached"),
-            Termination::NoEdgeEnabled { mode } => {
-                write!(f, "no edge enabled in `{mode}` and it may not stay")
+            Termination::InvariantViolated {
+                mode: q,
+                entry: false,
+            } => {
+                format!("left the invariant of `{}` with no edge enabled", mode(q))
             }
-            Termination::Overlap { mode, edges } => {
-                write!(f, "edges {} overlap in `{mode}`", edges.join(", "))
+            Termination::Horizon => "horizon reached".to_string(),
+            Termination::NoEdgeEnabled { mode: q } => {
+                format!("no edge enabled in `{}` and it may not stay", mode(q))
             }
+            Termination::Overlap { mode: q, edges } => format!(
+                "edges {} overlap in `{}`",
+                edges.iter().map(edge).collect::<Vec<_>>().join(", "),
+                mode(q)
+            ),
             Termination::VariantViolated {
                 variant,
-                edge,
+                edge: e,
                 previous,
                 value,
-            } => match previous {
-                Some(p) => write!(
-                    f,
-                    "variant `{variant}` went from {p} to {value} on edge `{edge}`"
-                ),
-                None => write!(f, "variant `{variant}` read {value} on edge `{edge}`"),
-            },
-            Termination::BudgetExceeded { budget } => write!(f, "budget `{budget}` exceeded"),
-            Termination::DwellBudget { mode, steps } => {
-                write!(
-                    f,
-                    "the step budget of `{mode}` ended the run after {steps} steps in one visit"
-                )
+            } => {
+                let name = aut
+                    .variant_name(*variant)
+                    .map_or_else(|| variant.to_string(), str::to_string);
+                match previous {
+                    Some(p) => format!(
+                        "variant `{name}` went from {p} to {value} on edge `{}`",
+                        edge(e)
+                    ),
+                    None => format!("variant `{name}` read {value} on edge `{}`", edge(e)),
+                }
             }
+            Termination::BudgetExceeded { budget } => format!(
+                "budget `{}` exceeded",
+                aut.budget_name(*budget)
+                    .map_or_else(|| budget.to_string(), str::to_string)
+            ),
+            Termination::DwellBudget { mode: q, steps } => format!(
+                "the step budget of `{}` ended the run after {steps} steps in one visit",
+                mode(q)
+            ),
             Termination::FlowChangedVariable {
-                mode,
+                mode: q,
                 variable,
                 entry,
                 now,
-            } => write!(
-                f,
-                "the flow of `{mode}` changed variable `{variable}` from {entry} to {now}"
+            } => format!(
+                "the flow of `{}` changed variable `{}` from {entry} to {now}",
+                mode(q),
+                var(variable)
             ),
             Termination::UpdateMismatch {
-                edge,
+                edge: e,
                 variable,
                 expected,
                 found,
-            } => write!(
-                f,
-                "after edge `{edge}`, variable `{variable}` is {found} but the declared update gives {expected}"
+            } => format!(
+                "after edge `{}`, variable `{}` is {found} but the declared update gives {expected}",
+                edge(e),
+                var(variable)
             ),
             Termination::VariableOutOfBounds {
                 variable,
                 value,
                 bounds,
-                at,
-            } => write!(
-                f,
-                "variable `{variable}` = {value} is outside [{}, {}] at {at}",
-                bounds[0], bounds[1]
-            ),
+                after,
+            } => {
+                let at = match after {
+                    None => "the start".to_string(),
+                    Some(e) => format!("after edge `{}`", edge(e)),
+                };
+                format!(
+                    "variable `{}` = {value} is outside [{}, {}] at {at}",
+                    var(variable),
+                    bounds[0],
+                    bounds[1]
+                )
+            }
         }
     }
 }

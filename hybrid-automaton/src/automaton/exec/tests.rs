@@ -68,13 +68,14 @@ fn non_finite_dt_blocks() {
 }
 
 #[test]
-fn termination_serialises_modes_by_name() {
+fn termination_serialises_modes_by_display_and_edges_by_id() {
     let t: Termination<u8> = Termination::Overlap {
         mode: 3,
-        edges: vec!["a".into(), "b".into()],
+        edges: vec![EdgeId::new(0), EdgeId::new(2)],
     };
     let j = serde_json::to_value(&t).unwrap();
     assert_eq!(j["overlap"]["mode"], "3");
+    assert_eq!(j["overlap"]["edges"], serde_json::json!([0, 2]));
     assert_eq!(
         serde_json::to_value(Termination::Terminal(5u8)).unwrap()["terminal"],
         "5"

@@ -228,8 +228,17 @@ fn gcd(a: &BigInt, b: &BigInt) -> BigInt {
 }
 
 /// The whole script for `q`, answered `sat` (a point exists) or not, with
-/// each line of `comment` as a leading `;` comment.
+/// each line of `comment` as a leading `;` comment: [`question`] and
+/// `(exit)`.
 pub fn script(q: &Question, sat: bool, comment: &str) -> String {
+    let mut s = question(q, sat, comment);
+    s.push_str("(exit)\n");
+    s
+}
+
+/// The script for `q` up to its `(check-sat)`, without `(exit)`: a stream
+/// of several questions joins these with `(reset)`.
+pub fn question(q: &Question, sat: bool, comment: &str) -> String {
     let logic = logic(q);
     let syms = symbols(q);
     let mut s = String::new();
@@ -252,7 +261,6 @@ pub fn script(q: &Question, sat: bool, comment: &str) -> String {
         let _ = writeln!(s, "(assert {})", row_text(q, &syms, logic, row));
     }
     let _ = writeln!(s, "(check-sat)");
-    let _ = writeln!(s, "(exit)");
     s
 }
 
