@@ -7,8 +7,9 @@
 
 use super::cubes::Formula;
 use super::guards::{Context, inexact_note, mode_guards, too_many};
-use super::{Check, CheckKind, Verdict, Witness};
-use crate::automaton::{Expr, Mode};
+use super::report::Named;
+use super::{Check, CheckKind, Subject, Verdict, Witness};
+use crate::automaton::{EdgeId, Expr, Mode};
 use petgraph::visit::EdgeRef;
 use std::collections::BTreeSet;
 
@@ -24,7 +25,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
     for e in 0..aut.graph.edge_count() as u32 {
         let rec = aut.edge_rec(e);
         let (source, _) = aut.edge_ends(e);
-        let subject = format!("edge `{}`", rec.label);
+        let subject = Named::new(Subject::Edge(EdgeId(e)), aut);
         let Some(mg) = mode_guards(aut, source) else {
             continue;
         };
@@ -73,7 +74,8 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
         if found.cubes.is_empty() {
             out.push(Check {
                 kind: CheckKind::DeadEdge,
-                subject,
+                subject: subject.text,
+                about: subject.about,
                 verdict: Verdict::Fail,
                 summary: format!(
                     "the guard `{}` cannot hold{within}: the edge can never be taken ({})",
@@ -150,7 +152,8 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
         witnesses.insert(0, Witness::Live { edges, at });
         out.push(Check {
             kind: CheckKind::DeadEdge,
-            subject,
+            subject: subject.text,
+            about: subject.about,
             verdict,
             summary,
             witnesses,

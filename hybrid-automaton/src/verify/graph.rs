@@ -1,7 +1,8 @@
 //! Checks of the graph `(Q, E)`: reachability, terminal modes, coverage.
 //! Livelocks, which need the discrete variables, are in `termination`.
 
-use super::{Check, CheckKind, Verdict, Witness};
+use super::report::Named;
+use super::{Check, CheckKind, Subject, Verdict, Witness};
 use crate::automaton::{HybridAutomaton, Mode};
 use petgraph::graph::NodeIndex;
 use petgraph::visit::{Bfs, Reversed};
@@ -11,15 +12,8 @@ fn names<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, nodes: &[NodeIndex]) -> Vec<St
     nodes.iter().map(|&n| aut.graph[n].name.clone()).collect()
 }
 
-fn check(kind: CheckKind, subject: &str, verdict: Verdict, summary: String) -> Check {
-    Check {
-        kind,
-        subject: subject.to_string(),
-        verdict,
-        summary,
-        witnesses: Vec::new(),
-        rests_on: Vec::new(),
-    }
+fn check(kind: CheckKind, subject: Named, verdict: Verdict, summary: String) -> Check {
+    Check::of(kind, subject, verdict, summary)
 }
 
 /// Every mode is reachable from an initial mode (witness: the modes that
@@ -37,14 +31,14 @@ pub fn reachability<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
     if missing.is_empty() {
         check(
             CheckKind::Reachability,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Pass,
             "every mode is reachable from an initial mode".into(),
         )
     } else {
         let mut c = check(
             CheckKind::Reachability,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Fail,
             format!(
                 "{} mode(s) cannot be reached from an initial mode",
@@ -84,7 +78,7 @@ pub fn terminal_reachability<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
         };
         return check(
             CheckKind::TerminalReachability,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Pass,
             summary,
         );
@@ -92,7 +86,7 @@ pub fn terminal_reachability<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
     if stuck.is_empty() {
         check(
             CheckKind::TerminalReachability,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Pass,
             "every mode can reach a terminal mode".into(),
         )
@@ -104,7 +98,7 @@ pub fn terminal_reachability<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
         };
         let mut c = check(
             CheckKind::TerminalReachability,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Fail,
             summary,
         );
@@ -133,14 +127,14 @@ pub fn terminal_absorbing<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
         };
         check(
             CheckKind::TerminalAbsorbing,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Pass,
             summary,
         )
     } else {
         let mut c = check(
             CheckKind::TerminalAbsorbing,
-            "the graph",
+            Named::new(Subject::Graph, aut),
             Verdict::Fail,
             "terminal modes with outgoing edges".into(),
         );
@@ -178,14 +172,14 @@ pub(crate) fn coverage_of<Q: Mode, X>(
     if untaken.is_empty() {
         check(
             CheckKind::Coverage,
-            "the runs",
+            Named::new(Subject::Runs, aut),
             Verdict::Pass,
             format!("all {total} edges were taken"),
         )
     } else {
         let mut c = check(
             CheckKind::Coverage,
-            "the runs",
+            Named::new(Subject::Runs, aut),
             Verdict::Fail,
             format!("{} of {total} edges were never taken", untaken.len()),
         );

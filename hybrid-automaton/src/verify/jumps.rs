@@ -17,9 +17,10 @@
 use super::cubes::{Cube, Formula};
 use super::guards::{Context, inexact_note, too_many, valuation};
 use super::lp::LpResult;
+use super::report::Named;
 use super::witness::{Point, make_exact_in};
-use super::{Check, CheckKind, Concrete, Realisation, Verdict, Witness};
-use crate::automaton::{AtomSem, Expr, HybridAutomaton, LinearConstraint, Mode};
+use super::{Check, CheckKind, Concrete, Realisation, Subject, Verdict, Witness};
+use crate::automaton::{AtomSem, EdgeId, Expr, HybridAutomaton, LinearConstraint, Mode};
 use std::collections::{BTreeSet, HashMap};
 
 /// The offset of the image atoms of edge `e`.
@@ -103,15 +104,15 @@ fn pulled_back(
     })
 }
 
-fn check(subject: &str, verdict: Verdict, summary: String, witnesses: Vec<Witness>) -> Check {
-    Check {
-        kind: CheckKind::JumpConsistency,
-        subject: subject.to_string(),
+fn check(subject: &Named, verdict: Verdict, summary: String, witnesses: Vec<Witness>) -> Check {
+    let mut c = Check::of(
+        CheckKind::JumpConsistency,
+        subject.clone(),
         verdict,
         summary,
-        witnesses,
-        rests_on: Vec::new(),
-    }
+    );
+    c.witnesses = witnesses;
+    c
 }
 
 /// One jump-consistency check per edge, in declaration order.
@@ -133,7 +134,7 @@ fn jump_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32) -> Check {
     let aut = ctx.aut;
     let rec = aut.edge_rec(e);
     let (source, target) = aut.edge_ends(e);
-    let subject = format!("edge `{}`", rec.label);
+    let subject = Named::new(Subject::Edge(EdgeId(e)), aut);
     let (Some(src), Some(tgt)) = (aut.mode_rec(source), aut.mode_rec(target)) else {
         return check(
             &subject,

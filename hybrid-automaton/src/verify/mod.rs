@@ -159,7 +159,7 @@ pub use evidence::{Concrete, Realisation, Witness};
 pub use graph::{edge_coverage, reachability, terminal_absorbing, terminal_reachability};
 pub use guards::{disjointness, exhaustiveness, relations};
 pub use options::{VerifyConfig, VerifyOptions};
-pub use report::{Check, CheckKind, Report, Standing, TerminationReport, Verdict};
+pub use report::{Check, CheckKind, Report, Standing, Subject, TerminationReport, Verdict};
 #[cfg(feature = "proptest")]
 pub use sample::Proptest;
 pub use sample::{Sampler, SearchRng};
@@ -231,7 +231,7 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
         checks.push(time::time_progress(&ctx, &bounded));
     }
     let mut termination = analysis.report;
-    time::amend_statement(aut, &mut termination, &checks);
+    time::amend_statement(aut, &mut termination, &analysis.ends, &checks);
     lp::collect_context("jump consistency");
     for mut c in jumps::jumps_in(&ctx) {
         rest_on_relations(&mut c, aut, &proved);

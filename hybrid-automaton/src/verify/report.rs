@@ -1,6 +1,7 @@
 //! Verdicts, the kinds of check, a check and the report of a verification.
 
 use super::Witness;
+use crate::automaton::{EdgeId, HybridAutomaton, Mode, ModeId, RelationId, VarId, VariantId};
 use serde::{Deserialize, Serialize};
 use std::fmt::{self, Debug};
 
@@ -147,14 +148,116 @@ impl fmt::Display for CheckKind {
         })
     }
 }
+/// What a check is about, by typed ID; [`Subject::text`] names it as the
+/// report prints it (`mode `q2``, `edge `q2->q1``, `the graph`, a relation
+/// as `` `name` (its condition)``, …).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Subject {
+    /// The whole graph of modes and edges.
+    Graph,
+    /// One mode.
+    Mode(ModeId),
+    /// A set of modes (a strongly connected set), in declaration order.
+    Modes(Vec<ModeId>),
+    /// One edge.
+    Edge(EdgeId),
+    /// A declared variable.
+    Variable(VarId),
+    /// A declared variant.
+    Variant(VariantId),
+    /// A declared relation.
+    Relation(RelationId),
+    /// All declared relations together.
+    Relations,
+    /// The runs given (edge coverage).
+    Runs,
+    /// A mode asked about that is not the automaton's (its `Debug` text,
+    /// without a string's quotes): it has no ID.
+    Foreign(String),
+}
+
+impl Subject {
+    /// How the report names it, by the names in `aut` (the automaton
+    /// verified).
+    pub fn text<Q: Mode, X>(&self, aut: &HybridAutomaton<Q, X>) -> String {
+        let mode = |m: &ModeId| {
+            aut.mode_at(*m)
+                .map_or_else(|| format!("#{}", m.index), |q| aut.name_of(q))
+        };
+        match self {
+            Subject::Graph => "the graph".to_string(),
+            Subject::Mode(m) => format!("mode `{}`", mode(m)),
+            Subject::Modes(ms) => {
+                format!("{{{}}}", ms.iter().map(mode).collect::<Vec<_>>().join(", "))
+            }
+            Subject::Edge(e) => format!(
+                "edge `{}`",
+                aut.edge_label(*e)
+                    .map_or_else(|| e.to_string(), str::to_string)
+            ),
+            Subject::Variable(v) => format!(
+                "variable `{}`",
+                aut.var_name(*v)
+                    .map_or_else(|| v.to_string(), str::to_string)
+            ),
+            Subject::Variant(w) => format!(
+                "variant `{}`",
+                aut.variant_name(*w)
+                    .map_or_else(|| w.to_string(), str::to_string)
+            ),
+            Subject::Relation(r) => match aut.relations.get(r.index()) {
+                Some(rec) => format!("`{}` ({})", rec.name, rec.holds),
+                None => r.to_string(),
+            },
+            Subject::Relations => "all relations together".to_string(),
+            Subject::Runs => "the runs".to_string(),
+            Subject::Foreign(debug) => format!("mode `{debug}`"),
+        }
+    }
+}
+
+/// A subject with its printed name, as the checks are built.
+#[derive(Debug, Clone)]
+pub(crate) struct Named {
+    pub(crate) about: Subject,
+    pub(crate) text: String,
+}
+
+impl Named {
+    pub(crate) fn new<Q: Mode, X>(about: Subject, aut: &HybridAutomaton<Q, X>) -> Named {
+        let text = about.text(aut);
+        Named { about, text }
+    }
+}
+
+impl Check {
+    /// A check with no witness and resting on nothing.
+    pub(crate) fn of(kind: CheckKind, subject: Named, verdict: Verdict, summary: String) -> Check {
+        Check {
+            kind,
+            subject: subject.text,
+            about: subject.about,
+            verdict,
+            summary,
+            witnesses: Vec::new(),
+            rests_on: Vec::new(),
+        }
+    }
+}
+
 /// One check and its outcome.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Check {
     /// The property.
     pub kind: CheckKind,
-    /// What it is about (a mode, a relation, the whole graph).
+    /// What it is about, as the report prints it ([`Subject::text`] of
+    /// `about`).
     pub subject: String,
+    /// What it is about, by typed ID.
+    pub about: Subject,
     /// The outcome.
     pub verdict: Verdict,
     /// One sentence.
@@ -255,7 +358,16 @@ impl Report {
         self.checks.iter().filter(move |c| c.kind == kind)
     }
 
-    /// The check of `kind` about `subject`, if there is one.
+    /// The check of `kind` about `about`, if there is one.
+    pub fn check(&self, kind: CheckKind, about: &Subject) -> Option<&Check> {
+        self.checks
+            .iter()
+            .find(|c| c.kind == kind && &c.about == about)
+    }
+
+    /// The check of `kind` whose subject prints as `subject` (`mode `q2``),
+    /// if there is one: a look-up by what a reader sees, for tests and
+    /// scripts; code that has the ID uses [`check`](Self::check).
     pub fn find(&self, kind: CheckKind, subject: &str) -> Option<&Check> {
         self.checks
             .iter()

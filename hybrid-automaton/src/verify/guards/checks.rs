@@ -1,10 +1,11 @@
 //! The guard checks of a mode (disjointness, exhaustiveness) and of the declared relations.
 
 use super::{CUBE_TRIALS, Context};
-use crate::automaton::{Expr, HybridAutomaton, Mode};
+use crate::automaton::{Expr, HybridAutomaton, Mode, RelationId};
 use crate::verify::cubes::{Formula, Found, search_with};
+use crate::verify::report::Named;
 use crate::verify::witness::Violation;
-use crate::verify::{Check, CheckKind, Realisation, Verdict, VerifyOptions, Witness};
+use crate::verify::{Check, CheckKind, Realisation, Subject, Verdict, VerifyOptions, Witness};
 use std::collections::BTreeSet;
 
 pub(crate) fn valuation<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, x: &X) -> Vec<Option<bool>> {
@@ -54,26 +55,31 @@ pub(crate) fn mode_guards<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, q: Q) -> Opti
     })
 }
 
-pub(crate) fn too_many(kind: CheckKind, subject: String, n: usize, max: usize) -> Check {
-    Check {
+pub(crate) fn too_many(kind: CheckKind, subject: Named, n: usize, max: usize) -> Check {
+    Check::of(
         kind,
         subject,
-        verdict: Verdict::Unverified,
-        summary: format!("{n} atoms exceed the limit of {max} for the search"),
-        witnesses: Vec::new(),
-        rests_on: Vec::new(),
-    }
+        Verdict::Unverified,
+        format!("{n} atoms exceed the limit of {max} for the search"),
+    )
 }
 
-pub(crate) fn unknown_mode(kind: CheckKind, subject: String) -> Check {
-    Check {
+pub(crate) fn unknown_mode(kind: CheckKind, subject: Named) -> Check {
+    Check::of(
         kind,
         subject,
-        verdict: Verdict::Fail,
-        summary: "not a mode of the automaton".to_string(),
-        witnesses: Vec::new(),
-        rests_on: Vec::new(),
-    }
+        Verdict::Fail,
+        "not a mode of the automaton".to_string(),
+    )
+}
+
+/// Mode `q` as a subject (a mode that is not the automaton's by its
+/// `Debug` text).
+fn mode_subject<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, q: Q) -> Named {
+    let about = aut
+        .mode_id(q)
+        .map_or_else(|| Subject::Foreign(aut.name_of(q)), Subject::Mode);
+    Named::new(about, aut)
 }
 
 /// `; N witness(es) not exact (largest violation …)` when some are not.
@@ -96,7 +102,7 @@ pub(crate) fn inexact_note<'w>(ats: impl Iterator<Item = &'w Realisation>) -> St
 }
 
 pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q) -> Check {
-    let subject = format!("mode `{}`", ctx.aut.name_of(q));
+    let subject = mode_subject(ctx.aut, q);
     let Some(mg) = mode_guards(ctx.aut, q) else {
         return unknown_mode(CheckKind::Disjointness, subject);
     };
@@ -191,7 +197,8 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
     };
     Check {
         kind: CheckKind::Disjointness,
-        subject,
+        subject: subject.text,
+        about: subject.about,
         verdict,
         summary,
         witnesses,
@@ -200,7 +207,7 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
 }
 
 pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q) -> Check {
-    let subject = format!("mode `{}`", ctx.aut.name_of(q));
+    let subject = mode_subject(ctx.aut, q);
     let Some(mg) = mode_guards(ctx.aut, q) else {
         return unknown_mode(CheckKind::Exhaustiveness, subject);
     };
@@ -275,7 +282,8 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
     };
     Check {
         kind: CheckKind::Exhaustiveness,
-        subject,
+        subject: subject.text,
+        about: subject.about,
         verdict,
         summary,
         witnesses,
@@ -285,8 +293,8 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
 
 pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Check> {
     let mut out = Vec::new();
-    for r in &ctx.aut.relations {
-        let subject = format!("`{}` ({})", r.name, r.holds);
+    for (i, r) in ctx.aut.relations.iter().enumerate() {
+        let subject = Named::new(Subject::Relation(RelationId::new(i)), ctx.aut);
         let main = Formula::new().and(&r.expr, false);
         let atoms = main.atoms().len();
         if atoms > ctx.max_atoms() {
@@ -302,7 +310,8 @@ pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<
         let found = search_with(ctx, &main, &Formula::new(), CUBE_TRIALS, false);
         let check = |verdict, summary: String, witnesses| Check {
             kind: CheckKind::Relation,
-            subject: subject.clone(),
+            subject: subject.text.clone(),
+            about: subject.about.clone(),
             verdict,
             summary,
             witnesses,
@@ -360,14 +369,12 @@ pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<
             ),
             None => (Verdict::Unverified, "too many linked atoms to decide"),
         };
-        out.push(Check {
-            kind: CheckKind::Relation,
-            subject: "all relations together".to_string(),
+        out.push(Check::of(
+            CheckKind::Relation,
+            Named::new(Subject::Relations, ctx.aut),
             verdict,
-            summary: summary.to_string(),
-            witnesses: Vec::new(),
-            rests_on: Vec::new(),
-        });
+            summary.to_string(),
+        ));
     }
     out
 }

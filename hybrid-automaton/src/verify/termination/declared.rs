@@ -4,18 +4,18 @@ use super::{
     Ctx, Found, change_exceeds, change_row, check, exact_after, lower_bound, on_edge, source_node,
     taken_exactly, unit_row,
 };
-use crate::automaton::{Cmp, Mode, VariantMeasure};
+use crate::automaton::{Cmp, Mode, VarId, VariantId, VariantMeasure};
 use crate::certificate::rational_of_f64;
+use crate::verify::report::Named;
 use crate::verify::skeleton::Opt;
-use crate::verify::{Check, CheckKind, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
 
 /// The declared bounds of variable `i` hold after every jump.
 pub(super) fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
     let sk = ctx.sk;
     let aut = sk.aut;
     let [lo, hi] = sk.bounds[i];
-    let name = sk.var_name(i).to_string();
-    let subject = format!("variable `{name}`");
+    let subject = Named::new(Subject::Variable(VarId::new(i)), aut);
     let n = sk.n_vars();
     let dim = 2 * n;
     let mut violation: Option<(u32, Vec<f64>, f64)> = None;
@@ -151,7 +151,7 @@ pub(super) fn variant<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, v: usize) -> Check {
     let sk = ctx.sk;
     let aut = sk.aut;
     let rec = &aut.variants[v];
-    let subject = format!("variant `{}`", rec.name);
+    let subject = Named::new(Subject::Variant(VariantId::new(v)), aut);
     let labels: Vec<String> = rec
         .edges
         .iter()

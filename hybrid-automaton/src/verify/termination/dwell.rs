@@ -1,11 +1,12 @@
 //! Dwell per mode: declared measures and ranking reals of the affine flow.
 
 use super::{Ctx, Lit, check, exact_eq, live_stays, round_down, round_up, unit_row};
-use crate::automaton::{Cmp, Dwell, HybridAutomaton, LinearConstraint, Mode};
+use crate::automaton::{Cmp, Dwell, HybridAutomaton, LinearConstraint, Mode, ModeId};
 use crate::solver::{ConvexProblem, SolveStatus};
 use crate::verify::lp::LpResult;
+use crate::verify::report::Named;
 use crate::verify::skeleton::{Move, Skeleton};
-use crate::verify::{Check, CheckKind, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
 use petgraph::graph::NodeIndex;
 
 /// A declared dwell measure proved (or not) from the mode's affine flow;
@@ -20,8 +21,7 @@ pub(super) fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
         return None;
     };
     let rate = *rate;
-    let q = aut.graph[n].name.clone();
-    let subject = format!("mode `{q}`");
+    let subject = Named::new(Subject::Mode(ModeId { index: n.index() }), aut);
     let Some(flow) = &aut.discrete.flows[n.index()] else {
         return Some(check(
             CheckKind::Dwell,
@@ -138,7 +138,7 @@ pub(super) fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
                         ),
                     );
                     ch.witnesses.push(Witness::Stay {
-                        mode: q.clone(),
+                        mode: aut.graph[n].name.clone(),
                         assignment: m.stay_witness[k].clone(),
                         at: x.iter().enumerate().map(|(i, v)| (name(i), *v)).collect(),
                         path: Vec::new(),
@@ -296,7 +296,7 @@ pub(super) fn dwell_by_flow<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
         };
         return Some(check(
             CheckKind::Dwell,
-            format!("mode `{}`", aut.graph[n].name),
+            Named::new(Subject::Mode(ModeId { index: n.index() }), aut),
             Verdict::ResolvedByVariant,
             format!(
                 "`{name}` {dir} at the constant rate {} and is {cmp} {bound} wherever the mode stays: each visit lasts a bounded time",
@@ -375,7 +375,7 @@ pub(super) fn dwell<Q: Mode, X>(
     let sk = ctx.sk;
     let aut = sk.aut;
     let q = aut.graph[n].name.clone();
-    let subject = format!("mode `{q}`");
+    let subject = Named::new(Subject::Mode(ModeId { index: n.index() }), aut);
     let m = &sk.modes[n.index()];
     let stay_text = aut.graph[n].stay.to_string();
     if sk.region[n.index()].is_none() {

@@ -1,9 +1,10 @@
 //! Livelocks: the strongly connected sets of modes shown finite by measures that only decrease.
 
 use super::{Ctx, Found, change_row, check, lower_bound, on_edge, takeable};
-use crate::automaton::{Affine, Cmp, HybridAutomaton, Mode, VariantMeasure};
+use crate::automaton::{Affine, Cmp, HybridAutomaton, Mode, ModeId, VariantMeasure};
+use crate::verify::report::Named;
 use crate::verify::skeleton::{AbsState, Move, Opt, Skeleton};
-use crate::verify::{Check, CheckKind, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
 use petgraph::algo::tarjan_scc;
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
 use petgraph::visit::EdgeRef;
@@ -108,7 +109,15 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
     };
     let mut out = Vec::new();
     for scc in cyclic_parts(aut, &all) {
-        let subject = format!("{{{}}}", names(&scc.nodes).join(", "));
+        let subject = Named::new(
+            Subject::Modes(
+                scc.nodes
+                    .iter()
+                    .map(|&n| ModeId { index: n as usize })
+                    .collect(),
+            ),
+            aut,
+        );
         let scc_witness = Witness::Cycle {
             modes: names(&scc.nodes),
             edges: scc.edges.iter().map(|&e| label(e)).collect(),

@@ -18,9 +18,10 @@ mod regions;
 #[cfg(test)]
 mod tests;
 
+use super::report::Named;
 use super::skeleton::{AbsState, Explored, Move, Skeleton};
 use super::{Check, CheckKind, TerminationReport, Verdict, VerifyConfig};
-use crate::automaton::{Dwell, HybridAutomaton, Mode, VariantMeasure};
+use crate::automaton::{BudgetId, Dwell, HybridAutomaton, Mode, ModeId, VariantMeasure};
 use declared::{bounds, variant};
 use dwell::{dwell, dwell_by_flow, dwell_measure};
 pub(crate) use exact::AskKey;
@@ -39,17 +40,41 @@ use std::cell::OnceCell;
 pub(crate) struct Analysis {
     pub(crate) checks: Vec<Check>,
     pub(crate) report: TerminationReport,
+    /// The report's `ends`, typed.
+    pub(crate) ends: Vec<End>,
 }
 
-fn check(kind: CheckKind, subject: String, verdict: Verdict, summary: String) -> Check {
-    Check {
-        kind,
-        subject,
-        verdict,
-        summary,
-        witnesses: Vec::new(),
-        rests_on: Vec::new(),
+/// One way a run can end, by typed ID ([`TerminationReport::ends`] prints
+/// them with [`End::text`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum End {
+    /// In a terminal mode.
+    Terminal(ModeId),
+    /// By the dwell (step) budget of a mode.
+    DwellBudget(ModeId),
+    /// By a declared budget over edges.
+    Budget(BudgetId),
+    /// In a mode where no edge is enabled and the flow cannot continue.
+    Stop(ModeId),
+    /// In a mode where such a stop is declared an ending.
+    DeclaredStop(ModeId),
+}
+
+impl End {
+    pub(crate) fn text<Q: Mode, X>(self, aut: &HybridAutomaton<Q, X>) -> String {
+        let name = |m: ModeId| aut.mode_at(m).map_or_else(String::new, |q| aut.name_of(q));
+        match self {
+            End::Terminal(m) => name(m),
+            End::DwellBudget(m) => format!("the step budget of {}", name(m)),
+            End::Budget(b) => format!("budget `{}`", aut.budget_name(b).unwrap_or_default()),
+            End::Stop(m) => format!("a stop in {} with no edge enabled", name(m)),
+            End::DeclaredStop(m) => format!("a declared stop in {}", name(m)),
+        }
     }
+}
+
+fn check(kind: CheckKind, subject: Named, verdict: Verdict, summary: String) -> Check {
+    Check::of(kind, subject, verdict, summary)
 }
 
 fn list_or(items: &[String]) -> String {
@@ -168,19 +193,27 @@ pub(crate) fn analyse<Q: Mode, X>(
         }
         checks.push(dwell(&ctx, n, dwell_proofs[n.index()].take()));
     }
-    let report = statement(&sk, &checks);
-    Analysis { checks, report }
+    let (report, ends) = statement(&sk, &checks);
+    Analysis {
+        checks,
+        report,
+        ends,
+    }
 }
 
 /// How every run ends, from the checks.
-fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> TerminationReport {
+fn statement<Q: Mode, X>(
+    sk: &Skeleton<'_, Q, X>,
+    checks: &[Check],
+) -> (TerminationReport, Vec<End>) {
     let aut = sk.aut;
-    let mut ends: Vec<String> = Vec::new();
+    let mut typed: Vec<End> = Vec::new();
     let mut notes = Vec::new();
+    let id = |n: NodeIndex| ModeId { index: n.index() };
     for n in aut.graph.node_indices() {
         let q = aut.graph[n].q;
         if aut.is_terminal(q) && sk.region[n.index()].is_some() {
-            ends.push(aut.name_of(q));
+            typed.push(End::Terminal(id(n)));
         }
     }
     for n in aut.graph.node_indices() {
@@ -188,21 +221,21 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
         if let Dwell::Budget { max_steps } = aut.discrete.dwell[n.index()]
             && !live_stays(sk, n.index()).is_empty()
         {
-            ends.push(format!("the step budget of {q}", q = aut.name_of(q)));
+            typed.push(End::DwellBudget(id(n)));
             notes.push(format!(
                 "the step budget of {q} ({max_steps} steps per visit) ends a run whose visit of {q} reaches {max_steps} steps with no edge enabled",
                 q = aut.name_of(q)
             ));
         }
     }
-    for b in &aut.budgets {
+    for (i, b) in aut.budgets.iter().enumerate() {
         if b.edges.iter().any(|&e| takeable(sk, e)) {
             let labels: Vec<String> = b
                 .edges
                 .iter()
                 .map(|&e| aut.edge_rec(e).label.clone())
                 .collect();
-            ends.push(format!("budget `{}`", b.name));
+            typed.push(End::Budget(BudgetId::new(i)));
             notes.push(format!(
                 "budget `{}` ends a run that would take {} more than {} times in all",
                 b.name,
@@ -220,12 +253,10 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
             .iter()
             .any(|l| region_meets(sk, n.index(), r, l))
         {
-            ends.push(format!(
-                "a stop in {} with no edge enabled",
-                aut.graph[n].name
-            ));
+            typed.push(End::Stop(id(n)));
         }
     }
+    let ends: Vec<String> = typed.iter().map(|e| e.text(aut)).collect();
     notes.push(
         "the executor's own limits on steps and jumps (Limits) are outside the model and can end a run before any of these".to_string(),
     );
@@ -271,12 +302,13 @@ fn statement<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, checks: &[Check]) -> Terminati
             format!("every run ends in {}", list_or(&ends)),
         )
     };
-    TerminationReport {
+    let report = TerminationReport {
         verdict,
         statement,
         ends,
         notes,
-    }
+    };
+    (report, typed)
 }
 
 /// The livelock checks alone (one per strongly connected set of

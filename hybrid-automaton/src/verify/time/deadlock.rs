@@ -1,13 +1,13 @@
 //! Deadlock: states where the flow leaves the mode's region with no edge enabled.
 
 use super::{Found, MAX_CUBES, MAX_NODES, conj, dnf, integer_coordinates, linear};
-use crate::automaton::{AffineFlow, Cmp, Expr, LinearConstraint, Mode};
+use crate::automaton::{AffineFlow, Cmp, Expr, LinearConstraint, Mode, ModeId};
 use crate::verify::cubes::eval3;
 use crate::verify::guards::Context;
 use crate::verify::integer;
 use crate::verify::lp::LpResult;
 use crate::verify::witness::make_exact;
-use crate::verify::{Check, CheckKind, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
 use std::collections::BTreeSet;
 
 /// The rows `ℓ A^j` and constants of the derivatives of `ℓ·x - c` along
@@ -191,10 +191,11 @@ pub(crate) fn deadlocks<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Che
         if aut.is_terminal(m.q) {
             continue;
         }
-        let subject = format!("mode `{}`", m.name);
+        let about = Subject::Mode(ModeId { index: n.index() });
         let mk = |verdict, summary: String, witnesses| Check {
             kind: CheckKind::Deadlock,
-            subject: subject.clone(),
+            subject: about.text(aut),
+            about: about.clone(),
             verdict,
             summary,
             witnesses,

@@ -5,7 +5,7 @@ use crate::automaton::{Cmp, LinearConstraint, Mode};
 use crate::verify::guards::Context;
 use crate::verify::integer;
 use crate::verify::lp::LpResult;
-use crate::verify::{Check, CheckKind, Verdict};
+use crate::verify::{Check, CheckKind, Subject, Verdict};
 use petgraph::graph::NodeIndex;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -21,7 +21,8 @@ pub(crate) fn time_progress<Q: Mode, X: 'static>(
     let tol = ctx.opts.config.lp_tolerance;
     let mk = |verdict, summary: String| Check {
         kind: CheckKind::TimeProgress,
-        subject: "the graph".into(),
+        subject: Subject::Graph.text(aut),
+        about: Subject::Graph,
         verdict,
         summary,
         witnesses: Vec::new(),
@@ -155,11 +156,11 @@ pub(crate) fn bounded_edges<Q: Mode, X>(
         .iter()
         .flat_map(|b| b.edges.iter().copied())
         .collect();
-    for v in &aut.variants {
-        let subject = format!("variant `{}`", v.name);
+    for (i, v) in aut.variants.iter().enumerate() {
+        let about = Subject::Variant(crate::automaton::VariantId::new(i));
         if checks
             .iter()
-            .any(|c| c.kind == CheckKind::Variant && c.subject == subject && c.verdict.is_proved())
+            .any(|c| c.kind == CheckKind::Variant && c.about == about && c.verdict.is_proved())
         {
             out.extend(v.edges.iter().copied());
         }

@@ -1,7 +1,8 @@
 //! The termination statement amended with what the time checks showed.
 
-use crate::automaton::Mode;
-use crate::verify::{Check, CheckKind, Verdict};
+use crate::automaton::{Mode, ModeId};
+use crate::verify::termination::End;
+use crate::verify::{Check, CheckKind, Subject, Verdict};
 
 fn list_or(items: &[String]) -> String {
     match items {
@@ -17,42 +18,38 @@ fn list_or(items: &[String]) -> String {
 pub(crate) fn amend_statement<Q: Mode, X>(
     aut: &crate::automaton::HybridAutomaton<Q, X>,
     report: &mut crate::verify::TerminationReport,
+    typed: &[End],
     checks: &[Check],
 ) {
     use crate::automaton::Ending;
-    let old = report.ends.clone();
-    let mut ends = Vec::new();
+    let mut kept: Vec<End> = Vec::new();
     let mut deadlocked = Vec::new();
-    for end in &old {
-        let stop = end
-            .strip_prefix("a stop in ")
-            .and_then(|r| r.strip_suffix(" with no edge enabled"));
-        let Some(q) = stop else {
-            ends.push(end.clone());
+    let declared = |m: ModeId| aut.mode_at(m).is_some_and(|q| aut.stop_is_ending(q));
+    for &end in typed {
+        let End::Stop(m) = end else {
+            kept.push(end);
             continue;
         };
-        let declared = aut
-            .modes()
-            .any(|m| aut.mode_name(m) == Some(q) && aut.stop_is_ending(m));
-        let subject = format!("mode `{q}`");
         let check = checks
             .iter()
-            .find(|c| c.kind == CheckKind::Deadlock && c.subject == subject);
-        if declared {
-            ends.push(format!("a declared stop in {q}"));
+            .find(|c| c.kind == CheckKind::Deadlock && c.about == Subject::Mode(m));
+        if declared(m) {
+            kept.push(End::DeclaredStop(m));
         } else if !check.is_some_and(|c| c.verdict == Verdict::Pass) {
             if check.is_some_and(|c| c.verdict.is_failed()) {
-                deadlocked.push(q.to_string());
+                deadlocked.push(aut.mode_at(m).map_or_else(String::new, |q| aut.name_of(q)));
             }
-            ends.push(end.clone());
+            kept.push(end);
         }
     }
     for q in aut.modes().filter(|&m| aut.stop_is_ending(m)) {
-        let t = format!("a declared stop in {q}", q = aut.name_of(q));
-        if !ends.contains(&t) {
-            ends.push(t);
+        if let Some(m) = aut.mode_id(q)
+            && !kept.contains(&End::DeclaredStop(m))
+        {
+            kept.push(End::DeclaredStop(m));
         }
     }
+    let ends: Vec<String> = kept.iter().map(|e| e.text(aut)).collect();
     let progress = checks.iter().find(|c| c.kind == CheckKind::TimeProgress);
     let diverges = progress.is_some_and(|c| c.verdict.is_proved());
     if let Some(rest) = report

@@ -10,7 +10,7 @@ use crate::verify::guards::Context;
 use crate::verify::integer;
 use crate::verify::lp::LpResult;
 use crate::verify::witness::make_exact;
-use crate::verify::{Check, CheckKind, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
 use petgraph::graph::NodeIndex;
 use std::collections::BTreeSet;
 
@@ -307,7 +307,8 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
     let aut = ctx.aut;
     let mk = |verdict, summary: String, witnesses| Check {
         kind: CheckKind::Zeno,
-        subject: "the graph".into(),
+        subject: Subject::Graph.text(aut),
+        about: Subject::Graph,
         verdict,
         summary,
         witnesses,
