@@ -2,8 +2,10 @@
 //! the initial set (RK4 with event location, both jump policies, random
 //! constant inputs) stay inside the computed sets at every sampled time,
 //! and every jump they take is among the computed jumps. Over random
-//! stable and unstable affine systems with 2-6 variables and 1-3 modes,
-//! and over every affine model of the repository.
+//! stable and unstable affine systems with 2-6 variables and 1-3 modes
+//! (also with some variables at a constant rate, which the flowpipe
+//! computes without the exponential's error), and over every affine model
+//! of the repository.
 //!
 //! `PROPTEST_CASES=N` runs more cases (the default is 1,000 for the random
 //! systems).
@@ -118,6 +120,13 @@ fn case() -> impl Strategy<Value = Case> {
 /// the initial center and `k_i` lies a little beyond that center, so that
 /// runs reach the guards within the horizon.
 fn build(c: &Case) -> AffineModel {
+    build_with_rates(c, &[])
+}
+
+/// [`build`] with the rows `i` of every mode's `A` for which `rates[i]`
+/// holds set to zero: `x_i' = b_i` (plus its input), a clock or a constant
+/// rate, whose flowpipe rows the analysis treats as exact.
+fn build_with_rates(c: &Case, rates: &[bool]) -> AffineModel {
     let n = c.n;
     let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
@@ -133,6 +142,9 @@ fn build(c: &Case) -> AffineModel {
         let shift = if m.stable { -(norm + m.shift) } else { m.shift };
         let a: Vec<Vec<f64>> = (0..n)
             .map(|r| {
+                if rates.get(r).copied().unwrap_or(false) {
+                    return vec![0.0; n];
+                }
                 (0..n)
                     .map(|k| m.a[r][k] + if r == k { shift } else { 0.0 })
                     .collect()
@@ -256,6 +268,28 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases() / 4, ..ProptestConfig::default() })]
+
+    /// The same with some variables at a constant rate (zero rows of `A`):
+    /// the rows the flowpipe computes without the exponential's error.
+    #[test]
+    fn random_systems_with_constant_rates_stay_in_their_reachable_sets(
+        c in case(),
+        rates in proptest::collection::vec(proptest::bool::weighted(0.4), 6),
+    ) {
+        let model = build_with_rates(&c, &rates);
+        let opts = ReachOptions::new(c.horizon, c.step).max_jumps(3).counterexample_runs(0);
+        let report = analyse(&model, &opts).unwrap();
+        prop_assert!(!report.incomplete, "a flowpipe lost its error bound: {:?}", report.flowpipes);
+        for run in runs_of(&model, &opts, &c.starts, &c.input_pick) {
+            if let Err(e) = check_run(&model, &report, &run) {
+                prop_assert!(false, "{e}");
+            }
+        }
+    }
+}
+
 /// The repository's affine models: the benchmarks built in Rust, every
 /// SpaceEx model in `spec/sx/` (with its `.cfg`) and every affine model
 /// file, with horizons shortened to keep the test fast.
@@ -272,6 +306,10 @@ fn repository_models() -> Vec<(AffineModel, ReachOptions)> {
         (
             benchmarks::switched_oscillator(1.0),
             ReachOptions::new(40.0, 0.05).max_jumps(8),
+        ),
+        (
+            benchmarks::rendezvous(),
+            ReachOptions::new(160.0, 0.5).max_jumps(4),
         ),
     ];
     let (files, not_affine) = support::spec_model_files();

@@ -15,6 +15,14 @@
 //!   filter's last stage; forbidden: `f3 >= limit` (`limit` is a parameter
 //!   so that the same model can be safe, unsafe, or touched only by the
 //!   over-approximation).
+//! - [`rendezvous`]: a spacecraft rendezvous in the manner of the ARCH
+//!   benchmark (Chan and Mitra's SRNA/SRA), with numbers of our own: the
+//!   chaser's position `(x, y)` and velocity `(vx, vy)` relative to the
+//!   target and a clock `t`; a gentle controller in `approach`
+//!   (`x <= -100`), a firmer one in `attempt` (`x >= -100`), free drift in
+//!   the linearised orbit dynamics (`passive`) once the mission is aborted
+//!   at `t = 120`; forbidden: overshooting the target, `x >= 20` in
+//!   `attempt`.
 
 use super::model::{AffineFlow, AffineModel, AffineReset, Polytope};
 
@@ -165,5 +173,81 @@ pub fn switched_oscillator(limit: f64) -> AffineModel {
         vec![-0.9, 0.2, 0.0, 0.0, 0.0],
     );
     b.forbidden(None, Polytope::everything().var_ge(n, 4, limit));
+    b.build().expect("a valid model")
+}
+
+/// The rendezvous (see the module docs). The controllers are critically
+/// damped (`s^2 + 0.2 s + 0.01` in `approach`, `s^2 + 0.4 s + 0.04` in
+/// `attempt`) plus the orbit's coupling `2 n` between the axes
+/// (`n = 0.004` rad/s); the passive mode is the Clohessy–Wiltshire drift
+/// `vx' = 3 n^2 x + 2 n vy`, `vy' = -2 n vx`. Unlike the ARCH models'
+/// controllers (damping 2.9 and 19.2 per second), these are slow enough
+/// that a step of 1 s is a sensible step for them.
+pub fn rendezvous() -> AffineModel {
+    let n = 5;
+    let orbit: f64 = 0.004;
+    let coupling = 2.0 * orbit;
+    let controlled = |k: f64, d: f64| {
+        AffineFlow::new(
+            vec![
+                vec![0.0, 0.0, 1.0, 0.0, 0.0],
+                vec![0.0, 0.0, 0.0, 1.0, 0.0],
+                vec![-k, 0.0, -d, coupling, 0.0],
+                vec![0.0, -k, -coupling, -d, 0.0],
+                vec![0.0, 0.0, 0.0, 0.0, 0.0],
+            ],
+            vec![0.0, 0.0, 0.0, 0.0, 1.0],
+        )
+    };
+    let drift = AffineFlow::new(
+        vec![
+            vec![0.0, 0.0, 1.0, 0.0, 0.0],
+            vec![0.0, 0.0, 0.0, 1.0, 0.0],
+            vec![3.0 * orbit * orbit, 0.0, 0.0, coupling, 0.0],
+            vec![0.0, 0.0, -coupling, 0.0, 0.0],
+            vec![0.0, 0.0, 0.0, 0.0, 0.0],
+        ],
+        vec![0.0, 0.0, 0.0, 0.0, 1.0],
+    );
+    let (x, t) = (0, 4);
+    let (switch, abort) = (-100.0, 120.0);
+    let mut b = AffineModel::builder("rendezvous", &["x", "y", "vx", "vy", "t"]);
+    let approach = b.mode(
+        "approach",
+        controlled(0.01, 0.2),
+        Polytope::everything()
+            .var_le(n, x, switch)
+            .var_le(n, t, abort),
+    );
+    let attempt = b.mode(
+        "attempt",
+        controlled(0.04, 0.4),
+        Polytope::everything()
+            .var_ge(n, x, switch)
+            .var_le(n, t, abort),
+    );
+    let passive = b.mode("passive", drift, Polytope::everything().var_ge(n, t, abort));
+    b.edge(
+        "close",
+        approach,
+        attempt,
+        Polytope::everything().var_ge(n, x, switch),
+        AffineReset::Identity,
+    );
+    for (label, from) in [("abort_approach", approach), ("abort_attempt", attempt)] {
+        b.edge(
+            label,
+            from,
+            passive,
+            Polytope::everything().var_ge(n, t, abort),
+            AffineReset::Identity,
+        );
+    }
+    b.initial_box(
+        approach,
+        vec![-900.0, -400.0, 0.0, 0.0, 0.0],
+        vec![-850.0, -350.0, 0.0, 0.0, 0.0],
+    );
+    b.forbidden(Some(attempt), Polytope::everything().var_ge(n, x, 20.0));
     b.build().expect("a valid model")
 }

@@ -17,9 +17,12 @@
 //! - `E` bounds the distance to the chord: with `t = λ r`,
 //!   `Γ(t) - λ Γ(r) = Σ_{i>=1} (λ^{i+1} - λ) r^{i+1} A^i / (i+1)!`, and
 //!   `|λ^{i+1} - λ| <= c_i = i (i+1)^{-1-1/i}`; `E` is the box of radius
-//!   `Σ_{i<=3} c_i r^{i+1}/(i+1)! |A|^i ȳ + r a^4 e^a / 120 ‖ȳ‖` with
-//!   `a = r ‖A‖_∞` and `ȳ >= |f(x0)|` over `X0` (eq. 7), plus the bound on
-//!   the error of the computed `Γ̂` times `‖ȳ‖`, plus the rounding of the
+//!   `Σ_{i<=3} c_i r^{i+1}/(i+1)! |A|^i ȳ + r^5 s e^a / 120 ‖|A|^3 ȳ‖`
+//!   with `a = r ‖A‖_∞`, `s_k` the `k`-th row sum of `|A|` (the
+//!   remainder's `k`-th component is `(A A^{i-4} A^3 y)_k`, at most
+//!   `s_k ‖A‖^{i-4} ‖|A|^3 ȳ‖`) and `ȳ >= |f(x0)|` over `X0` (eq. 7), plus
+//!   the bound `η_k ‖ȳ‖` on the
+//!   error of the computed `Γ̂` (per row, eq. 8a), plus the rounding of the
 //!   construction.
 //! - `V` is the box of radius `Γ_{|A|}(r) ω >= |x_w(t)|` for `t <= r`
 //!   (`|e^{A s}| <= e^{|A| s}` entrywise).
@@ -34,6 +37,26 @@
 //!   `‖Φ^i‖ <= ‖P̂_i‖ + i δ μ_{i-1} M_{i-1}`, `μ_i >= max_{l<=i} ‖Φ^l‖`,
 //!   `M_i = max_{l<=i} ‖P̂_l‖` (eq. 8). The sum of eq. 6's input boxes is
 //!   kept as a box (its interval hull is the sum of the hulls).
+//! - The error is also bounded per component, and each segment's box term
+//!   is the smaller of the two bounds in each component. The error
+//!   `d_k = T^k(z) - Ẑ_k z` satisfies `d_{k+1} = Φ d_k + l_{k+1}` with the
+//!   local error `l_{k+1} = T(Ẑ_k z) - Ẑ_{k+1} z`, so
+//!
+//!   ```text
+//!   v_0 = 0,  v_{k+1} = min( |Φ̂| v_k + η_i ‖v_k‖ + λ_{k+1},  μ_k Σ_{j<=k+1} β_j )  (eq. 8a)
+//!   λ_{k+1,i} = η_i ζ_k + δ_{b,i} + γ_{n+2} (|Φ̂| (|ĉ_k| + |Ĝ_k| 1) + |Γ̂ b|)_i
+//!   ```
+//!
+//!   bounds `|d_k|` componentwise, where `η_i` bounds the `i`-th row sums
+//!   of `|Φ - Φ̂|` and `|Γ - Γ̂|` and `δ_{b,i} = η_i ‖b‖ + 2 γ_{n+3} (|Γ̂| |b|)_i`
+//!   the error of `fl(Γ̂ b)`. A zero row `i` of `A` (a clock, or any
+//!   constant rate `x_i' = b_i`) has the rows `e_i^T` of `Φ` and `r e_i^T`
+//!   of `Γ` exactly; `Φ̂` and `Γ̂` are given those rows, so `η_i = 0`, its
+//!   component of eq. 8a is only the rounding of its own sums, its `E` of
+//!   eq. 7 is zero, and its share of `Φ^k V` is `V_i = r ω_i`. The scalar
+//!   bound alone would give such a row the error of the fastest dynamics;
+//!   the recursion through `|Φ̂|` alone would grow like `e^{‖A‖ t}` for a
+//!   rotation; their minimum has neither fault.
 
 use super::expm::{expm, norm_inf};
 use super::model::AffineFlow;
@@ -54,8 +77,14 @@ pub struct Discretisation {
     phi: DMatrix<f64>,
     gamma_m: DMatrix<f64>,
     gamma_abs: DMatrix<f64>,
-    /// `η`: bound on `‖Φ - Φ̂‖` and `‖Γ - Γ̂‖`.
-    eta: f64,
+    /// `η_i`: bound on the `i`-th row sums of `|Φ - Φ̂|` and `|Γ - Γ̂|`:
+    /// `η`, or 0 for an exact row (eq. 8a).
+    eta_row: DVector<f64>,
+    /// Rows `i` of `A` that are zero: `e_i^T Φ = e_i^T`, `e_i^T Γ = r e_i^T`
+    /// exactly, and `Φ̂`, `Γ̂` hold them so.
+    exact_row: Vec<bool>,
+    /// `|Φ̂|`.
+    phi_abs: DMatrix<f64>,
     /// `δ = η + γ_n ‖Φ̂‖` of eq. 8.
     delta: f64,
     /// Radius of `V` (zero without input).
@@ -64,6 +93,8 @@ pub struct Discretisation {
     gb: DVector<f64>,
     /// `δ_b`: bound on `‖Γ b - Γ̂ b‖` plus the rounding of `fl(Γ̂ b)`.
     delta_b: f64,
+    /// The same per component (eq. 8a).
+    delta_b_row: DVector<f64>,
 }
 
 /// Converts a row-major matrix.
@@ -135,8 +166,21 @@ impl Discretisation {
         if !e.error.is_finite() {
             return None;
         }
-        let phi = e.value.view((0, 0), (n, n)).into_owned();
-        let gamma_m = e.value.view((0, n), (n, n)).into_owned();
+        let mut phi = e.value.view((0, 0), (n, n)).into_owned();
+        let mut gamma_m = e.value.view((0, n), (n, n)).into_owned();
+        // A zero row of A (a clock, or any constant rate): the row of
+        // Φ = Σ A^i r^i / i! is e_i^T and that of Γ is r e_i^T, exactly, and
+        // both are representable; putting them in Φ̂ and Γ̂ makes those rows
+        // free of the exponential's error (η_i = 0).
+        let exact_row: Vec<bool> = (0..n).map(|i| a.row(i).iter().all(|v| *v == 0.0)).collect();
+        for i in (0..n).filter(|&i| exact_row[i]) {
+            for j in 0..n {
+                phi[(i, j)] = if i == j { 1.0 } else { 0.0 };
+                gamma_m[(i, j)] = if i == j { r } else { 0.0 };
+            }
+        }
+        let eta_row =
+            DVector::from_iterator(n, (0..n).map(|i| if exact_row[i] { 0.0 } else { e.error }));
         let a_abs = abs_m(&a);
         // V: Γ_{|A|}(r) ω, with Γ_{|A|} bounded above entrywise by its
         // computed value plus its error bound.
@@ -150,10 +194,16 @@ impl Discretisation {
             if !ea.error.is_finite() {
                 return None;
             }
-            let ga = ea
+            let mut ga = ea
                 .value
                 .view((0, n), (n, n))
                 .map(|v| up(v.abs() + ea.error));
+            // A zero row of |A| has the row r e_i^T of Γ_{|A|}, exactly.
+            for i in (0..n).filter(|&i| exact_row[i]) {
+                for j in 0..n {
+                    ga[(i, j)] = if i == j { r } else { 0.0 };
+                }
+            }
             abs_mul_up(&ga, &omega)
         } else {
             DVector::zeros(n)
@@ -166,9 +216,18 @@ impl Discretisation {
         let gb_mag = abs_mul_up(&abs_m(&gamma_m), &b.map(|v| v.abs()));
         let gb_mag = gb_mag.iter().fold(0.0f64, |m, v| m.max(*v));
         let delta_b = up(e.error * b_norm + gamma(n + 3) * gb_mag * 2.0);
+        let gb_mag_row = abs_mul_up(&abs_m(&gamma_m), &b.map(|v| v.abs()));
+        let delta_b_row = DVector::from_iterator(
+            n,
+            (0..n).map(|i| up(eta_row[i] * b_norm + gamma(n + 3) * gb_mag_row[i] * 2.0)),
+        );
         Some(Discretisation {
             gb,
             delta_b,
+            delta_b_row,
+            eta_row,
+            exact_row,
+            phi_abs: abs_m(&phi),
             step: r,
             a_norm: norm_inf(&a),
             gamma_abs: abs_m(&gamma_m),
@@ -177,7 +236,6 @@ impl Discretisation {
             b,
             phi,
             gamma_m,
-            eta: e.error,
             delta,
             input_box,
         })
@@ -236,9 +294,17 @@ impl Discretisation {
             let ci = coeff(i);
             err += ai_y.map(|v| up(v * ci));
         }
-        let tail = up(r * a.powi(4) / 120.0 * a.exp() * ybar_norm * 1.000_001);
-        // The error of Γ̂ (applied to λ f(x0), |λ| <= 1).
-        let gamma_err = up(self.eta * ybar_norm);
+        // The remainder i >= 4 per component:
+        // |(A^i y)_k| <= (|A| |A|^{i-4} |A|^3 ȳ)_k <= s_k ‖A‖^{i-4} ‖|A|^3 ȳ‖
+        // with s_k the k-th row sum of |A| (zero for a clock's row; and a
+        // clock's rate, in no column of A, is not in |A|^3 ȳ), so it is at
+        // most r^5 s_k ‖|A|^3 ȳ‖ e^a / 120 (eq. 7).
+        let a3y = ai_y.iter().fold(0.0f64, |m, &v| m.max(v));
+        let tail_scale = up(r.powi(5) / 120.0 * a.exp() * a3y * 1.000_001);
+        let row_sums = row_abs_sums(&self.a_abs).map(|v| up(v * (1.0 + gamma(n + 1))));
+        let tail = row_sums.map(|s| up(s * tail_scale));
+        // The error of Γ̂ (applied to λ f(x0), |λ| <= 1), per row.
+        let gamma_err = self.eta_row.map(|e| up(e * ybar_norm));
         // Rounding of fc, AG (through Γ̂), of Γ̂ fc, Γ̂ AG, and of the sums.
         // fc and AG carry the error fc_err (per unit ξ), which Γ̂ passes on
         // at first order; the products and sums round at most γ_{2n+6}
@@ -252,7 +318,7 @@ impl Discretisation {
         let radius = DVector::from_iterator(
             n,
             (0..n).map(|i| {
-                up(err[i] + tail + gamma_err + passed[i] + rounding[i] + self.input_box[i])
+                up(err[i] + tail[i] + gamma_err[i] + passed[i] + rounding[i] + self.input_box[i])
             }),
         );
         let radius = &radius + &x0.radius; // zero: folded above
@@ -265,7 +331,7 @@ impl Discretisation {
     }
 }
 
-/// Steps `Ω_k -> Ω_{k+1}` (eq. 6) with the error bounds of eq. 8.
+/// Steps `Ω_k -> Ω_{k+1}` (eq. 6) with the error bounds of eq. 8 and eq. 8a.
 #[derive(Debug, Clone)]
 pub struct Propagation<'a> {
     disc: &'a Discretisation,
@@ -284,6 +350,8 @@ pub struct Propagation<'a> {
     mu_prev: f64,
     /// Radius of the input sum `⊕_{j<k} Φ^j V`.
     input: DVector<f64>,
+    /// `v_k`: per-component bound on `|T^k(z) - Ẑ_k z|` (eq. 8a).
+    err: DVector<f64>,
     scratch_c: DVector<f64>,
     scratch_g: DMatrix<f64>,
     scratch_p: DMatrix<f64>,
@@ -309,6 +377,7 @@ impl<'a> Propagation<'a> {
             beta_sum: 0.0,
             mu_prev: 1.0,
             input: DVector::zeros(n),
+            err: DVector::zeros(n),
         }
     }
 
@@ -320,12 +389,8 @@ impl<'a> Propagation<'a> {
     /// The current segment `Ω_k` with its error and input boxes; `None`
     /// when its bound is not finite (the flowpipe is no longer sound).
     pub fn segment(&self) -> Option<Zonotope> {
-        let eps = up(self.mu_prev * self.beta_sum);
-        let radius = self.input.map(|v| up(v + eps));
-        if !eps.is_finite()
-            || !radius.iter().all(|v| v.is_finite())
-            || !self.center.iter().all(|v| v.is_finite())
-        {
+        let radius = self.input.zip_map(&self.err, |v, e| up(v + e));
+        if !radius.iter().all(|v| v.is_finite()) || !self.center.iter().all(|v| v.is_finite()) {
             return None;
         }
         Some(Zonotope {
@@ -342,6 +407,31 @@ impl<'a> Propagation<'a> {
         // β_{k+1} = δ ζ_k + δ_b.
         let zeta = magnitude(&self.center, &self.generators, None);
         self.beta_sum = up(self.beta_sum + up(d.delta * zeta) + d.delta_b);
+        // eq. 8a: v_{k+1} = |Φ̂| v_k + η_i ‖v_k‖ + λ_{k+1}, with the local
+        // error λ_i = η_i ζ_k + δ_b,i + γ_{n+1} (|Φ̂| (|c| + |G| 1) + |Γ̂ b|)_i
+        // (the rounding of fl(Φ̂ c + Γ̂ b) and of fl(Φ̂ G) applied to ξ).
+        let m = self.generators.ncols();
+        let mag = DVector::from_iterator(
+            n,
+            (0..n).map(|i| {
+                let s = self.center[i].abs()
+                    + self.generators.row(i).iter().map(|v| v.abs()).sum::<f64>();
+                up(s * (1.0 + gamma(m + 1)))
+            }),
+        );
+        let through = abs_mul_up(&d.phi_abs, &mag);
+        let carried = abs_mul_up(&d.phi_abs, &self.err);
+        let err_norm = self.err.iter().fold(0.0f64, |a, &b| a.max(b));
+        let g = gamma(n + 2);
+        let next_err = DVector::from_iterator(
+            n,
+            (0..n).map(|i| {
+                let local = up(d.eta_row[i] * zeta)
+                    + d.delta_b_row[i]
+                    + up(g * up(through[i] + d.gb[i].abs()));
+                up(carried[i] + up(d.eta_row[i] * err_norm) + up(local))
+            }),
+        );
         // Input box of Φ^k V: |P̂_k| V + π_k ‖V‖ (π_k >= ‖Φ^k - P̂_k‖).
         let v_norm = d.input_box.iter().fold(0.0f64, |a, &b| a.max(b));
         if v_norm > 0.0 {
@@ -349,7 +439,13 @@ impl<'a> Propagation<'a> {
             let p_abs = abs_m(&self.power);
             let add = abs_mul_up(&p_abs, &d.input_box);
             for i in 0..n {
-                self.input[i] = up(self.input[i] + add[i] + up(pi_k * v_norm));
+                // An exact row of Φ stays e_i^T in every power, computed
+                // or not: its share of Φ^k V is V_i.
+                self.input[i] = if d.exact_row[i] {
+                    up(self.input[i] + d.input_box[i])
+                } else {
+                    up(self.input[i] + add[i] + up(pi_k * v_norm))
+                };
             }
         }
         // Ẑ_{k+1} = Φ̂ Ẑ_k + Γ̂ b, P̂_{k+1} = Φ̂ P̂_k.
@@ -367,5 +463,11 @@ impl<'a> Propagation<'a> {
         self.mu_prev = self.mu;
         self.mu = self.mu.max(up(p_norm + pi));
         self.big_m = self.big_m.max(p_norm);
+        // Both v_{k+1} and the scalar bound μ_k Σ β_j of eq. 8 bound the
+        // same error: keep the smaller in each component (the recursion
+        // through |Φ̂| alone would grow like e^{‖A‖ t} for a rotation).
+        let eps = up(self.mu_prev * self.beta_sum);
+        // (`f64::min` of a NaN, from 0·∞ in the recursion, is the other.)
+        self.err = next_err.map(|v| v.min(eps));
     }
 }
