@@ -17,11 +17,13 @@
 //! - `E` bounds the distance to the chord: with `t = λ r`,
 //!   `Γ(t) - λ Γ(r) = Σ_{i>=1} (λ^{i+1} - λ) r^{i+1} A^i / (i+1)!`, and
 //!   `|λ^{i+1} - λ| <= c_i = i (i+1)^{-1-1/i}`; `E` is the box of radius
-//!   `Σ_{i<=3} c_i r^{i+1}/(i+1)! |A|^i ȳ + r^5 s e^a / 120 ‖|A|^3 ȳ‖`
+//!   `Σ_{i<=3} c_i r^{i+1}/(i+1)! z_i + r^5 s e^a / 120 ‖z_3‖` (eq. 7)
 //!   with `a = r ‖A‖_∞`, `s_k` the `k`-th row sum of `|A|` (the
 //!   remainder's `k`-th component is `(A A^{i-4} A^3 y)_k`, at most
-//!   `s_k ‖A‖^{i-4} ‖|A|^3 ȳ‖`) and `ȳ >= |f(x0)|` over `X0` (eq. 7), plus
-//!   the bound `η_k ‖ȳ‖` on the
+//!   `s_k ‖A‖^{i-4} ‖z_3‖`), and `z_i >= |A^i y|` over `y ∈ f(X0)`, the
+//!   smaller in each component of `|A| z_{i-1}` (`z_0 = ȳ >= |f(x0)|` over
+//!   `X0`) and the bound of the zonotope `A^i f(X0)` (`f(X0)` is the
+//!   zonotope `f(c) ⊕ A G`), plus the bound `η_k ‖ȳ‖` on the
 //!   error of the computed `Γ̂` (per row, eq. 8a), plus the rounding of the
 //!   construction.
 //! - `V` is the box of radius `Γ_{|A|}(r) ω >= |x_w(t)|` for `t <= r`
@@ -287,15 +289,38 @@ impl Discretisation {
             }
             up(ci * 1.000_001 * r.powi(i as i32 + 1) / fact)
         };
+        // |(A^i y)_k| over y ∈ f(X0) two ways: through the box, |A|^i ȳ; and
+        // through the zonotope A^i f(X0) = A^i fc ⊕ A^i AG [-1, 1]^m, computed
+        // with a box w_i bounding its rounding (w_0 = fc_err, then
+        // w_i = |A| w_{i-1} + γ_n |A| (|A^{i-1} fc| + |A^{i-1} AG| 1)), which
+        // keeps the cancellations of A (a rotation, a filter's differences)
+        // that the box loses. Each component takes the smaller.
         let mut err = DVector::zeros(n);
         let mut ai_y = ybar.clone();
+        let (mut wc, mut wg, mut we) = (fc.clone(), ag.clone(), fc_err.clone());
+        let zono_mag = |wc: &DVector<f64>, wg: &DMatrix<f64>| {
+            let rows = row_abs_sums(wg);
+            DVector::from_iterator(
+                n,
+                (0..n).map(|k| up((wc[k].abs() + rows[k]) * (1.0 + gamma(m + 2)))),
+            )
+        };
         for i in 1..=3 {
             ai_y = abs_mul_up(&self.a_abs, &ai_y);
+            let mag = zono_mag(&wc, &wg);
+            let carried = abs_mul_up(&self.a_abs, &we);
+            let rounded = abs_mul_up(&self.a_abs, &mag).map(|v| up(v * gamma(n + 1)));
+            we = carried.zip_map(&rounded, |a, b| up(a + b));
+            wc = &self.a * &wc;
+            wg = &self.a * &wg;
+            let zono = zono_mag(&wc, &wg).zip_map(&we, |a, b| up(a + b));
+            ai_y = ai_y.zip_map(&zono, f64::min);
             let ci = coeff(i);
             err += ai_y.map(|v| up(v * ci));
         }
-        // The remainder i >= 4 per component:
-        // |(A^i y)_k| <= (|A| |A|^{i-4} |A|^3 ȳ)_k <= s_k ‖A‖^{i-4} ‖|A|^3 ȳ‖
+        // The remainder i >= 4 per component, with z_3 >= |A^3 y| from the
+        // loop (z_3 <= |A|^3 ȳ):
+        // |(A^i y)_k| <= (|A| |A|^{i-4} z_3)_k <= s_k ‖A‖^{i-4} ‖z_3‖
         // with s_k the k-th row sum of |A| (zero for a clock's row; and a
         // clock's rate, in no column of A, is not in |A|^3 ȳ), so it is at
         // most r^5 s_k ‖|A|^3 ȳ‖ e^a / 120 (eq. 7).
