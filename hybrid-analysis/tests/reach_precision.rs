@@ -1,0 +1,163 @@
+//! Precision of the reachable sets that does not depend on the step: a
+//! clock (or any variable at a constant rate) keeps its exact interval
+//! along a flowpipe, and a guard on a clock is crossed at the guard's
+//! value.
+
+use hybrid_analysis::reach::{
+    AffineFlow, AffineModel, AffineReset, Polytope, ReachOptions, ReachReport, analyse,
+};
+
+/// `γ_k = k u / (1 - k u)` (Higham's bound on the rounding of a `k`-term
+/// sum), the same quantity the analysis uses.
+fn gamma(k: usize) -> f64 {
+    let ku = k as f64 * f64::EPSILON / 2.0;
+    ku / (1.0 - ku)
+}
+
+/// A damped rotation `(x, y)` with a clock `t' = 1` and a variable at the
+/// constant rate `s' = -0.5`, from `x ∈ [0.9, 1.1]`, `y ∈ [-0.1, 0.1]`,
+/// `t = 0`, `s = 3`.
+fn spinning_clock() -> AffineModel {
+    let mut b = AffineModel::builder("spinning clock", &["x", "y", "t", "s"]);
+    let flow = AffineFlow::new(
+        vec![
+            vec![-0.05, 0.8, 0.0, 0.0],
+            vec![-0.8, -0.05, 0.0, 0.0],
+            vec![0.0, 0.0, 0.0, 0.0],
+            vec![0.0, 0.0, 0.0, 0.0],
+        ],
+        vec![0.0, 0.3, 1.0, -0.5],
+    );
+    let q = b.mode("spin", flow, Polytope::everything());
+    b.initial_box(q, vec![0.9, -0.1, 0.0, 3.0], vec![1.1, 0.1, 0.0, 3.0]);
+    b.build().unwrap()
+}
+
+#[test]
+fn a_clock_keeps_its_exact_interval_along_the_flowpipe() {
+    let model = spinning_clock();
+    let horizon: f64 = 50.0;
+    for step in [1.0, 0.1] {
+        let r = analyse(&model, &ReachOptions::new(horizon, step)).unwrap();
+        assert!(!r.incomplete);
+        // The only error in the rows of t and s is the rounding of their
+        // own sums: per step at most γ_{n+2} (|c| + |G| 1 + |r b|) plus
+        // 2 γ_{n+3} |r b| (eq. 8a), with |c| + |G| 1 <= M + r for
+        // M = max(|t|, |s|) <= horizon + 3 + 2 r, so at most 4 γ_{n+3} (M + 2 r);
+        // over N steps, N times that; the first segment's rounding and the
+        // outward rounding of the bounds add at most γ_{4n+6} (M + r) each.
+        let n = 4;
+        let big_m = horizon + 3.0 + 2.0 * step;
+        let steps = (horizon / step).ceil() + 2.0;
+        let slack = steps * 4.0 * gamma(n + 3) * (big_m + 2.0 * step)
+            + 4.0 * gamma(4 * n + 6) * (big_m + step);
+        // A few ulps of the clock's magnitudes, not a tolerance chosen to pass.
+        assert!(slack < 1e-9, "{slack}");
+        assert!(r.segments.len() as f64 >= horizon / step);
+        for (k, seg) in r.segments.iter().enumerate() {
+            let (t0, t1) = (k as f64 * step, (k + 1) as f64 * step);
+            let (t_lo, t_hi) = (seg.lo[2], seg.hi[2]);
+            assert!(
+                t_lo >= t0 - slack && t_hi <= t1 + slack && t_hi - t_lo <= step + slack,
+                "step {step}, segment {k}: t in [{t_lo}, {t_hi}], want [{t0}, {t1}]"
+            );
+            let (s0, s1) = (3.0 - 0.5 * t1, 3.0 - 0.5 * t0);
+            let (s_lo, s_hi) = (seg.lo[3], seg.hi[3]);
+            assert!(
+                s_lo >= s0 - slack && s_hi <= s1 + slack && s_hi - s_lo <= 0.5 * step + slack,
+                "step {step}, segment {k}: s in [{s_lo}, {s_hi}], want [{s0}, {s1}]"
+            );
+        }
+    }
+}
+
+/// `spinning_clock`'s rotation in `wait` (`t <= 120`), then, from `t >= 120`,
+/// a mode `after` (`t >= 120`) where the rotation is undamped.
+fn clock_switch() -> AffineModel {
+    let mut b = AffineModel::builder("clock switch", &["x", "y", "t"]);
+    let flow = |damping: f64| {
+        AffineFlow::new(
+            vec![
+                vec![-damping, 0.8, 0.0],
+                vec![-0.8, -damping, 0.0],
+                vec![0.0, 0.0, 0.0],
+            ],
+            vec![0.0, 0.3, 1.0],
+        )
+    };
+    let wait = b.mode(
+        "wait",
+        flow(0.05),
+        Polytope::everything().var_le(3, 2, 120.0),
+    );
+    let after = b.mode(
+        "after",
+        flow(0.0),
+        Polytope::everything().var_ge(3, 2, 120.0),
+    );
+    b.edge(
+        "switch",
+        wait,
+        after,
+        Polytope::everything().var_ge(3, 2, 120.0),
+        AffineReset::Identity,
+    );
+    b.initial_box(wait, vec![0.9, -0.1, 0.0], vec![1.1, 0.1, 0.0]);
+    b.build().unwrap()
+}
+
+#[test]
+fn a_guard_on_a_clock_is_crossed_at_the_guard() {
+    let model = clock_switch();
+    // Steps that divide 120 and one that does not (the crossing segment
+    // then straddles t = 120).
+    for step in [1.0, 0.1, 0.7] {
+        let r = analyse(&model, &ReachOptions::new(130.0, step)).unwrap();
+        assert!(!r.incomplete);
+        assert_eq!(r.jumps.len(), 1, "step {step}: {:?}", r.jumps);
+        let jump = &r.jumps[0];
+        // The successor's clock starts at 120 up to the rounding of the cut
+        // (relative γ_k of the set's magnitude, about 120: some 1e-13). Its
+        // flowpipe is labelled from the first crossing segment's start,
+        // at least 120 - step, and runs while the label is within the
+        // horizon, so its clock ends below 130 + 2 step.
+        let (lo, hi) = successor_bounds(&r, 1);
+        assert!(
+            lo[2] >= 120.0 - 1e-9 && jump.pre_lo[2] >= 120.0 - 1e-9,
+            "step {step}: successor t from {}, entry t from {}",
+            lo[2],
+            jump.pre_lo[2]
+        );
+        assert!(
+            jump.pre_hi[2] <= 120.0 + 1e-9,
+            "step {step}: {}",
+            jump.pre_hi[2]
+        );
+        assert!(hi[2] <= 130.0 + 2.0 * step + 1e-9, "step {step}: {}", hi[2]);
+        // The entry set is the section t = 120 of the flowpipe: (x, y) is
+        // the rotated initial box, of half-width at most 0.1 √2 e^{-0.05·120}
+        // around the rotated center plus the first segment's chord error
+        // (at most r^2/8 of the speed's derivative, about 0.8^2 · 1.5 r^2 / 8).
+        for i in 0..2 {
+            let width = jump.pre_hi[i] - jump.pre_lo[i];
+            let bound = 2.0 * 0.1 * 2f64.sqrt() * (-0.05f64 * 120.0).exp()
+                + 2.0 * 0.8 * 0.8 * 1.5 * step * step / 8.0
+                + 1e-9;
+            assert!(width <= bound, "step {step}: x{i} width {width} > {bound}");
+        }
+    }
+}
+
+/// The box hull of the sets of mode `mode`.
+fn successor_bounds(r: &ReachReport, mode: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = r.bounds.len();
+    let mut lo = vec![f64::INFINITY; n];
+    let mut hi = vec![f64::NEG_INFINITY; n];
+    for s in r.segments.iter().filter(|s| s.mode.0 == mode) {
+        for i in 0..n {
+            lo[i] = lo[i].min(s.lo[i]);
+            hi[i] = hi[i].max(s.hi[i]);
+        }
+    }
+    (lo, hi)
+}
