@@ -3,8 +3,11 @@
 //! along a flowpipe, and a guard on a clock is crossed at the guard's
 //! value.
 
+mod support;
+
 use hybrid_analysis::reach::{
-    AffineFlow, AffineModel, AffineReset, Polytope, ReachOptions, ReachReport, analyse,
+    AffineFlow, AffineModel, AffineReset, JumpPolicy, Polytope, ReachOptions, ReachReport,
+    SimOptions, analyse, simulate,
 };
 
 /// `γ_k = k u / (1 - k u)` (Higham's bound on the rounding of a `k`-term
@@ -160,4 +163,79 @@ fn successor_bounds(r: &ReachReport, mode: usize) -> (Vec<f64>, Vec<f64>) {
         }
     }
     (lo, hi)
+}
+
+/// Three clocks `x, y, z` from `x ∈ [0, 1]`, `y = 0`, `z ∈ [0, 1]` in `go`
+/// (`x <= 5`), stopped in `stop` from `x >= 5`: there `y = 5 - x0` and
+/// `z = z0 + 5 - x0`, so `z - y = z0 ∈ [0, 1]`, while the box hull of the
+/// crossing is `y ∈ [4, 5]`, `z ∈ [4, 6]`. Forbidden in `stop`: the corner
+/// `y <= 4.2, z >= 5.8` of that box, where `z - y >= 1.6`.
+fn diagonal_crossing() -> AffineModel {
+    let n = 3;
+    let mut b = AffineModel::builder("diagonal crossing", &["x", "y", "z"]);
+    let still = vec![vec![0.0; n]; n];
+    let go = b.mode(
+        "go",
+        AffineFlow::new(still.clone(), vec![1.0, 1.0, 1.0]),
+        Polytope::everything().var_le(n, 0, 5.0),
+    );
+    let stop = b.mode(
+        "stop",
+        AffineFlow::new(still, vec![0.0, 0.0, 0.0]),
+        Polytope::everything(),
+    );
+    b.edge(
+        "arrive",
+        go,
+        stop,
+        Polytope::everything().var_ge(n, 0, 5.0),
+        AffineReset::Identity,
+    );
+    b.initial_box(go, vec![0.0, 0.0, 0.0], vec![1.0, 0.0, 1.0]);
+    b.forbidden(
+        Some(stop),
+        Polytope::everything().var_le(n, 1, 4.2).var_ge(n, 2, 5.8),
+    );
+    b.build().unwrap()
+}
+
+#[test]
+fn a_guard_crossing_keeps_the_correlation_of_its_variables() {
+    let model = diagonal_crossing();
+    for step in [1.0, 0.1] {
+        let r = analyse(&model, &ReachOptions::new(10.0, step)).unwrap();
+        // The box hull of the crossing meets the forbidden corner; the
+        // parallelotope {y ∈ [4, 5], z - y ∈ [0, 1]} does not.
+        let j = &r.jumps[0];
+        assert!(
+            j.pre_lo[1] <= 4.2 && j.pre_hi[2] >= 5.8,
+            "step {step}: {:?} {:?}",
+            j.pre_lo,
+            j.pre_hi
+        );
+        assert_eq!(r.verdict.name(), "safe", "step {step}: {:?}", r.verdict);
+        // Runs from the initial set's corners and center stay in the sets
+        // (the parallelotope's zonotope contains the crossing).
+        let init = &model.initial()[0];
+        for u in [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.5]] {
+            let x0 = [u[0], 0.0, u[1]];
+            for policy in [JumpPolicy::Eager, JumpPolicy::Lazy] {
+                let so = SimOptions::new(step / 8.0, 10.0, 4).policy(policy);
+                let run = simulate(&model, init.mode, &x0, &[], so);
+                support::check_run(&model, &r, &run).unwrap();
+            }
+        }
+        // ... and it is no wider than the box along any axis.
+        let (lo, hi) = successor_bounds(&r, 1);
+        for i in 0..3 {
+            assert!(
+                hi[i] - lo[i] <= (j.pre_hi[i] - j.pre_lo[i]) * (1.0 + 1e-6) + 1e-9,
+                "step {step}: axis {i}: [{}, {}] against [{}, {}]",
+                lo[i],
+                hi[i],
+                j.pre_lo[i],
+                j.pre_hi[i]
+            );
+        }
+    }
 }

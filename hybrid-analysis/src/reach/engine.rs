@@ -9,7 +9,9 @@
 //! `Ω_k ∩ I_source ∩ G_e ∩ { x : R_e x + c_e ∈ I_target }`; maximal runs of
 //! consecutive segments with a non-empty guard set are clustered into one
 //! box (their template hull in the axis directions, from rigorous support
-//! bounds), the reset maps the box to a zonotope, and that zonotope enters
+//! bounds; or, where it is tighter and no wider along any axis, a
+//! parallelotope template of [`super::template`]), the reset maps the box to
+//! a zonotope, and that zonotope enters
 //! the waiting list with the run's time interval, unless an entry set
 //! explored before (same mode, entered no later, no more jumps before it)
 //! contains it (exact box comparisons, see [`EntryShape`]). Forbidden
@@ -28,6 +30,7 @@ use super::report::{
     VariableBounds, Verdict,
 };
 use super::rounding::{gamma, up};
+use super::template;
 use super::zonotope::Zonotope;
 use nalgebra::{DMatrix, DVector};
 use std::collections::VecDeque;
@@ -239,6 +242,13 @@ enum EntryShape {
         lo: Vec<f64>,
         hi: Vec<f64>,
     },
+    /// The parallelotope `{ x : lo <= M x <= hi }` of a guard crossing
+    /// ([`super::template`]), identity reset.
+    Template {
+        directions: DMatrix<f64>,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    },
 }
 
 /// An entry set whose flowpipe is computed (or queued).
@@ -283,10 +293,38 @@ fn contained(model: &AffineModel, shape: &EntryShape, set: &Zonotope, old: &Entr
         {
             box_in(l2, h2, l1, h1)
         }
-        (EntryShape::Box { lo: l1, hi: h1 }, EntryShape::Image { .. }) => {
+        (
+            EntryShape::Box { lo: l1, hi: h1 },
+            EntryShape::Image { .. } | EntryShape::Template { .. },
+        ) => {
             let (l2, h2) = set.bounds();
             box_in(&l2, &h2, l1, h1)
         }
+        (
+            EntryShape::Template {
+                directions: m1,
+                lo: l1,
+                hi: h1,
+            },
+            EntryShape::Template {
+                directions: m2,
+                lo: l2,
+                hi: h2,
+            },
+        ) if m1 == m2 => box_in(l2, h2, l1, h1),
+        // The new set's support bounds in the old directions.
+        (
+            EntryShape::Template {
+                directions: m1,
+                lo: l1,
+                hi: h1,
+            },
+            _,
+        ) => (0..m1.nrows()).all(|i| {
+            let row: Vec<f64> = m1.row(i).iter().copied().collect();
+            let neg: Vec<f64> = row.iter().map(|v| -v).collect();
+            set.support(&row) <= h1[i] && -set.support(&neg) >= l1[i]
+        }),
         _ => false,
     }
 }
@@ -467,11 +505,7 @@ fn reset_box(lo: &[f64], hi: &[f64], reset: &Option<(DMatrix<f64>, DVector<f64>)
 /// largest bounds refined until the refined maximum is above every bound
 /// left unrefined. `None` when every set is proved empty.
 fn hull(sets: &[(&Zonotope, &[Halfspace])], how: Exactness) -> Option<(Vec<f64>, Vec<f64>)> {
-    let cuts: Vec<Cut> = sets
-        .iter()
-        .filter_map(|(z, rows)| Cut::new(z, rows.iter()))
-        .filter(|c| !how.lp || c.len() < 2 || !c.proved_empty(how))
-        .collect();
+    let cuts = cuts_of(sets, how);
     let n = sets.first()?.0.dim();
     if cuts.is_empty() {
         return None;
@@ -480,31 +514,76 @@ fn hull(sets: &[(&Zonotope, &[Halfspace])], how: Exactness) -> Option<(Vec<f64>,
     let mut hi = vec![0.0; n];
     let mut d = vec![0.0; n];
     for i in 0..n {
-        for sign in [1.0, -1.0] {
-            d[i] = sign;
-            let cheap: Vec<f64> = cuts.iter().map(|c| c.support(&d)).collect();
-            let mut value = cheap.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if how.lp_hulls && cuts.iter().any(|c| c.len() >= 2) {
-                let mut order: Vec<usize> = (0..cuts.len()).collect();
-                order.sort_by(|a, b| cheap[*b].total_cmp(&cheap[*a]));
-                let mut refined = f64::NEG_INFINITY;
-                for k in order {
-                    if cheap[k] <= refined {
-                        break;
-                    }
-                    refined = refined.max(cuts[k].support_lp(&d));
-                }
-                value = refined;
-            }
-            if sign > 0.0 {
-                hi[i] = value;
-            } else {
-                lo[i] = -value;
-            }
-        }
+        d[i] = 1.0;
+        hi[i] = union_support(&cuts, &d, how);
+        d[i] = -1.0;
+        lo[i] = -union_support(&cuts, &d, how);
         d[i] = 0.0;
     }
     Some((lo, hi))
+}
+
+/// The sets `Z_i ∩ P_i` not proved empty.
+fn cuts_of<'a>(sets: &[(&'a Zonotope, &'a [Halfspace])], how: Exactness) -> Vec<Cut<'a>> {
+    sets.iter()
+        .filter_map(|(z, rows)| Cut::new(z, rows.iter()))
+        .filter(|c| !how.lp || c.len() < 2 || !c.proved_empty(how))
+        .collect()
+}
+
+/// An upper bound on `ρ(d, ∪_i Z_i ∩ P_i)`: the largest bound of the
+/// sets', by coordinate descent, then (with linear programs) the sets with
+/// the largest bounds refined until the refined maximum is above every
+/// bound left unrefined.
+fn union_support(cuts: &[Cut], d: &[f64], how: Exactness) -> f64 {
+    let cheap: Vec<f64> = cuts.iter().map(|c| c.support(d)).collect();
+    let mut value = cheap.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if how.lp_hulls && cuts.iter().any(|c| c.len() >= 2) {
+        let mut order: Vec<usize> = (0..cuts.len()).collect();
+        order.sort_by(|a, b| cheap[*b].total_cmp(&cheap[*a]));
+        let mut refined = f64::NEG_INFINITY;
+        for k in order {
+            if cheap[k] <= refined {
+                break;
+            }
+            refined = refined.max(cuts[k].support_lp(d));
+        }
+        value = refined;
+    }
+    value
+}
+
+/// The guard crossing of a run as a parallelotope ([`template`]) when it
+/// encloses less than the box `[lo, hi]` (by volume, flat directions
+/// compared by the others) and is no wider along any axis; `None` to keep
+/// the box.
+fn crossing_template(
+    sets: &[(&Zonotope, &[Halfspace])],
+    how: Exactness,
+    lo: &[f64],
+    hi: &[f64],
+) -> Option<template::Parallelotope> {
+    let cuts = cuts_of(sets, how);
+    let middle = cuts.get(cuts.len() / 2)?;
+    let normals: Vec<Vec<f64>> = middle.rows().iter().map(|h| h.normal.clone()).collect();
+    let (m, b) = template::directions(middle.zonotope(), &normals)?;
+    let p = template::enclose(&m, &b, |d| union_support(&cuts, d, how))?;
+    let n = lo.len();
+    let scale = lo
+        .iter()
+        .zip(hi)
+        .fold(0.0f64, |a, (l, h)| a.max(h - l))
+        .max(f64::MIN_POSITIVE);
+    let floor = 1e-9 * scale;
+    let boxed = template::log_volume(&DMatrix::identity(n, n), lo, hi, floor);
+    let par = template::log_volume(&p.directions, &p.lo, &p.hi, floor);
+    let (zl, zh) = p.zonotope.bounds();
+    // A parallelotope wider than the box along an axis made the later
+    // bounds wider on the benchmarks (its bounding box, not its volume, is
+    // what the next guards and the reported bounds see): it must be no
+    // wider along any axis, up to the rounding of its construction.
+    let no_wider = (0..n).all(|i| zh[i] - zl[i] <= (hi[i] - lo[i]) * (1.0 + 1e-6) + floor);
+    (par < boxed && no_wider).then_some(p)
 }
 
 /// The box hull of the initial set `[lo, hi] ∩ P` (by rigorous bounds).
@@ -755,8 +834,24 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             if lo.iter().zip(&hi).any(|(a, b)| a > b) {
                 continue;
             }
-            let post = with_choice(reset_box(&lo, &hi, &e.reset), e.choice.as_ref());
-            let shape = if e.reset.is_some() || e.choice.is_some() {
+            // A crossing kept as a parallelotope (identity resets only: a
+            // reset's image of a parallelotope need not be one).
+            let template = if e.reset.is_none() && e.choice.is_none() {
+                crossing_template(&sets, how, &lo, &hi)
+            } else {
+                None
+            };
+            let post = match &template {
+                Some(p) => p.zonotope.clone(),
+                None => with_choice(reset_box(&lo, &hi, &e.reset), e.choice.as_ref()),
+            };
+            let shape = if let Some(p) = template {
+                EntryShape::Template {
+                    directions: p.directions,
+                    lo: p.lo,
+                    hi: p.hi,
+                }
+            } else if e.reset.is_some() || e.choice.is_some() {
                 EntryShape::Image {
                     edge: e.id,
                     lo: lo.clone(),

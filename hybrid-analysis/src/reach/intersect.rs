@@ -99,6 +99,16 @@ impl<'a> Cut<'a> {
         Some(Cut { z, rows: out })
     }
 
+    /// The zonotope cut.
+    pub fn zonotope(&self) -> &'a Zonotope {
+        self.z
+    }
+
+    /// The cutting rows.
+    pub fn rows(&self) -> &[&'a Halfspace] {
+        &self.rows
+    }
+
     /// Number of cutting rows.
     pub fn len(&self) -> usize {
         self.rows.len()

@@ -7,9 +7,10 @@
 //! | `rounding` | bounds on floating-point rounding |
 //! | `expm` | the matrix exponential with a rigorous error bound (eq. 1, eq. 2) |
 //! | `zonotope` | zonotopes and their support function (eq. 3) |
-//! | `flowpipe` | the flowpipe of a mode, with its discretisation and rounding errors bounded (eq. 4 - eq. 8) |
+//! | `flowpipe` | the flowpipe of a mode, with its discretisation and rounding errors bounded (eq. 4 - eq. 8a) |
 //! | [`import`] | affine models from an imported SpaceEx model (expressions recognised as affine exactly) |
 //! | `intersect`, `lp` | a zonotope cut by half-spaces: emptiness and support bounds by weak duality (eq. 9) |
+//! | `template` | a guard crossing as a parallelotope template polyhedron and its zonotope (eq. 10) |
 //! | `engine` | the analysis: flowpipes, jumps, clustering, verdict ([`analyse`]) |
 //! | [`simulate`](mod@simulate) | concrete runs: RK4 with event location |
 //! | `counterexample` | the search for a run into the forbidden set |
@@ -43,6 +44,7 @@ pub mod model;
 pub mod report;
 mod rounding;
 pub mod simulate;
+mod template;
 mod zonotope;
 
 pub use engine::{LpUse, OptionsError, ReachOptions, SIMULATION_JUMPS, analyse};
