@@ -1,13 +1,15 @@
 //! Precision of the reachable sets that does not depend on the step: a
 //! clock (or any variable at a constant rate) keeps its exact interval
-//! along a flowpipe, and a guard on a clock is crossed at the guard's
-//! value.
+//! along a flowpipe, a guard on a clock is crossed at the guard's value,
+//! a guard crossing keeps the correlation of its variables where a box
+//! would lose it, and the bounds at a step of 1 s are within 1.1 times
+//! those at 0.1 s.
 
 mod support;
 
 use hybrid_analysis::reach::{
     AffineFlow, AffineModel, AffineReset, JumpPolicy, Polytope, ReachOptions, ReachReport,
-    SimOptions, analyse, simulate,
+    SimOptions, analyse, benchmarks, simulate,
 };
 
 /// `γ_k = k u / (1 - k u)` (Higham's bound on the rounding of a `k`-term
@@ -235,6 +237,50 @@ fn a_guard_crossing_keeps_the_correlation_of_its_variables() {
                 hi[i],
                 j.pre_lo[i],
                 j.pre_hi[i]
+            );
+        }
+    }
+}
+
+/// The width of each variable's bound over the whole analysis (the hull of
+/// every flowpipe set of every mode, as [`ReachReport::bounds`]).
+fn widths(r: &ReachReport) -> Vec<f64> {
+    r.bounds.iter().map(|b| b.hi - b.lo).collect()
+}
+
+/// On the rendezvous (200 s, through both switches) and the switched
+/// oscillator (200 s, up to 40 jumps), the width of every variable's
+/// overall bound (the hull of all flowpipe sets, all modes together) at a
+/// step of 1 s is at most 1.1 times its width at 0.1 s.
+#[test]
+fn the_bounds_at_step_1_are_within_1_1_times_those_at_step_0_1() {
+    let cases = [
+        (benchmarks::rendezvous(), 200.0, None),
+        (benchmarks::switched_oscillator(1.0), 200.0, Some(40)),
+    ];
+    for (model, horizon, jumps) in cases {
+        let mut w = Vec::new();
+        for step in [0.1, 1.0] {
+            let opts = ReachOptions::new(horizon, step)
+                .jump_bound(jumps)
+                .counterexample_runs(0);
+            let r = analyse(&model, &opts).unwrap();
+            assert!(
+                !r.incomplete && r.hits.is_empty(),
+                "{}: {:?}",
+                model.name(),
+                r.verdict
+            );
+            w.push(widths(&r));
+        }
+        for (i, name) in model.variables().iter().enumerate() {
+            let ratio = w[1][i] / w[0][i];
+            assert!(
+                w[0][i] > 0.0 && ratio <= 1.1,
+                "{} {name}: width {} at step 1, {} at step 0.1 (ratio {ratio})",
+                model.name(),
+                w[1][i],
+                w[0][i]
             );
         }
     }
