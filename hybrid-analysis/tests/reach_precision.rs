@@ -153,7 +153,7 @@ fn a_guard_on_a_clock_is_crossed_at_the_guard() {
     }
 }
 
-/// The box hull of the sets of mode `mode`.
+/// The box hull of the sets of mode `mode` (index).
 fn successor_bounds(r: &ReachReport, mode: usize) -> (Vec<f64>, Vec<f64>) {
     let n = r.bounds.len();
     let mut lo = vec![f64::INFINITY; n];
@@ -243,15 +243,22 @@ fn a_guard_crossing_keeps_the_correlation_of_its_variables() {
 }
 
 /// The width of each variable's bound over the whole analysis (the hull of
-/// every flowpipe set of every mode, as [`ReachReport::bounds`]).
-fn widths(r: &ReachReport) -> Vec<f64> {
-    r.bounds.iter().map(|b| b.hi - b.lo).collect()
+/// every flowpipe set of every mode, as [`ReachReport::bounds`]), then per
+/// mode (the hull of that mode's sets).
+fn widths(r: &ReachReport, modes: usize) -> Vec<Vec<f64>> {
+    let mut out = vec![r.bounds.iter().map(|b| b.hi - b.lo).collect()];
+    for m in 0..modes {
+        let (lo, hi) = successor_bounds(r, m);
+        out.push(lo.iter().zip(&hi).map(|(l, h)| h - l).collect());
+    }
+    out
 }
 
 /// On the rendezvous (200 s, through both switches) and the switched
-/// oscillator (200 s, up to 40 jumps), the width of every variable's
-/// overall bound (the hull of all flowpipe sets, all modes together) at a
-/// step of 1 s is at most 1.1 times its width at 0.1 s.
+/// oscillator (200 s, up to 40 jumps), the width of every variable's bound
+/// at a step of 1 s is at most 1.1 times its width at 0.1 s: the overall
+/// bound (the hull of all flowpipe sets, all modes together) and each
+/// mode's (the hull of the sets of that mode).
 #[test]
 fn the_bounds_at_step_1_are_within_1_1_times_those_at_step_0_1() {
     let cases = [
@@ -259,6 +266,7 @@ fn the_bounds_at_step_1_are_within_1_1_times_those_at_step_0_1() {
         (benchmarks::switched_oscillator(1.0), 200.0, Some(40)),
     ];
     for (model, horizon, jumps) in cases {
+        let modes = model.modes().len();
         let mut w = Vec::new();
         for step in [0.1, 1.0] {
             let opts = ReachOptions::new(horizon, step)
@@ -271,17 +279,23 @@ fn the_bounds_at_step_1_are_within_1_1_times_those_at_step_0_1() {
                 model.name(),
                 r.verdict
             );
-            w.push(widths(&r));
+            w.push(widths(&r, modes));
         }
-        for (i, name) in model.variables().iter().enumerate() {
-            let ratio = w[1][i] / w[0][i];
-            assert!(
-                w[0][i] > 0.0 && ratio <= 1.1,
-                "{} {name}: width {} at step 1, {} at step 0.1 (ratio {ratio})",
-                model.name(),
-                w[1][i],
-                w[0][i]
-            );
+        for (which, (fine, coarse)) in w[0].iter().zip(&w[1]).enumerate() {
+            let hull = match which {
+                0 => "overall".to_string(),
+                m => format!("mode {}", model.modes()[m - 1].name),
+            };
+            for (i, name) in model.variables().iter().enumerate() {
+                let ratio = coarse[i] / fine[i];
+                assert!(
+                    fine[i] > 0.0 && ratio <= 1.1,
+                    "{} {hull} {name}: width {} at step 1, {} at step 0.1 (ratio {ratio})",
+                    model.name(),
+                    coarse[i],
+                    fine[i]
+                );
+            }
         }
     }
 }

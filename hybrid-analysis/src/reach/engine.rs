@@ -6,7 +6,9 @@
 //! segments `Ω_k` ([`super::flowpipe`]) are cut by the mode's invariant; a
 //! segment whose cut is proved empty ends the flowpipe (every run has left
 //! the mode by then). Each edge's guard set in a segment is
-//! `Ω_k ∩ I_source ∩ G_e ∩ { x : R_e x + c_e ∈ I_target }`; maximal runs of
+//! `Ω_k ∩ I_source ∩ G_e ∩ { x : R_e x + c_e ∈ I_target }`, recomputed for
+//! a segment that meets the guard from the states at the segment's start
+//! by eight fine segments of step `r / 8` (`REFINE`); maximal runs of
 //! consecutive segments with a non-empty guard set are clustered into one
 //! box (their template hull in the axis directions, from rigorous support
 //! bounds; or, where it is tighter and no wider along any axis, a
@@ -36,9 +38,26 @@ use nalgebra::{DMatrix, DVector};
 use std::collections::VecDeque;
 use std::time::Instant;
 
-/// Consecutive segments (their indices) whose guard set is not proved
-/// empty, each with the half-spaces that cut it.
-type GuardRun = Vec<(usize, Vec<Halfspace>)>;
+/// Consecutive segments whose guard set is not proved empty.
+type GuardRun = Vec<Crossing>;
+
+/// Where the runs of one segment may cross a guard: sets (each with the
+/// half-spaces that cut it) that hold every such state, and the times at
+/// which they do.
+#[derive(Clone)]
+struct Crossing {
+    parts: Vec<(Zonotope, Vec<Halfspace>)>,
+    t_lo: f64,
+    t_hi: f64,
+}
+
+/// Sub-steps of a segment that meets a guard: a power of two, so that the
+/// fine step `r / REFINE` is exact and `REFINE` fine steps make `r` exactly.
+const REFINE: usize = 8;
+
+/// Segments of a run that are refined: a guard that the flow crosses is
+/// crossed within a few segments.
+const REFINED_RUN: usize = 16;
 
 /// Settings of an analysis.
 #[derive(Debug, Clone, PartialEq)]
@@ -473,6 +492,35 @@ fn with_choice(mut z: Zonotope, choice: Option<&(Vec<f64>, Vec<f64>)>) -> Zonoto
     z
 }
 
+/// The guard crossing of a segment recomputed at the fine step: the
+/// flowpipe of `REFINE` fine segments from `x` (which holds every state at
+/// the segment's start) covers the segment's time exactly, each cut by the
+/// guard's rows; the fine segments not proved empty, with their indices.
+/// `None` when a fine segment's bound is not finite (then the segment is
+/// used as it is).
+fn refine(
+    fine: &Discretisation,
+    x: &Zonotope,
+    e: &EdgeRows,
+    inv: &[Halfspace],
+    how: Exactness,
+) -> Option<Vec<(usize, Zonotope, Vec<Halfspace>)>> {
+    let mut p = Propagation::new(fine, fine.first_segment(x));
+    let mut out = Vec::new();
+    // The cheap emptiness tests only: a fine segment read as crossing costs
+    // precision, and linear programs for each of them cost most of the time.
+    let cheap = Exactness { lp: false, ..how };
+    for j in 0..REFINE {
+        let sub = p.segment()?;
+        let rows = e.rows(&sub, inv);
+        if !Cut::new(&sub, rows.iter()).is_none_or(|c| c.proved_empty(cheap)) {
+            out.push((j, sub, rows));
+        }
+        p.advance();
+    }
+    Some(out)
+}
+
 /// The image of the box `[lo, hi]` under `x := R x + c` (or the box itself).
 fn reset_box(lo: &[f64], hi: &[f64], reset: &Option<(DMatrix<f64>, DVector<f64>)>) -> Zonotope {
     let b = Zonotope::from_box(lo, hi);
@@ -641,6 +689,12 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
         .iter()
         .map(|m| Discretisation::new(&m.flow, opts.step))
         .collect();
+    // The same at the fine step, for the segments that meet a guard.
+    let fine: Vec<Option<Discretisation>> = model
+        .modes()
+        .iter()
+        .map(|m| Discretisation::new(&m.flow, opts.step / REFINE as f64))
+        .collect();
     let edges = edge_rows(model);
     let reachable_modes = successors(model);
     let mut queue: VecDeque<Task> = VecDeque::new();
@@ -722,6 +776,10 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             disc.first_segment(&task.set)
         };
         let mut prop = Propagation::new(disc, omega0);
+        // `T^k(X0)`: the states at exactly `k r` after entry, from which a
+        // segment that meets a guard is recomputed at the fine step.
+        let fine_disc = fine[task.mode.0].as_ref().filter(|_| !mode.urgent);
+        let mut points = fine_disc.map(|_| Propagation::new(disc, task.set.clone()));
         let my_edges: Vec<&EdgeRows> = edges
             .iter()
             .filter(|e| model.edge(e.id).source == task.mode)
@@ -786,15 +844,60 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                     });
                 }
             }
+            let at_start = points.as_ref().and_then(|p| p.segment());
             for (ei, e) in my_edges.iter().enumerate() {
                 let rows = e.rows(&seg, inv);
-                if Cut::new(&seg, rows.iter()).is_none_or(|c| c.proved_empty(how)) {
-                    if !runs[ei].is_empty() {
-                        closed.push((ei, std::mem::take(&mut runs[ei])));
-                    }
+                let cut = Cut::new(&seg, rows.iter());
+                let coarse_empty = cut.as_ref().is_none_or(|c| c.proved_empty(how));
+                // A segment inside every row is all in the guard: the fine
+                // segments would hold the same states (kept as it is).
+                // So is a segment deep in a long run (a guard enabled for
+                // a long time, not crossed): refining it gains little and
+                // costs `REFINE` times as much.
+                let inside =
+                    cut.as_ref().is_some_and(|c| c.len() == 0) || runs[ei].len() >= REFINED_RUN;
+                let crossing = if coarse_empty {
+                    None
+                } else if inside {
+                    Some(Crossing {
+                        parts: vec![(seg.clone(), rows)],
+                        t_lo,
+                        t_hi,
+                    })
                 } else {
-                    guard_steps += 1;
-                    runs[ei].push((seg_index, rows));
+                    let refined = fine_disc
+                        .zip(at_start.as_ref())
+                        .and_then(|(f, x)| refine(f, x, e, inv, how));
+                    match refined {
+                        Some(parts) if parts.is_empty() => None,
+                        Some(parts) => {
+                            let r_fine = opts.step / REFINE as f64;
+                            let first = parts[0].0 as f64;
+                            let last = parts[parts.len() - 1].0 as f64 + 1.0;
+                            let base = k as f64 * opts.step;
+                            Some(Crossing {
+                                t_lo: task.t_lo + base + first * r_fine,
+                                t_hi: (task.t_hi + base + last * r_fine).min(t_hi),
+                                parts: parts.into_iter().map(|(_, z, r)| (z, r)).collect(),
+                            })
+                        }
+                        None => Some(Crossing {
+                            parts: vec![(seg.clone(), rows)],
+                            t_lo,
+                            t_hi,
+                        }),
+                    }
+                };
+                match crossing {
+                    None => {
+                        if !runs[ei].is_empty() {
+                            closed.push((ei, std::mem::take(&mut runs[ei])));
+                        }
+                    }
+                    Some(c) => {
+                        guard_steps += 1;
+                        runs[ei].push(c);
+                    }
                 }
             }
             segments.push(Segment {
@@ -810,6 +913,9 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             });
             record.segments += 1;
             prop.advance();
+            if let Some(p) = points.as_mut() {
+                p.advance();
+            }
         }
         for (ei, run) in runs.into_iter().enumerate() {
             if !run.is_empty() {
@@ -826,7 +932,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             }
             let sets: Vec<(&Zonotope, &[Halfspace])> = run
                 .iter()
-                .map(|(si, rows)| (&segments[*si].set, rows.as_slice()))
+                .flat_map(|c| c.parts.iter().map(|(z, rows)| (z, rows.as_slice())))
                 .collect();
             let Some((lo, hi)) = hull(&sets, how) else {
                 continue;
@@ -863,9 +969,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                     hi: hi.clone(),
                 }
             };
-            let first = &segments[run[0].0];
-            let last = &segments[run[run.len() - 1].0];
-            let (t_lo, t_hi) = (first.t_lo, last.t_hi);
+            let (t_lo, t_hi) = (run[0].t_lo, run[run.len() - 1].t_hi);
             let depth = task.depth + 1;
             // Runs from a set inside an explored one, entered no earlier
             // and after no fewer jumps, are runs of that set shifted in
