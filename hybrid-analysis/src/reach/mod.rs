@@ -2,7 +2,7 @@
 //!
 //! | module | what it is |
 //! |---|---|
-//! | [`benchmarks`] | the bouncing ball, the thermostat and a five-variable switched oscillator |
+//! | [`benchmarks`] | the bouncing ball, the thermostat, a five-variable switched oscillator and a rendezvous with a clock |
 //! | [`model`] | the affine hybrid model: flows `x' = A x + b + w`, invariants, guards, resets, initial and forbidden sets |
 //! | `rounding` | bounds on floating-point rounding |
 //! | `expm` | the matrix exponential with a rigorous error bound (eq. 1, eq. 2) |
