@@ -6,10 +6,14 @@
 //! segments `Ω_k` ([`super::flowpipe`]) are cut by the mode's invariant; a
 //! segment whose cut is proved empty ends the flowpipe (every run has left
 //! the mode by then). Each edge's guard set in a segment is
-//! `Ω_k ∩ I_source ∩ G_e ∩ { x : R_e x + c_e ∈ I_target }`; maximal runs of
+//! `Ω_k ∩ I_source ∩ G_e ∩ { x : R_e x + c_e ∈ I_target }`, recomputed for
+//! a segment that meets the guard from the states at the segment's start
+//! by eight fine segments of step `r / 8` (`REFINE`); maximal runs of
 //! consecutive segments with a non-empty guard set are clustered into one
 //! box (their template hull in the axis directions, from rigorous support
-//! bounds), the reset maps the box to a zonotope, and that zonotope enters
+//! bounds; or, where it is tighter and no wider along any axis, a
+//! parallelotope template of [`super::template`]), the reset maps the box to
+//! a zonotope, and that zonotope enters
 //! the waiting list with the run's time interval, unless an entry set
 //! explored before (same mode, entered no later, no more jumps before it)
 //! contains it (exact box comparisons, see [`EntryShape`]). Forbidden
@@ -28,14 +32,32 @@ use super::report::{
     VariableBounds, Verdict,
 };
 use super::rounding::{gamma, up};
+use super::template;
 use super::zonotope::Zonotope;
 use nalgebra::{DMatrix, DVector};
 use std::collections::VecDeque;
 use std::time::Instant;
 
-/// Consecutive segments (their indices) whose guard set is not proved
-/// empty, each with the half-spaces that cut it.
-type GuardRun = Vec<(usize, Vec<Halfspace>)>;
+/// Consecutive segments whose guard set is not proved empty.
+type GuardRun = Vec<Crossing>;
+
+/// Where the runs of one segment may cross a guard: sets (each with the
+/// half-spaces that cut it) that hold every such state, and the times at
+/// which they do.
+#[derive(Clone)]
+struct Crossing {
+    parts: Vec<(Zonotope, Vec<Halfspace>)>,
+    t_lo: f64,
+    t_hi: f64,
+}
+
+/// Sub-steps of a segment that meets a guard: a power of two, so that the
+/// fine step `r / REFINE` is exact and `REFINE` fine steps make `r` exactly.
+const REFINE: usize = 8;
+
+/// Segments of a run that are refined: a guard that the flow crosses is
+/// crossed within a few segments.
+const REFINED_RUN: usize = 16;
 
 /// Settings of an analysis.
 #[derive(Debug, Clone, PartialEq)]
@@ -239,6 +261,13 @@ enum EntryShape {
         lo: Vec<f64>,
         hi: Vec<f64>,
     },
+    /// The parallelotope `{ x : lo <= M x <= hi }` of a guard crossing
+    /// ([`super::template`]), identity reset.
+    Template {
+        directions: DMatrix<f64>,
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    },
 }
 
 /// An entry set whose flowpipe is computed (or queued).
@@ -283,10 +312,38 @@ fn contained(model: &AffineModel, shape: &EntryShape, set: &Zonotope, old: &Entr
         {
             box_in(l2, h2, l1, h1)
         }
-        (EntryShape::Box { lo: l1, hi: h1 }, EntryShape::Image { .. }) => {
+        (
+            EntryShape::Box { lo: l1, hi: h1 },
+            EntryShape::Image { .. } | EntryShape::Template { .. },
+        ) => {
             let (l2, h2) = set.bounds();
             box_in(&l2, &h2, l1, h1)
         }
+        (
+            EntryShape::Template {
+                directions: m1,
+                lo: l1,
+                hi: h1,
+            },
+            EntryShape::Template {
+                directions: m2,
+                lo: l2,
+                hi: h2,
+            },
+        ) if m1 == m2 => box_in(l2, h2, l1, h1),
+        // The new set's support bounds in the old directions.
+        (
+            EntryShape::Template {
+                directions: m1,
+                lo: l1,
+                hi: h1,
+            },
+            _,
+        ) => (0..m1.nrows()).all(|i| {
+            let row: Vec<f64> = m1.row(i).iter().copied().collect();
+            let neg: Vec<f64> = row.iter().map(|v| -v).collect();
+            set.support(&row) <= h1[i] && -set.support(&neg) >= l1[i]
+        }),
         _ => false,
     }
 }
@@ -435,6 +492,35 @@ fn with_choice(mut z: Zonotope, choice: Option<&(Vec<f64>, Vec<f64>)>) -> Zonoto
     z
 }
 
+/// The guard crossing of a segment recomputed at the fine step: the
+/// flowpipe of `REFINE` fine segments from `x` (which holds every state at
+/// the segment's start) covers the segment's time exactly, each cut by the
+/// guard's rows; the fine segments not proved empty, with their indices.
+/// `None` when a fine segment's bound is not finite (then the segment is
+/// used as it is).
+fn refine(
+    fine: &Discretisation,
+    x: &Zonotope,
+    e: &EdgeRows,
+    inv: &[Halfspace],
+    how: Exactness,
+) -> Option<Vec<(usize, Zonotope, Vec<Halfspace>)>> {
+    let mut p = Propagation::new(fine, fine.first_segment(x));
+    let mut out = Vec::new();
+    // The cheap emptiness tests only: a fine segment read as crossing costs
+    // precision, and linear programs for each of them cost most of the time.
+    let cheap = Exactness { lp: false, ..how };
+    for j in 0..REFINE {
+        let sub = p.segment()?;
+        let rows = e.rows(&sub, inv);
+        if !Cut::new(&sub, rows.iter()).is_none_or(|c| c.proved_empty(cheap)) {
+            out.push((j, sub, rows));
+        }
+        p.advance();
+    }
+    Some(out)
+}
+
 /// The image of the box `[lo, hi]` under `x := R x + c` (or the box itself).
 fn reset_box(lo: &[f64], hi: &[f64], reset: &Option<(DMatrix<f64>, DVector<f64>)>) -> Zonotope {
     let b = Zonotope::from_box(lo, hi);
@@ -467,11 +553,7 @@ fn reset_box(lo: &[f64], hi: &[f64], reset: &Option<(DMatrix<f64>, DVector<f64>)
 /// largest bounds refined until the refined maximum is above every bound
 /// left unrefined. `None` when every set is proved empty.
 fn hull(sets: &[(&Zonotope, &[Halfspace])], how: Exactness) -> Option<(Vec<f64>, Vec<f64>)> {
-    let cuts: Vec<Cut> = sets
-        .iter()
-        .filter_map(|(z, rows)| Cut::new(z, rows.iter()))
-        .filter(|c| !how.lp || c.len() < 2 || !c.proved_empty(how))
-        .collect();
+    let cuts = cuts_of(sets, how);
     let n = sets.first()?.0.dim();
     if cuts.is_empty() {
         return None;
@@ -480,31 +562,76 @@ fn hull(sets: &[(&Zonotope, &[Halfspace])], how: Exactness) -> Option<(Vec<f64>,
     let mut hi = vec![0.0; n];
     let mut d = vec![0.0; n];
     for i in 0..n {
-        for sign in [1.0, -1.0] {
-            d[i] = sign;
-            let cheap: Vec<f64> = cuts.iter().map(|c| c.support(&d)).collect();
-            let mut value = cheap.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if how.lp_hulls && cuts.iter().any(|c| c.len() >= 2) {
-                let mut order: Vec<usize> = (0..cuts.len()).collect();
-                order.sort_by(|a, b| cheap[*b].total_cmp(&cheap[*a]));
-                let mut refined = f64::NEG_INFINITY;
-                for k in order {
-                    if cheap[k] <= refined {
-                        break;
-                    }
-                    refined = refined.max(cuts[k].support_lp(&d));
-                }
-                value = refined;
-            }
-            if sign > 0.0 {
-                hi[i] = value;
-            } else {
-                lo[i] = -value;
-            }
-        }
+        d[i] = 1.0;
+        hi[i] = union_support(&cuts, &d, how);
+        d[i] = -1.0;
+        lo[i] = -union_support(&cuts, &d, how);
         d[i] = 0.0;
     }
     Some((lo, hi))
+}
+
+/// The sets `Z_i ∩ P_i` not proved empty.
+fn cuts_of<'a>(sets: &[(&'a Zonotope, &'a [Halfspace])], how: Exactness) -> Vec<Cut<'a>> {
+    sets.iter()
+        .filter_map(|(z, rows)| Cut::new(z, rows.iter()))
+        .filter(|c| !how.lp || c.len() < 2 || !c.proved_empty(how))
+        .collect()
+}
+
+/// An upper bound on `ρ(d, ∪_i Z_i ∩ P_i)`: the largest bound of the
+/// sets', by coordinate descent, then (with linear programs) the sets with
+/// the largest bounds refined until the refined maximum is above every
+/// bound left unrefined.
+fn union_support(cuts: &[Cut], d: &[f64], how: Exactness) -> f64 {
+    let cheap: Vec<f64> = cuts.iter().map(|c| c.support(d)).collect();
+    let mut value = cheap.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if how.lp_hulls && cuts.iter().any(|c| c.len() >= 2) {
+        let mut order: Vec<usize> = (0..cuts.len()).collect();
+        order.sort_by(|a, b| cheap[*b].total_cmp(&cheap[*a]));
+        let mut refined = f64::NEG_INFINITY;
+        for k in order {
+            if cheap[k] <= refined {
+                break;
+            }
+            refined = refined.max(cuts[k].support_lp(d));
+        }
+        value = refined;
+    }
+    value
+}
+
+/// The guard crossing of a run as a parallelotope ([`template`]) when it
+/// encloses less than the box `[lo, hi]` (by volume, flat directions
+/// compared by the others) and is no wider along any axis; `None` to keep
+/// the box.
+fn crossing_template(
+    sets: &[(&Zonotope, &[Halfspace])],
+    how: Exactness,
+    lo: &[f64],
+    hi: &[f64],
+) -> Option<template::Parallelotope> {
+    let cuts = cuts_of(sets, how);
+    let middle = cuts.get(cuts.len() / 2)?;
+    let normals: Vec<Vec<f64>> = middle.rows().iter().map(|h| h.normal.clone()).collect();
+    let (m, b) = template::directions(middle.zonotope(), &normals)?;
+    let p = template::enclose(&m, &b, |d| union_support(&cuts, d, how))?;
+    let n = lo.len();
+    let scale = lo
+        .iter()
+        .zip(hi)
+        .fold(0.0f64, |a, (l, h)| a.max(h - l))
+        .max(f64::MIN_POSITIVE);
+    let floor = 1e-9 * scale;
+    let boxed = template::log_volume(&DMatrix::identity(n, n), lo, hi, floor);
+    let par = template::log_volume(&p.directions, &p.lo, &p.hi, floor);
+    let (zl, zh) = p.zonotope.bounds();
+    // A parallelotope wider than the box along an axis made the later
+    // bounds wider on the benchmarks (its bounding box, not its volume, is
+    // what the next guards and the reported bounds see): it must be no
+    // wider along any axis, up to the rounding of its construction.
+    let no_wider = (0..n).all(|i| zh[i] - zl[i] <= (hi[i] - lo[i]) * (1.0 + 1e-6) + floor);
+    (par < boxed && no_wider).then_some(p)
 }
 
 /// The box hull of the initial set `[lo, hi] ∩ P` (by rigorous bounds).
@@ -561,6 +688,12 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
         .modes()
         .iter()
         .map(|m| Discretisation::new(&m.flow, opts.step))
+        .collect();
+    // The same at the fine step, for the segments that meet a guard.
+    let fine: Vec<Option<Discretisation>> = model
+        .modes()
+        .iter()
+        .map(|m| Discretisation::new(&m.flow, opts.step / REFINE as f64))
         .collect();
     let edges = edge_rows(model);
     let reachable_modes = successors(model);
@@ -643,6 +776,10 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             disc.first_segment(&task.set)
         };
         let mut prop = Propagation::new(disc, omega0);
+        // `T^k(X0)`: the states at exactly `k r` after entry, from which a
+        // segment that meets a guard is recomputed at the fine step.
+        let fine_disc = fine[task.mode.0].as_ref().filter(|_| !mode.urgent);
+        let mut points = fine_disc.map(|_| Propagation::new(disc, task.set.clone()));
         let my_edges: Vec<&EdgeRows> = edges
             .iter()
             .filter(|e| model.edge(e.id).source == task.mode)
@@ -707,15 +844,60 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                     });
                 }
             }
+            let at_start = points.as_ref().and_then(|p| p.segment());
             for (ei, e) in my_edges.iter().enumerate() {
                 let rows = e.rows(&seg, inv);
-                if Cut::new(&seg, rows.iter()).is_none_or(|c| c.proved_empty(how)) {
-                    if !runs[ei].is_empty() {
-                        closed.push((ei, std::mem::take(&mut runs[ei])));
-                    }
+                let cut = Cut::new(&seg, rows.iter());
+                let coarse_empty = cut.as_ref().is_none_or(|c| c.proved_empty(how));
+                // A segment inside every row is all in the guard: the fine
+                // segments would hold the same states (kept as it is).
+                // So is a segment deep in a long run (a guard enabled for
+                // a long time, not crossed): refining it gains little and
+                // costs `REFINE` times as much.
+                let inside =
+                    cut.as_ref().is_some_and(|c| c.len() == 0) || runs[ei].len() >= REFINED_RUN;
+                let crossing = if coarse_empty {
+                    None
+                } else if inside {
+                    Some(Crossing {
+                        parts: vec![(seg.clone(), rows)],
+                        t_lo,
+                        t_hi,
+                    })
                 } else {
-                    guard_steps += 1;
-                    runs[ei].push((seg_index, rows));
+                    let refined = fine_disc
+                        .zip(at_start.as_ref())
+                        .and_then(|(f, x)| refine(f, x, e, inv, how));
+                    match refined {
+                        Some(parts) if parts.is_empty() => None,
+                        Some(parts) => {
+                            let r_fine = opts.step / REFINE as f64;
+                            let first = parts[0].0 as f64;
+                            let last = parts[parts.len() - 1].0 as f64 + 1.0;
+                            let base = k as f64 * opts.step;
+                            Some(Crossing {
+                                t_lo: task.t_lo + base + first * r_fine,
+                                t_hi: (task.t_hi + base + last * r_fine).min(t_hi),
+                                parts: parts.into_iter().map(|(_, z, r)| (z, r)).collect(),
+                            })
+                        }
+                        None => Some(Crossing {
+                            parts: vec![(seg.clone(), rows)],
+                            t_lo,
+                            t_hi,
+                        }),
+                    }
+                };
+                match crossing {
+                    None => {
+                        if !runs[ei].is_empty() {
+                            closed.push((ei, std::mem::take(&mut runs[ei])));
+                        }
+                    }
+                    Some(c) => {
+                        guard_steps += 1;
+                        runs[ei].push(c);
+                    }
                 }
             }
             segments.push(Segment {
@@ -731,6 +913,9 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             });
             record.segments += 1;
             prop.advance();
+            if let Some(p) = points.as_mut() {
+                p.advance();
+            }
         }
         for (ei, run) in runs.into_iter().enumerate() {
             if !run.is_empty() {
@@ -747,7 +932,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             }
             let sets: Vec<(&Zonotope, &[Halfspace])> = run
                 .iter()
-                .map(|(si, rows)| (&segments[*si].set, rows.as_slice()))
+                .flat_map(|c| c.parts.iter().map(|(z, rows)| (z, rows.as_slice())))
                 .collect();
             let Some((lo, hi)) = hull(&sets, how) else {
                 continue;
@@ -755,8 +940,24 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
             if lo.iter().zip(&hi).any(|(a, b)| a > b) {
                 continue;
             }
-            let post = with_choice(reset_box(&lo, &hi, &e.reset), e.choice.as_ref());
-            let shape = if e.reset.is_some() || e.choice.is_some() {
+            // A crossing kept as a parallelotope (identity resets only: a
+            // reset's image of a parallelotope need not be one).
+            let template = if e.reset.is_none() && e.choice.is_none() {
+                crossing_template(&sets, how, &lo, &hi)
+            } else {
+                None
+            };
+            let post = match &template {
+                Some(p) => p.zonotope.clone(),
+                None => with_choice(reset_box(&lo, &hi, &e.reset), e.choice.as_ref()),
+            };
+            let shape = if let Some(p) = template {
+                EntryShape::Template {
+                    directions: p.directions,
+                    lo: p.lo,
+                    hi: p.hi,
+                }
+            } else if e.reset.is_some() || e.choice.is_some() {
                 EntryShape::Image {
                     edge: e.id,
                     lo: lo.clone(),
@@ -768,9 +969,7 @@ pub fn analyse(model: &AffineModel, opts: &ReachOptions) -> Result<ReachReport, 
                     hi: hi.clone(),
                 }
             };
-            let first = &segments[run[0].0];
-            let last = &segments[run[run.len() - 1].0];
-            let (t_lo, t_hi) = (first.t_lo, last.t_hi);
+            let (t_lo, t_hi) = (run[0].t_lo, run[run.len() - 1].t_hi);
             let depth = task.depth + 1;
             // Runs from a set inside an explored one, entered no earlier
             // and after no fewer jumps, are runs of that set shifted in
