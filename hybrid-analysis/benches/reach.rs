@@ -5,7 +5,9 @@
 //! counterexample search is needed, each model is safe). The five-variable,
 //! three-mode oscillator also at step 1.0 (the coarsest setting of the
 //! side-by-side comparison with Hylaa, `tools/hylaa_compare.py`), and the
-//! bouncing ball with each use of linear programs.
+//! bouncing ball with each use of linear programs; the ARCH-like
+//! rendezvous (`reach::benchmarks::rendezvous`) at steps 0.1 and 1.0 over
+//! 200 s.
 //!
 //! `cargo bench -p hybrid-analysis --bench reach`
 
@@ -15,7 +17,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hybrid_analysis::reach::import::{self, Imported};
-use hybrid_analysis::reach::{LpUse, ReachOptions, Verdict, analyse};
+use hybrid_analysis::reach::{AffineModel, LpUse, ReachOptions, Verdict, analyse, benchmarks};
 use hybrid_automaton::system::Model;
 
 fn load(stem: &str) -> Imported {
@@ -38,7 +40,7 @@ fn bench_reach(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(4))
         .sample_size(20);
     let oscillator = load("switched_oscillator");
-    let mut cases: Vec<(String, Imported, ReachOptions)> = Vec::new();
+    let mut cases: Vec<(String, AffineModel, ReachOptions)> = Vec::new();
     for stem in [
         "bouncing_ball",
         "thermostat",
@@ -47,21 +49,32 @@ fn bench_reach(c: &mut Criterion) {
     ] {
         let m = load(stem);
         let o = options(&m);
-        cases.push((format!("{stem} (step {})", o.step), m, o));
+        cases.push((format!("{stem} (step {})", o.step), m.model, o));
     }
     let coarse = ReachOptions::new(200.0, 1.0).max_jumps(40);
     cases.push((
         "switched_oscillator (step 1)".to_string(),
-        oscillator,
+        oscillator.model,
         coarse,
     ));
+    // The ARCH-like rendezvous (its SX twin is benches/models/rendezvous.xml,
+    // which tools/hylaa_compare.py reads) at the two steps of the
+    // comparison, over the ARCH benchmarks' 200 s.
+    let rendezvous = benchmarks::rendezvous();
+    for step in [0.1, 1.0] {
+        cases.push((
+            format!("rendezvous (step {step})"),
+            rendezvous.clone(),
+            ReachOptions::new(200.0, step).max_jumps(40),
+        ));
+    }
     let ball = load("bouncing_ball");
     for lp in [LpUse::Never, LpUse::Everywhere] {
         let o = options(&ball).lp(lp);
-        cases.push((format!("bouncing_ball (lp {lp:?})"), ball.clone(), o));
+        cases.push((format!("bouncing_ball (lp {lp:?})"), ball.model.clone(), o));
     }
     for (name, m, o) in &cases {
-        let r = analyse(&m.model, o).expect("valid options");
+        let r = analyse(m, o).expect("valid options");
         println!(
             "{name}: {} with {} sets, {} jumps over {} time units",
             r.verdict.name(),
@@ -72,7 +85,7 @@ fn bench_reach(c: &mut Criterion) {
         assert_eq!(r.verdict, Verdict::Safe, "{name}");
         group.bench_function(name.as_str(), |b| {
             b.iter(|| {
-                analyse(black_box(&m.model), o)
+                analyse(black_box(m), o)
                     .expect("valid options")
                     .segments
                     .len()

@@ -269,3 +269,43 @@ fn the_sx_oscillator_is_the_rust_one() {
         );
     }
 }
+
+/// The SX twin of the rendezvous the benches and `tools/hylaa_compare.py`
+/// read (`benches/models/rendezvous.xml`) is the Rust model: the same
+/// variables and flows, and the same sets at the ARCH-like settings.
+#[test]
+fn the_sx_rendezvous_is_the_rust_one() {
+    use hybrid_analysis::reach::import;
+    use hybrid_automaton::system::Model;
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("benches/models");
+    let sx = Model::load(
+        &dir.join("rendezvous.xml"),
+        Some(&dir.join("rendezvous.cfg")),
+        None,
+    )
+    .unwrap();
+    let sx = import::from_sx("rendezvous", &sx).unwrap();
+    let rust = benchmarks::rendezvous();
+    assert_eq!(sx.model.variables(), rust.variables());
+    assert_eq!(sx.model.modes().len(), rust.modes().len());
+    for (a, b) in sx.model.modes().iter().zip(rust.modes()) {
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.flow, b.flow, "{}", a.name);
+    }
+    for step in [0.1, 1.0] {
+        let opts = ReachOptions::new(200.0, step).max_jumps(40);
+        let (a, b) = (
+            analyse(&sx.model, &opts).unwrap(),
+            analyse(&rust, &opts).unwrap(),
+        );
+        assert_eq!(a.verdict, Verdict::Safe);
+        assert_eq!(b.verdict, Verdict::Safe);
+        assert_eq!(a.segments.len(), b.segments.len(), "step {step}");
+        for (x, y) in a.bounds.iter().zip(&b.bounds) {
+            assert!(
+                (x.lo - y.lo).abs() < 1e-9 && (x.hi - y.hi).abs() < 1e-9,
+                "step {step}: {x:?} {y:?}"
+            );
+        }
+    }
+}
