@@ -1,5 +1,5 @@
 //! The neutral model every front end compiles into: a [`System`] (its
-//! variables, [`Mode`]s with their invariants and [`Flow`]s, [`Edge`]s with
+//! [`Variable`]s, [`Mode`]s with their invariants and [`Flow`]s, [`Edge`]s with
 //! guards and resets, discrete counters, variants, [`Budget`]s), the [`Problem`] asked of
 //! it (initial and forbidden [`Region`]s, horizon, jump bound), and the
 //! [`Decision`]s its authors took, together a [`Model`].
@@ -75,6 +75,19 @@ pub struct System {
     /// Declared intended zero-time cycles and stops that end a run, by mode
     /// index. An SX import declares none.
     pub time: crate::automaton::TimeDecl<usize>,
+}
+
+/// A variable of a system, as [`System::vars`] gives it: its name and
+/// position in the state vector, and its declaration as a discrete
+/// variable when it is one (else it is continuous).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variable<'a> {
+    /// Its position in the state vector ([`System::variables`]).
+    pub index: usize,
+    /// Its name.
+    pub name: &'a str,
+    /// Its declaration, when it is discrete (changed only by edges).
+    pub discrete: Option<&'a Discrete>,
 }
 
 /// A discrete variable: the variable at `index`, its kind, bounds and
@@ -208,6 +221,38 @@ impl System {
     /// automaton built from the system declares its edges in this order).
     pub fn edge_name(&self, e: crate::automaton::EdgeId) -> Option<&str> {
         self.edges.get(e.index()).map(|e| e.name.as_str())
+    }
+
+    /// The variables, in the order of the state vector.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hybrid_automaton::model_file;
+    ///
+    /// let text = "[model]\nname = \"count\"\nvariables = [\"t\"]\nhorizon = 1.0\n\
+    ///             ending = \"horizon\"\n\n\
+    ///             [[discrete]]\nname = \"n\"\nmin = 0\nmax = 3\ninitial = 0\n\
+    ///             meaning = \"a counter\"\n\n\
+    ///             [[mode]]\nname = \"tick\"\nflow = [\"t' = 1\"]\n\n\
+    ///             [[initial]]\nmodes = [\"tick\"]\nset = \"t == 0\"\n";
+    /// let model = model_file::parse("count.toml", text, &[]).unwrap();
+    /// let kinds: Vec<(&str, bool)> = model
+    ///     .system
+    ///     .vars()
+    ///     .map(|v| (v.name, v.discrete.is_some()))
+    ///     .collect();
+    /// assert_eq!(kinds, [("t", false), ("n", true)]);
+    /// ```
+    pub fn vars(&self) -> impl Iterator<Item = Variable<'_>> {
+        self.variables
+            .iter()
+            .enumerate()
+            .map(|(index, name)| Variable {
+                index,
+                name,
+                discrete: self.discrete.iter().find(|d| d.index == index),
+            })
     }
 
     /// Index of the variable called `name`.

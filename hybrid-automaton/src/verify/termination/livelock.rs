@@ -113,7 +113,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
             Subject::Modes(
                 scc.nodes
                     .iter()
-                    .map(|&n| ModeId { index: n as usize })
+                    .map(|&n| ModeId { index: n })
                     .collect(),
             ),
             aut,
