@@ -110,12 +110,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
     let mut out = Vec::new();
     for scc in cyclic_parts(aut, &all) {
         let subject = Named::new(
-            Subject::Modes(
-                scc.nodes
-                    .iter()
-                    .map(|&n| ModeId { index: n })
-                    .collect(),
-            ),
+            Subject::Modes(scc.nodes.iter().map(|&n| ModeId { index: n }).collect()),
             aut,
         );
         let scc_witness = Witness::Cycle {
