@@ -136,9 +136,16 @@ fn main() {
     for (name, r) in [("good heater", &a), ("weak heater", &b)] {
         // The modes by the names the automaton gives them.
         let end = r.termination.text(&good);
+        let edges: Vec<String> = r
+            .edge_counts
+            .iter()
+            .map(|c| format!("{} {}", c.label, c.count))
+            .collect();
         println!(
-            "{name}: {end} at t = {:.1} s, {} jumps, edges {:?}",
-            r.t, r.jumps, r.edge_counts
+            "{name}: {end} at t = {:.1} s, {} jumps, edges taken: {}",
+            r.t,
+            r.jumps,
+            edges.join(", ")
         );
     }
     println!(

@@ -111,7 +111,7 @@ proptest! {
         };
         prop_assert_eq!(run.trace.jumps.len() as u64, run.jumps);
         prop_assert_eq!(run.trace.samples.len() as u64, run.steps + 1);
-        prop_assert_eq!(run.edge_counts.iter().map(|(_, n)| n).sum::<u64>(), run.jumps);
+        prop_assert_eq!(run.edge_counts.iter().map(|c| c.count).sum::<u64>(), run.jumps);
         let mut last_t = 0.0;
         for (k, j) in run.trace.jumps.iter().enumerate() {
             prop_assert_eq!(j.j, k as u64);

@@ -3,8 +3,8 @@
 
 use hybrid_automaton::automaton::{Builder, Edge, Executor, Guard, HybridAutomaton, Step};
 use hybrid_automaton::verify::{
-    CheckKind, Report, Verdict, VerifyOptions, Witness, edge_coverage, livelocks, reachability,
-    terminal_reachability, verify,
+    CheckKind, Ids, Report, Verdict, VerifyOptions, Witness, edge_coverage, livelocks,
+    reachability, terminal_reachability, verify,
 };
 
 fn g(s: &str) -> Guard {
@@ -66,7 +66,7 @@ fn fig3_livelock_needs_every_cycle_covered() {
     let c = &checks[0];
     assert_eq!(c.subject, "{q1, q2, q3, q4}");
     assert_eq!(c.verdict, Verdict::Fail, "{c}");
-    let Witness::Cycle { edges, modes } = &c.witnesses[0] else {
+    let Witness::Cycle { edges, modes, .. } = &c.witnesses[0] else {
         panic!("{c}")
     };
     assert_eq!(edges.len(), 2, "{c}");
@@ -149,7 +149,11 @@ fn unreachable_and_stuck_modes_are_named() {
     assert_eq!(
         r.witnesses,
         vec![Witness::Modes {
-            modes: vec!["island".into(), "end".into()]
+            modes: vec!["island".into(), "end".into()],
+            ids: Ids::modes(vec![
+                h.mode_id("island").unwrap(),
+                h.mode_id("end").unwrap()
+            ]),
         }]
     );
     let t = terminal_reachability(&h);
@@ -157,7 +161,8 @@ fn unreachable_and_stuck_modes_are_named() {
     assert_eq!(
         t.witnesses,
         vec![Witness::Modes {
-            modes: vec!["a".into(), "b".into()]
+            modes: vec!["a".into(), "b".into()],
+            ids: Ids::modes(vec![h.mode_id("a").unwrap(), h.mode_id("b").unwrap()]),
         }]
     );
 }
@@ -170,10 +175,17 @@ fn coverage_lists_the_edges_never_taken() {
     assert_eq!(run.count("g16"), Some(1));
     let c = edge_coverage(&h, [run.edge_counts.as_slice()]);
     assert_eq!(c.verdict, Verdict::Fail);
-    let Witness::Untaken { edges } = &c.witnesses[0] else {
+    let Witness::Untaken { edges, ids } = &c.witnesses[0] else {
         panic!()
     };
     assert_eq!(edges.len(), 9);
+    // The IDs name the same edges as the labels, in the same order.
+    let by_id: Vec<&str> = ids
+        .edge_ids
+        .iter()
+        .map(|&id| h.edge_label(id).unwrap())
+        .collect();
+    assert_eq!(by_id, *edges);
     assert!(!edges.contains(&"g16".to_string()));
     let report = verify(&h, &VerifyOptions::new().coverage(&run.edge_counts));
     assert_eq!(

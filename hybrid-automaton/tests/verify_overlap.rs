@@ -75,11 +75,20 @@ fn the_overlap_is_reported_with_a_concrete_witness() {
         edges,
         resolved_by_priority,
         at,
+        ids,
     } = &c.witnesses[0]
     else {
         panic!("{c}");
     };
     assert_eq!(edges, &["refill", "shutdown"]);
+    // The typed IDs are the mode's and the two edges', in the same order.
+    assert_eq!(ids.mode_ids, [h.mode_id(Tank::Drain).unwrap()]);
+    let by_id: Vec<&str> = ids
+        .edge_ids
+        .iter()
+        .map(|&e| h.edge_label(e).unwrap())
+        .collect();
+    assert_eq!(by_id, *edges);
     assert!(!resolved_by_priority);
     assert!(at.assignment["LOW"]);
     assert!(at.assignment["EMPTY"]);

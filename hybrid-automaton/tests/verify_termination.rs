@@ -83,11 +83,20 @@ fn a_variant_on_an_edge_that_does_not_decrease_it_fails_with_a_reachable_witness
         before,
         after,
         path,
+        ids,
     } = &c.witnesses[0]
     else {
         panic!("{c}")
     };
     assert_eq!(edge, "q2->q1");
+    let h = fig3(true, true).build().unwrap();
+    assert_eq!(
+        ids.edge_ids
+            .iter()
+            .map(|&e| h.edge_label(e).unwrap())
+            .collect::<Vec<_>>(),
+        ["q2->q1"]
+    );
     assert_eq!(before["targets_left"], after["targets_left"]);
     // Reachable: from q1 by q1->q2.
     assert_eq!(path, &["q1 -(q1->q2)->".to_string(), "q2".to_string()]);
@@ -101,10 +110,24 @@ fn without_the_reestimation_counter_the_cycle_q1_q2_q1_is_a_livelock() {
     let l = of(&r, CheckKind::Livelock, "{q1, q2, q3, q4}");
     assert_eq!(l.verdict, Verdict::Fail, "{l}");
     assert!(l.summary.contains("the cycle q1 -> q2 -> q1"), "{l}");
-    let Witness::Cycle { edges, modes } = &l.witnesses[0] else {
+    let Witness::Cycle { edges, modes, ids } = &l.witnesses[0] else {
         panic!("{l}")
     };
     assert_eq!(modes, &["q1".to_string(), "q2".to_string()]);
+    // The typed IDs are those of the modes and edges named.
+    let h = fig3(false, true).build().unwrap();
+    let id_modes: Vec<&str> = ids
+        .mode_ids
+        .iter()
+        .map(|&m| h.mode_name(h.mode_at(m).unwrap()).unwrap())
+        .collect();
+    let id_edges: Vec<&str> = ids
+        .edge_ids
+        .iter()
+        .map(|&e| h.edge_label(e).unwrap())
+        .collect();
+    assert_eq!(id_modes, *modes);
+    assert_eq!(id_edges, *edges);
     assert_eq!(edges, &["q1->q2".to_string(), "q2->q1".to_string()]);
     assert!(
         matches!(&l.witnesses[1], Witness::Lasso { cycle, .. } if cycle.len() == 2),

@@ -67,7 +67,7 @@ pub use atom::{
 pub use builder::{Builder, Edge};
 pub use discrete::{AffineFlow, Dwell, IntoMeasure, Measure, Value, Var, VarKind, VarView};
 pub use error::BuildError;
-pub use exec::{Executor, Jump, Limits, Run, Sample, Termination, Trace, TraceLevel};
+pub use exec::{EdgeCount, Executor, Jump, Limits, Run, Sample, Termination, Trace, TraceLevel};
 pub use export::{PromelaError, PromelaOptions};
 pub use flow::{Flow, Ode, Reset, Step, VectorField};
 pub use guard::{Guard, GuardParseError, MAX_GUARD_DEPTH, is_identifier};

@@ -8,7 +8,7 @@
 use super::cubes::Formula;
 use super::guards::{Context, inexact_note, mode_guards, too_many};
 use super::report::Named;
-use super::{Check, CheckKind, Subject, Verdict, Witness};
+use super::{Check, CheckKind, Ids, Subject, Verdict, Witness};
 use crate::automaton::{EdgeId, Expr, Mode};
 use petgraph::visit::EdgeRef;
 use std::collections::BTreeSet;
@@ -66,6 +66,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
             continue;
         }
         let edges = vec![rec.label.clone()];
+        let ids = Ids::edges(vec![EdgeId(e)]);
         // One satisfiable case is the witness where every atom is linear
         // (its exact point realises it); with opaque atoms a drawn state
         // must realise one, so more cases give it more chances.
@@ -82,7 +83,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
                     rec.guard,
                     found.text()
                 ),
-                witnesses: vec![Witness::Dead { edges }],
+                witnesses: vec![Witness::Dead { edges, ids }],
                 rests_on: Vec::new(),
             });
             continue;
@@ -104,6 +105,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
                         edges: edges.clone(),
                         atom: name,
                         value,
+                        ids: ids.clone(),
                     });
                 }
             }
@@ -149,7 +151,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
                 ),
             )
         };
-        witnesses.insert(0, Witness::Live { edges, at });
+        witnesses.insert(0, Witness::Live { edges, at, ids });
         out.push(Check {
             kind: CheckKind::DeadEdge,
             subject: subject.text,

@@ -1,6 +1,7 @@
 //! The evidence a check carries: its witness and how a concrete state realised it.
 
 use super::witness::{Point, Violation};
+use crate::automaton::{EdgeId, ModeId};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::{self, Debug};
@@ -97,9 +98,44 @@ impl fmt::Display for Realisation {
     }
 }
 
+/// The typed IDs of the modes and edges a witness names: `mode_ids` in
+/// the order of its `modes` (or its one `mode`), `edge_ids` in the order of
+/// its `edges` (or its one `edge`). Flattened into the witness's JSON;
+/// an empty list is left out.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Ids {
+    /// The modes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mode_ids: Vec<ModeId>,
+    /// The edges.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub edge_ids: Vec<EdgeId>,
+}
+
+impl Ids {
+    /// The IDs of `modes` and of `edges`.
+    pub fn new(modes: Vec<ModeId>, edges: Vec<EdgeId>) -> Ids {
+        Ids {
+            mode_ids: modes,
+            edge_ids: edges,
+        }
+    }
+
+    /// Edges only.
+    pub fn edges(edges: Vec<EdgeId>) -> Ids {
+        Ids::new(Vec::new(), edges)
+    }
+
+    /// Modes only.
+    pub fn modes(modes: Vec<ModeId>) -> Ids {
+        Ids::new(modes, Vec::new())
+    }
+}
+
 /// Evidence attached to a check. Serialised with a `kind` tag; the
 /// witnesses about states carry `edges` (the edges concerned), `point` (by
-/// variable name) and `exact` at the top level.
+/// variable name) and `exact` at the top level; those that name modes or
+/// edges carry their typed IDs too ([`Ids`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum Witness {
@@ -107,6 +143,9 @@ pub enum Witness {
     Modes {
         /// The modes.
         modes: Vec<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A set of modes and edges: a strongly connected set, or one cycle in it.
     Cycle {
@@ -114,6 +153,9 @@ pub enum Witness {
         modes: Vec<String>,
         /// The edges.
         edges: Vec<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// Two edges out of one mode whose guards both hold (within the mode's
     /// invariant).
@@ -125,6 +167,9 @@ pub enum Witness {
         /// Where they overlap.
         #[serde(flatten)]
         at: Realisation,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A case, within the mode's invariant, in which no outgoing guard and
     /// not the stay condition holds.
@@ -134,6 +179,9 @@ pub enum Witness {
         /// The case.
         #[serde(flatten)]
         at: Realisation,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A case in which a relation is false.
     Counterexample {
@@ -155,11 +203,17 @@ pub enum Witness {
         /// The state after the reset, when it was a drawn state (`Debug` text).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         after_state: Option<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// An edge whose guard cannot hold within its source invariant.
     Dead {
         /// The edge.
         edges: Vec<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A state in which an edge's guard holds within its source invariant.
     Live {
@@ -168,6 +222,9 @@ pub enum Witness {
         /// The state.
         #[serde(flatten)]
         at: Realisation,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// An atom of an edge's guard that is constant within the source
     /// invariant.
@@ -178,11 +235,17 @@ pub enum Witness {
         atom: String,
         /// The value it always has there.
         value: bool,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// Edges that no run took.
     Untaken {
         /// The edges.
         edges: Vec<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A jump of the discrete skeleton: the declared variables before and
     /// after it, and how it is reached (empty when not confirmed).
@@ -195,6 +258,9 @@ pub enum Witness {
         after: BTreeMap<String, f64>,
         /// From an initial mode: `q1 -(q1->q2)->`, …, ending in the source.
         path: Vec<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// An infinite run of the discrete skeleton: a path to a state, then a
     /// cycle back to it.
@@ -213,6 +279,9 @@ pub enum Witness {
         edges: Vec<String>,
         /// The state, by variable name.
         point: Point,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A state where the flow of a mode leaves where it can flow with no
     /// edge enabled.
@@ -223,6 +292,9 @@ pub enum Witness {
         edges: Vec<String>,
         /// The state, by variable name.
         point: Point,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
     /// A mode that can stay: the atoms where it does, and how it is reached.
     Stay {
@@ -234,6 +306,9 @@ pub enum Witness {
         at: BTreeMap<String, f64>,
         /// From an initial mode (empty when not confirmed).
         path: Vec<String>,
+        /// Their typed IDs.
+        #[serde(flatten)]
+        ids: Ids,
     },
 }
 
@@ -249,6 +324,27 @@ impl Witness {
             _ => None,
         }
     }
+
+    /// The typed IDs of the modes and edges the witness names, if it
+    /// names any.
+    pub fn ids(&self) -> Option<&Ids> {
+        match self {
+            Witness::Modes { ids, .. }
+            | Witness::Cycle { ids, .. }
+            | Witness::Overlap { ids, .. }
+            | Witness::Gap { ids, .. }
+            | Witness::Landing { ids, .. }
+            | Witness::Dead { ids, .. }
+            | Witness::Live { ids, .. }
+            | Witness::Vacuous { ids, .. }
+            | Witness::Untaken { ids, .. }
+            | Witness::Jump { ids, .. }
+            | Witness::Zeno { ids, .. }
+            | Witness::Deadlock { ids, .. }
+            | Witness::Stay { ids, .. } => Some(ids),
+            Witness::Counterexample { .. } | Witness::Lasso { .. } => None,
+        }
+    }
 }
 
 fn values(v: &BTreeMap<String, f64>) -> String {
@@ -261,8 +357,8 @@ fn values(v: &BTreeMap<String, f64>) -> String {
 impl fmt::Display for Witness {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Witness::Modes { modes } => write!(f, "modes {}", modes.join(", ")),
-            Witness::Cycle { modes, edges } => {
+            Witness::Modes { modes, .. } => write!(f, "modes {}", modes.join(", ")),
+            Witness::Cycle { modes, edges, .. } => {
                 write!(
                     f,
                     "modes {} via edges {}",
@@ -274,6 +370,7 @@ impl fmt::Display for Witness {
                 edges,
                 resolved_by_priority,
                 at,
+                ..
             } => {
                 write!(f, "edges {} both hold at {at}", edges.join(" and "))?;
                 if *resolved_by_priority {
@@ -288,6 +385,7 @@ impl fmt::Display for Witness {
                 at,
                 after,
                 after_state,
+                ..
             } => {
                 write!(f, "edge {} from {at}", edges.join(", "))?;
                 match (after, after_state) {
@@ -296,17 +394,20 @@ impl fmt::Display for Witness {
                     _ => Ok(()),
                 }
             }
-            Witness::Dead { edges } => write!(f, "never enabled: {}", edges.join(", ")),
-            Witness::Live { edges, at } => write!(f, "edge {} enabled at {at}", edges.join(", ")),
+            Witness::Dead { edges, .. } => write!(f, "never enabled: {}", edges.join(", ")),
+            Witness::Live { edges, at, .. } => {
+                write!(f, "edge {} enabled at {at}", edges.join(", "))
+            }
             Witness::Vacuous { atom, value, .. } => {
                 write!(f, "atom `{atom}` is always {value} there")
             }
-            Witness::Untaken { edges } => write!(f, "never taken: {}", edges.join(", ")),
+            Witness::Untaken { edges, .. } => write!(f, "never taken: {}", edges.join(", ")),
             Witness::Jump {
                 edge,
                 before,
                 after,
                 path,
+                ..
             } => {
                 write!(
                     f,
@@ -326,12 +427,14 @@ impl fmt::Display for Witness {
                 cycle.join(" "),
                 values(at)
             ),
-            Witness::Zeno { edges, point } => write!(
+            Witness::Zeno { edges, point, .. } => write!(
                 f,
                 "from {point}, {} again and again at one instant",
                 edges.join(" ")
             ),
-            Witness::Deadlock { mode, edges, point } => write!(
+            Witness::Deadlock {
+                mode, edges, point, ..
+            } => write!(
                 f,
                 "{mode} stops at {point}: its flow leaves with none of {} enabled",
                 if edges.is_empty() {
@@ -345,6 +448,7 @@ impl fmt::Display for Witness {
                 assignment,
                 at,
                 path,
+                ..
             } => {
                 let lits: Vec<String> = assignment
                     .iter()

@@ -2,14 +2,18 @@
 //! Livelocks, which need the discrete variables, are in `termination`.
 
 use super::report::Named;
-use super::{Check, CheckKind, Subject, Verdict, Witness};
-use crate::automaton::{HybridAutomaton, Mode};
+use super::{Check, CheckKind, Ids, Subject, Verdict, Witness};
+use crate::automaton::{EdgeCount, EdgeId, HybridAutomaton, Mode, ModeId};
 use petgraph::graph::NodeIndex;
 use petgraph::visit::{Bfs, Reversed};
 use std::collections::{BTreeMap, HashSet};
 
-fn names<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, nodes: &[NodeIndex]) -> Vec<String> {
-    nodes.iter().map(|&n| aut.graph[n].name.clone()).collect()
+/// The modes `nodes`, by name and by typed ID.
+fn modes_witness<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, nodes: &[NodeIndex]) -> Witness {
+    Witness::Modes {
+        modes: nodes.iter().map(|&n| aut.graph[n].name.clone()).collect(),
+        ids: Ids::modes(nodes.iter().map(|n| ModeId { index: n.index() }).collect()),
+    }
 }
 
 fn check(kind: CheckKind, subject: Named, verdict: Verdict, summary: String) -> Check {
@@ -45,9 +49,7 @@ pub fn reachability<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
                 missing.len()
             ),
         );
-        c.witnesses.push(Witness::Modes {
-            modes: names(aut, &missing),
-        });
+        c.witnesses.push(modes_witness(aut, &missing));
         c
     }
 }
@@ -102,9 +104,7 @@ pub fn terminal_reachability<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
             Verdict::Fail,
             summary,
         );
-        c.witnesses.push(Witness::Modes {
-            modes: names(aut, &stuck),
-        });
+        c.witnesses.push(modes_witness(aut, &stuck));
         c
     }
 }
@@ -138,9 +138,7 @@ pub fn terminal_absorbing<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
             Verdict::Fail,
             "terminal modes with outgoing edges".into(),
         );
-        c.witnesses.push(Witness::Modes {
-            modes: names(aut, &leaking),
-        });
+        c.witnesses.push(modes_witness(aut, &leaking));
         c
     }
 }
@@ -148,12 +146,12 @@ pub fn terminal_absorbing<Q: Mode, X>(aut: &HybridAutomaton<Q, X>) -> Check {
 /// Which edges the given runs never took (`Run::edge_counts` of each run).
 pub fn edge_coverage<'c, Q: Mode, X>(
     aut: &HybridAutomaton<Q, X>,
-    runs: impl IntoIterator<Item = &'c [(String, u64)]>,
+    runs: impl IntoIterator<Item = &'c [EdgeCount]>,
 ) -> Check {
     let mut map = BTreeMap::new();
     for counts in runs {
-        for (label, n) in counts {
-            *map.entry(label.clone()).or_insert(0) += n;
+        for c in counts {
+            *map.entry(c.edge).or_insert(0) += c.count;
         }
     }
     coverage_of(aut, &map)
@@ -161,13 +159,13 @@ pub fn edge_coverage<'c, Q: Mode, X>(
 
 pub(crate) fn coverage_of<Q: Mode, X>(
     aut: &HybridAutomaton<Q, X>,
-    counts: &BTreeMap<String, u64>,
+    counts: &BTreeMap<EdgeId, u64>,
 ) -> Check {
-    let untaken: Vec<String> = aut
+    let (untaken, ids): (Vec<String>, Vec<EdgeId>) = aut
         .edges()
-        .filter(|e| counts.get(e.label).copied().unwrap_or(0) == 0)
-        .map(|e| e.label.to_string())
-        .collect();
+        .filter(|e| counts.get(&e.id).copied().unwrap_or(0) == 0)
+        .map(|e| (e.label.to_string(), e.id))
+        .unzip();
     let total = aut.edges().count();
     if untaken.is_empty() {
         check(
@@ -183,7 +181,10 @@ pub(crate) fn coverage_of<Q: Mode, X>(
             Verdict::Fail,
             format!("{} of {total} edges were never taken", untaken.len()),
         );
-        c.witnesses.push(Witness::Untaken { edges: untaken });
+        c.witnesses.push(Witness::Untaken {
+            edges: untaken,
+            ids: Ids::edges(ids),
+        });
         c
     }
 }

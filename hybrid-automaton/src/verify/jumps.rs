@@ -19,7 +19,7 @@ use super::guards::{Context, inexact_note, too_many, valuation};
 use super::lp::LpResult;
 use super::report::Named;
 use super::witness::{Point, make_exact_in};
-use super::{Check, CheckKind, Concrete, Realisation, Subject, Verdict, Witness};
+use super::{Check, CheckKind, Concrete, Ids, Realisation, Subject, Verdict, Witness};
 use crate::automaton::{AtomSem, EdgeId, Expr, HybridAutomaton, LinearConstraint, Mode};
 use std::collections::{BTreeSet, HashMap};
 
@@ -196,11 +196,13 @@ fn jump_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32) -> Check {
                 .all(|&a| ctx.linear(offset + a).is_some()));
     let symbolic = readable && target_linear;
     let edges = vec![rec.label.clone()];
+    let ids = Ids::edges(vec![EdgeId(e)]);
     let witness = |r: Refutation| Witness::Landing {
         edges: edges.clone(),
         at: r.before,
         after: Some(r.after),
         after_state: r.after_state,
+        ids: ids.clone(),
     };
     if symbolic {
         let found = ctx.cubes(&bad, 16);
@@ -240,6 +242,7 @@ fn jump_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, e: u32) -> Check {
                             at,
                             after: None,
                             after_state: None,
+                            ids: ids.clone(),
                         }],
                     )
                 }

@@ -155,7 +155,7 @@ mod witness;
 
 use crate::automaton::{HybridAutomaton, Mode};
 
-pub use evidence::{Concrete, Realisation, Witness};
+pub use evidence::{Concrete, Ids, Realisation, Witness};
 pub use graph::{edge_coverage, reachability, terminal_absorbing, terminal_reachability};
 pub use guards::{disjointness, exhaustiveness, relations};
 pub use options::{VerifyConfig, VerifyOptions};

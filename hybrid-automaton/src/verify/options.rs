@@ -1,6 +1,7 @@
 //! The verifier's settings and the options of one run.
 
 use super::sample::Sampler;
+use crate::automaton::{EdgeCount, EdgeId};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Debug;
@@ -53,7 +54,7 @@ pub struct VerifyOptions<X> {
     pub(crate) generators: Vec<(Box<dyn Sampler<X>>, u32)>,
     pub(crate) debug: Option<fn(&X) -> String>,
     pub(crate) clone: Option<fn(&X) -> X>,
-    pub(crate) coverage: Option<BTreeMap<String, u64>>,
+    pub(crate) coverage: Option<BTreeMap<EdgeId, u64>>,
     pub(crate) collect: bool,
 }
 
@@ -115,13 +116,10 @@ impl<X: 'static> VerifyOptions<X> {
 
     /// Adds the edge counts of one run (`Run::edge_counts`) to the coverage
     /// check; with none added, coverage is not checked.
-    pub fn coverage<'c>(
-        mut self,
-        edge_counts: impl IntoIterator<Item = &'c (String, u64)>,
-    ) -> Self {
+    pub fn coverage<'c>(mut self, edge_counts: impl IntoIterator<Item = &'c EdgeCount>) -> Self {
         let map = self.coverage.get_or_insert_with(BTreeMap::new);
-        for (label, n) in edge_counts {
-            *map.entry(label.clone()).or_insert(0) += n;
+        for c in edge_counts {
+            *map.entry(c.edge).or_insert(0) += c.count;
         }
         self
     }

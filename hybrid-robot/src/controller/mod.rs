@@ -264,7 +264,7 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
     let edges: BTreeMap<String, u64> = run
         .edge_counts
         .iter()
-        .map(|(k, v)| (k.to_string(), *v))
+        .map(|c| (c.label.clone(), c.count))
         .collect();
     let summary = Summary {
         scenario: cfg.name.clone(),

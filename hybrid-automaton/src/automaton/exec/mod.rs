@@ -37,7 +37,7 @@ mod tests;
 
 pub(crate) use eval::Evaluator;
 use eval::{Choice, same};
-pub use run::{Jump, Limits, Run, Sample, Trace, TraceLevel};
+pub use run::{EdgeCount, Jump, Limits, Run, Sample, Trace, TraceLevel};
 pub use termination::Termination;
 
 /// Runs an automaton; cheap to create, and `run` takes `&self`, so one
@@ -135,7 +135,12 @@ impl<'a, Q: Mode, X> Executor<'a, Q, X> {
                 .graph
                 .edge_weights()
                 .zip(counts)
-                .map(|(e, n)| (e.label.clone(), n))
+                .enumerate()
+                .map(|(i, (e, count))| EdgeCount {
+                    edge: EdgeId::new(i),
+                    label: e.label.clone(),
+                    count,
+                })
                 .collect(),
             steps,
             jumps,

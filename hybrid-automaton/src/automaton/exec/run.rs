@@ -3,6 +3,7 @@
 
 use super::Termination;
 use super::termination::display;
+use crate::automaton::EdgeId;
 use serde::{Deserialize, Serialize};
 use std::fmt::Display;
 
@@ -64,7 +65,7 @@ pub struct Jump<Q, S> {
     pub j: u64,
     /// The edge taken.
     #[serde(skip)]
-    pub edge: crate::automaton::EdgeId,
+    pub edge: EdgeId,
     /// Its label (serialised as `edge`).
     #[serde(rename = "edge")]
     pub label: String,
@@ -123,9 +124,9 @@ pub struct Run<Q, X, S> {
     pub termination: Termination<Q>,
     /// What was recorded.
     pub trace: Trace<Q, S>,
-    /// How often each edge was taken, by label, in declaration order (edges
-    /// never taken are listed with 0).
-    pub edge_counts: Vec<(String, u64)>,
+    /// How often each edge was taken, in declaration order (edges never
+    /// taken are listed with 0).
+    pub edge_counts: Vec<EdgeCount>,
     /// Flow steps taken.
     pub steps: u64,
     /// Jumps taken.
@@ -134,12 +135,31 @@ pub struct Run<Q, X, S> {
     pub t: f64,
 }
 
+/// How often a run took one edge.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct EdgeCount {
+    /// The edge.
+    pub edge: EdgeId,
+    /// Its label, for a person reading the count.
+    pub label: String,
+    /// Times taken.
+    pub count: u64,
+}
+
 impl<Q, X, S> Run<Q, X, S> {
     /// How often the edge labelled `label` was taken (`None`: no such edge).
     pub fn count(&self, label: &str) -> Option<u64> {
         self.edge_counts
             .iter()
-            .find(|(l, _)| l == label)
-            .map(|&(_, n)| n)
+            .find(|c| c.label == label)
+            .map(|c| c.count)
+    }
+
+    /// How often edge `edge` was taken (`None`: no such edge).
+    pub fn count_of(&self, edge: EdgeId) -> Option<u64> {
+        self.edge_counts
+            .iter()
+            .find(|c| c.edge == edge)
+            .map(|c| c.count)
     }
 }

@@ -1,11 +1,11 @@
 //! The guard checks of a mode (disjointness, exhaustiveness) and of the declared relations.
 
 use super::{CUBE_TRIALS, Context};
-use crate::automaton::{Expr, HybridAutomaton, Mode, RelationId};
+use crate::automaton::{EdgeId, Expr, HybridAutomaton, Mode, RelationId};
 use crate::verify::cubes::{Formula, Found, search_with};
 use crate::verify::report::Named;
 use crate::verify::witness::Violation;
-use crate::verify::{Check, CheckKind, Realisation, Subject, Verdict, VerifyOptions, Witness};
+use crate::verify::{Check, CheckKind, Ids, Realisation, Subject, Verdict, VerifyOptions, Witness};
 use std::collections::BTreeSet;
 
 pub(crate) fn valuation<Q: Mode, X>(aut: &HybridAutomaton<Q, X>, x: &X) -> Vec<Option<bool>> {
@@ -152,6 +152,10 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
                 edges: vec![a.1.to_string(), b.1.to_string()],
                 resolved_by_priority: resolved,
                 at,
+                ids: Ids::new(
+                    ctx.aut.mode_id(q).into_iter().collect(),
+                    vec![EdgeId(a.0), EdgeId(b.0)],
+                ),
             });
         }
     }
@@ -240,6 +244,10 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
         .map(|at| Witness::Gap {
             edges: edges.clone(),
             at,
+            ids: Ids::new(
+                ctx.aut.mode_id(q).into_iter().collect(),
+                mg.edges.iter().map(|e| EdgeId(e.0)).collect(),
+            ),
         })
         .collect();
     let tally = found.text();

@@ -4,11 +4,11 @@ use super::{
     Ctx, Found, change_exceeds, change_row, check, exact_after, lower_bound, on_edge, source_node,
     taken_exactly, unit_row,
 };
-use crate::automaton::{Cmp, Mode, VarId, VariantId, VariantMeasure};
+use crate::automaton::{Cmp, EdgeId, Mode, VarId, VariantId, VariantMeasure};
 use crate::certificate::rational_of_f64;
 use crate::verify::report::Named;
 use crate::verify::skeleton::Opt;
-use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Ids, Subject, Verdict, Witness};
 
 /// The declared bounds of variable `i` hold after every jump.
 pub(super) fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
@@ -93,6 +93,7 @@ pub(super) fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
             before: sk.named(&ex.states[*s].vals),
             after: sk.named(after),
             path: ctx.path(*s),
+            ids: Ids::edges(vec![EdgeId(*e2)]),
         });
         return c;
     }
@@ -140,6 +141,7 @@ pub(super) fn bounds<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, i: usize) -> Check {
         before: sk.named(&at),
         after: sk.named(&after),
         path: Vec::new(),
+        ids: Ids::edges(vec![EdgeId(e)]),
     });
     c
 }
@@ -272,6 +274,7 @@ pub(super) fn variant<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, v: usize) -> Check {
                 before: sk.named(before),
                 after: sk.named(&after),
                 path: ctx.path(i),
+                ids: Ids::edges(vec![EdgeId(e)]),
             });
             return c;
         }
@@ -303,6 +306,7 @@ pub(super) fn variant<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, v: usize) -> Check {
         before: sk.named(&at),
         after: sk.named(&after),
         path: Vec::new(),
+        ids: Ids::edges(vec![EdgeId(e)]),
     });
     c
 }

@@ -6,7 +6,7 @@ use crate::solver::{ConvexProblem, SolveStatus};
 use crate::verify::lp::LpResult;
 use crate::verify::report::Named;
 use crate::verify::skeleton::{Move, Skeleton};
-use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Ids, Subject, Verdict, Witness};
 use petgraph::graph::NodeIndex;
 
 /// A declared dwell measure proved (or not) from the mode's affine flow;
@@ -142,6 +142,7 @@ pub(super) fn dwell_measure<Q: Mode, X>(sk: &Skeleton<'_, Q, X>, n: NodeIndex) -
                         assignment: m.stay_witness[k].clone(),
                         at: x.iter().enumerate().map(|(i, v)| (name(i), *v)).collect(),
                         path: Vec::new(),
+                        ids: Ids::modes(vec![ModeId { index: n.index() }]),
                     });
                     return Some(ch);
                 }
@@ -476,6 +477,7 @@ pub(super) fn dwell<Q: Mode, X>(
                 assignment,
                 at: sk.named(&ex.states[i].vals),
                 path: ctx.path(i),
+                ids: Ids::modes(vec![ModeId { index: n.index() }]),
             });
             c
         }

@@ -1,10 +1,10 @@
 //! Livelocks: the strongly connected sets of modes shown finite by measures that only decrease.
 
 use super::{Ctx, Found, change_row, check, lower_bound, on_edge, takeable};
-use crate::automaton::{Affine, Cmp, HybridAutomaton, Mode, ModeId, VariantMeasure};
+use crate::automaton::{Affine, Cmp, EdgeId, HybridAutomaton, Mode, ModeId, VariantMeasure};
 use crate::verify::report::Named;
 use crate::verify::skeleton::{AbsState, Move, Opt, Skeleton};
-use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Ids, Subject, Verdict, Witness};
 use petgraph::algo::tarjan_scc;
 use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
 use petgraph::visit::EdgeRef;
@@ -15,6 +15,14 @@ use std::collections::{BTreeMap, BTreeSet};
 struct Part {
     nodes: BTreeSet<usize>,
     edges: BTreeSet<u32>,
+}
+
+/// The typed IDs of a part's modes and edges, in the order of their names.
+fn part_ids(p: &Part) -> Ids {
+    Ids::new(
+        p.nodes.iter().map(|&n| ModeId { index: n }).collect(),
+        p.edges.iter().map(|&e| EdgeId(e)).collect(),
+    )
 }
 
 /// The strongly connected parts of `part` that contain a cycle.
@@ -116,6 +124,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
         let scc_witness = Witness::Cycle {
             modes: names(&scc.nodes),
             edges: scc.edges.iter().map(|&e| label(e)).collect(),
+            ids: part_ids(&scc),
         };
         let inexact = scc.nodes.iter().any(|&n| !sk.modes[n].exact);
         // Edges that cannot be taken where their source can be are dropped.
@@ -321,7 +330,22 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
                             modes[0]
                         ),
                     );
-                    c.witnesses.push(Witness::Cycle { modes, edges });
+                    let ids = Ids::new(
+                        cycle
+                            .iter()
+                            .map(|&(i, _)| ModeId {
+                                index: ex.states[i].node,
+                            })
+                            .collect(),
+                        cycle
+                            .iter()
+                            .filter_map(|&(_, m)| match m {
+                                Move::Edge(e) => Some(EdgeId(e)),
+                                Move::Stay => None,
+                            })
+                            .collect(),
+                    );
+                    c.witnesses.push(Witness::Cycle { modes, edges, ids });
                     c.witnesses.push(Witness::Lasso {
                         prefix: ctx.path(first),
                         cycle: cycle_text,
@@ -367,6 +391,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
                     c.witnesses.push(Witness::Cycle {
                         modes: names(&p.nodes),
                         edges: p.edges.iter().map(|&e| label(e)).collect(),
+                        ids: part_ids(p),
                     });
                     c
                 }

@@ -1,13 +1,13 @@
 //! Deadlock: states where the flow leaves the mode's region with no edge enabled.
 
 use super::{Found, MAX_CUBES, MAX_NODES, conj, dnf, integer_coordinates, linear};
-use crate::automaton::{AffineFlow, Cmp, Expr, LinearConstraint, Mode, ModeId};
+use crate::automaton::{AffineFlow, Cmp, EdgeId, Expr, LinearConstraint, Mode, ModeId};
 use crate::verify::cubes::eval3;
 use crate::verify::guards::Context;
 use crate::verify::integer;
 use crate::verify::lp::LpResult;
 use crate::verify::witness::make_exact;
-use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Ids, Subject, Verdict, Witness};
 use std::collections::BTreeSet;
 
 /// The rows `ℓ A^j` and constants of the derivatives of `ℓ·x - c` along
@@ -354,7 +354,15 @@ pub(crate) fn deadlocks<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Che
                             format!("{} & {}", m.invariant, m.stay)
                         }
                     ),
-                    vec![Witness::Deadlock { mode: m.name.clone(), edges: labels.clone(), point: ctx.point(&exact.point) }],
+                    vec![Witness::Deadlock {
+                        mode: m.name.clone(),
+                        edges: labels.clone(),
+                        point: ctx.point(&exact.point),
+                        ids: Ids::new(
+                            vec![ModeId { index: n.index() }],
+                            m.out.iter().map(|&e| EdgeId(e)).collect(),
+                        ),
+                    }],
                 ));
             }
             (None, Some(why)) => out.push(mk(Verdict::Unverified, format!("not decided: {why}"), Vec::new())),

@@ -4,13 +4,13 @@ use super::{
     Cube, MAX_CUBES, MAX_CYCLES, Row, dnf, ends, integer_coordinates, linear, reset_rows, shifted,
     unreached,
 };
-use crate::automaton::{Expr, LinearConstraint, Mode};
+use crate::automaton::{EdgeId, Expr, LinearConstraint, Mode, ModeId};
 use crate::verify::cubes::eval3;
 use crate::verify::guards::Context;
 use crate::verify::integer;
 use crate::verify::lp::LpResult;
 use crate::verify::witness::make_exact;
-use crate::verify::{Check, CheckKind, Subject, Verdict, Witness};
+use crate::verify::{Check, CheckKind, Ids, Subject, Verdict, Witness};
 use petgraph::graph::NodeIndex;
 use std::collections::BTreeSet;
 
@@ -329,6 +329,20 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
             .map(|&e| aut.graph[NodeIndex::new(ends(aut, e).0)].name.clone())
             .collect()
     };
+    let ids_of = |c: &[u32], with_modes: bool| -> Ids {
+        Ids::new(
+            if with_modes {
+                c.iter()
+                    .map(|&e| ModeId {
+                        index: ends(aut, e).0,
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            c.iter().map(|&e| EdgeId(e)).collect(),
+        )
+    };
     let mut open = Vec::new();
     let mut finite = 0;
     let mut unreached_notes: Vec<String> = Vec::new();
@@ -344,10 +358,12 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
                     Witness::Cycle {
                         modes: modes_of(c),
                         edges: label(c),
+                        ids: ids_of(c, true),
                     },
                     Witness::Zeno {
                         edges: label(c),
                         point: ctx.point(&x0),
+                        ids: ids_of(c, false),
                     },
                 ];
                 if aut.zeno_intended() {
