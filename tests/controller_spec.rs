@@ -366,6 +366,7 @@ fn without_its_priorities_the_printed_model_fails_disjointness_in_q2() {
 }
 
 #[test]
+#[ignore = "needs spin and gcc (Debian: spin); .ci/run runs it, step spin"]
 fn spin_agrees_on_the_promela_export_of_the_shipped_model_and_of_the_mutant_without_the_allowance()
 {
     use hybrid_automaton_testkit::spin;

@@ -3,8 +3,11 @@
 //! and on random small automata, where the verifier's livelock verdict and
 //! spin's must agree.
 //!
-//! spin and gcc must be installed (`.ci/run` installs them); without them
-//! these tests fail and say what to install.
+//! spin and gcc must be installed, so `cargo test` leaves these tests
+//! ignored (the two README commands need nothing but the Rust toolchain);
+//! `.ci/run` installs spin and runs them (step spin), and
+//! `cargo test -p hybrid-automaton --test promela_spin -- --include-ignored`
+//! runs them by hand; without spin they fail and say what to install.
 
 use hybrid_automaton::automaton::{Edge, Guard, HybridAutomaton, Step, Var};
 use hybrid_automaton::verify::{CheckKind, Report, Verdict, VerifyOptions, verify};
@@ -21,6 +24,7 @@ fn livelock_verdicts(r: &Report) -> Vec<Verdict> {
 }
 
 #[test]
+#[ignore = "needs spin and gcc (Debian: spin); .ci/run runs it, step spin"]
 fn spin_agrees_that_the_counters_of_fig3_terminate() {
     let h = fig3(true, true).build().unwrap();
     let pml = h.to_promela().unwrap();
@@ -41,6 +45,7 @@ fn spin_agrees_that_the_counters_of_fig3_terminate() {
 }
 
 #[test]
+#[ignore = "needs spin and gcc (Debian: spin); .ci/run runs it, step spin"]
 fn spin_and_the_verifier_find_the_cycle_q1_q2_q1_without_the_reestimation_counter() {
     let h = fig3(false, true).build().unwrap();
     let out = spin::check(&h.to_promela().unwrap());
@@ -56,6 +61,7 @@ fn spin_and_the_verifier_find_the_cycle_q1_q2_q1_without_the_reestimation_counte
 }
 
 #[test]
+#[ignore = "needs spin and gcc (Debian: spin); .ci/run runs it, step spin"]
 fn spin_and_the_verifier_find_the_stay_loop_of_q2_without_its_step_budget() {
     let h = fig3(true, false).build().unwrap();
     let out = spin::cycles(&h.to_promela().unwrap());
@@ -193,6 +199,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
 
     #[test]
+    #[ignore = "needs spin and gcc (Debian: spin); .ci/run runs it, step spin"]
     fn the_verifiers_livelock_verdict_agrees_with_spin(s in skel()) {
         let h = build(&s);
         let r = verify(&h, &VerifyOptions::new());
