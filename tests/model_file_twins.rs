@@ -1,7 +1,10 @@
 //! The examples written in Rust and their model-file twins
 //! (`spec/examples/*.toml`) build the same automaton: the same modes and
 //! edges, and runs from the same state that take the same edges at the same
-//! times and land in the same states.
+//! times and land in the same states. The bouncing ball also has an SX twin
+//! (`spec/sx/bouncing_ball.xml`), run beside them; the other examples have
+//! none: the thermostat's timeout and the balls' counters and budgets are
+//! discrete variables, which SX does not have.
 
 #[allow(dead_code)]
 #[path = "../hybrid-automaton/examples/bouncing_ball.rs"]
@@ -98,6 +101,37 @@ fn the_bouncing_ball_file_builds_the_examples_automaton() {
     for (k, (_, t, _)) in file.iter().take(10).enumerate() {
         assert!((t - bouncing_ball::impact_time(k as u32 + 1)).abs() < 1e-7);
     }
+}
+
+#[test]
+fn the_sx_bouncing_ball_runs_as_the_example_and_its_model_file() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("spec/sx");
+    let sx = Model::load(
+        &root.join("bouncing_ball.xml"),
+        Some(&root.join("bouncing_ball.cfg")),
+        None,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(sx.system.variables, ["x", "v"]);
+    let edges: Vec<&str> = sx.system.edges.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(edges, ["bounce"]);
+    let limits = Limits {
+        max_steps: 1_000_000,
+        max_jumps: 30,
+    };
+    let x0 = vec![bouncing_ball::H0, 0.0];
+    let from_sx = twin_run(&sx, x0.clone(), limits);
+    let from_file = twin_run(&twin("bouncing_ball.toml", &[]), x0, limits);
+    let h = bouncing_ball::model();
+    let rust = jumps_of(&bouncing_ball::simulate(&h, 30).trace.jumps);
+    assert_same("SX ball against Rust", &rust, &from_sx, 1e-8, 1e-7);
+    assert_same(
+        "SX ball against the model file",
+        &from_file,
+        &from_sx,
+        1e-8,
+        1e-7,
+    );
 }
 
 #[test]
