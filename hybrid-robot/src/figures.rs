@@ -20,6 +20,7 @@
 use crate::controller::KfMode;
 use crate::controller::report::{BendRecord, PeriodRecord, RunReport};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use thiserror::Error;
 
@@ -150,6 +151,30 @@ fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {
 fn pad(r: (f64, f64), fraction: f64) -> (f64, f64) {
     let d = (r.1 - r.0) * fraction;
     (r.0 - d, r.1 + d)
+}
+
+/// The legend of every figure (the reachability figure of the command
+/// too): upper right, on a white panel of the given opacity, with a black
+/// border.
+///
+/// # Errors
+///
+/// What the backend reports while drawing.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    opacity: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(opacity))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()
 }
 
 fn draw_err<E: std::fmt::Display>(figure: &'static str) -> impl Fn(E) -> FigureError {
@@ -376,13 +401,7 @@ fn projection_panel(
             });
     }
     if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()?;
+        draw_legend(&mut chart, 0.85)?;
     }
     Ok(())
 }
@@ -552,6 +571,49 @@ fn period_range(report: &RunReport) -> (f64, f64) {
     }
 }
 
+/// A chart over control periods (x) and a real quantity (y).
+type PeriodChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A chart over control periods, titled by the run's scenario, its
+/// controller and `what`: figures (b) and (c).
+fn period_chart<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    report: &RunReport,
+    what: &str,
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> Result<PeriodChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    ChartBuilder::on(root)
+        .caption(
+            format!(
+                "{}, {} controller: {what}",
+                report.summary.scenario, report.summary.controller_mode
+            ),
+            (FONT, 24),
+        )
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+}
+
+/// The mesh of a chart over control periods, its y axis described by
+/// `y_desc`, its light lines drawn in `light`.
+fn period_mesh<DB: DrawingBackend>(
+    chart: &mut PeriodChart<'_, DB>,
+    y_desc: &str,
+    light: ShapeStyle,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_mesh()
+        .x_desc("control period")
+        .y_desc(y_desc)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(light)
+        .draw()
+}
+
 /// Figure (b): joint positions over control periods.
 pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
     let e = draw_err("joints");
@@ -562,28 +624,13 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
         let steps = &report.trace.steps;
         let xr = period_range(report);
         let yr = axis_range(steps.iter().flat_map(|s| s.joints.iter().copied()), 0.08);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "{}, {} controller: joint positions",
-                    report.summary.scenario, report.summary.controller_mode
-                ),
-                (FONT, 24),
-            )
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .map_err(&e)?;
-        chart
-            .configure_mesh()
-            .x_desc("control period")
-            .y_desc("joint position (rad)")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 15))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&e)?;
+        let mut chart = period_chart(&root, report, "joint positions", xr, yr).map_err(&e)?;
+        period_mesh(
+            &mut chart,
+            "joint position (rad)",
+            RGBColor(235, 235, 235).into(),
+        )
+        .map_err(&e)?;
         for b in &report.summary.bends {
             let x = b.period as f64;
             chart
@@ -619,14 +666,7 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(&e)?;
+        draw_legend(&mut chart, 0.85).map_err(&e)?;
         root.present().map_err(&e)?;
     }
     Ok(svg)
@@ -684,19 +724,7 @@ pub fn error_figure(report: &RunReport) -> Result<String, FigureError> {
         let xr = period_range(report);
         let top = range_of(steps.iter().map(|s| s.error_mm)).1.max(0.0) * 1.08;
         let yr = (0.0, if top > 0.0 { top } else { 1.0 });
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "{}, {} controller: error norm and modes",
-                    report.summary.scenario, report.summary.controller_mode
-                ),
-                (FONT, 24),
-            )
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .map_err(&e)?;
+        let mut chart = period_chart(&root, report, "error norm and modes", xr, yr).map_err(&e)?;
         let bands = mode_bands(steps, (xr.1 - xr.0) * MIN_BAND_FRACTION);
         let mut modes: Vec<KfMode> = bands.iter().map(|b| b.mode).collect();
         modes.sort_unstable();
@@ -714,15 +742,12 @@ pub fn error_figure(report: &RunReport) -> Result<String, FigureError> {
                     Rectangle::new([(x, y - 6), (x + 18, y + 6)], colour.filled())
                 });
         }
-        chart
-            .configure_mesh()
-            .x_desc("control period")
-            .y_desc("error norm |x_tar - x_cur| (mm)")
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 15))
-            .light_line_style(RGBColor(225, 225, 225).mix(0.6))
-            .draw()
-            .map_err(&e)?;
+        period_mesh(
+            &mut chart,
+            "error norm |x_tar - x_cur| (mm)",
+            RGBColor(225, 225, 225).mix(0.6).into(),
+        )
+        .map_err(&e)?;
         chart
             .draw_series(LineSeries::new(
                 steps
@@ -734,14 +759,7 @@ pub fn error_figure(report: &RunReport) -> Result<String, FigureError> {
             .map_err(&e)?
             .label("error norm")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(&e)?;
+        draw_legend(&mut chart, 0.9).map_err(&e)?;
         root.present().map_err(&e)?;
     }
     Ok(svg)

@@ -8,7 +8,7 @@
 use hybrid_analysis::reach::{
     AffineModel, Polytope, ReachOptions, ReachReport, Segment, Trajectory, projection,
 };
-use hybrid_robot::figures::axis_range;
+use hybrid_robot::figures::{axis_range, draw_legend};
 use plotters::prelude::*;
 
 const FONT: &str = "sans-serif";
@@ -267,14 +267,7 @@ pub fn reach_figure(
                     .map_err(|x| e(&x))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 13))
-            .draw()
-            .map_err(|x| e(&x))?;
+        draw_legend(&mut chart, 0.85).map_err(|x| e(&x))?;
         root.present().map_err(|x| e(&x))?;
     }
     Ok(svg)
