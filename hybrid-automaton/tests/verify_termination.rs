@@ -7,7 +7,7 @@ use hybrid_automaton::automaton::{
     Termination, Var,
 };
 use hybrid_automaton::verify::{
-    CheckKind, Report, Standing, Verdict, VerifyOptions, Witness, verify,
+    CheckKind, Report, Standing, Subject, Verdict, VerifyOptions, Witness, verify,
 };
 use hybrid_automaton_testkit::models::{S, fig3, fig3_with, idle};
 
@@ -179,6 +179,13 @@ fn an_opaque_measure_leaves_the_livelock_unverified_and_says_so() {
     let l = of(&r, CheckKind::Livelock, "{q1, q2, q3, q4}");
     assert_eq!(l.verdict, Verdict::Unverified, "{l}");
     assert_eq!(l.rests_on, vec!["variant `opaque`".to_string()]);
+    let opaque = fig3(false, true)
+        .variant("opaque", &["q2->q1"], |s: &S| s.el as f64)
+        .build()
+        .unwrap()
+        .variant_id("opaque")
+        .unwrap();
+    assert_eq!(l.rests_on_ids, vec![Subject::Variant(opaque)]);
     assert!(!Verdict::Unverified.ok(), "unverified is not ok");
     assert_eq!(r.standing(), Standing::Unverified);
     assert_eq!(r.termination.verdict, Verdict::Unverified);
@@ -228,6 +235,9 @@ fn a_guard_check_that_rests_on_an_unverified_relation_is_unverified_and_names_it
     let d = of(&r, CheckKind::Disjointness, "mode `a`");
     assert_eq!(d.verdict, Verdict::Unverified, "{d}");
     assert_eq!(d.rests_on, vec!["relation `p_excludes_r`".to_string()]);
+    // By ID: the relation the relation check is about.
+    assert!(matches!(rel.about, Subject::Relation(_)), "{rel}");
+    assert_eq!(d.rests_on_ids, vec![rel.about.clone()]);
     assert!(
         d.summary.contains("rests on relation `p_excludes_r`"),
         "{d}"

@@ -85,6 +85,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
                 ),
                 witnesses: vec![Witness::Dead { edges, ids }],
                 rests_on: Vec::new(),
+                rests_on_ids: Vec::new(),
             });
             continue;
         }
@@ -160,6 +161,7 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
             summary,
             witnesses,
             rests_on: Vec::new(),
+            rests_on_ids: Vec::new(),
         });
     }
     out

@@ -255,20 +255,20 @@ pub fn verify<Q: Mode, X: 'static>(aut: &HybridAutomaton<Q, X>, opts: &VerifyOpt
 }
 
 /// Downgrades a proved check whose pruning used a relation that is not
-/// proved (`rests_on` holds the names of the relations it used).
+/// proved (`rests_on_ids` holds the relations it used).
 fn rest_on_relations<Q: Mode, X>(c: &mut Check, aut: &HybridAutomaton<Q, X>, proved: &[usize]) {
-    let unproved: Vec<String> = c
-        .rests_on
-        .iter()
-        .filter(|name| {
-            !aut.relations
-                .iter()
-                .enumerate()
-                .any(|(i, r)| &r.name == *name && proved.contains(&i))
-        })
-        .map(|n| format!("relation `{n}`"))
-        .collect();
-    c.rests_on = unproved;
+    let used = std::mem::take(&mut c.rests_on_ids);
+    c.rests_on.clear();
+    for what in used {
+        if let Subject::Relation(r) = what
+            && !proved.contains(&(r.0 as usize))
+        {
+            c.rest_on(
+                what,
+                format!("relation `{}`", aut.relations[r.0 as usize].name),
+            );
+        }
+    }
     if !c.rests_on.is_empty() && c.verdict.is_proved() {
         c.verdict = Verdict::Unverified;
         c.summary = format!(

@@ -243,7 +243,15 @@ impl Check {
             summary,
             witnesses: Vec::new(),
             rests_on: Vec::new(),
+            rests_on_ids: Vec::new(),
         }
+    }
+
+    /// Records that the verdict rests on `what` (a relation or a variant
+    /// not itself proved), by ID and in words.
+    pub(crate) fn rest_on(&mut self, what: Subject, text: String) {
+        self.rests_on_ids.push(what);
+        self.rests_on.push(text);
     }
 }
 
@@ -268,6 +276,10 @@ pub struct Check {
     /// variants); a check with any is at most unverified.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub rests_on: Vec<String>,
+    /// The same, by typed ID (`Subject::Relation` or `Subject::Variant`), in
+    /// the order of `rests_on`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rests_on_ids: Vec<Subject>,
 }
 
 impl fmt::Display for Check {

@@ -199,15 +199,35 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
             format!("the {k} outgoing guard(s) are pairwise disjoint{within} ({tally})"),
         )
     };
-    Check {
-        kind: CheckKind::Disjointness,
-        subject: subject.text,
-        about: subject.about,
-        verdict,
-        summary,
-        witnesses,
-        rests_on: rests.into_iter().collect(),
+    resting_on(
+        ctx.aut,
+        rests,
+        Check {
+            kind: CheckKind::Disjointness,
+            subject: subject.text,
+            about: subject.about,
+            verdict,
+            summary,
+            witnesses,
+            rests_on: Vec::new(),
+            rests_on_ids: Vec::new(),
+        },
+    )
+}
+
+/// `c` resting on the relations `rests` (by name and by ID).
+fn resting_on<Q: Mode, X>(
+    aut: &HybridAutomaton<Q, X>,
+    rests: impl IntoIterator<Item = RelationId>,
+    mut c: Check,
+) -> Check {
+    for r in rests {
+        c.rest_on(
+            Subject::Relation(r),
+            aut.relations[r.0 as usize].name.clone(),
+        );
     }
+    c
 }
 
 pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q) -> Check {
@@ -288,15 +308,20 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
             ),
         )
     };
-    Check {
-        kind: CheckKind::Exhaustiveness,
-        subject: subject.text,
-        about: subject.about,
-        verdict,
-        summary,
-        witnesses,
-        rests_on: rests,
-    }
+    resting_on(
+        ctx.aut,
+        rests,
+        Check {
+            kind: CheckKind::Exhaustiveness,
+            subject: subject.text,
+            about: subject.about,
+            verdict,
+            summary,
+            witnesses,
+            rests_on: Vec::new(),
+            rests_on_ids: Vec::new(),
+        },
+    )
 }
 
 pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Check> {
@@ -324,6 +349,7 @@ pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<
             summary,
             witnesses,
             rests_on: Vec::new(),
+            rests_on_ids: Vec::new(),
         };
         if found.cubes.is_empty() {
             out.push(check(

@@ -12,7 +12,7 @@ use super::lp::LpResult;
 use super::skeleton::Lits;
 use super::witness::{Point, Violation, literal_text, make_exact_in};
 use super::{Concrete, Realisation, SearchRng, VerifyOptions};
-use crate::automaton::{AtomSem, HybridAutomaton, LinearConstraint, Mode};
+use crate::automaton::{AtomSem, HybridAutomaton, LinearConstraint, Mode, RelationId};
 use crate::certificate::Rational;
 pub use checks::{disjointness, exhaustiveness, relations};
 pub(crate) use checks::{
@@ -297,13 +297,13 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
     /// `main` searched without relations (all of them when they cannot hold
     /// together). A verdict that such a relation made is only as good as
     /// the relation.
-    pub(crate) fn rests_on(&self, main: &Formula<'_>) -> Vec<String> {
+    pub(crate) fn rests_on(&self, main: &Formula<'_>) -> Vec<RelationId> {
         let (rel, index) = self.linked_relations(main);
         if rel.parts.is_empty() {
             return Vec::new();
         }
         if self.relations_satisfiable() == Some(false) {
-            return self.aut.relations.iter().map(|r| r.name.clone()).collect();
+            return (0..self.aut.relations.len()).map(RelationId::new).collect();
         }
         let free = search(self, main, &Formula::new(), CUBE_TRIALS);
         let mut used = BTreeSet::new();
@@ -316,9 +316,7 @@ impl<'a, Q: Mode, X: 'static> Context<'a, Q, X> {
                 }
             }
         }
-        used.into_iter()
-            .map(|r| self.aut.relations[r].name.clone())
-            .collect()
+        used.into_iter().map(RelationId::new).collect()
     }
 
     /// The cubes of `main` under the linked relations.

@@ -1,7 +1,9 @@
 //! Livelocks: the strongly connected sets of modes shown finite by measures that only decrease.
 
 use super::{Ctx, Found, change_row, check, lower_bound, on_edge, takeable};
-use crate::automaton::{Affine, Cmp, EdgeId, HybridAutomaton, Mode, ModeId, VariantMeasure};
+use crate::automaton::{
+    Affine, Cmp, EdgeId, HybridAutomaton, Mode, ModeId, VariantId, VariantMeasure,
+};
 use crate::verify::report::Named;
 use crate::verify::skeleton::{AbsState, Move, Opt, Skeleton};
 use crate::verify::{Check, CheckKind, Ids, Subject, Verdict, Witness};
@@ -135,7 +137,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
             .filter(|&e| takeable(sk, e))
             .collect();
         let mut log: Vec<String> = Vec::new();
-        let mut rests: Vec<String> = Vec::new();
+        let mut rests: Vec<(Subject, String)> = Vec::new();
         let mut used_budget = false;
         let mut stuck: Vec<Part> = Vec::new();
         let mut work = cyclic_parts(
@@ -218,7 +220,7 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
                 }
             }
             if removed.is_none() {
-                for rec in &aut.variants {
+                for (v, rec) in aut.variants.iter().enumerate() {
                     let hit: BTreeSet<u32> = rec
                         .edges
                         .iter()
@@ -231,7 +233,10 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
                             rec.name,
                             hit.iter().map(|&e| label(e)).collect::<Vec<_>>().join(", ")
                         ));
-                        rests.push(format!("variant `{}`", rec.name));
+                        rests.push((
+                            Subject::Variant(VariantId::new(v)),
+                            format!("variant `{}`", rec.name),
+                        ));
                         removed = Some(hit);
                         break;
                     }
@@ -254,7 +259,11 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
                     Verdict::Unverified,
                     format!(
                         "every cycle is bounded only if {} hold: {}",
-                        rests.join(", "),
+                        rests
+                            .iter()
+                            .map(|(_, text)| text.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", "),
                         log.join(", then ")
                     ),
                 )
@@ -398,7 +407,9 @@ pub(super) fn livelocks_in<Q: Mode, X>(ctx: &Ctx<'_, '_, Q, X>, proved: &[usize]
             }
         };
         if c.rests_on.is_empty() {
-            c.rests_on = rests;
+            for (what, text) in rests {
+                c.rest_on(what, text);
+            }
         }
         out.push(c);
     }

@@ -200,6 +200,7 @@ pub(crate) fn deadlocks<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Che
             summary,
             witnesses,
             rests_on: Vec::new(),
+            rests_on_ids: Vec::new(),
         };
         let declared = aut.stop_is_ending(m.q);
         let region = Expr::And(

@@ -27,6 +27,7 @@ pub(crate) fn time_progress<Q: Mode, X: 'static>(
         summary,
         witnesses: Vec::new(),
         rests_on: Vec::new(),
+        rests_on_ids: Vec::new(),
     };
     let d = aut.dimension.unwrap_or(0);
     let edges: Vec<u32> = (0..aut.graph.edge_count() as u32)

@@ -313,6 +313,7 @@ pub(crate) fn zeno<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, bounded: &BTree
         summary,
         witnesses,
         rests_on: Vec::new(),
+        rests_on_ids: Vec::new(),
     };
     let Some(cycles) = simple_cycles(aut) else {
         return mk(
