@@ -55,7 +55,7 @@ fn paper_defaults(mode: ControllerMode, phi_max_rad: f64, weights: [f64; 4]) -> 
 
 /// random_path, crash-8e379884777bef08b3eea05a47e902298cc4a9a6 (5 minutes
 /// in): a path of about 1.6e27 mm overflows the proportional budget,
-/// `(length / 0.5) as u64 * 4` in `RunConfig::default_budget`
+/// `(length / 0.5) as u64 * 4` in `RunConfig::default_limits`
 /// (src/controller/mod.rs:321): "attempt to multiply with overflow" with
 /// overflow checks; without them the budget wraps to a wrong small value.
 #[test]
@@ -100,7 +100,7 @@ fn f2_target_at_1e300_mm() {
 ///    `step_mid_mm` = 8.1 mm, longer than the 5-10 mm band of eq. 13 it
 ///    serves): only the step budget ends the run (1.6 % of the seeded runs
 ///    of `tests/random_paths.rs` end so);
-/// 2. the proportional budget of `RunConfig::default_budget` counts every
+/// 2. the proportional budget of `RunConfig::default_limits` counts every
 ///    leg, also the leg to a target beyond reach that the run can only
 ///    declare infeasible: one target 1e12 mm out makes it 8e12 steps.
 ///
@@ -137,7 +137,7 @@ fn f3_livelock_in_dsm_under_an_astronomic_budget() {
     replay_path(case.clone());
     let cfg = case.run_config();
     let out = controller::run(&cfg).unwrap();
-    let declared = cfg.default_budget().max_steps;
+    let declared = cfg.default_limits().max_steps;
     assert!(
         out.termination.is_terminal() || declared <= HARNESS_MAX_STEPS,
         "{:?} after {} periods at {:.1} mm from target 1; the declared budget is {declared} steps",

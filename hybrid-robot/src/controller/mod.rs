@@ -164,8 +164,9 @@ pub struct RunConfig {
     pub camera_seed: u64,
     /// An optional payload.
     pub payload: Option<PayloadPlan>,
-    /// Step and jump budgets; `None` picks one proportional to the path.
-    pub budget: Option<Limits>,
+    /// The executor's limits on steps and jumps; `None` picks limits
+    /// proportional to the path ([`RunConfig::default_limits`]).
+    pub limits: Option<Limits>,
     /// How much of the execution to record.
     pub trace: TraceLevel,
     /// Run the executor's monitor (at most one edge enabled at the highest
@@ -186,17 +187,17 @@ impl RunConfig {
             camera_noise_mm: 0.0,
             camera_seed: 0,
             payload: None,
-            budget: None,
+            limits: None,
             trace: TraceLevel::Full,
             monitor: None,
         }
     }
 
-    /// The budget used when none is given: generous, but proportional to the
+    /// The limits used when none are given: generous, but proportional to the
     /// path (each leg, up to [`MAX_TRACKABLE_LEG_MM`], may cost its length in
     /// 0.5 mm steps four times over, plus 200 steps per target for bends and
     /// re-estimations).
-    pub fn default_budget(&self) -> Limits {
+    pub fn default_limits(&self) -> Limits {
         let mut length = 0.0;
         let mut prev: Option<Vector3<f64>> = None;
         for p in &self.path {
@@ -208,7 +209,7 @@ impl RunConfig {
         }
         let m = self.path.len() as u64;
         // Saturating: a validated path is at most a few km long, but the
-        // budget must not wrap whatever it is given.
+        // limit must not wrap whatever it is given.
         let per_length = ((length / 0.5).min(1e12) as u64).saturating_mul(4);
         let steps = 5_000u64
             .saturating_add(m.saturating_mul(200))
@@ -250,8 +251,8 @@ pub fn run_with(aut: &KfAutomaton, cfg: &RunConfig) -> Result<Outcome, Controlle
     let params = Arc::new(cfg.params.clone());
     let path = Arc::new(cfg.path.clone());
     let state = KfState::new(Plant { arm, camera }, params, path, cfg.payload);
-    let budget = cfg.budget.unwrap_or_else(|| cfg.default_budget());
-    let mut exec = Executor::new(aut).limits(budget).trace(cfg.trace);
+    let limits = cfg.limits.unwrap_or_else(|| cfg.default_limits());
+    let mut exec = Executor::new(aut).limits(limits).trace(cfg.trace);
     if let Some(on) = cfg.monitor {
         exec = exec.monitor(on);
     }
@@ -340,7 +341,7 @@ pub fn run(cfg: &RunConfig) -> Result<Outcome, ControllerError> {
     run_with(&aut, cfg)
 }
 
-/// The longest leg between targets that the step budget pays for, mm: twice
+/// The longest leg between targets that the step limit pays for, mm: twice
 /// the default arm's reach (2 x 800 mm), rounded up. A longer leg cannot be
 /// tracked, so paying for it would only let a stuck run go on for longer.
 pub const MAX_TRACKABLE_LEG_MM: f64 = 2_000.0;

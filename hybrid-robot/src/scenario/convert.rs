@@ -13,8 +13,9 @@ impl Scenario {
     /// The run this scenario asks for: the default controller and arm with
     /// the scenario's `[controller]` and `[arm]` overrides, both validated
     /// (an error names the file, the field and the line of its key), the
-    /// camera, the payload and the budget (a budget key left out keeps the
-    /// default for the path, [`RunConfig::default_budget`]).
+    /// camera, the payload and the executor's limits from the file's
+    /// `[budget]` table (a key left out keeps the default for the path,
+    /// [`RunConfig::default_limits`]).
     pub fn run_config(&self) -> Result<RunConfig, ScenarioError> {
         let params: ControllerParams = self.controller_with(&ControllerParams::default())?;
         params.validate().map_err(|e| match e {
@@ -40,8 +41,8 @@ impl Scenario {
         });
         let b = &self.budget;
         if b.max_steps.is_some() || b.max_jumps.is_some() {
-            let default = cfg.default_budget();
-            cfg.budget = Some(Limits {
+            let default = cfg.default_limits();
+            cfg.limits = Some(Limits {
                 max_steps: b.max_steps.unwrap_or(default.max_steps),
                 max_jumps: b.max_jumps.unwrap_or(default.max_jumps),
             });

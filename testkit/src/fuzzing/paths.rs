@@ -140,7 +140,7 @@ pub fn expand_path(
 /// wide boxes around the paper's values (section IV) inside the ranges that
 /// [`ControllerParams::validate`] accepts (`phi_max` below pi/2, `probe_rad`
 /// at most 0.5, positive lengths). Step lengths stay at 0.2 mm or more:
-/// the proportional budget of [`RunConfig::default_budget`] allows 8
+/// the proportional budget of [`RunConfig::default_limits`] allows 8
 /// periods per mm of path.
 pub const PARAM_RANGES: [(&str, f64, f64); 23] = [
     ("r_th_mm", 0.1, 20.0),
@@ -263,7 +263,7 @@ pub struct PathCase {
 }
 
 /// Most flow steps one checked run may take: the proportional budget of
-/// [`RunConfig::default_budget`] is capped here so that one input stays
+/// [`RunConfig::default_limits`] is capped here so that one input stays
 /// cheap (about a second in the fuzz build). The declared budget counts the
 /// length of every leg of the path, also legs to targets beyond reach, and
 /// so can be astronomically large (a case replayed in `tests/fuzz_regressions.rs`).
@@ -279,7 +279,7 @@ pub const HARNESS_MAX_PRINTED_JUMPS: u64 = 600;
 
 impl PathCase {
     /// The run this case describes: the default arm, the proportional
-    /// default budget ([`RunConfig::default_budget`]) with its steps capped
+    /// default budget ([`RunConfig::default_limits`]) with its steps capped
     /// at [`HARNESS_MAX_STEPS`] (and, for the paper as printed, its jumps
     /// at [`HARNESS_MAX_PRINTED_JUMPS`]), and a full trace.
     pub fn run_config(&self) -> RunConfig {
@@ -289,8 +289,8 @@ impl PathCase {
         cfg.camera_noise_mm = self.camera_noise_mm;
         cfg.camera_seed = self.camera_seed;
         cfg.payload = self.payload;
-        let declared = cfg.default_budget();
-        cfg.budget = Some(Limits {
+        let declared = cfg.default_limits();
+        cfg.limits = Some(Limits {
             max_steps: declared.max_steps.min(HARNESS_MAX_STEPS),
             max_jumps: if self.params.mode.termination_bounds() {
                 declared.max_jumps
@@ -443,7 +443,7 @@ impl fmt::Debug for PathCase {
 ///
 /// - the run is accepted (the input is valid) and ends in q5 or q6, or by
 ///   the declared proportional budgets: the step and jump budget of
-///   [`RunConfig::default_budget`] (its steps capped at
+///   [`RunConfig::default_limits`] (its steps capped at
 ///   [`HARNESS_MAX_STEPS`]) or the `jacobian_estimations` budget
 ///   (`max_estimations_per_target` x targets). Any other cause (an overlap
 ///   of guards, a variant that did not decrease, a blocked flow, no edge
@@ -498,7 +498,7 @@ fn run_monitored(cfg: &RunConfig) -> Result<Termination<KfMode>, String> {
     );
     let run = Executor::new(&aut)
         .monitor(true)
-        .limits(cfg.budget.unwrap_or_else(|| cfg.default_budget()))
+        .limits(cfg.limits.unwrap_or_else(|| cfg.default_limits()))
         .trace(TraceLevel::Off)
         .run(KfMode::Q1, state, |_| ());
     Ok(run.termination)
@@ -704,7 +704,7 @@ pub(super) fn check_outcome(cfg: &RunConfig, out: &Outcome) -> Result<(), String
             s.bends.len()
         ));
     }
-    let budget = cfg.budget.unwrap_or_else(|| cfg.default_budget());
+    let budget = cfg.limits.unwrap_or_else(|| cfg.default_limits());
     // The re-estimation and bend counters bound every controller but the
     // paper as printed, whose automaton has neither (its loops end by the
     // executor's budgets, checked for every controller).

@@ -82,9 +82,9 @@ pub fn check_scenario_text(text: &str) -> Result<ScenarioVerdict, String> {
     if let Err(e) = DeformableArm::new(cfg.arm.clone()) {
         return clean_message(&e.to_string()).map(ScenarioVerdict::Rejected);
     }
-    let cap = cfg.default_budget();
-    let asked = cfg.budget.unwrap_or(cap);
-    cfg.budget = Some(Limits {
+    let cap = cfg.default_limits();
+    let asked = cfg.limits.unwrap_or(cap);
+    cfg.limits = Some(Limits {
         max_steps: asked.max_steps.min(cap.max_steps).min(HARNESS_MAX_STEPS),
         max_jumps: asked.max_jumps.min(cap.max_jumps),
     });
