@@ -153,16 +153,9 @@ pub(crate) fn dead_edges_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec
             )
         };
         witnesses.insert(0, Witness::Live { edges, at, ids });
-        out.push(Check {
-            kind: CheckKind::DeadEdge,
-            subject: subject.text,
-            about: subject.about,
-            verdict,
-            summary,
-            witnesses,
-            rests_on: Vec::new(),
-            rests_on_ids: Vec::new(),
-        });
+        let mut c = Check::of(CheckKind::DeadEdge, subject, verdict, summary);
+        c.witnesses = witnesses;
+        out.push(c);
     }
     out
 }

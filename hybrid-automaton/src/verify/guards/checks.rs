@@ -199,20 +199,9 @@ pub(crate) fn disjointness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q: Q
             format!("the {k} outgoing guard(s) are pairwise disjoint{within} ({tally})"),
         )
     };
-    resting_on(
-        ctx.aut,
-        rests,
-        Check {
-            kind: CheckKind::Disjointness,
-            subject: subject.text,
-            about: subject.about,
-            verdict,
-            summary,
-            witnesses,
-            rests_on: Vec::new(),
-            rests_on_ids: Vec::new(),
-        },
-    )
+    let mut c = Check::of(CheckKind::Disjointness, subject, verdict, summary);
+    c.witnesses = witnesses;
+    resting_on(ctx.aut, rests, c)
 }
 
 /// `c` resting on the relations `rests` (by name and by ID).
@@ -308,20 +297,9 @@ pub(crate) fn exhaustiveness_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>, q:
             ),
         )
     };
-    resting_on(
-        ctx.aut,
-        rests,
-        Check {
-            kind: CheckKind::Exhaustiveness,
-            subject: subject.text,
-            about: subject.about,
-            verdict,
-            summary,
-            witnesses,
-            rests_on: Vec::new(),
-            rests_on_ids: Vec::new(),
-        },
-    )
+    let mut c = Check::of(CheckKind::Exhaustiveness, subject, verdict, summary);
+    c.witnesses = witnesses;
+    resting_on(ctx.aut, rests, c)
 }
 
 pub(crate) fn relations_in<Q: Mode, X: 'static>(ctx: &Context<'_, Q, X>) -> Vec<Check> {
