@@ -251,20 +251,32 @@ fn cases() -> u32 {
         .unwrap_or(1000)
 }
 
+/// The analysis of `model` is complete, and the runs from the case's
+/// starts stay in its sets and take only its jumps.
+fn stays_in_its_sets(model: &AffineModel, c: &Case) -> Result<(), TestCaseError> {
+    let opts = ReachOptions::new(c.horizon, c.step)
+        .max_jumps(3)
+        .counterexample_runs(0);
+    let report = analyse(model, &opts).unwrap();
+    prop_assert!(
+        !report.incomplete,
+        "a flowpipe lost its error bound: {:?}",
+        report.flowpipes
+    );
+    for run in runs_of(model, &opts, &c.starts, &c.input_pick) {
+        if let Err(e) = check_run(model, &report, &run) {
+            prop_assert!(false, "{e}");
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
 
     #[test]
     fn random_affine_systems_stay_in_their_reachable_sets(c in case()) {
-        let model = build(&c);
-        let opts = ReachOptions::new(c.horizon, c.step).max_jumps(3).counterexample_runs(0);
-        let report = analyse(&model, &opts).unwrap();
-        prop_assert!(!report.incomplete, "a flowpipe lost its error bound: {:?}", report.flowpipes);
-        for run in runs_of(&model, &opts, &c.starts, &c.input_pick) {
-            if let Err(e) = check_run(&model, &report, &run) {
-                prop_assert!(false, "{e}");
-            }
-        }
+        stays_in_its_sets(&build(&c), &c)?;
     }
 }
 
@@ -278,15 +290,7 @@ proptest! {
         c in case(),
         rates in proptest::collection::vec(proptest::bool::weighted(0.4), 6),
     ) {
-        let model = build_with_rates(&c, &rates);
-        let opts = ReachOptions::new(c.horizon, c.step).max_jumps(3).counterexample_runs(0);
-        let report = analyse(&model, &opts).unwrap();
-        prop_assert!(!report.incomplete, "a flowpipe lost its error bound: {:?}", report.flowpipes);
-        for run in runs_of(&model, &opts, &c.starts, &c.input_pick) {
-            if let Err(e) = check_run(&model, &report, &run) {
-                prop_assert!(false, "{e}");
-            }
-        }
+        stays_in_its_sets(&build_with_rates(&c, &rates), &c)?;
     }
 }
 
