@@ -93,14 +93,50 @@ fn type2_first_target_is_too_close_a_bend_shortens_link1_and_the_path_is_tracked
     assert_eq!(first.period, 0, "{first:?}");
     assert!(first.l1_after_mm < first.l1_before_mm - 50.0, "{first:?}");
     // eq. 23 both ways: a later bend lengthens link 1 again.
-    assert!(
-        s.bends
-            .iter()
-            .skip(1)
-            .any(|b| b.l1_after_mm > b.l1_before_mm + 50.0),
-        "{:?}",
-        s.bends
-    );
+    let longer = s
+        .bends
+        .iter()
+        .skip(1)
+        .find(|b| b.made && b.l1_after_mm > b.l1_before_mm + 10.0)
+        .unwrap_or_else(|| panic!("no lengthening bend: {:?}", s.bends));
+    assert!(s.bends.iter().all(|b| b.made), "{:?}", s.bends);
+    // It stops at the least L1 that reaches its target with the spare, so
+    // the tool lands near the target; eq. 23's largest L1 (a spare too
+    // large to matter) throws it far past.
+    let landing = |b: &hybrid_robot::controller::BendRecord, path: &[Vector3<f64>]| {
+        (Vector3::from(b.end_effector_after) - path[b.target - 1]).norm()
+    };
+    let (path, mut params) = scenario("type2-long-line");
+    assert!(landing(longer, &path) < 150.0, "{longer:?}");
+    params.lengthen_spare_mm = 1e6;
+    let (_, far) = run_path(path.clone(), params);
+    let thrown = far
+        .bends
+        .iter()
+        .find(|b| b.target == longer.target && b.l1_after_mm > b.l1_before_mm + 10.0)
+        .unwrap_or_else(|| panic!("{:?}", far.bends));
+    assert!(landing(thrown, &path) > 500.0, "{thrown:?}");
+}
+
+/// An eq. 23 result within `min_bend_change_mm` of the current L1 is a
+/// visit of q3, not a bend: it is recorded as not made and L1 is kept.
+#[test]
+fn a_bend_that_changes_nothing_is_recorded_as_not_made() {
+    let (path, mut params) = scenario("type2-long-line");
+    params.lengthen_spare_mm = 1e6;
+    let (mode, s) = run_path(path.clone(), params.clone());
+    assert_eq!(mode, KfMode::Q5, "{s:?}");
+    let unmade: Vec<_> = s.bends.iter().filter(|b| !b.made).collect();
+    assert!(!unmade.is_empty(), "{:?}", s.bends);
+    for b in &unmade {
+        assert_eq!(b.l1_after_mm, b.l1_before_mm, "{b:?}");
+        assert!(b.outcome.starts_with("not made"), "{b:?}");
+    }
+    // With no smallest change every visit of q3 bends, as in the paper.
+    params.min_bend_change_mm = 0.0;
+    let (_, all) = run_path(path, params);
+    assert!(all.bends.iter().all(|b| b.made), "{:?}", all.bends);
+    assert_eq!(all.bends.len(), s.bends.len());
 }
 
 #[test]
@@ -207,6 +243,9 @@ fn the_papers_semantics_use_none_of_our_additions() {
         centring_max_rad: 1e-6,
         max_step_mm: 0.7,
         lookahead_margin_mm: 2.0,
+        plan_horizon: 9,
+        min_bend_change_mm: 400.0,
+        lengthen_spare_mm: 0.0,
         shell_test: false,
         stall_periods: 40,
         stall_progress_mm: 4.0,
@@ -344,6 +383,9 @@ fn q2_reset_of_type2(mode: ControllerMode, fraction: f64) -> (Summary, [f64; 4],
     let (path, mut params) = scenario("type2-long-line");
     params.mode = mode;
     params.q2_reset_fraction = fraction;
+    // With eq. 23's largest L1 for lengthening (the paper's), the default's
+    // bend at target 19 is followed by a Q2 visit of q3.
+    params.lengthen_spare_mm = 1e6;
     let mut cfg = RunConfig::new("type2", path);
     cfg.params = params;
     cfg.trace = hybrid_robot::automaton::TraceLevel::Full;

@@ -137,6 +137,7 @@ pub fn report(bends: bool) -> RunReport {
                     end_effector_before: before,
                     end_effector_after: sim.x,
                     outcome: "converged".into(),
+                    made: true,
                 });
                 sim.estimate();
                 estimations += 1;

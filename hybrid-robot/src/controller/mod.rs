@@ -12,6 +12,7 @@
 pub mod law;
 pub mod oracle;
 pub mod params;
+pub mod plan;
 pub mod report;
 pub mod sampling;
 pub mod spec;

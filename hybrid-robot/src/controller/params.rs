@@ -149,6 +149,22 @@ pub struct ControllerParams {
     /// towards the next target ([`super::law::lookahead_step`]); a margin of
     /// `r_th_mm` or more aims at the target itself.
     pub lookahead_margin_mm: f64,
+    /// Default and oracle: how many targets ahead the whole-period planner
+    /// ([`super::plan::PeriodPlanner`]) chooses where to enter their balls
+    /// (of the same radius as the lookahead's); 0 takes the one-target
+    /// lookahead step instead. At most 32.
+    pub plan_horizon: u32,
+    /// Default and oracle only: an eq. 23 result whose `L1` is within this
+    /// of the current `L1` is not a bend: link 1 is left as it is (the visit
+    /// of q3 and its eq. 11 reset still happen), mm. 0.05 mm is the change
+    /// the bends table counts as none, a sixtieth of `r_th`.
+    pub min_bend_change_mm: f64,
+    /// Default and oracle only: a bend that must lengthen link 1 stops at
+    /// the least `L1` that reaches the target with this to spare (mm), not
+    /// at eq. 23's largest `L1` under its cap (`KfState` `bend_margin_for`).
+    /// The largest `L1` throws the tool far past its target; the README's
+    /// sensitivity of the default shows Type 2 at 20 and 40 mm.
+    pub lengthen_spare_mm: f64,
     /// Default and oracle only: safety margin of the bending constraint
     /// `L1 - L2 <= d - m`, mm (the paper's semantics use 0, eq. 23 exactly).
     pub bend_margin_mm: f64,
@@ -203,7 +219,10 @@ impl Default for ControllerParams {
             step_mid_mm: 1.0,
             step_near_mm: 0.5,
             max_step_mm: 3.0,
-            lookahead_margin_mm: 0.3,
+            lookahead_margin_mm: 0.1,
+            plan_horizon: 4,
+            min_bend_change_mm: 0.05,
+            lengthen_spare_mm: 30.0,
             bend_margin_mm: 10.0,
             max_bends_per_target: 3,
             max_estimations_per_target: 25,
@@ -230,6 +249,42 @@ impl ControllerParams {
                 .max(self.step_mid_mm)
                 .max(self.step_near_mm),
             ControllerMode::Default | ControllerMode::Oracle => self.max_step_mm,
+        }
+    }
+
+    /// The smallest change of `L1` that counts as a bend in this mode, mm
+    /// (0 for the paper, which bends on every visit of q3).
+    pub fn effective_min_bend_change_mm(&self) -> f64 {
+        match self.mode {
+            ControllerMode::Paper | ControllerMode::PaperBounded => 0.0,
+            ControllerMode::Default | ControllerMode::Oracle => self.min_bend_change_mm,
+        }
+    }
+
+    /// The spare of a lengthening bend in this mode, mm (`None` for the
+    /// paper, whose eq. 23 takes the largest `L1` under its cap).
+    pub fn effective_lengthen_spare_mm(&self) -> Option<f64> {
+        match self.mode {
+            ControllerMode::Paper | ControllerMode::PaperBounded => None,
+            ControllerMode::Default | ControllerMode::Oracle => Some(self.lengthen_spare_mm),
+        }
+    }
+
+    /// The margin `m` of eq. 23's cap `L1 <= d + L2 - m` for a bend to a
+    /// target at distance `d` from `r0`, with link lengths `l1`, `l2` and
+    /// the tool's length `tool` as the camera measures them, mm. Under the
+    /// paper's semantics 0. Under the default and oracle semantics
+    /// `bend_margin_mm`, except for a bend that must lengthen link 1 (`d >
+    /// L1 + L2 + T`): there the cap is the least `L1` that reaches the
+    /// target with `lengthen_spare_mm` to spare, `d - L2 - T + spare` (never
+    /// above eq. 23's own cap), so that the bend changes the link no more
+    /// than it must and the tool lands near where it was instead of where
+    /// the straightest link throws it.
+    pub fn bend_margin_mm_for(&self, d: f64, l1: f64, l2: f64, tool: f64) -> f64 {
+        let m = self.effective_bend_margin_mm();
+        match self.effective_lengthen_spare_mm() {
+            Some(spare) if d > l1 + l2 + tool => (2.0 * l2 + tool - spare).max(m),
+            _ => m,
         }
     }
 
@@ -263,7 +318,9 @@ impl ControllerParams {
                 return Err(err(field, format!("must be a positive number, got {v}")));
             }
         }
-        let non_negative: [(&'static str, f64); 4] = [
+        let non_negative: [(&'static str, f64); 6] = [
+            ("lengthen_spare_mm", self.lengthen_spare_mm),
+            ("min_bend_change_mm", self.min_bend_change_mm),
             ("lambda", self.lambda),
             ("bend_margin_mm", self.bend_margin_mm),
             ("damping", self.damping),
@@ -309,6 +366,12 @@ impl ControllerParams {
             return Err(err(
                 "stall_periods",
                 format!("must lie in 1..=60, got {}", self.stall_periods),
+            ));
+        }
+        if self.plan_horizon > 32 {
+            return Err(err(
+                "plan_horizon",
+                format!("must lie in 0..=32, got {}", self.plan_horizon),
             ));
         }
         if self.max_estimations_per_target == 0 {

@@ -35,6 +35,24 @@ pub struct BendRecord {
     pub end_effector_after: [f64; 3],
     /// How the optimiser ended (`converged`, `iteration_bound`, `infeasible: ...`).
     pub outcome: String,
+    /// Whether link 1 was bent. Under the default and oracle semantics a
+    /// visit of q3 whose eq. 23 result is within `min_bend_change_mm` of the
+    /// current `L1` leaves the link as it is and is no bend; it is kept
+    /// here, with `made = false`, because the visit (and its eq. 11 reset)
+    /// happened. The paper's semantics bend on every visit.
+    #[serde(default = "made_by_default")]
+    pub made: bool,
+}
+
+fn made_by_default() -> bool {
+    true
+}
+
+impl BendRecord {
+    /// The visits of q3 in `records` that bent link 1.
+    pub fn made(records: &[BendRecord]) -> impl Iterator<Item = &BendRecord> {
+        records.iter().filter(|b| b.made)
+    }
 }
 
 /// The state of the run after one step of any mode (one row of `trace.csv`).

@@ -5,6 +5,7 @@
 use super::law;
 use super::oracle;
 use super::params::{ControllerMode, ControllerParams};
+use super::plan::PeriodPlanner;
 use super::report::{BendCause, BendRecord};
 use crate::arm::{ArmPoints, Camera, DeformableArm, LinkId};
 use crate::automaton::Step;
@@ -405,8 +406,17 @@ impl KfState {
             }
             ControllerMode::Default | ControllerMode::Oracle => {
                 let radius = (p.r_th_mm - p.lookahead_margin_mm).max(0.0);
-                let next = self.path.get(self.current + 1);
-                let step = law::lookahead_step(&x_cur, &target, next, radius, p.max_step_mm);
+                let step = if p.plan_horizon == 0 {
+                    let next = self.path.get(self.current + 1);
+                    law::lookahead_step(&x_cur, &target, next, radius, p.max_step_mm)
+                } else {
+                    PeriodPlanner::new(p.plan_horizon as usize).step(
+                        &x_cur,
+                        &self.path[self.current..],
+                        radius,
+                        p.max_step_mm,
+                    )
+                };
                 (step.norm(), step)
             }
         };
@@ -497,7 +507,12 @@ impl KfState {
             limits,
             target_distance_mm: d,
             l2_mm: l2,
-            margin_mm: self.params.effective_bend_margin_mm(),
+            margin_mm: self.params.bend_margin_mm_for(
+                d,
+                l1_before,
+                l2,
+                (seen.end_effector - seen.r4).norm(),
+            ),
         };
         let outcome = bend_link(&problem, &self.params.bend);
         let (result, outcome_text) = match outcome {
@@ -507,7 +522,16 @@ impl KfState {
             Err(e) => (None, format!("error: {e}")),
         };
         let mut outcome_text = outcome_text;
+        let min_change = self.params.effective_min_bend_change_mm();
+        let mut made = true;
         match result {
+            Some(r) if min_change > 0.0 && (r.l1_mm - l1_before).abs() < min_change => {
+                made = false;
+                outcome_text = format!(
+                    "not made: eq. 23 gives L1 {:.2} mm, within {min_change} mm of the current {:.2} mm",
+                    r.l1_mm, l1_before
+                );
+            }
             Some(r) => {
                 if let Err(e) = self.plant.arm.bend_link(LinkId::Link1, r.angles) {
                     self.bend_failed = true;
@@ -526,6 +550,7 @@ impl KfState {
             end_effector_before: seen.end_effector.into(),
             end_effector_after: self.seen.end_effector.into(),
             outcome: outcome_text,
+            made,
         });
         self.last_bend_cause = Some(cause);
         self.last = None;

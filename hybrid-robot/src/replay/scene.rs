@@ -238,7 +238,8 @@ fn bend_again(
     report: &RunReport,
     b: &BendRecord,
 ) -> Result<bool, ReplayError> {
-    let failed = !(b.outcome == "converged" || b.outcome == "iteration_bound");
+    // A visit of q3 that bent nothing (`made = false`) leaves the link.
+    let failed = !b.made || !(b.outcome == "converged" || b.outcome == "iteration_bound");
     let target = b
         .target
         .checked_sub(1)
@@ -246,12 +247,19 @@ fn bend_again(
         .map(|p| Vector3::from(*p));
     if let (false, Some(target)) = (failed, target) {
         let seen = arm.points();
+        let d = (target - seen.r0).norm();
+        let l2 = (seen.r4 - seen.r3).norm();
         let problem = BendProblem {
             link: arm.link(LinkId::Link1),
             limits: arm.config().link1.limits,
-            target_distance_mm: (target - seen.r0).norm(),
-            l2_mm: (seen.r4 - seen.r3).norm(),
-            margin_mm: cfg.params.bend_margin_mm,
+            target_distance_mm: d,
+            l2_mm: l2,
+            margin_mm: cfg.params.bend_margin_mm_for(
+                d,
+                (seen.r3 - seen.r0).norm(),
+                l2,
+                (seen.end_effector - seen.r4).norm(),
+            ),
         };
         let angles = match bend_link(&problem, &cfg.params.bend) {
             Ok(BendOutcome::Converged(r) | BendOutcome::IterationBound(r)) => Some(r.angles),

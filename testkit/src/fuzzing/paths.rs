@@ -230,6 +230,9 @@ pub fn params_from_knobs(
         step_near_mm: v[11],
         max_step_mm: v[12],
         lookahead_margin_mm: d.lookahead_margin_mm,
+        plan_horizon: d.plan_horizon,
+        min_bend_change_mm: d.min_bend_change_mm,
+        lengthen_spare_mm: d.lengthen_spare_mm,
         bend_margin_mm: v[13],
         max_bends_per_target: v[14].round() as u32,
         max_estimations_per_target: v[15].round() as u32,
@@ -345,6 +348,9 @@ fn rust_params(p: &ControllerParams) -> String {
         step_near_mm,
         max_step_mm,
         lookahead_margin_mm,
+        plan_horizon,
+        min_bend_change_mm,
+        lengthen_spare_mm,
         bend_margin_mm,
         max_bends_per_target,
         max_estimations_per_target,
@@ -378,7 +384,7 @@ fn rust_params(p: &ControllerParams) -> String {
         "ControllerParams {{\n        mode: {mode},\n        r_th_mm: {},\n        epsilon_max: {},\n        epsilon_max_unit: EpsilonUnit::{epsilon_max_unit:?},\n        \
          phi_max_rad: {},\n        weights: {w},\n        lambda: {},\n        probe_rad: {},\n        \
          step_far_mm: {},\n        step_mid_mm: {},\n        step_near_mm: {},\n        max_step_mm: {},\n        lookahead_margin_mm: {},\n        \
-         bend_margin_mm: {},\n        max_bends_per_target: {max_bends_per_target},\n        \
+         plan_horizon: {plan_horizon},\n        min_bend_change_mm: {},\n        lengthen_spare_mm: {},\n        bend_margin_mm: {},\n        max_bends_per_target: {max_bends_per_target},\n        \
          max_estimations_per_target: {max_estimations_per_target},\n        shell_test: {shell_test},\n        stall_periods: {stall_periods},\n        \
          stall_progress_mm: {},\n        centring_max_rad: {},\n        broyden_min_motion_rad: {},\n        \
          damping: {},\n        damping_threshold: {},\n        q2_reset_fraction: {},\n        bend: BendSettings {{\n            \
@@ -394,6 +400,8 @@ fn rust_params(p: &ControllerParams) -> String {
         f(*step_near_mm),
         f(*max_step_mm),
         f(*lookahead_margin_mm),
+        f(*min_bend_change_mm),
+        f(*lengthen_spare_mm),
         f(*bend_margin_mm),
         f(*stall_progress_mm),
         f(*centring_max_rad),
@@ -813,6 +821,7 @@ mod tests {
                     end_effector_before: [0.0; 3],
                     end_effector_after: [0.0; 3],
                     outcome: String::new(),
+                    made: true,
                 })
             }),
             ("an overlap", |o| {
