@@ -9,7 +9,7 @@
 use hybrid_automaton::verify::smtlib;
 use hybrid_robot::arm::{ArmConfig, ArmError, DeformableArm};
 use hybrid_robot::campaign::{self, CampaignError, CampaignReport, CampaignSettings, PathKind};
-use hybrid_robot::controller::report::{RunReport, Summary};
+use hybrid_robot::controller::report::{BendRecord, RunReport, Summary};
 use hybrid_robot::controller::{
     self, ControllerError, ControllerMode, ControllerParams, ModelSpec, RunConfig,
 };
@@ -328,15 +328,14 @@ pub fn sensitivity(
         let end = hybrid_robot::campaign::RunEnd::of(&run);
         let m = &run.report.summary;
         // Each bend as `target cause`, repeats of one counted: `1 Q2, 1 Q1 x2`.
-        let bends = if m.bends.is_empty() {
+        let made: Vec<_> = BendRecord::made(&m.bends).collect();
+        let bends = if made.is_empty() {
             "none".to_string()
         } else {
             let list = hybrid_robot::output::counted_runs(
-                m.bends
-                    .iter()
-                    .map(|b| format!("{} {:?}", b.target, b.cause)),
+                made.iter().map(|b| format!("{} {:?}", b.target, b.cause)),
             );
-            format!("{}: {list}", m.bends.len())
+            format!("{}: {list}", made.len())
         };
         out.push_str(&format!(
             "| {key} | {value} | {end} | {} of {} | {} | {bends} |\n",
@@ -402,34 +401,41 @@ pub fn bends(scenario: &Path, controllers: &[ControllerMode]) -> Result<Outcome,
         let run = controller::run(&c)?;
         let end = hybrid_robot::campaign::RunEnd::of(&run);
         let m = &run.report.summary;
-        // Consecutive bends alike (target, cause, length change) counted once with `xN`.
-        let list =
-            hybrid_robot::output::counted_runs(m.bends.iter().map(|b| {
-                match LengthChange::of(b.l1_before_mm, b.l1_after_mm) {
-                    LengthChange::Same => {
-                        format!("{} ({:?}, {:.1} same)", b.target, b.cause, b.l1_before_mm)
-                    }
-                    change => format!(
-                        "{} ({:?}, {:.1} -> {:.1} {})",
-                        b.target,
-                        b.cause,
-                        b.l1_before_mm,
-                        b.l1_after_mm,
-                        change.word()
-                    ),
+        // Consecutive bends alike (target, cause, length change) counted once
+        // with `xN`; a visit of q3 that left link 1 as it was is listed as
+        // not bent and not counted.
+        let list = hybrid_robot::output::counted_runs(m.bends.iter().map(|b| {
+            if !b.made {
+                return format!(
+                    "{} ({:?}, {:.1}, not bent)",
+                    b.target, b.cause, b.l1_before_mm
+                );
+            }
+            match LengthChange::of(b.l1_before_mm, b.l1_after_mm) {
+                LengthChange::Same => {
+                    format!("{} ({:?}, {:.1} same)", b.target, b.cause, b.l1_before_mm)
                 }
-            }));
+                change => format!(
+                    "{} ({:?}, {:.1} -> {:.1} {})",
+                    b.target,
+                    b.cause,
+                    b.l1_before_mm,
+                    b.l1_after_mm,
+                    change.word()
+                ),
+            }
+        }));
         out.push_str(&format!(
             "| {mode} | {end} | {} of {} | {} | {}: {} |\n",
             m.targets_reached,
             m.targets_total,
             m.control_periods,
-            m.bends.len(),
+            BendRecord::made(&m.bends).count(),
             if list.is_empty() { "none" } else { &list }
         ));
         let at: Vec<String> = wanted
             .iter()
-            .filter(|&&t| m.bends.iter().any(|b| b.target == t))
+            .filter(|&&t| BendRecord::made(&m.bends).any(|b| b.target == t))
             .map(|t| t.to_string())
             .collect();
         hits.push(format!(

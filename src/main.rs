@@ -146,8 +146,9 @@ enum Command {
     /// Controllers: paper (the paper as printed, whose automaton does not
     /// terminate: a looping run ends by the jump budget), paper-bounded (the
     /// paper's law with our bend and re-estimation bounds), default (ours),
-    /// oracle (a model-based reference: the true Jacobian from the arm's
-    /// kinematics, no probe move, the same step cap and bending operation).
+    /// oracle (the default with the true Jacobian from the arm's
+    /// kinematics and no probe move: default/oracle is what the estimate
+    /// costs; it is no optimum, the path bound is the reference).
     /// With --compare, each controller is compared with those ranked before
     /// it (oracle, paper, paper-bounded), e.g. default/oracle, on the paths
     /// where both ended as predicted.

@@ -236,19 +236,21 @@ fn an_empty_trace_and_non_finite_values_still_give_valid_svgs() {
     }
 }
 
-/// On Type 2's default run (two bends at target 19, their labels' anchors
-/// close together):
+/// On Type 2's default run with a lengthening spare of 20 mm (bends at
+/// targets 19 and 20, their labels' anchors close together):
 /// every figure's title names the controller, no two bend labels of the
 /// path figure overlap (boxes from the SVG's text positions and font size,
-/// a character taken as 0.62 em wide), and the eq. 11 reset after the Q2
-/// bend is drawn with its legend entry.
+/// a character taken as 0.62 em wide), and the eq. 11 reset after a Q2
+/// visit of q3 is drawn with its legend entry.
 #[test]
 fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_reset() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let scenario =
         hybrid_robot::scenario::Scenario::load(&root.join("spec/scenarios/type2-long-line.toml"))
             .unwrap();
-    let out = hybrid_robot::controller::run(&scenario.run_config().unwrap()).unwrap();
+    let mut cfg = scenario.run_config().unwrap();
+    cfg.params.lengthen_spare_mm = 20.0;
+    let out = hybrid_robot::controller::run(&cfg).unwrap();
     let drawn = figures::render(&out.report).unwrap();
     for (name, svg) in drawn.files() {
         let doc = parse(svg);
@@ -282,7 +284,7 @@ fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_re
     // Every bend in each of 3 projections, two of them at target 19.
     let bends = &out.report.summary.bends;
     assert_eq!(labels.len(), 3 * bends.len(), "{labels:?}");
-    assert!(bends.iter().filter(|b| b.target == 19).count() >= 2);
+    assert!(bends.iter().any(|b| b.target == 19) && bends.iter().any(|b| b.target == 20));
     for (a, la) in labels.iter().enumerate() {
         for lb in &labels[a + 1..] {
             let apart = la.0 + la.2 <= lb.0
@@ -292,6 +294,18 @@ fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_re
             assert!(apart, "labels overlap: {la:?} and {lb:?}");
         }
     }
+    // With eq. 23's largest L1 for lengthening, the bend at target 19 is
+    // followed by a visit of q3 for a Q2 (a bend not made), whose eq. 11
+    // reset moves the joints.
+    cfg.params.lengthen_spare_mm = 1e6;
+    let out = hybrid_robot::controller::run(&cfg).unwrap();
+    let drawn = figures::render(&out.report).unwrap();
+    let (_, path) = drawn
+        .files()
+        .into_iter()
+        .find(|(n, _)| *n == "fig-path.svg")
+        .unwrap();
+    let doc = parse(path);
     assert!(
         texts(&doc).iter().any(|t| t.starts_with("eq. 11 reset")),
         "no eq. 11 reset in the legend"

@@ -229,7 +229,7 @@ pub fn path_figure(report: &RunReport) -> Result<String, FigureError> {
         let panels = root.split_evenly((2, 2));
         let segments = track_segments(report);
         let targets: Vec<[f64; 3]> = report.path.iter().copied().filter(finite3).collect();
-        let bends: Vec<&BendRecord> = report.summary.bends.iter().collect();
+        let bends: Vec<&BendRecord> = BendRecord::made(&report.summary.bends).collect();
         let resets = eq11_resets(report);
         let start = report
             .trace
@@ -631,7 +631,7 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
             RGBColor(235, 235, 235).into(),
         )
         .map_err(&e)?;
-        for b in &report.summary.bends {
+        for b in BendRecord::made(&report.summary.bends) {
             let x = b.period as f64;
             chart
                 .draw_series(DashedLineSeries::new(
@@ -642,7 +642,7 @@ pub fn joints_figure(report: &RunReport) -> Result<String, FigureError> {
                 ))
                 .map_err(&e)?;
         }
-        if !report.summary.bends.is_empty() {
+        if BendRecord::made(&report.summary.bends).next().is_some() {
             chart
                 .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
                 .map_err(&e)?

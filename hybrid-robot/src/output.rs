@@ -22,7 +22,7 @@
 //! `NaN`).
 
 use crate::controller::KfMode;
-use crate::controller::report::{RunReport, Summary, TraceRecord};
+use crate::controller::report::{BendRecord, RunReport, Summary, TraceRecord};
 use crate::figures::{self, FigureError};
 use std::fs;
 use std::io::{self, Write};
@@ -300,7 +300,7 @@ fn write_files_with(
 
 /// Each bend as `target 1 (Q2, L1 500.0 -> 354.5 mm)`, comma-separated, a
 /// run of alike bends once with its count.
-pub fn bends_text(bends: &[crate::controller::report::BendRecord]) -> String {
+pub fn bends_text(bends: &[BendRecord]) -> String {
     counted_runs(bends.iter().map(|b| {
         format!(
             "target {} ({:?}, L1 {:.1} -> {:.1} mm)",
@@ -357,16 +357,35 @@ pub fn human_summary(summary: &Summary, written: Option<&Written>) -> String {
         summary.control_periods, summary.probe_moves, summary.jacobian_estimations
     ));
     s.push_str(&format!(
-        "bounds      at least {} control periods and {} probe moves (proved lower bounds)\n",
+        "booked      at least {} control periods and {} probe moves from the run's own motion (a bookkeeping check)\n",
         summary.lower_bound_control_periods, summary.lower_bound_probe_moves
     ));
-    if summary.bends.is_empty() {
+    let made: Vec<_> = BendRecord::made(&summary.bends).cloned().collect();
+    if made.is_empty() {
         s.push_str("bends       none\n");
     } else {
         s.push_str(&format!(
             "bends       {}: {}\n",
-            summary.bends.len(),
-            bends_text(&summary.bends)
+            made.len(),
+            bends_text(&made)
+        ));
+    }
+    let not_made: Vec<String> = summary
+        .bends
+        .iter()
+        .filter(|b| !b.made)
+        .map(|b| {
+            format!(
+                "target {} ({:?}, L1 {:.1} mm)",
+                b.target, b.cause, b.l1_before_mm
+            )
+        })
+        .collect();
+    if !not_made.is_empty() {
+        s.push_str(&format!(
+            "not bent    {}: {} (eq. 23 gives the current L1)\n",
+            not_made.len(),
+            counted_runs(not_made)
         ));
     }
     s.push_str(&format!("wall time   {:.1} ms\n", summary.wall_time_ms));

@@ -384,7 +384,10 @@ fn path_result(
     let as_predicted = s.final_mode == path.expected_mode
         && (path.kind != PathKind::Beyond
             || s.infeasible_target == path.expected_infeasible_target)
-        && (path.kind != PathKind::Inside || s.bends.is_empty());
+        && (path.kind != PathKind::Inside
+            || crate::controller::BendRecord::made(&s.bends)
+                .next()
+                .is_none());
     let (path_bound_of_reached, length_of_reached) =
         bound.of_prefix(settings, start, &cfg.path, s.targets_reached)?;
     let step = settings.path_bound_step();
@@ -405,7 +408,7 @@ fn path_result(
         control_periods: s.control_periods,
         probe_moves: s.probe_moves,
         jacobian_estimations: s.jacobian_estimations,
-        bends: s.bends.len() as u64,
+        bends: crate::controller::BendRecord::made(&s.bends).count() as u64,
         edges: s.edges.clone(),
         reference_control_periods: reference_control_periods(
             start,
