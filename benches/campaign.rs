@@ -4,6 +4,11 @@
 //! - `run_campaign` with `CampaignSettings { paths: 1000, .. }`: seed 1, the
 //!   default mix (half inside the initial workspace, a quarter needing
 //!   bends, a quarter with a target beyond reach), the default controller;
+//! - the same with the default's one-target lookahead step instead of its
+//!   whole-period planner (`plan_horizon = 0`), side by side: the planner's
+//!   cost in time and what it saves in periods (each campaign prints its
+//!   periods per path kind against the path bound, and the default's are
+//!   asserted to meet the goals, 1.10x inside and 1.3x needing bends);
 //! - the same for the paper's controller;
 //! - the 1,000 first paths of the mix that need no bend (kind `inside`),
 //!   run the way `run_campaign` runs them (one prebuilt automaton, rayon
@@ -27,7 +32,7 @@ use hybrid_robot::campaign::{
     CampaignReport, CampaignSettings, PathKind, PathResult, Shard, generate_path, kind_of,
     run_campaign, run_path,
 };
-use hybrid_robot::controller::{ControllerMode, KfMode, build_automaton};
+use hybrid_robot::controller::{ControllerMode, ControllerParams, KfMode, build_automaton};
 use hybrid_robot_cli::app;
 use rayon::prelude::*;
 
@@ -61,16 +66,30 @@ fn bench_campaign(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(10));
 
-    for mode in [ControllerMode::Default, ControllerMode::Paper] {
-        let s = settings(mode);
+    // The default with its whole-period planner, the default with the
+    // one-target lookahead step instead (`plan_horizon = 0`), side by side,
+    // and the paper's method.
+    let lookahead = CampaignSettings {
+        params: ControllerParams {
+            plan_horizon: 0,
+            ..ControllerParams::default()
+        },
+        ..settings(ControllerMode::Default)
+    };
+    let runs = [
+        ("default", settings(ControllerMode::Default)),
+        ("default, one-target lookahead", lookahead),
+        ("paper", settings(ControllerMode::Paper)),
+    ];
+    for (name, s) in runs {
+        let mode = s.controllers[0];
         let r = campaign(&s);
         let t = &r.controllers[&mode];
         println!(
-            "campaign {} paths ({}): {:.0} paths/s, success {:.4} of {} feasible, \
+            "campaign {} paths ({name}): {:.0} paths/s, success {:.4} of {} feasible, \
              {} as predicted, {} control periods (path bound {}), {} probe moves (booked {}), \
              {} bends",
             PATHS,
-            mode.name(),
             r.paths_per_second,
             t.success_rate.unwrap_or(f64::NAN),
             t.feasible_paths,
@@ -84,19 +103,38 @@ fn bench_campaign(c: &mut Criterion) {
         for (kind, per) in &r.by_kind {
             if let Some(k) = per.get(&mode) {
                 println!(
-                    "  {kind}: {} paths, {} succeeded, {} control periods (path bound {}), \
-                     {} probe moves (booked {}), {} bends",
+                    "  {kind}: {} paths, {} succeeded, {} control periods (path bound {}, \
+                     {:.4}x), {} probe moves (booked {}), {} bends",
                     k.paths,
                     k.succeeded,
                     k.control_periods,
                     k.path_bound,
+                    k.control_periods as f64 / k.path_bound as f64,
                     k.probe_moves,
                     k.consistency.lower_bound_probe_moves,
                     k.bends
                 );
             }
         }
-        group.bench_function(format!("run_campaign 1000 paths ({})", mode.name()), |b| {
+        if name == "default" {
+            // The goals of the default against the path bound, on the paths
+            // measured here: 1.10x inside the workspace, 1.3x needing bends,
+            // every feasible path tracked.
+            for (kind, goal) in [(PathKind::Inside, 1.10), (PathKind::NeedsBend, 1.3)] {
+                let k = &r.by_kind[&kind][&mode];
+                assert_eq!(
+                    k.succeeded, k.feasible_paths,
+                    "{kind}: not every path tracked"
+                );
+                assert!(
+                    k.control_periods as f64 <= goal * k.path_bound as f64,
+                    "{kind}: {} periods over {goal} x the path bound {}",
+                    k.control_periods,
+                    k.path_bound
+                );
+            }
+        }
+        group.bench_function(format!("run_campaign 1000 paths ({name})"), |b| {
             b.iter(|| campaign(&s).controllers.len())
         });
     }
