@@ -66,7 +66,7 @@ impl PeriodPlanner {
         radius: f64,
         max_step: f64,
     ) -> Vector3<f64> {
-        if targets.is_empty() || !(max_step > 0.0) {
+        if targets.is_empty() || max_step.is_nan() || max_step <= 0.0 {
             return Vector3::zeros();
         }
         let radius = radius.max(0.0);
@@ -168,13 +168,13 @@ pub fn nearest_in_lens(
     }
     let axis = c2 - c1;
     let d = axis.norm();
-    if !(d > 0.0) || d > r1 + r2 {
+    if d.is_nan() || d <= 0.0 || d > r1 + r2 {
         return None;
     }
     let u = axis / d;
     let h = (d * d + r1 * r1 - r2 * r2) / (2.0 * d);
     let rho2 = r1 * r1 - h * h;
-    if !(rho2 >= 0.0) {
+    if rho2.is_nan() || rho2 < 0.0 {
         return None;
     }
     let centre = c1 + u * h;
