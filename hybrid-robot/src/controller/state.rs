@@ -378,8 +378,9 @@ impl KfState {
     ///
     /// - paper: the step of eq. 13, the pseudo-inverse of eq. 14 (the SVD's
     ///   when `J J^T` is singular), and eq. 14's null-space term whole;
-    /// - default: the lookahead step (at most `max_step_mm`, into the
-    ///   target's ball where it helps the next target), the damped
+    /// - default: the step to the whole-period planner's next entry point
+    ///   ([`PeriodPlanner`], or the one-target lookahead step with
+    ///   `plan_horizon = 0`; at most `max_step_mm`), the damped
     ///   pseudo-inverse, the null-space
     ///   term scaled to at most `centring_max_rad`, and a Broyden update of
     ///   J-hat from the motion seen;
