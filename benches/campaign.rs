@@ -109,7 +109,7 @@ fn bench_campaign(c: &mut Criterion) {
                     k.succeeded,
                     k.control_periods,
                     k.path_bound,
-                    k.control_periods as f64 / k.path_bound as f64,
+                    k.control_periods_over_path_bound.unwrap_or(f64::NAN),
                     k.probe_moves,
                     k.consistency.lower_bound_probe_moves,
                     k.bends

@@ -37,29 +37,26 @@ fn the_default_needs_at_most_the_goal_ratios_of_the_path_bound() {
                 t.feasible_paths,
             )
         };
-        let (p, b, ok, feasible) = of(&planned, PathKind::Inside);
-        assert_eq!(ok, feasible, "seed {seed}: inside paths not tracked");
-        assert!(
-            p * 100 <= b * 110,
-            "seed {seed}: inside {p} periods > 1.10 x the path bound {b}"
-        );
-        let (l, lb, l_ok, _) = of(&lookahead, PathKind::Inside);
-        assert_eq!(lb, b, "the bound depends on the paths alone");
-        assert!(l_ok <= ok, "seed {seed}: the lookahead tracked more");
-        assert!(
-            l * 100 >= p * 103,
-            "seed {seed}: the lookahead needs {l}, the planner {p}: no 3 % gain"
-        );
-        let (p, b, ok, feasible) = of(&planned, PathKind::NeedsBend);
-        assert_eq!(ok, feasible, "seed {seed}: needs-bend paths not tracked");
-        assert!(
-            p * 10 <= b * 13,
-            "seed {seed}: needs-bend {p} periods > 1.3 x the path bound {b}"
-        );
-        let (_, _, l_ok, _) = of(&lookahead, PathKind::NeedsBend);
-        assert!(
-            l_ok <= ok,
-            "seed {seed}: the lookahead tracked more needs-bend paths"
-        );
+        // (kind, goal as numerator / denominator of the path bound)
+        for (kind, num, den) in [(PathKind::Inside, 110, 100), (PathKind::NeedsBend, 13, 10)] {
+            let (p, b, ok, feasible) = of(&planned, kind);
+            assert_eq!(ok, feasible, "seed {seed}: {kind} paths not tracked");
+            assert!(
+                p * den <= b * num,
+                "seed {seed}: {kind} {p} periods > {num}/{den} x the path bound {b}"
+            );
+            let (l, lb, l_ok, _) = of(&lookahead, kind);
+            assert!(
+                l_ok <= ok,
+                "seed {seed}: the lookahead tracked more {kind} paths"
+            );
+            if kind == PathKind::Inside {
+                assert_eq!(lb, b, "the bound depends on the paths alone");
+                assert!(
+                    l * 100 >= p * 103,
+                    "seed {seed}: the lookahead needs {l}, the planner {p}: no 3 % gain"
+                );
+            }
+        }
     }
 }

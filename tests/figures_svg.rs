@@ -281,7 +281,7 @@ fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_re
             (num("x"), num("y"), 0.62 * size * chars, size)
         })
         .collect();
-    // Every bend in each of 3 projections, two of them at target 19.
+    // Every bend in each of 3 projections, one at target 19, one at 20.
     let bends = &out.report.summary.bends;
     assert_eq!(labels.len(), 3 * bends.len(), "{labels:?}");
     assert!(bends.iter().any(|b| b.target == 19) && bends.iter().any(|b| b.target == 20));
@@ -299,13 +299,8 @@ fn type2_figures_name_the_controller_keep_bend_labels_apart_and_mark_the_eq11_re
     // reset moves the joints.
     cfg.params.lengthen_spare_mm = 1e6;
     let out = hybrid_robot::controller::run(&cfg).unwrap();
-    let drawn = figures::render(&out.report).unwrap();
-    let (_, path) = drawn
-        .files()
-        .into_iter()
-        .find(|(n, _)| *n == "fig-path.svg")
-        .unwrap();
-    let doc = parse(path);
+    let svg = figures::path_figure(&out.report).unwrap();
+    let doc = parse(&svg);
     assert!(
         texts(&doc).iter().any(|t| t.starts_with("eq. 11 reset")),
         "no eq. 11 reset in the legend"

@@ -12,6 +12,7 @@ use hybrid_robot::controller::law::lookahead_step;
 use hybrid_robot::controller::plan::{PeriodPlanner, nearest_in_lens};
 use nalgebra::Vector3;
 use proptest::prelude::*;
+use std::sync::OnceLock;
 
 fn v(a: [f64; 3]) -> Vector3<f64> {
     Vector3::from(a)
@@ -68,31 +69,50 @@ fn walk(
     n
 }
 
+/// The start, and per path its position, its targets and its bound.
+type InsidePaths = (Vector3<f64>, Vec<(u64, Vec<Vector3<f64>>, u64)>);
+
+/// The start and the 1,000 inside paths of the seed-0 campaign, each with
+/// its campaign position and its path bound (3 mm balls, 3 mm steps),
+/// computed once for the tests that walk them.
+fn inside_paths() -> &'static InsidePaths {
+    static PATHS: OnceLock<InsidePaths> = OnceLock::new();
+    PATHS.get_or_init(|| {
+        let settings = CampaignSettings::default();
+        let arm = DeformableArm::new(ArmConfig::default()).unwrap();
+        let start = arm.points().end_effector;
+        let paths = (0..2000u64)
+            .filter_map(|pos| {
+                let index = index_of_position(pos, &settings.kinds).unwrap();
+                let path = generate_path(&arm, 0, index, 20);
+                (path.kind == PathKind::Inside).then(|| {
+                    let pts: Vec<Vector3<f64>> = path.points().to_vec();
+                    let b = campaign::path_bound(&start, &pts, 3.0, 3.0)
+                        .unwrap()
+                        .periods;
+                    (pos, pts, b)
+                })
+            })
+            .collect();
+        (start, paths)
+    })
+}
+
 /// On the 1,000 inside paths of the seed-0 campaign, with exact 3 mm
 /// periods: the lookahead walker never beats the path bound (a proof for
 /// every such walker), needs fewer periods than the walker aimed at each
 /// target's centre on every path, and 1.117x the bound in all.
 #[test]
 fn with_exact_motion_lookahead_needs_fewer_periods_than_the_aimed_step_and_never_beats_the_bound() {
-    let settings = CampaignSettings::default();
-    let arm = DeformableArm::new(ArmConfig::default()).unwrap();
-    let start = arm.points().end_effector;
-    let (mut ahead, mut aimed, mut bound, mut paths) = (0u64, 0u64, 0u64, 0u64);
-    for pos in 0..2000u64 {
-        let index = index_of_position(pos, &settings.kinds).unwrap();
-        let path = generate_path(&arm, 0, index, 20);
-        if path.kind != PathKind::Inside {
-            continue;
-        }
-        paths += 1;
-        let pts: Vec<Vector3<f64>> = path.points().to_vec();
-        let b = campaign::path_bound(&start, &pts, 3.0, 3.0)
-            .unwrap()
-            .periods;
-        let a = walk(start, &pts, &|x, j| {
+    let (start, paths) = inside_paths();
+    let (start, count) = (*start, paths.len());
+    let (mut ahead, mut aimed, mut bound) = (0u64, 0u64, 0u64);
+    for (pos, pts, b) in paths {
+        let (pos, b) = (*pos, *b);
+        let a = walk(start, pts, &|x, j| {
             lookahead_step(x, &pts[j], pts.get(j + 1), 2.999, 3.0)
         });
-        let c = walk(start, &pts, &|x, j| {
+        let c = walk(start, pts, &|x, j| {
             let d = pts[j] - x;
             d * (d.norm().min(3.0) / d.norm())
         });
@@ -102,7 +122,7 @@ fn with_exact_motion_lookahead_needs_fewer_periods_than_the_aimed_step_and_never
         aimed += c;
         bound += b;
     }
-    assert_eq!(paths, 1000);
+    assert_eq!(count, 1000);
     let ratio = ahead as f64 / bound as f64;
     assert!(
         (1.11..1.12).contains(&ratio),
@@ -189,32 +209,22 @@ proptest! {
 #[test]
 fn with_exact_motion_the_planner_needs_fewer_periods_than_the_lookahead_and_never_beats_the_bound()
 {
-    let settings = CampaignSettings::default();
-    let arm = DeformableArm::new(ArmConfig::default()).unwrap();
-    let start = arm.points().end_effector;
+    let (start, paths) = inside_paths();
+    let (start, count) = (*start, paths.len());
     let planner = PeriodPlanner::default();
-    let (mut ahead, mut planned, mut bound, mut paths) = (0u64, 0u64, 0u64, 0u64);
-    for pos in 0..2000u64 {
-        let index = index_of_position(pos, &settings.kinds).unwrap();
-        let path = generate_path(&arm, 0, index, 20);
-        if path.kind != PathKind::Inside {
-            continue;
-        }
-        paths += 1;
-        let pts: Vec<Vector3<f64>> = path.points().to_vec();
-        let b = campaign::path_bound(&start, &pts, 3.0, 3.0)
-            .unwrap()
-            .periods;
-        let a = walk(start, &pts, &|x, j| {
+    let (mut ahead, mut planned, mut bound) = (0u64, 0u64, 0u64);
+    for (pos, pts, b) in paths {
+        let (pos, b) = (*pos, *b);
+        let a = walk(start, pts, &|x, j| {
             lookahead_step(x, &pts[j], pts.get(j + 1), 2.9, 3.0)
         });
-        let p = walk(start, &pts, &|x, j| planner.step(x, &pts[j..], 2.9, 3.0));
+        let p = walk(start, pts, &|x, j| planner.step(x, &pts[j..], 2.9, 3.0));
         assert!(p >= b, "path {pos}: {p} periods beat the bound {b}");
         ahead += a;
         planned += p;
         bound += b;
     }
-    assert_eq!(paths, 1000);
+    assert_eq!(count, 1000);
     let ratio = planned as f64 / bound as f64;
     assert!(
         (1.07..1.09).contains(&ratio),

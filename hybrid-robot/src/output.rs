@@ -300,8 +300,8 @@ fn write_files_with(
 
 /// Each bend as `target 1 (Q2, L1 500.0 -> 354.5 mm)`, comma-separated, a
 /// run of alike bends once with its count.
-pub fn bends_text(bends: &[BendRecord]) -> String {
-    counted_runs(bends.iter().map(|b| {
+pub fn bends_text<'a>(bends: impl IntoIterator<Item = &'a BendRecord>) -> String {
+    counted_runs(bends.into_iter().map(|b| {
         format!(
             "target {} ({:?}, L1 {:.1} -> {:.1} mm)",
             b.target, b.cause, b.l1_before_mm, b.l1_after_mm
@@ -360,14 +360,13 @@ pub fn human_summary(summary: &Summary, written: Option<&Written>) -> String {
         "booked      at least {} control periods and {} probe moves from the run's own motion (a bookkeeping check)\n",
         summary.lower_bound_control_periods, summary.lower_bound_probe_moves
     ));
-    let made: Vec<_> = BendRecord::made(&summary.bends).cloned().collect();
-    if made.is_empty() {
+    let made = BendRecord::made(&summary.bends).count();
+    if made == 0 {
         s.push_str("bends       none\n");
     } else {
         s.push_str(&format!(
-            "bends       {}: {}\n",
-            made.len(),
-            bends_text(&made)
+            "bends       {made}: {}\n",
+            bends_text(BendRecord::made(&summary.bends))
         ));
     }
     let not_made: Vec<String> = summary

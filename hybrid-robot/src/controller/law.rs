@@ -82,19 +82,8 @@ pub fn lookahead_step(
     max_step: f64,
 ) -> Vector3<f64> {
     let radius = radius.max(0.0);
-    let into_ball = |q: Vector3<f64>| {
-        let d = q - target;
-        let n = d.norm();
-        if n <= radius {
-            q
-        } else {
-            target + d * (radius / n)
-        }
-    };
-    let capped = |d: Vector3<f64>| {
-        let n = d.norm();
-        if n > max_step { d * (max_step / n) } else { d }
-    };
+    let into_ball = |q: Vector3<f64>| into_ball(&q, target, radius);
+    let capped = |d: Vector3<f64>| capped(d, max_step);
     let near = into_ball(*x);
     let Some(next) = next.filter(|_| radius > 0.0 && max_step > 0.0) else {
         return capped(near - x);
@@ -116,6 +105,23 @@ pub fn lookahead_step(
         }
     }
     capped(near + (far - near) * lo - x)
+}
+
+/// The point of the closed ball `B(centre, radius)` nearest `q`.
+pub(crate) fn into_ball(q: &Vector3<f64>, centre: &Vector3<f64>, radius: f64) -> Vector3<f64> {
+    let d = q - centre;
+    let n = d.norm();
+    if n <= radius {
+        *q
+    } else {
+        centre + d * (radius / n)
+    }
+}
+
+/// `d` shortened to at most `max_step`, its direction kept.
+pub(crate) fn capped(d: Vector3<f64>, max_step: f64) -> Vector3<f64> {
+    let n = d.norm();
+    if n > max_step { d * (max_step / n) } else { d }
 }
 
 /// The desired displacement of eq. 13, `a dx / |dx|` (zero at a zero error).

@@ -161,7 +161,7 @@ pub struct ControllerParams {
     pub min_bend_change_mm: f64,
     /// Default and oracle only: a bend that must lengthen link 1 stops at
     /// the least `L1` that reaches the target with this to spare (mm), not
-    /// at eq. 23's largest `L1` under its cap (`KfState` `bend_margin_for`).
+    /// at eq. 23's largest `L1` under its cap ([`Self::bend_margin_mm_for`]).
     /// The largest `L1` throws the tool far past its target; the README's
     /// sensitivity of the default shows Type 2 at 20 and 40 mm.
     pub lengthen_spare_mm: f64,

@@ -28,6 +28,7 @@
 //! the lens points alone (1.08x-1.12x of the path bound against 1.079x at
 //! a radius of 2.9 mm and horizon 4) and costs more.
 
+use super::law::{capped, into_ball};
 use nalgebra::Vector3;
 
 /// How many of the best plans into a ball seed candidates of the next.
@@ -70,10 +71,6 @@ impl PeriodPlanner {
             return Vector3::zeros();
         }
         let radius = radius.max(0.0);
-        let capped = |d: Vector3<f64>| {
-            let n = d.norm();
-            if n > max_step { d * (max_step / n) } else { d }
-        };
         let periods = |l: f64| (l / max_step - 1e-9).ceil().max(1.0);
         let balls = &targets[..targets.len().min(self.horizon)];
         // The plans so far: where each ends, its (periods, length), and its
@@ -88,11 +85,7 @@ impl PeriodPlanner {
             // this ball reachable in the fewest periods (and one more) that
             // is nearest the next target.
             let mut order: Vec<usize> = (0..ends.len()).collect();
-            order.sort_by(|&a, &b| {
-                cost[a]
-                    .partial_cmp(&cost[b])
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            });
+            order.sort_by(|&a, &b| cheaper(&cost[a], &cost[b]));
             for &j in order.iter().take(BEAM) {
                 let y = ends[j];
                 let aim = balls.get(k + 1).copied().unwrap_or(y);
@@ -127,19 +120,21 @@ impl PeriodPlanner {
             first = next_first;
         }
         let best = (0..cost.len())
-            .min_by(|&a, &b| {
-                cost[a]
-                    .partial_cmp(&cost[b])
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            })
+            .min_by(|&a, &b| cheaper(&cost[a], &cost[b]))
             .unwrap_or(0);
-        let step = capped(first[best] - x);
+        let step = capped(first[best] - x, max_step);
         if step.iter().all(|c| c.is_finite()) {
             step
         } else {
             Vector3::zeros()
         }
     }
+}
+
+/// The order of two plans' (periods, length): fewer periods first, then
+/// the shorter; NaN compares equal.
+fn cheaper(a: &(f64, f64), b: &(f64, f64)) -> std::cmp::Ordering {
+    a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal)
 }
 
 /// The point of the intersection of the balls `B(c1, r1)` and `B(c2, r2)`
@@ -153,16 +148,11 @@ pub fn nearest_in_lens(
     r2: f64,
     q: &Vector3<f64>,
 ) -> Option<Vector3<f64>> {
-    let project = |c: &Vector3<f64>, r: f64| {
-        let d = q - c;
-        let n = d.norm();
-        if n <= r { *q } else { c + d * (r / n) }
-    };
-    let a = project(c1, r1);
+    let a = into_ball(q, c1, r1);
     if (a - c2).norm() <= r2 {
         return Some(a);
     }
-    let b = project(c2, r2);
+    let b = into_ball(q, c2, r2);
     if (b - c1).norm() <= r1 {
         return Some(b);
     }
